@@ -1,0 +1,259 @@
+//! The vocabulary every stage shares: advice labels, modalities, confidences and advice.
+//!
+//! Speech and gesture recognisers produce an [`Advice`], fusion combines two of them into one,
+//! and the engine applies it by policy shaping (SPEC §2).
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::world::Action;
+
+/// What a trainer can say or show. The seven advice classes map one to one onto the robot's
+/// actions; `Still` is the gesture class for "no gesture" and never carries advice (SPEC §4.5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Label {
+    GoLeft,
+    GoRight,
+    GoHome,
+    Get,
+    Drop,
+    Clean,
+    Abort,
+    Still,
+}
+
+impl Label {
+    /// The seven advice classes, in the paper's order.
+    pub const ADVICE: [Label; 7] = [
+        Label::GoLeft,
+        Label::GoRight,
+        Label::GoHome,
+        Label::Get,
+        Label::Drop,
+        Label::Clean,
+        Label::Abort,
+    ];
+
+    /// The eight gesture classes: the advice classes and `still`.
+    pub const GESTURE: [Label; 8] = [
+        Label::GoLeft,
+        Label::GoRight,
+        Label::GoHome,
+        Label::Get,
+        Label::Drop,
+        Label::Clean,
+        Label::Abort,
+        Label::Still,
+    ];
+
+    /// The label as written in files, JSON and on the command line (`go_left`, …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Label::GoLeft => "go_left",
+            Label::GoRight => "go_right",
+            Label::GoHome => "go_home",
+            Label::Get => "get",
+            Label::Drop => "drop",
+            Label::Clean => "clean",
+            Label::Abort => "abort",
+            Label::Still => "still",
+        }
+    }
+
+    /// Index in [`Label::GESTURE`] (advice classes first, `still` last).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The robot action this advice asks for; `None` for `still`.
+    pub fn action(self) -> Option<Action> {
+        Action::ALL.get(self.index()).copied()
+    }
+
+    /// Whether the label is advice (every class except `still`).
+    pub fn is_advice(self) -> bool {
+        self != Label::Still
+    }
+}
+
+impl From<Action> for Label {
+    fn from(action: Action) -> Self {
+        Label::GESTURE[action.index()]
+    }
+}
+
+impl fmt::Display for Label {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A string that names no label.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown label {0:?}: expected one of go_left, go_right, go_home, get, drop, clean, abort, still")]
+pub struct UnknownLabel(pub String);
+
+impl FromStr for Label {
+    type Err = UnknownLabel;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let norm = s.trim().to_ascii_lowercase().replace([' ', '-'], "_");
+        Label::GESTURE
+            .into_iter()
+            .find(|l| l.as_str() == norm)
+            .ok_or_else(|| UnknownLabel(s.to_string()))
+    }
+}
+
+/// Where a piece of advice came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Modality {
+    /// A key pressed by the trainer, or a label in a script: confidence 1.
+    Keystroke,
+    Speech,
+    Gesture,
+    /// Speech and gesture integrated into one advice (paper §IV-C).
+    Fused,
+    /// A simulated trainer in an experiment.
+    Simulated,
+}
+
+impl fmt::Display for Modality {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Modality::Keystroke => "keystroke",
+            Modality::Speech => "speech",
+            Modality::Gesture => "gesture",
+            Modality::Fused => "fused",
+            Modality::Simulated => "simulated",
+        })
+    }
+}
+
+/// A confidence γ, always in [0, 1].
+#[derive(Clone, Copy, Debug, PartialEq, PartialOrd, Default, Serialize)]
+#[serde(transparent)]
+pub struct Confidence(f64);
+
+/// A number that is not a confidence.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("confidence {0} is not in [0, 1]")]
+pub struct InvalidConfidence(pub f64);
+
+impl Confidence {
+    pub const ZERO: Confidence = Confidence(0.0);
+    pub const ONE: Confidence = Confidence(1.0);
+
+    /// A confidence from a number in [0, 1]; anything else (NaN included) is an error.
+    pub fn new(value: f64) -> Result<Self, InvalidConfidence> {
+        if (0.0..=1.0).contains(&value) {
+            Ok(Confidence(value))
+        } else {
+            Err(InvalidConfidence(value))
+        }
+    }
+
+    /// A confidence from any number, clamped into [0, 1] (NaN becomes 0).
+    pub fn clamped(value: f64) -> Self {
+        if value.is_nan() {
+            Confidence(0.0)
+        } else {
+            Confidence(value.clamp(0.0, 1.0))
+        }
+    }
+
+    pub fn value(self) -> f64 {
+        self.0
+    }
+}
+
+impl<'de> Deserialize<'de> for Confidence {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = f64::deserialize(d)?;
+        Confidence::new(v).map_err(serde::de::Error::custom)
+    }
+}
+
+impl fmt::Display for Confidence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:.2}", self.0)
+    }
+}
+
+/// One piece of advice for the robot's next step: a label with the confidence it was recognised
+/// with, and where it came from.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Advice {
+    pub label: Label,
+    pub confidence: Confidence,
+    pub modality: Modality,
+}
+
+impl Advice {
+    pub fn new(label: Label, confidence: Confidence, modality: Modality) -> Self {
+        Advice {
+            label,
+            confidence,
+            modality,
+        }
+    }
+
+    /// Advice from a key or a script line: confidence 1 (SPEC §2).
+    pub fn keystroke(label: Label) -> Self {
+        Advice::new(label, Confidence::ONE, Modality::Keystroke)
+    }
+
+    /// Whether policy shaping follows this advice under threshold θmin: the label must be an
+    /// advice class and its confidence must exceed θmin (SPEC §2, paper §V: γI > θmin).
+    pub fn passes(&self, theta_min: f64) -> bool {
+        self.label.is_advice() && self.confidence.value() > theta_min
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_round_trip_through_text_and_json() {
+        for l in Label::GESTURE {
+            assert_eq!(l.as_str().parse::<Label>().unwrap(), l);
+            let json = serde_json::to_string(&l).unwrap();
+            assert_eq!(json, format!("\"{}\"", l.as_str()));
+            assert_eq!(serde_json::from_str::<Label>(&json).unwrap(), l);
+        }
+        assert_eq!("Go Left".parse::<Label>().unwrap(), Label::GoLeft);
+        assert!("left".parse::<Label>().is_err());
+    }
+
+    #[test]
+    fn advice_labels_map_onto_actions() {
+        for l in Label::ADVICE {
+            let a = l.action().expect("advice class has an action");
+            assert_eq!(Label::from(a), l);
+        }
+        assert_eq!(Label::Still.action(), None);
+    }
+
+    #[test]
+    fn confidence_rejects_values_outside_the_unit_interval() {
+        assert!(Confidence::new(1.01).is_err());
+        assert!(Confidence::new(-0.1).is_err());
+        assert!(Confidence::new(f64::NAN).is_err());
+        assert_eq!(Confidence::clamped(2.0), Confidence::ONE);
+        assert!(serde_json::from_str::<Confidence>("1.5").is_err());
+    }
+
+    #[test]
+    fn advice_passes_only_above_threshold_and_never_for_still() {
+        let a = Advice::new(Label::Get, Confidence::new(0.25).unwrap(), Modality::Speech);
+        assert!(!a.passes(0.25));
+        assert!(a.passes(0.2));
+        let s = Advice::new(Label::Still, Confidence::ONE, Modality::Gesture);
+        assert!(!s.passes(0.0));
+    }
+}

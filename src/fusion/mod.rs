@@ -1,0 +1,3 @@
+//! fusion advice (to be written).
+
+pub mod cli;

@@ -1,0 +1,9 @@
+//! Command-line entry points of the gesture channel.
+
+/// Gesture files: synthesise, train, classify.
+#[derive(Debug, clap::Args)]
+pub struct GestureArgs {}
+
+pub fn gesture(_args: GestureArgs) -> anyhow::Result<()> {
+    anyhow::bail!("gesture recognition is not built yet")
+}

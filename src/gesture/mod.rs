@@ -1,0 +1,3 @@
+//! gesture advice (to be written).
+
+pub mod cli;

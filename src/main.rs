@@ -1,0 +1,46 @@
+//! The `apprentice` command line: parse, call one function per subcommand, map errors to exit
+//! codes (2 for bad input, 1 for anything else).
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use apprentice::{fusion, gesture, speech};
+
+/// Teach a learning robot to clean a table, by speech, gesture and keystroke advice.
+#[derive(Debug, Parser)]
+#[command(name = "apprentice", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Recognise spoken advice in WAV files
+    Recognize(speech::cli::RecognizeArgs),
+    /// Gesture files: synthesise, train the networks, classify
+    Gesture(gesture::cli::GestureArgs),
+    /// Fuse speech and gesture advice; train and evaluate the fusion neuron
+    Fuse(fusion::cli::FuseArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Recognize(args) => speech::cli::recognize(args),
+        Command::Gesture(args) => gesture::cli::gesture(args),
+        Command::Fuse(args) => fusion::cli::fuse(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("apprentice: {err:#}");
+            if apprentice::error::is_input_error(&err) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}

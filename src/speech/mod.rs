@@ -1,0 +1,3 @@
+//! speech advice (to be written).
+
+pub mod cli;
