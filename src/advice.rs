@@ -214,6 +214,25 @@ impl Advice {
     }
 }
 
+/// What one modality (speech or gesture) made of one moment: its best label and confidence, and
+/// a non-negative score for every label (indexed by [`Label::index`]; speech gives `still` 0).
+/// The scores are what Bayesian fusion pools; they need not sum to 1.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Recognition {
+    pub label: Label,
+    pub confidence: Confidence,
+    pub scores: [f64; 8],
+}
+
+impl Recognition {
+    /// The advice this recognition gives, from `modality`; `None` for `still`, which carries none.
+    pub fn advice(&self, modality: Modality) -> Option<Advice> {
+        self.label
+            .is_advice()
+            .then(|| Advice::new(self.label, self.confidence, modality))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

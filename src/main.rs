@@ -17,10 +17,16 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Recognise spoken advice in WAV files
+    /// Recognise spoken advice in WAV files: N-best, matched sentence, label, confidence
     Recognize(speech::cli::RecognizeArgs),
+    /// Capture one utterance from the microphone and recognise it
+    Listen(speech::cli::ListenArgs),
+    /// Confusion matrix of the speech channel over the recordings (paper Fig. 7a)
+    SpeechEval(speech::cli::SpeechEvalArgs),
     /// Gesture files: synthesise, train the networks, classify
     Gesture(gesture::cli::GestureArgs),
+    /// Confusion matrix of the gesture channel over the test recordings (paper Fig. 7b)
+    GestureEval(gesture::cli::GestureEvalArgs),
     /// Fuse speech and gesture advice; train and evaluate the fusion neuron
     Fuse(fusion::cli::FuseArgs),
 }
@@ -29,7 +35,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Recognize(args) => speech::cli::recognize(args),
+        Command::Listen(args) => speech::cli::listen(args),
+        Command::SpeechEval(args) => speech::cli::speech_eval(args),
         Command::Gesture(args) => gesture::cli::gesture(args),
+        Command::GestureEval(args) => gesture::cli::gesture_eval(args),
         Command::Fuse(args) => fusion::cli::fuse(args),
     };
     match result {
