@@ -5,6 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use apprentice::engine::cli as engine_cli;
+use apprentice::experiment::cli as experiment_cli;
 use apprentice::{fusion, gesture, speech};
 
 /// Teach a learning robot to clean a table, by speech, gesture and keystroke advice.
@@ -17,6 +19,16 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Teach an agent with simulated advice and print its learning curve (headless demo)
+    Demo(engine_cli::DemoArgs),
+    /// Run a scripted session (TOML) with expectations; writes a journal and a transcript
+    Script(engine_cli::ScriptArgs),
+    /// Re-execute a session journal and check it reproduces the same steps and Q-table
+    Replay(engine_cli::ReplayArgs),
+    /// Show the greedy policy of a saved Q-table
+    Policy(engine_cli::PolicyArgs),
+    /// Run agents × episodes per condition in parallel: curves, summary, plots (paper §V)
+    Experiment(experiment_cli::ExperimentArgs),
     /// Recognise spoken advice in WAV files: N-best, matched sentence, label, confidence
     Recognize(speech::cli::RecognizeArgs),
     /// Capture one utterance from the microphone and recognise it
@@ -34,6 +46,13 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Demo(args) => engine_cli::demo(args),
+        Command::Script(args) => {
+            engine_cli::script(args, &mut apprentice::engine::script::KeysOnly)
+        }
+        Command::Replay(args) => engine_cli::replay(args),
+        Command::Policy(args) => engine_cli::policy(args),
+        Command::Experiment(args) => experiment_cli::experiment(args),
         Command::Recognize(args) => speech::cli::recognize(args),
         Command::Listen(args) => speech::cli::listen(args),
         Command::SpeechEval(args) => speech::cli::speech_eval(args),

@@ -3,6 +3,7 @@
 //! Every frontend (the scripted mode, replay, the experiments, the terminal screen) sends it
 //! [`Event`]s and reads the [`Record`]s it emits; nothing else changes learning state.
 
+pub mod cli;
 pub mod journal;
 pub mod script;
 mod session;

@@ -1,0 +1,322 @@
+//! Command-line entry points of the engine: the demo, scripted sessions and replay.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use rand::SeedableRng;
+
+use super::journal::replay as replay_journal;
+use super::script::{Channels, Script};
+use super::{Event, Params, Record, Session};
+use crate::error::InputError;
+use crate::experiment::{OracleTrainer, Trainer};
+use crate::learn::LearnParams;
+use crate::learn::QTable;
+use crate::world::{Action, Oracle, Outcome, Side, State, World, WorldParams};
+
+/// Learning and world parameters shared by the subcommands that run agents.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ParamArgs {
+    /// Learning rate α
+    #[arg(long, default_value_t = 0.3)]
+    pub alpha: f64,
+    /// Discount factor γ
+    #[arg(long, default_value_t = 0.9)]
+    pub gamma: f64,
+    /// Exploration rate ε
+    #[arg(long, default_value_t = 0.1)]
+    pub epsilon: f64,
+    /// Steps after which an episode is truncated
+    #[arg(long, default_value_t = 100)]
+    pub max_steps: u32,
+    /// Strict world: every refused action is a failure
+    #[arg(long)]
+    pub strict: bool,
+    /// Fix the cup's start side (default: drawn per episode)
+    #[arg(long, value_enum)]
+    pub cup: Option<Side>,
+}
+
+impl ParamArgs {
+    pub fn params(&self, theta_min: f64) -> anyhow::Result<Params> {
+        let p = Params {
+            world: WorldParams {
+                max_steps: self.max_steps,
+                strict: self.strict,
+                start_cup: self.cup,
+            },
+            learn: LearnParams {
+                alpha: self.alpha,
+                gamma: self.gamma,
+                epsilon: self.epsilon,
+                theta_min,
+            },
+        };
+        p.learn
+            .validate()
+            .map_err(|e| InputError::new("command line", e.to_string()))?;
+        if p.world.max_steps == 0 {
+            return Err(InputError::new("command line", "--max-steps must be at least 1").into());
+        }
+        Ok(p)
+    }
+}
+
+/// Teach one agent with simulated advice and print its learning curve.
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// Episodes to teach
+    #[arg(long, default_value_t = 300)]
+    pub episodes: u32,
+    /// Seed of the session
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Probability that the simulated trainer advises a step
+    #[arg(long, default_value_t = 0.3)]
+    pub advice: f64,
+    /// Where the session journal goes
+    #[arg(long, default_value = "sessions/demo.jsonl")]
+    pub journal: PathBuf,
+    /// Save the learned Q-table here at the end
+    #[arg(long)]
+    pub save_q: Option<PathBuf>,
+    #[command(flatten)]
+    pub params: ParamArgs,
+}
+
+pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
+    if !(0.0..=1.0).contains(&args.advice) {
+        return Err(InputError::new("command line", "--advice must be in [0, 1]").into());
+    }
+    let params = args.params.params(0.25)?;
+    let mut session = Session::new(args.seed, params, Some(&args.journal))?;
+    let trainer = OracleTrainer { p: args.advice };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed ^ 0x7EAC_4E55);
+    println!(
+        "Teaching the robot to clean the table: {} episodes, a simulated trainer advising {:.0}% of the steps.",
+        args.episodes,
+        100.0 * args.advice
+    );
+    println!("{}\n", session.engine().state().render());
+    let block = 25.max(args.episodes / 12);
+    let (mut sum, mut n, mut successes) = (0.0, 0, 0);
+    while session.engine().episodes() < args.episodes {
+        let state = session.engine().state();
+        if let Some(advice) = trainer.advise(state, &mut rng) {
+            session.handle(Event::Advise {
+                advice,
+                input: Some(serde_json::json!({"trainer": "oracle"})),
+            })?;
+        }
+        for r in session.handle(Event::Step)? {
+            if let Record::EpisodeEnd {
+                episode,
+                reward,
+                outcome,
+                ..
+            } = r
+            {
+                sum += reward;
+                n += 1;
+                successes += (outcome == crate::world::Outcome::Success) as u32;
+                if n == block || episode + 1 == args.episodes {
+                    let mean = sum / n as f64;
+                    let bar = "█".repeat(((mean + 1.0) * 20.0).round().max(0.0) as usize);
+                    println!(
+                        "episodes {:>4}-{:<4} mean reward {:>6.3} success {:>3.0}%  {bar}",
+                        episode + 2 - n,
+                        episode + 1,
+                        mean,
+                        100.0 * successes as f64 / n as f64
+                    );
+                    (sum, n, successes) = (0.0, 0, 0);
+                }
+            }
+        }
+    }
+    if let Some(path) = &args.save_q {
+        session.handle(Event::Save { path: path.clone() })?;
+    }
+    let engine = session.finish()?;
+    println!("\nWhat the robot does now, greedily, from the cup on the left:");
+    println!(
+        "{}",
+        describe_rollout(&engine.learner().q, params.world, Side::Left)
+    );
+    println!("journal: {}", args.journal.display());
+    Ok(())
+}
+
+/// The greedy policy of a Q-table from a start, as one line.
+fn describe_rollout(q: &QTable, world: WorldParams, cup: Side) -> String {
+    let start = State::start(cup);
+    let (actions, outcome) = greedy_rollout(q, world, start);
+    let names: Vec<&str> = actions.iter().map(|a| a.name()).collect();
+    let outcome = outcome.map_or("unfinished".to_string(), |o| {
+        format!("{o:?}").to_lowercase()
+    });
+    format!(
+        "{} ({} actions, {outcome}; the shortest success takes {})",
+        names.join(", "),
+        names.len(),
+        Oracle::get().distance(start).unwrap_or(0)
+    )
+}
+
+/// Follows the greedy action of `q` (first best on ties) from `start` until the episode ends.
+pub fn greedy_rollout(
+    q: &QTable,
+    params: WorldParams,
+    start: State,
+) -> (Vec<Action>, Option<Outcome>) {
+    let mut world = World::new(params);
+    let mut s = world.reset_to(start);
+    let mut actions = Vec::new();
+    for _ in 0..params.max_steps {
+        let row = q.row(s);
+        let best = (0..row.len())
+            .max_by(|&a, &b| row[a].total_cmp(&row[b]).then(b.cmp(&a)))
+            .expect("seven actions");
+        let a = Action::ALL[best];
+        actions.push(a);
+        let step = world.step(a);
+        s = step.state;
+        if step.done() {
+            return (actions, step.outcome());
+        }
+    }
+    (actions, None)
+}
+
+/// Show the greedy policy of a saved Q-table.
+#[derive(Debug, clap::Args)]
+pub struct PolicyArgs {
+    /// A Q-table saved by a session (JSON)
+    pub q_table: PathBuf,
+}
+
+pub fn policy(args: PolicyArgs) -> anyhow::Result<()> {
+    let q = QTable::load(&args.q_table)?;
+    println!("{}: Q-table {}", args.q_table.display(), q.hash());
+    for cup in [Side::Left, Side::Right] {
+        let side = format!("{cup:?}").to_lowercase();
+        println!(
+            "cup {side}: {}",
+            describe_rollout(&q, WorldParams::default(), cup)
+        );
+    }
+    Ok(())
+}
+
+/// Run a scripted session (TOML) with expectations.
+#[derive(Debug, clap::Args)]
+pub struct ScriptArgs {
+    /// The script
+    pub file: PathBuf,
+    /// Folder for the journal and the JSON transcript
+    #[arg(long, default_value = "sessions")]
+    pub out: PathBuf,
+}
+
+pub fn script(args: ScriptArgs, channels: &mut dyn Channels) -> anyhow::Result<()> {
+    let script = Script::load(&args.file)?;
+    let stem = args
+        .file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "script".into());
+    let journal = args.out.join(format!("{stem}.journal.jsonl"));
+    let transcript_path = args.out.join(format!("{stem}.transcript.json"));
+    let transcript = script.run(&journal, channels)?;
+    let json = serde_json::to_string_pretty(&transcript).context("serialising the transcript")?;
+    crate::io::write_atomic(&transcript_path, json.as_bytes())
+        .with_context(|| format!("{}: cannot write", transcript_path.display()))?;
+    let checks: usize = transcript.entries.iter().map(|e| e.checks.len()).sum();
+    println!(
+        "{}: {} commands, {} expectations, {} failed; {} episodes; Q-table {}",
+        args.file.display(),
+        transcript.entries.len(),
+        checks,
+        transcript.failures.len(),
+        transcript.episodes,
+        transcript.q_hash
+    );
+    println!(
+        "journal: {}\ntranscript: {}",
+        journal.display(),
+        transcript_path.display()
+    );
+    for f in &transcript.failures {
+        eprintln!("{f}");
+    }
+    if transcript.passed() {
+        Ok(())
+    } else {
+        anyhow::bail!("{} expectation(s) failed", transcript.failures.len())
+    }
+}
+
+/// Re-execute a session journal and check it reproduces the same steps and Q-table.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// The journal (JSONL)
+    pub journal: PathBuf,
+    /// Print the report as JSON
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
+    let report = replay_journal(&args.journal)?;
+    if let Some(line) = report.truncated_at {
+        eprintln!(
+            "warning: {}:{}: last line cut off (the session ended abruptly); replayed up to line {}",
+            args.journal.display(),
+            line,
+            line - 1
+        );
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!(
+            "{}: {} events, {} records, {} steps, {} episodes",
+            args.journal.display(),
+            report.events,
+            report.records,
+            report.steps,
+            report.episodes
+        );
+        match &report.journal_q_hash {
+            Some(h) => println!("Q-table {} (journal: {h})", report.q_hash),
+            None => println!("Q-table {} (the journal has no final hash)", report.q_hash),
+        }
+    }
+    match (&report.mismatch, report.reproduced()) {
+        (_, true) => {
+            if !args.json {
+                println!("reproduced: same records and the same Q-table");
+            }
+            Ok(())
+        }
+        (Some(m), false) => anyhow::bail!(
+            "{}:{}: replay differs: journal has {}, replay gives {}",
+            args.journal.display(),
+            m.line,
+            describe(m.expected.as_ref()),
+            describe(m.replayed.as_ref())
+        ),
+        (None, false) => anyhow::bail!(
+            "{}: replay ends with Q-table {}, the journal with {}",
+            args.journal.display(),
+            report.q_hash,
+            report.journal_q_hash.unwrap_or_default()
+        ),
+    }
+}
+
+fn describe(r: Option<&Record>) -> String {
+    r.map_or("nothing".into(), |r| {
+        serde_json::to_string(r).unwrap_or_else(|_| format!("{r:?}"))
+    })
+}

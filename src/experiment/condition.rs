@@ -1,0 +1,153 @@
+//! Experimental conditions named on the command line: `KIND[:key=value]...`, for example
+//! `autonomous`, `oracle:p=0.3`, `noisy:q=0.3:conf=0.5-1:wrong=0-0.5:theta=0.25`.
+
+use std::sync::Arc;
+
+use super::trainer::{Autonomous, NoisyTrainer, OracleTrainer, Trainer};
+
+/// The conditions run when none are given: autonomous SARSA, perfect advice, and noisy
+/// advice under the four thresholds of the paper's Fig. 8.
+pub const DEFAULT_CONDITIONS: &str =
+    "autonomous,oracle,noisy:theta=0,noisy:theta=0.25,noisy:theta=0.5,noisy:theta=0.75";
+
+/// One condition: a name, a simulated trainer and the threshold θmin its agents use.
+#[derive(Clone)]
+pub struct Condition {
+    pub name: String,
+    pub theta_min: f64,
+    pub trainer: Arc<dyn Trainer>,
+}
+
+impl std::fmt::Debug for Condition {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Condition")
+            .field("name", &self.name)
+            .field("theta_min", &self.theta_min)
+            .finish()
+    }
+}
+
+/// A condition name that could not be understood.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("condition {name:?}: {problem}")]
+pub struct ConditionError {
+    pub name: String,
+    pub problem: String,
+}
+
+/// Parses a comma-separated list of conditions.
+pub fn parse_conditions(list: &str) -> Result<Vec<Condition>, ConditionError> {
+    let conditions: Vec<Condition> = list
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(Condition::parse)
+        .collect::<Result<_, _>>()?;
+    if conditions.is_empty() {
+        return Err(ConditionError {
+            name: list.to_string(),
+            problem: "no condition given".to_string(),
+        });
+    }
+    Ok(conditions)
+}
+
+impl Condition {
+    pub fn parse(name: &str) -> Result<Condition, ConditionError> {
+        let err = |problem: String| ConditionError {
+            name: name.to_string(),
+            problem,
+        };
+        let mut parts = name.split(':');
+        let kind = parts.next().unwrap_or_default();
+        let mut opts = std::collections::BTreeMap::new();
+        for part in parts {
+            let (k, v) = part
+                .split_once('=')
+                .ok_or_else(|| err(format!("option {part:?} is not key=value")))?;
+            opts.insert(k.to_string(), v.to_string());
+        }
+        let mut take = |key: &str, default: f64| -> Result<f64, ConditionError> {
+            match opts.remove(key) {
+                None => Ok(default),
+                Some(v) => v
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| (0.0..=1.0).contains(x))
+                    .ok_or_else(|| err(format!("{key}={v}: expected a number in [0, 1]"))),
+            }
+        };
+        let theta_min = take("theta", 0.25)?;
+        let trainer: Arc<dyn Trainer> = match kind {
+            "autonomous" => Arc::new(Autonomous),
+            "oracle" => Arc::new(OracleTrainer { p: take("p", 0.3)? }),
+            "noisy" => {
+                let p = take("p", 0.3)?;
+                let q = take("q", 0.3)?;
+                let right = range(&mut opts, "conf", (0.5, 1.0)).map_err(&err)?;
+                let wrong = range(&mut opts, "wrong", (0.0, 0.5)).map_err(&err)?;
+                Arc::new(NoisyTrainer { p, q, right, wrong })
+            }
+            other => {
+                return Err(err(format!(
+                    "unknown kind {other:?}: expected autonomous, oracle or noisy"
+                )))
+            }
+        };
+        if let Some(k) = opts.keys().next() {
+            return Err(err(format!("option {k:?} does not apply to {kind}")));
+        }
+        Ok(Condition {
+            name: name.to_string(),
+            theta_min,
+            trainer,
+        })
+    }
+}
+
+/// `key=lo-hi` with 0 <= lo <= hi <= 1.
+fn range(
+    opts: &mut std::collections::BTreeMap<String, String>,
+    key: &str,
+    default: (f64, f64),
+) -> Result<(f64, f64), String> {
+    let Some(v) = opts.remove(key) else {
+        return Ok(default);
+    };
+    let parsed = v
+        .split_once('-')
+        .and_then(|(a, b)| Some((a.parse::<f64>().ok()?, b.parse::<f64>().ok()?)));
+    match parsed {
+        Some((lo, hi)) if 0.0 <= lo && lo <= hi && hi <= 1.0 => Ok((lo, hi)),
+        _ => Err(format!("{key}={v}: expected LO-HI with 0 <= LO <= HI <= 1")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_the_default_set_and_options() {
+        let c = parse_conditions(DEFAULT_CONDITIONS).unwrap();
+        assert_eq!(c.len(), 6);
+        assert_eq!(c[3].theta_min, 0.25);
+        assert_eq!(c[5].theta_min, 0.75);
+        let c = Condition::parse("noisy:q=0.1:conf=0.2-0.9:theta=0.5").unwrap();
+        assert_eq!(c.theta_min, 0.5);
+    }
+
+    #[test]
+    fn rejects_what_it_does_not_understand() {
+        for bad in [
+            "robot",
+            "oracle:p=2",
+            "oracle:q=0.1",
+            "noisy:conf=0.9-0.1",
+            "noisy:q",
+            "",
+        ] {
+            assert!(parse_conditions(bad).is_err(), "{bad}");
+        }
+    }
+}

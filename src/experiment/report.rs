@@ -1,0 +1,365 @@
+//! Curves, summary and plots of an experiment (SPEC §6).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+use serde::Serialize;
+
+use super::ConditionRun;
+use crate::world::Outcome;
+
+/// z for a two-sided 95% interval (normal approximation; 100 agents make t ≈ z).
+const Z95: f64 = 1.96;
+
+/// The per-episode curve of one condition.
+#[derive(Clone, Debug, Serialize)]
+pub struct Curve {
+    pub condition: String,
+    pub mean: Vec<f64>,
+    pub sd: Vec<f64>,
+    /// Half-width of the 95% interval of the mean.
+    pub ci95: Vec<f64>,
+    /// Trailing moving average of `mean`.
+    pub smoothed: Vec<f64>,
+    /// The same moving average of `ci95`, for the plotted band.
+    pub smoothed_ci95: Vec<f64>,
+}
+
+/// One row of the summary table.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub condition: String,
+    pub theta_min: f64,
+    pub agents: usize,
+    pub episodes: usize,
+    /// Mean over agents of each agent's mean reward in the last `tail` episodes.
+    pub final_reward: f64,
+    pub final_ci95: f64,
+    pub tail: usize,
+    /// First episode (1-based) at which the smoothed curve reaches `level`.
+    pub first_reaching_level: Option<usize>,
+    pub level: f64,
+    pub success_rate: f64,
+    pub failure_rate: f64,
+    pub truncation_rate: f64,
+    /// Share of steps that followed advice.
+    pub advised_rate: f64,
+}
+
+fn mean_sd(xs: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
+    let n = xs.clone().count() as f64;
+    let mean = xs.clone().sum::<f64>() / n;
+    let var = if n > 1.0 {
+        xs.map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (mean, var.sqrt())
+}
+
+/// Trailing moving average over `window` values (fewer at the start).
+pub fn moving_average(xs: &[f64], window: usize) -> Vec<f64> {
+    let w = window.max(1);
+    let mut out = Vec::with_capacity(xs.len());
+    let mut sum = 0.0;
+    for i in 0..xs.len() {
+        sum += xs[i];
+        if i >= w {
+            sum -= xs[i - w];
+        }
+        out.push(sum / (i + 1).min(w) as f64);
+    }
+    out
+}
+
+pub fn curve(run: &ConditionRun, window: usize) -> Curve {
+    let episodes = run.agents.first().map_or(0, |a| a.rewards.len());
+    let n = run.agents.len() as f64;
+    let (mut mean, mut sd, mut ci95) = (Vec::new(), Vec::new(), Vec::new());
+    for e in 0..episodes {
+        let (m, s) = mean_sd(run.agents.iter().map(|a| a.rewards[e]));
+        mean.push(m);
+        sd.push(s);
+        ci95.push(Z95 * s / n.sqrt());
+    }
+    Curve {
+        condition: run.name.clone(),
+        smoothed: moving_average(&mean, window),
+        smoothed_ci95: moving_average(&ci95, window),
+        mean,
+        sd,
+        ci95,
+    }
+}
+
+pub fn summary(run: &ConditionRun, curve: &Curve, tail: usize, level: f64) -> Summary {
+    let episodes = curve.mean.len();
+    let tail = tail.min(episodes).max(1);
+    let finals = run
+        .agents
+        .iter()
+        .map(|a| a.rewards[episodes - tail..].iter().sum::<f64>() / tail as f64);
+    let (final_reward, sd) = mean_sd(finals);
+    let total = (run.agents.len() * episodes) as f64;
+    let rate = |o: Outcome| {
+        run.agents
+            .iter()
+            .flat_map(|a| &a.outcomes)
+            .filter(|&&x| x == o)
+            .count() as f64
+            / total
+    };
+    let steps: u64 = run.agents.iter().map(|a| a.steps).sum();
+    let advised: u64 = run.agents.iter().map(|a| a.advised_steps).sum();
+    Summary {
+        condition: run.name.clone(),
+        theta_min: run.theta_min,
+        agents: run.agents.len(),
+        episodes,
+        final_reward,
+        final_ci95: Z95 * sd / (run.agents.len() as f64).sqrt(),
+        tail,
+        first_reaching_level: curve
+            .smoothed
+            .iter()
+            .position(|&v| v >= level)
+            .map(|i| i + 1),
+        level,
+        success_rate: rate(Outcome::Success),
+        failure_rate: rate(Outcome::Failure),
+        truncation_rate: rate(Outcome::Truncated),
+        advised_rate: advised as f64 / steps.max(1) as f64,
+    }
+}
+
+/// `curves.csv`: `episode,condition,mean,sd,ci95,smoothed`, one row per episode and condition.
+pub fn curves_csv(curves: &[Curve]) -> String {
+    let mut s = String::from("episode,condition,mean,sd,ci95,smoothed\n");
+    for c in curves {
+        for e in 0..c.mean.len() {
+            writeln!(
+                s,
+                "{},{},{:.6},{:.6},{:.6},{:.6}",
+                e + 1,
+                c.condition,
+                c.mean[e],
+                c.sd[e],
+                c.ci95[e],
+                c.smoothed[e]
+            )
+            .expect("writing to a String cannot fail");
+        }
+    }
+    s
+}
+
+/// The summary as a table for the terminal.
+pub fn table(rows: &[Summary]) -> String {
+    let width = rows
+        .iter()
+        .map(|r| r.condition.len())
+        .max()
+        .unwrap_or(9)
+        .max(9);
+    let mut s = format!(
+        "{:<width$}  {:>5}  {:>16}  {:>8}  {:>7}  {:>7}  {:>7}  {:>7}\n",
+        "condition", "θmin", "final reward", "reaches", "success", "failure", "trunc.", "advised"
+    );
+    for r in rows {
+        let reach = r
+            .first_reaching_level
+            .map_or("never".to_string(), |e| e.to_string());
+        writeln!(
+            s,
+            "{:<width$}  {:>5.2}  {:>7.3} ± {:<6.3}  {:>8}  {:>6.1}%  {:>6.1}%  {:>6.1}%  {:>6.1}%",
+            r.condition,
+            r.theta_min,
+            r.final_reward,
+            r.final_ci95,
+            reach,
+            100.0 * r.success_rate,
+            100.0 * r.failure_rate,
+            100.0 * r.truncation_rate,
+            100.0 * r.advised_rate,
+        )
+        .expect("writing to a String cannot fail");
+    }
+    if let Some(r) = rows.first() {
+        writeln!(
+            s,
+            "final reward: mean of the last {} episodes, ± 95% interval over {} agents; reaches: first episode whose smoothed reward is ≥ {}",
+            r.tail, r.agents, r.level
+        )
+        .expect("writing to a String cannot fail");
+    }
+    s
+}
+
+/// Draws the smoothed curves with their 95% bands.
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    curves: &[Curve],
+    title: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let episodes = curves
+        .iter()
+        .map(|c| c.mean.len())
+        .max()
+        .unwrap_or(1)
+        .max(2);
+    let lo = curves
+        .iter()
+        .flat_map(|c| c.smoothed.iter().zip(&c.smoothed_ci95).map(|(m, h)| m - h))
+        .fold(f64::INFINITY, f64::min)
+        .max(-2.0);
+    let hi = curves
+        .iter()
+        .flat_map(|c| c.smoothed.iter().zip(&c.smoothed_ci95).map(|(m, h)| m + h))
+        .fold(f64::NEG_INFINITY, f64::max)
+        .min(1.0);
+    let (lo, hi) = if lo < hi {
+        (lo - 0.05, hi + 0.05)
+    } else {
+        (-1.0, 1.0)
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(1..episodes, lo..hi)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("episode")
+        .y_desc("reward per episode (smoothed mean)")
+        .light_line_style(RGBColor(236, 236, 236))
+        .y_label_formatter(&|v| format!("{:.1}", if v.abs() < 1e-9 { 0.0 } else { *v }))
+        .draw()
+        .map_err(e)?;
+    for (i, c) in curves.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let upper = c.smoothed.iter().zip(&c.smoothed_ci95).map(|(m, h)| m + h);
+        let lower = c.smoothed.iter().zip(&c.smoothed_ci95).map(|(m, h)| m - h);
+        let band: Vec<(usize, f64)> = upper
+            .enumerate()
+            .map(|(e, v)| (e + 1, v))
+            .chain(lower.enumerate().map(|(e, v)| (e + 1, v)).rev())
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                band,
+                color.mix(0.18).filled(),
+            )))
+            .map_err(e)?;
+        chart
+            .draw_series(LineSeries::new(
+                c.smoothed.iter().enumerate().map(|(e, &v)| (e + 1, v)),
+                color.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(c.condition.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// Writes `rewards.svg` and `rewards.png` into `dir`.
+pub fn plots(dir: &Path, curves: &[Curve], title: &str) -> Result<(), String> {
+    let svg = dir.join("rewards.svg");
+    draw(
+        SVGBackend::new(&svg, (960, 600)).into_drawing_area(),
+        curves,
+        title,
+    )
+    .map_err(|e| format!("{}: {e}", svg.display()))?;
+    let png = dir.join("rewards.png");
+    draw(
+        BitMapBackend::new(&png, (960, 600)).into_drawing_area(),
+        curves,
+        title,
+    )
+    .map_err(|e| format!("{}: {e}", png.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::AgentRun;
+
+    fn run_of(rewards: &[&[f64]]) -> ConditionRun {
+        ConditionRun {
+            name: "c".into(),
+            theta_min: 0.25,
+            agents: rewards
+                .iter()
+                .map(|r| AgentRun {
+                    rewards: r.to_vec(),
+                    outcomes: r
+                        .iter()
+                        .map(|&x| {
+                            if x > 0.0 {
+                                Outcome::Success
+                            } else {
+                                Outcome::Truncated
+                            }
+                        })
+                        .collect(),
+                    advised_steps: 1,
+                    steps: 4,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn moving_average_is_trailing() {
+        assert_eq!(
+            moving_average(&[1.0, 3.0, 5.0, 7.0], 2),
+            vec![1.0, 2.0, 4.0, 6.0]
+        );
+    }
+
+    #[test]
+    fn curve_and_summary_statistics() {
+        let run = run_of(&[&[-1.0, 0.0, 1.0], &[-1.0, 1.0, 0.5]]);
+        let c = curve(&run, 2);
+        assert_eq!(c.mean, vec![-1.0, 0.5, 0.75]);
+        assert!((c.sd[1] - 0.5f64.sqrt()).abs() < 1e-12);
+        assert!((c.ci95[1] - 1.96 * 0.5f64.sqrt() / 2f64.sqrt()).abs() < 1e-12);
+        let s = summary(&run, &c, 2, 0.6);
+        assert!((s.final_reward - 0.625).abs() < 1e-12);
+        assert_eq!(s.first_reaching_level, Some(3));
+        assert!((s.success_rate - 0.5).abs() < 1e-12);
+        assert!((s.advised_rate - 0.25).abs() < 1e-12);
+        let csv = curves_csv(&[c]);
+        assert_eq!(csv.lines().count(), 4);
+        assert!(csv.starts_with("episode,condition,mean,sd,ci95,smoothed\n1,c,-1.000000,"));
+    }
+
+    #[test]
+    fn plots_are_written_as_svg_and_png() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = run_of(&[&[-1.0, 0.0, 1.0, 0.2], &[-1.0, 1.0, 0.5, 0.3]]);
+        plots(dir.path(), &[curve(&run, 2)], "test").unwrap();
+        let svg = std::fs::read_to_string(dir.path().join("rewards.svg")).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("episode"));
+        let png = std::fs::read(dir.path().join("rewards.png")).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+    }
+}

@@ -1,0 +1,182 @@
+//! The command line as a user meets it: help, exit codes, files written.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn apprentice() -> Command {
+    Command::cargo_bin("apprentice").expect("the binary is built")
+}
+
+#[test]
+fn help_lists_every_subcommand_and_defaults() {
+    let out = apprentice().arg("--help").assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    for sub in [
+        "demo",
+        "script",
+        "replay",
+        "policy",
+        "experiment",
+        "recognize",
+        "gesture",
+        "fuse",
+    ] {
+        assert!(text.contains(sub), "--help lacks {sub}:\n{text}");
+    }
+    apprentice()
+        .args(["experiment", "--help"])
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("[default: 100]")
+                .and(predicate::str::contains("[default: 500]")),
+        );
+}
+
+#[test]
+fn the_paper_sequence_script_passes_and_its_journal_replays() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-sequence.toml");
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("0 failed"));
+    let journal = dir.path().join("paper-sequence.journal.jsonl");
+    let transcript: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("paper-sequence.transcript.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(transcript["entries"].as_array().unwrap().len(), 32);
+    apprentice()
+        .arg("replay")
+        .arg(&journal)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("reproduced"));
+}
+
+#[test]
+fn a_failing_expectation_exits_1_and_names_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("s.toml");
+    std::fs::write(&script, "seed = 1\n[[do]]\nadvise = \"abort\"\n[[do]]\nstep = 1\nexpect = { outcome = \"success\" }\n").unwrap();
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains(
+            "s.toml:4: do #2: expected outcome success, got failure",
+        ));
+}
+
+#[test]
+fn bad_input_exits_2_with_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("bad.toml");
+    std::fs::write(&script, "seed = 1\n[[do]]\nadvise = \"fly\"\n").unwrap();
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("bad.toml:3:"));
+
+    let journal = dir.path().join("j.jsonl");
+    std::fs::write(&journal, "{\"journal\":\"something else\"}\n").unwrap();
+    apprentice()
+        .arg("replay")
+        .arg(&journal)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("j.jsonl:1:"));
+
+    let q = dir.path().join("q.json");
+    std::fs::write(&q, "[1, 2, 3]").unwrap();
+    apprentice().arg("policy").arg(&q).assert().code(2).stderr(
+        predicate::str::contains("q.json:1:").and(predicate::str::contains("not a Q-table")),
+    );
+
+    apprentice()
+        .args(["experiment", "--conditions", "teleport", "--out"])
+        .arg(dir.path())
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("teleport"));
+    apprentice()
+        .arg("policy")
+        .arg(dir.path().join("missing.json"))
+        .assert()
+        .code(2);
+}
+
+#[test]
+fn a_journal_cut_off_by_a_crash_replays_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let journal = dir.path().join("demo.jsonl");
+    apprentice()
+        .args(["demo", "--episodes", "20", "--journal"])
+        .arg(&journal)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&journal).unwrap();
+    let cut = &text[..text.len() * 2 / 3];
+    assert!(!cut.ends_with('\n'));
+    std::fs::write(&journal, cut).unwrap();
+    apprentice()
+        .arg("replay")
+        .arg(&journal)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("last line cut off"))
+        .stdout(predicate::str::contains("reproduced"));
+}
+
+#[test]
+fn experiments_write_their_outputs_and_do_not_depend_on_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |threads: &str, out: &Path| {
+        apprentice()
+            .args([
+                "experiment",
+                "--agents",
+                "8",
+                "--episodes",
+                "60",
+                "--seed",
+                "5",
+            ])
+            .args([
+                "--conditions",
+                "autonomous,oracle,noisy:q=0.4:theta=0.5",
+                "--threads",
+                threads,
+                "--out",
+            ])
+            .arg(out)
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("final reward"));
+    };
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    run("1", &a);
+    run("2", &b);
+    let csv = std::fs::read_to_string(a.join("curves.csv")).unwrap();
+    assert_eq!(csv, std::fs::read_to_string(b.join("curves.csv")).unwrap());
+    assert_eq!(csv.lines().count(), 1 + 3 * 60);
+    assert!(csv.starts_with("episode,condition,mean,sd,ci95,smoothed\n"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["conditions"].as_array().unwrap().len(), 3);
+    for f in ["rewards.svg", "rewards.png"] {
+        assert!(std::fs::metadata(a.join(f)).unwrap().len() > 1000, "{f}");
+    }
+}
