@@ -1,0 +1,49 @@
+//! Speed of the core: engine steps (world step + ε-greedy + SARSA update) and a paper-sized
+//! batch experiment.
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+
+use apprentice::engine::{Engine, Event, Params};
+use apprentice::experiment::{parse_conditions, run, Settings};
+
+/// The eight conditions of the speed target: autonomous, oracle and six noisy settings.
+const EIGHT: &str = "autonomous,oracle,noisy:theta=0,noisy:theta=0.25,noisy:theta=0.5,noisy:theta=0.75,noisy:q=0.1,noisy:q=0.5";
+
+fn steps(c: &mut Criterion) {
+    const N: u64 = 100_000;
+    let mut g = c.benchmark_group("engine");
+    g.throughput(Throughput::Elements(N));
+    g.bench_function("100k steps (world step + SARSA update)", |b| {
+        b.iter_batched_ref(
+            || Engine::new(1, Params::default()).expect("default parameters are valid"),
+            |e| {
+                for _ in 0..N {
+                    e.handle(Event::Step, &mut |r| {
+                        std::hint::black_box(r);
+                    });
+                }
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    g.finish();
+}
+
+fn paper_sized(c: &mut Criterion) {
+    let conditions = parse_conditions(EIGHT).expect("valid conditions");
+    let settings = Settings {
+        agents: 100,
+        episodes: 500,
+        seed: 0,
+        params: Params::default(),
+    };
+    let mut g = c.benchmark_group("experiment");
+    g.sample_size(10);
+    g.bench_function("8 conditions x 100 agents x 500 episodes", |b| {
+        b.iter(|| run(&conditions, &settings, &|| {}).expect("valid parameters"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, steps, paper_sized);
+criterion_main!(benches);
