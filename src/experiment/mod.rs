@@ -7,7 +7,7 @@ pub mod report;
 mod trainer;
 
 pub use condition::{parse_conditions, Condition, ConditionError, DEFAULT_CONDITIONS};
-pub use trainer::{NoisyTrainer, OracleTrainer, Trainer};
+pub use trainer::{FuseFn, NoisyTrainer, OracleTrainer, RecognitionPool, RecordedTrainer, Trainer};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

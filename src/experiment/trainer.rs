@@ -3,7 +3,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::advice::{Advice, Confidence, Label, Modality};
+use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 use crate::world::{Oracle, State};
 
 /// A simulated trainer. It holds no state of its own: every draw comes from `rng`, so one
@@ -71,6 +71,65 @@ impl Trainer for NoisyTrainer {
     }
 }
 
+/// Recognitions of recorded advice, grouped by the class the trainer meant (SPEC §2: "a random
+/// repetition of that class is recognised, and the recognised label and confidence reach the
+/// robot, which may be wrong").
+#[derive(Clone, Debug, Default)]
+pub struct RecognitionPool {
+    by_class: Vec<Vec<Recognition>>,
+}
+
+impl RecognitionPool {
+    /// A pool from (meant class, recognition) pairs.
+    pub fn new(items: impl IntoIterator<Item = (Label, Recognition)>) -> RecognitionPool {
+        let mut by_class = vec![Vec::new(); Label::GESTURE.len()];
+        for (label, r) in items {
+            by_class[label.index()].push(r);
+        }
+        RecognitionPool { by_class }
+    }
+
+    /// Classes with no recording.
+    pub fn missing(&self) -> Vec<Label> {
+        Label::ADVICE
+            .into_iter()
+            .filter(|l| self.by_class[l.index()].is_empty())
+            .collect()
+    }
+
+    /// A random repetition of `label`.
+    pub fn draw(&self, label: Label, rng: &mut ChaCha8Rng) -> Option<&Recognition> {
+        let reps = &self.by_class[label.index()];
+        (!reps.is_empty()).then(|| &reps[rng.random_range(0..reps.len())])
+    }
+}
+
+/// How the two recognitions of one moment become one advice (speech, gesture → fused).
+pub type FuseFn =
+    dyn Fn(Option<&Recognition>, Option<&Recognition>) -> Option<Advice> + Send + Sync;
+
+/// A trainer whose advice reaches the robot through recordings: with probability `p` it means
+/// the shortest-path action, and a random repetition of that class is recognised by each
+/// channel it uses; `fuse` turns the channels' recognitions into the advice the robot gets.
+pub struct RecordedTrainer {
+    pub p: f64,
+    pub speech: Option<RecognitionPool>,
+    pub gesture: Option<RecognitionPool>,
+    pub fuse: Box<FuseFn>,
+}
+
+impl Trainer for RecordedTrainer {
+    fn advise(&self, state: State, rng: &mut ChaCha8Rng) -> Option<Advice> {
+        if rng.random::<f64>() >= self.p {
+            return None;
+        }
+        let meant = Label::from(Oracle::get().action(state)?);
+        let speech = self.speech.as_ref().and_then(|p| p.draw(meant, rng));
+        let gesture = self.gesture.as_ref().and_then(|p| p.draw(meant, rng));
+        (self.fuse)(speech, gesture)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,5 +166,49 @@ mod tests {
             .iter()
             .filter(|a| a.label == Label::Get)
             .all(|a| a.confidence.value() >= 0.6));
+    }
+}
+
+#[cfg(test)]
+mod recorded_tests {
+    use super::*;
+    use crate::world::Side;
+    use rand::SeedableRng;
+
+    fn rec(label: Label, c: f64) -> Recognition {
+        let mut scores = [0.0; 8];
+        scores[label.index()] = c;
+        Recognition {
+            label,
+            confidence: Confidence::new(c).unwrap(),
+            scores,
+        }
+    }
+
+    #[test]
+    fn recorded_advice_is_what_the_drawn_repetition_was_recognised_as() {
+        // Every "get" recording is misrecognised as "drop" with 0.6; the trainer relays it.
+        let pool = RecognitionPool::new(Label::ADVICE.into_iter().map(|l| {
+            (
+                l,
+                if l == Label::Get {
+                    rec(Label::Drop, 0.6)
+                } else {
+                    rec(l, 0.9)
+                },
+            )
+        }));
+        assert!(pool.missing().is_empty());
+        let t = RecordedTrainer {
+            p: 1.0,
+            speech: Some(pool),
+            gesture: None,
+            fuse: Box::new(|s, _| s.and_then(|r| r.advice(Modality::Speech))),
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let a = t.advise(State::start(Side::Left), &mut rng).unwrap();
+        assert_eq!((a.label, a.confidence.value()), (Label::Drop, 0.6));
+        let pool = RecognitionPool::new([(Label::Get, rec(Label::Get, 1.0))]);
+        assert_eq!(pool.missing().len(), 6);
     }
 }
