@@ -11,7 +11,7 @@ build: setup
 
 ## The main job on bundled defaults.
 run: setup
-	$(CARGO) run --release --quiet -- demo
+	$(CARGO) run --release --quiet -- train
 
 ## Everything CI checks.
 test: setup

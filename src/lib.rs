@@ -12,4 +12,5 @@ pub mod gesture;
 pub mod io;
 pub mod learn;
 pub mod speech;
+pub mod tui;
 pub mod world;

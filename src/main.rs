@@ -19,6 +19,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Teach the robot interactively in the terminal (the trainer screen)
+    Train(apprentice::tui::TrainArgs),
     /// Teach an agent with simulated advice and print its learning curve (headless demo)
     Demo(engine_cli::DemoArgs),
     /// Run a scripted session (TOML) with expectations; writes a journal and a transcript
@@ -46,6 +48,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Train(args) => apprentice::tui::train(args),
         Command::Demo(args) => engine_cli::demo(args),
         Command::Script(args) => {
             engine_cli::script(args, &mut apprentice::engine::script::KeysOnly)

@@ -8,7 +8,7 @@ pub mod journal;
 pub mod script;
 mod session;
 
-pub use session::Session;
+pub use session::{Session, SessionError};
 
 use std::path::PathBuf;
 

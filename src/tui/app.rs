@@ -1,0 +1,223 @@
+//! The screen's state: what the learner and the channels last reported, and what keys mean.
+
+use std::collections::VecDeque;
+use std::time::Duration;
+
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+use super::worker::{Snapshot, Update};
+use crate::advice::{Advice, Label};
+use crate::engine::{Event, Record};
+
+/// Delays between automatic steps, slowest first; `+` and `-` move along it.
+pub const SPEEDS_MS: [u64; 8] = [1000, 500, 200, 100, 50, 20, 5, 0];
+
+/// The keys that give advice, with their labels.
+pub const ADVICE_KEYS: [(char, Label); 7] = [
+    ('l', Label::GoLeft),
+    ('r', Label::GoRight),
+    ('h', Label::GoHome),
+    ('g', Label::Get),
+    ('d', Label::Drop),
+    ('c', Label::Clean),
+    ('a', Label::Abort),
+];
+
+/// What a channel panel shows.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ChannelStatus {
+    /// Not configured in this session.
+    Off,
+    Idle(String),
+    /// Working (listening, decoding, playing a file).
+    Busy(String),
+    /// The channel's last result: a label and confidence, with a line of evidence.
+    Result {
+        label: Label,
+        confidence: f64,
+        detail: String,
+    },
+    /// The channel failed; the rest of the screen keeps working.
+    Failed(String),
+}
+
+/// What the screen asks for after a key.
+#[derive(Debug, PartialEq)]
+pub enum Request {
+    Engine(Event),
+    Delay(Duration),
+    Talk,
+    PlayGesture,
+    Quit,
+}
+
+/// Everything the screen draws.
+#[derive(Debug)]
+pub struct App {
+    pub snapshot: Option<Snapshot>,
+    /// Reward of each finished episode.
+    pub rewards: Vec<f64>,
+    pub successes: u32,
+    pub log: VecDeque<String>,
+    pub speech: ChannelStatus,
+    pub gesture: ChannelStatus,
+    /// The last advice the learner received, and whether it passed θmin.
+    pub last_advice: Option<(Advice, bool)>,
+    pub speed: usize,
+    pub journal: Option<String>,
+    pub error: Option<String>,
+    pub closed: bool,
+}
+
+const LOG_LINES: usize = 200;
+
+impl App {
+    pub fn new(journal: Option<String>) -> App {
+        App {
+            snapshot: None,
+            rewards: Vec::new(),
+            successes: 0,
+            log: VecDeque::new(),
+            speech: ChannelStatus::Off,
+            gesture: ChannelStatus::Off,
+            last_advice: None,
+            speed: 2,
+            journal,
+            error: None,
+            closed: false,
+        }
+    }
+
+    pub fn log(&mut self, line: String) {
+        if self.log.len() == LOG_LINES {
+            self.log.pop_front();
+        }
+        self.log.push_back(line);
+    }
+
+    /// Takes in what the learner reported.
+    pub fn update(&mut self, update: Update) {
+        match update {
+            Update::Snapshot(s) => self.snapshot = Some(s),
+            Update::Records(records) => {
+                for r in records {
+                    self.record(r);
+                }
+            }
+            Update::Failed(e) => {
+                self.log(format!("learner stopped: {e}"));
+                self.error = Some(e);
+            }
+            Update::Closed { q_hash } => {
+                self.log(format!("session closed, Q-table {q_hash}"));
+                self.closed = true;
+            }
+        }
+    }
+
+    fn record(&mut self, r: Record) {
+        match r {
+            Record::Advice { advice, passed, .. } => {
+                self.last_advice = Some((advice, passed));
+                self.log(format!(
+                    "advice {} ({} {:.2}) {}",
+                    advice.label,
+                    advice.modality,
+                    advice.confidence.value(),
+                    if passed {
+                        "passed θmin"
+                    } else {
+                        "below θmin: ignored"
+                    }
+                ));
+            }
+            Record::Step {
+                episode,
+                step,
+                action,
+                advised,
+                refused,
+                reward,
+                ..
+            } => {
+                let how = match (advised, refused) {
+                    (true, true) => " (advised, refused)",
+                    (true, false) => " (advised)",
+                    (false, true) => " (refused)",
+                    (false, false) => "",
+                };
+                self.log(format!(
+                    "ep {} step {step}: {action}{how} {reward:+.2}",
+                    episode + 1
+                ));
+            }
+            Record::EpisodeEnd {
+                episode,
+                reward,
+                steps,
+                outcome,
+            } => {
+                self.rewards.push(reward);
+                if outcome == crate::world::Outcome::Success {
+                    self.successes += 1;
+                }
+                self.log(format!(
+                    "episode {} ended: {:?} after {steps} steps, reward {reward:.2}",
+                    episode + 1,
+                    outcome
+                ));
+            }
+            Record::Paused => self.log("paused".into()),
+            Record::Resumed => self.log("running".into()),
+            Record::ParamSet { change } => self.log(format!("set {change:?}")),
+            Record::Saved { path, q_hash } => {
+                self.log(format!("saved Q-table {q_hash} to {}", path.display()))
+            }
+            Record::Rejected { reason } => self.log(format!("not done: {reason}")),
+        }
+    }
+
+    pub fn paused(&self) -> bool {
+        self.snapshot.as_ref().is_none_or(|s| s.paused)
+    }
+
+    pub fn delay(&self) -> Duration {
+        Duration::from_millis(SPEEDS_MS[self.speed])
+    }
+
+    /// What a key asks for.
+    pub fn key(&mut self, key: KeyEvent, save_path: &std::path::Path) -> Option<Request> {
+        if key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c') {
+            return Some(Request::Quit);
+        }
+        match key.code {
+            KeyCode::Esc | KeyCode::Char('q') => Some(Request::Quit),
+            KeyCode::Char(' ') => Some(Request::Engine(Event::Step)),
+            KeyCode::Enter | KeyCode::Char('p') => Some(Request::Engine(if self.paused() {
+                Event::Resume
+            } else {
+                Event::Pause
+            })),
+            KeyCode::Char('+') | KeyCode::Char('=') | KeyCode::Right => {
+                self.speed = (self.speed + 1).min(SPEEDS_MS.len() - 1);
+                Some(Request::Delay(self.delay()))
+            }
+            KeyCode::Char('-') | KeyCode::Left => {
+                self.speed = self.speed.saturating_sub(1);
+                Some(Request::Delay(self.delay()))
+            }
+            KeyCode::Char('s') => Some(Request::Engine(Event::Save {
+                path: save_path.to_path_buf(),
+            })),
+            KeyCode::Char('t') => Some(Request::Talk),
+            KeyCode::Char('f') => Some(Request::PlayGesture),
+            KeyCode::Char(c) => ADVICE_KEYS.iter().find(|(k, _)| *k == c).map(|(_, label)| {
+                Request::Engine(Event::Advise {
+                    advice: Advice::keystroke(*label),
+                    input: Some(serde_json::json!({ "key": c.to_string() })),
+                })
+            }),
+            _ => None,
+        }
+    }
+}
