@@ -26,17 +26,6 @@ pub enum Label {
 }
 
 impl Label {
-    /// The seven advice classes, in the paper's order.
-    pub const ADVICE: [Label; 7] = [
-        Label::GoLeft,
-        Label::GoRight,
-        Label::GoHome,
-        Label::Get,
-        Label::Drop,
-        Label::Clean,
-        Label::Abort,
-    ];
-
     /// The eight gesture classes: the advice classes and `still`.
     pub const GESTURE: [Label; 8] = [
         Label::GoLeft,
@@ -48,6 +37,17 @@ impl Label {
         Label::Abort,
         Label::Still,
     ];
+
+    /// The seven advice classes, in the paper's order (every gesture class but `still`).
+    pub const ADVICE: [Label; 7] = {
+        let mut a = [Label::Still; 7];
+        let mut i = 0;
+        while i < 7 {
+            a[i] = Label::GESTURE[i];
+            i += 1;
+        }
+        a
+    };
 
     /// The label as written in files, JSON and on the command line (`go_left`, …).
     pub fn as_str(self) -> &'static str {
