@@ -1,9 +1,195 @@
-//! Command-line entry points of multimodal fusion.
+//! Command-line entry points of multimodal fusion: fuse one pair, train the neuron, evaluate it.
 
-/// Fuse a speech and a gesture result, or train and evaluate the fusion neuron.
+use std::path::PathBuf;
+
+use anyhow::Context;
+
+use super::model::Case;
+use super::neuron::{Encoding, FusionNeuron, Training};
+use super::{plot, Fuser, Method, DEFAULT_NEURON_PATH};
+use crate::advice::{Confidence, Label};
+
+/// Fuse a speech and a gesture result (`apprentice fuse go_left 0.8 go_left 0.6`), or train
+/// and evaluate the fusion neuron (`apprentice fuse train`, `apprentice fuse eval`).
 #[derive(Debug, clap::Args)]
-pub struct FuseArgs {}
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct FuseArgs {
+    #[command(subcommand)]
+    pub command: Option<FuseCommand>,
+    #[command(flatten)]
+    pub pair: PairArgs,
+}
 
-pub fn fuse(_args: FuseArgs) -> anyhow::Result<()> {
-    anyhow::bail!("fusion is not built yet")
+#[derive(Debug, clap::Subcommand)]
+pub enum FuseCommand {
+    /// Train the fusion neuron on the 20×20 grid of confidences and save it
+    Train(TrainArgs),
+    /// Validate the neuron against the model on the 100×100 grid; write Fig. 6 heat maps
+    Eval(EvalArgs),
+}
+
+/// One pair of results: λA γA λV γV.
+#[derive(Debug, clap::Args)]
+pub struct PairArgs {
+    /// Speech label λA (go_left, go_right, go_home, get, drop, clean, abort; still = none)
+    #[arg(value_name = "LABEL_A", required = true, value_parser = parse_label)]
+    pub label_a: Option<Label>,
+    /// Speech confidence γA in [0, 1]
+    #[arg(value_name = "CONF_A", required = true, value_parser = parse_confidence)]
+    pub conf_a: Option<Confidence>,
+    /// Gesture label λV (as λA; still = no gesture advice)
+    #[arg(value_name = "LABEL_V", required = true, value_parser = parse_label)]
+    pub label_v: Option<Label>,
+    /// Gesture confidence γV in [0, 1]
+    #[arg(value_name = "CONF_V", required = true, value_parser = parse_confidence)]
+    pub conf_v: Option<Confidence>,
+    /// Fusion method
+    #[arg(long, value_enum, default_value_t = Method::Model)]
+    pub method: Method,
+    /// Neuron file for --method neuron [default: the committed models/fusion-neuron.json]
+    #[arg(long, value_name = "FILE")]
+    pub neuron: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct TrainArgs {
+    /// Where to save the trained neuron
+    #[arg(long, default_value = DEFAULT_NEURON_PATH)]
+    pub out: PathBuf,
+    /// K, harmonics of each confidence in the input X (n = 4K + 1)
+    #[arg(long, default_value_t = Training::default().encoding.harmonics)]
+    pub harmonics: usize,
+    /// ω, phase (radians) of the first harmonic at confidence 1
+    #[arg(long, default_value_t = Training::default().encoding.phase)]
+    pub phase: f64,
+    /// δ of eq. 8: targets snap to a grid with lines 1/δ apart
+    #[arg(long, default_value_t = Training::default().delta)]
+    pub delta: f64,
+    /// Training epochs over the 20×20 grid
+    #[arg(long, default_value_t = Training::default().epochs)]
+    pub epochs: usize,
+    /// α·n², the learning rate of eq. 7 times n² (α falls linearly to 1% of it)
+    #[arg(long, default_value_t = 0.5)]
+    pub rate: f64,
+    /// Seed of the initial weights and of the presentation order
+    #[arg(long, default_value_t = Training::default().seed)]
+    pub seed: u64,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// Neuron file [default: the committed models/fusion-neuron.json]
+    #[arg(long, value_name = "FILE")]
+    pub neuron: Option<PathBuf>,
+    /// Folder for the heat maps (fig6.svg, fig6.png)
+    #[arg(long, default_value = "out/fusion")]
+    pub out: PathBuf,
+}
+
+fn parse_label(s: &str) -> Result<Label, String> {
+    s.parse::<Label>().map_err(|e| e.to_string())
+}
+
+fn parse_confidence(s: &str) -> Result<Confidence, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number: expected a confidence in [0, 1]"))?;
+    Confidence::new(v).map_err(|e| e.to_string())
+}
+
+pub fn fuse(args: FuseArgs) -> anyhow::Result<()> {
+    match args.command {
+        Some(FuseCommand::Train(a)) => train(a),
+        Some(FuseCommand::Eval(a)) => eval(a),
+        None => pair(args.pair),
+    }
+}
+
+fn load(path: Option<&PathBuf>) -> anyhow::Result<FusionNeuron> {
+    match path {
+        Some(p) => FusionNeuron::load(p).with_context(|| "loading the fusion neuron"),
+        None => Ok(FusionNeuron::bundled()),
+    }
+}
+
+fn pair(args: PairArgs) -> anyhow::Result<()> {
+    let (Some(la), Some(ca), Some(lv), Some(cv)) =
+        (args.label_a, args.conf_a, args.label_v, args.conf_v)
+    else {
+        anyhow::bail!("expected LABEL_A CONF_A LABEL_V CONF_V"); // clap enforces this
+    };
+    let fuser = match args.method {
+        Method::Neuron => Fuser::with_neuron(load(args.neuron.as_ref())?),
+        m => Fuser::new(m),
+    };
+    match fuser.fuse_pair(la, ca, lv, cv) {
+        Some(advice) => println!("{} {:.4}", advice.label, advice.confidence.value()),
+        None => println!("none"),
+    }
+    Ok(())
+}
+
+fn train(args: TrainArgs) -> anyhow::Result<()> {
+    let encoding = Encoding {
+        harmonics: args.harmonics,
+        phase: args.phase,
+    };
+    if !(1..=super::neuron::MAX_HARMONICS).contains(&args.harmonics) {
+        anyhow::bail!(
+            "--harmonics must be in 1..={}",
+            super::neuron::MAX_HARMONICS
+        );
+    }
+    let n = encoding.len() as f64;
+    let training = Training {
+        encoding,
+        delta: args.delta,
+        learning_rate: args.rate / (n * n),
+        epochs: args.epochs,
+        seed: args.seed,
+        ..Training::default()
+    };
+    let neuron = FusionNeuron::train(&training);
+    neuron.save(&args.out)?;
+    println!("saved {}", args.out.display());
+    print_errors(&neuron);
+    Ok(())
+}
+
+fn eval(args: EvalArgs) -> anyhow::Result<()> {
+    let neuron = load(args.neuron.as_ref())?;
+    print_errors(&neuron);
+    for path in plot::heat_maps(&neuron, &args.out.join("fig6"))? {
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn print_errors(neuron: &FusionNeuron) {
+    let t = neuron.training;
+    println!(
+        "quadratic neuron: K = {} harmonics (n = {}), ω = {}, δ = {} (grid lines {} apart), \
+         α = {:.3e}, {} epochs, seed {}",
+        t.encoding.harmonics,
+        t.encoding.len(),
+        t.encoding.phase,
+        t.delta,
+        1.0 / t.delta,
+        t.learning_rate,
+        t.epochs,
+        t.seed
+    );
+    println!("case     grid      mean |error|  max |error|");
+    for case in Case::ALL {
+        for (name, points) in [("train", t.grid), ("valid", 100)] {
+            let e = neuron.errors(case, points);
+            println!(
+                "{:<8} {name} {points:>3}² {:>12.5} {:>12.5}",
+                case.as_str(),
+                e.mean,
+                e.max
+            );
+        }
+    }
 }

@@ -1,3 +1,233 @@
-//! fusion advice (to be written).
+//! Multimodal fusion (paper §IV-C): the speech and gesture results of one moment become one
+//! advice with modality *fused*, by one of three methods behind one interface, [`Fuser`]:
+//! the paper's mathematical model (eqs. 2–5), its complex-valued quadratic neuron (eqs. 6–8),
+//! or Bayesian opinion pooling (Independent Opinion Pool, beyond the paper).
 
 pub mod cli;
+pub mod iop;
+pub mod model;
+pub mod neuron;
+pub mod plot;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
+use crate::error::InputError;
+use iop::Opinion;
+use model::{Cue, Pair};
+use neuron::FusionNeuron;
+
+/// The trained default neuron, committed with the code (retrain: `apprentice fuse train`).
+pub const DEFAULT_NEURON_PATH: &str = "models/fusion-neuron.json";
+const DEFAULT_NEURON_JSON: &str = include_str!("../../models/fusion-neuron.json");
+
+/// How the two modalities are fused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The paper's mathematical model, eqs. 2–5.
+    Model,
+    /// The complex-valued quadratic neuron trained on the model, eqs. 6–8.
+    Neuron,
+    /// Independent Opinion Pool of the per-label distributions.
+    Iop,
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Method::Model => "model",
+            Method::Neuron => "neuron",
+            Method::Iop => "iop",
+        })
+    }
+}
+
+/// Saving or loading a fusion neuron failed.
+#[derive(Debug, thiserror::Error)]
+pub enum FusionError {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// Fuses speech and gesture results by one [`Method`]; holds the neuron when it needs one.
+#[derive(Clone, Debug)]
+pub struct Fuser {
+    method: Method,
+    neuron: Option<Box<FusionNeuron>>,
+}
+
+impl Fuser {
+    /// A fuser by `method`; the neuron method uses the committed default neuron.
+    pub fn new(method: Method) -> Fuser {
+        match method {
+            Method::Neuron => Fuser::with_neuron(FusionNeuron::bundled()),
+            _ => Fuser {
+                method,
+                neuron: None,
+            },
+        }
+    }
+
+    /// A fuser by the neuron method with a given (e.g. freshly trained or loaded) neuron.
+    pub fn with_neuron(neuron: FusionNeuron) -> Fuser {
+        Fuser {
+            method: Method::Neuron,
+            neuron: Some(Box::new(neuron)),
+        }
+    }
+
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// One advice from the two modalities' results of one moment, with modality fused; `None`
+    /// when neither gave advice (no result, or the gesture `still`).
+    pub fn fuse(
+        &self,
+        speech: Option<&Recognition>,
+        gesture: Option<&Recognition>,
+    ) -> Option<Advice> {
+        let cue = |r: Option<&Recognition>| r.and_then(|r| Cue::of(r.label, r.confidence));
+        let (a, v) = (cue(speech), cue(gesture));
+        match self.method {
+            Method::Iop => Self::pool(
+                Opinion::from_recognition(speech),
+                Opinion::from_recognition(gesture),
+                a,
+                v,
+            ),
+            _ => self.fuse_cues(a, v),
+        }
+    }
+
+    /// Fusion of a bare pair: the speech label and confidence (λA, γA) and the gesture label
+    /// and confidence (λV, γV). `still` on either side means that side gave no advice.
+    pub fn fuse_pair(
+        &self,
+        label_a: Label,
+        conf_a: Confidence,
+        label_v: Label,
+        conf_v: Confidence,
+    ) -> Option<Advice> {
+        let (a, v) = (Cue::of(label_a, conf_a), Cue::of(label_v, conf_v));
+        match self.method {
+            Method::Iop => Self::pool(
+                Opinion::from_cue(label_a, conf_a),
+                Opinion::from_cue(label_v, conf_v),
+                a,
+                v,
+            ),
+            _ => self.fuse_cues(a, v),
+        }
+    }
+
+    fn fuse_cues(&self, speech: Option<Cue>, gesture: Option<Cue>) -> Option<Advice> {
+        let pair = Pair::new(speech, gesture)?;
+        let confidence = match &self.neuron {
+            Some(n) if self.method == Method::Neuron => {
+                n.confidence(pair.case, pair.speech, pair.gesture)
+            }
+            _ => model::model_confidence(pair.case, pair.speech, pair.gesture),
+        };
+        Some(Advice::new(
+            pair.label,
+            Confidence::clamped(confidence),
+            Modality::Fused,
+        ))
+    }
+
+    fn pool(a: Opinion, v: Opinion, ca: Option<Cue>, cv: Option<Cue>) -> Option<Advice> {
+        if ca.is_none() && cv.is_none() {
+            return None;
+        }
+        let pooled = iop::independent_opinion_pool(&a, &v);
+        let (label, confidence) = iop::decide(&pooled, [ca.map(|c| c.label), cv.map(|c| c.label)]);
+        Some(Advice::new(label, confidence, Modality::Fused))
+    }
+}
+
+impl FusionNeuron {
+    /// The committed default neuron (`models/fusion-neuron.json`, built into the program).
+    pub fn bundled() -> FusionNeuron {
+        FusionNeuron::from_json(Path::new(DEFAULT_NEURON_PATH), DEFAULT_NEURON_JSON)
+            .expect("the committed default neuron is valid (checked by a test)")
+    }
+
+    /// Loads a neuron saved by [`FusionNeuron::save`]; a bad file is an [`InputError`].
+    pub fn load(path: &Path) -> Result<FusionNeuron, FusionError> {
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+        Ok(FusionNeuron::from_json(path, &text)?)
+    }
+
+    /// Saves the neuron as JSON, atomically.
+    pub fn save(&self, path: &Path) -> Result<(), FusionError> {
+        let json = serde_json::to_string_pretty(self).expect("a neuron always serialises");
+        crate::io::write_atomic(path, json.as_bytes()).map_err(|source| FusionError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    fn from_json(path: &Path, text: &str) -> Result<FusionNeuron, InputError> {
+        #[derive(Deserialize)]
+        struct Version {
+            format_version: u32,
+        }
+        let bad = |line: usize, e: serde_json::Error| {
+            InputError::at_line(path, line, format!("not a fusion neuron: {e}"))
+        };
+        let version: Version = serde_json::from_str(text).map_err(|e| bad(e.line(), e))?;
+        if version.format_version != neuron::FORMAT_VERSION {
+            return Err(InputError::new(
+                path,
+                format!(
+                    "fusion neuron format_version {} is not supported (expected {})",
+                    version.format_version,
+                    neuron::FORMAT_VERSION
+                ),
+            ));
+        }
+        let n: FusionNeuron = serde_json::from_str(text).map_err(|e| bad(e.line(), e))?;
+        let enc = n.training.encoding;
+        if enc.harmonics == 0 || enc.harmonics > neuron::MAX_HARMONICS || !enc.phase.is_finite() {
+            return Err(InputError::new(
+                path,
+                format!(
+                    "encoding.harmonics must be in 1..={} and encoding.phase finite",
+                    neuron::MAX_HARMONICS
+                ),
+            ));
+        }
+        for (name, q) in [("agree", &n.agree), ("differ", &n.differ)] {
+            let w = &q.weights;
+            if w.nrows() != enc.len() || w.ncols() != enc.len() {
+                return Err(InputError::new(
+                    path,
+                    format!(
+                        "{name}.weights is {}×{}, expected {}×{} for {} harmonics",
+                        w.nrows(),
+                        w.ncols(),
+                        enc.len(),
+                        enc.len(),
+                        enc.harmonics
+                    ),
+                ));
+            }
+            if w.iter().any(|c| !c.re.is_finite() || !c.im.is_finite()) {
+                return Err(InputError::new(
+                    path,
+                    format!("{name}.weights holds a non-finite number"),
+                ));
+            }
+        }
+        Ok(n)
+    }
+}

@@ -1,0 +1,250 @@
+//! The complex-valued quadratic neuron that implements the model (§IV-C.2, eqs. 6–8).
+//!
+//! y = X*AX with A ∈ ℂⁿˣⁿ; the fused confidence is Re y. The confidences enter X as unit-modulus
+//! phases of each confidence and of its multiples (see [`Encoding`]), so y is a trigonometric
+//! polynomial of (γA, γV) and the neuron can fit both surfaces of the paper's Fig. 6. One neuron
+//! is trained per case of eq. 4 (agree, differ).
+
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::model::{model_confidence, Case};
+
+/// The largest number of harmonics an encoding may use (keeps X on the stack: n ≤ 33).
+pub const MAX_HARMONICS: usize = 8;
+const MAX_INPUTS: usize = 4 * MAX_HARMONICS + 1;
+
+/// How two confidences become the input vector X ∈ ℂⁿ, n = 4K + 1:
+/// X = (1, e^{±iωγA}, e^{±2iωγA}, …, e^{±iKωγA}, e^{±iωγV}, …, e^{±iKωγV}).
+///
+/// Every product x̄ⱼxₖ of eq. 6 is then e^{i(pγA + qγV)ω} with |p|, |q| ≤ K (and up to 2K along
+/// one axis), so Re y spans every trigonometric polynomial of degree K in both confidences.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Encoding {
+    /// K, the harmonics of each confidence.
+    pub harmonics: usize,
+    /// ω, the phase (radians) of the first harmonic at confidence 1. Below π the unit interval
+    /// is less than half a period, so the fit need not be an even periodic extension.
+    pub phase: f64,
+}
+
+impl Encoding {
+    /// n, the length of X.
+    pub fn len(&self) -> usize {
+        4 * self.harmonics + 1
+    }
+
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Writes X(γA, γV) into the first n entries of `x`.
+    pub fn encode(&self, speech: f64, gesture: f64, x: &mut [Complex64]) {
+        x[0] = Complex64::new(1.0, 0.0);
+        let k = self.harmonics;
+        for (m, gamma) in [speech, gesture].into_iter().enumerate() {
+            let (s, c) = (self.phase * gamma).sin_cos();
+            let step = Complex64::new(c, s);
+            let mut h = step;
+            for i in 0..k {
+                let base = 1 + m * 2 * k + 2 * i;
+                x[base] = h;
+                x[base + 1] = h.conj();
+                h *= step;
+            }
+        }
+    }
+}
+
+/// One complex-valued quadratic neuron: the weight matrix A of y = X*AX.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct QuadraticNeuron {
+    pub weights: DMatrix<Complex64>,
+}
+
+impl QuadraticNeuron {
+    /// A neuron with small random weights, uniform in ±`scale` in both parts (training step 0).
+    pub fn random(n: usize, scale: f64, rng: &mut ChaCha8Rng) -> Self {
+        let weights = DMatrix::from_fn(n, n, |_, _| {
+            Complex64::new(
+                rng.random_range(-scale..=scale),
+                rng.random_range(-scale..=scale),
+            )
+        });
+        QuadraticNeuron { weights }
+    }
+
+    /// y = Σⱼ Σₖ x̄ⱼ xₖ aⱼₖ (eq. 6).
+    pub fn output(&self, x: &[Complex64]) -> Complex64 {
+        let n = self.weights.nrows();
+        let a = self.weights.as_slice(); // column-major: aⱼₖ = a[k·n + j]
+        let mut y = Complex64::new(0.0, 0.0);
+        for (k, column) in a.chunks_exact(n).enumerate() {
+            let mut s = Complex64::new(0.0, 0.0);
+            for (ajk, xj) in column.iter().zip(&x[..n]) {
+                s += xj.conj() * ajk;
+            }
+            y += s * x[k];
+        }
+        y
+    }
+
+    /// One step of training for input X towards the desired output d: ε = d − y and
+    /// ΔA = α ε X̄ Xᵀ (eq. 7), i.e. Δaⱼₖ = α ε x̄ⱼ xₖ. Returns ε.
+    pub fn learn(&mut self, x: &[Complex64], desired: Complex64, rate: f64) -> Complex64 {
+        let error = desired - self.output(x);
+        let n = self.weights.nrows();
+        let step = error * rate;
+        for (k, column) in self.weights.as_mut_slice().chunks_exact_mut(n).enumerate() {
+            let sk = step * x[k];
+            for (ajk, xj) in column.iter_mut().zip(&x[..n]) {
+                *ajk += xj.conj() * sk;
+            }
+        }
+        error
+    }
+}
+
+/// Ψ (eq. 8): the nearest corner of the grid with lines 1/δ apart on the complex plane,
+/// Ψ(Y) = round(δ Re Y)/δ + i round(δ Im Y)/δ.
+pub fn snap(y: Complex64, delta: f64) -> Complex64 {
+    Complex64::new((delta * y.re).round() / delta, (delta * y.im).round() / delta)
+}
+
+/// How the neuron is trained: the paper's grids, the snapping grid and the LMS schedule.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Training {
+    pub encoding: Encoding,
+    /// δ of eq. 8 (grid lines 1/δ apart).
+    pub delta: f64,
+    /// α of eq. 7 at the first epoch.
+    pub learning_rate: f64,
+    /// α falls linearly to `learning_rate · final_rate_fraction` at the last epoch.
+    pub final_rate_fraction: f64,
+    pub epochs: usize,
+    /// Points per side of the training grid of (γA, γV) (the paper: 20).
+    pub grid: usize,
+    /// Seed of the initial weights and of the presentation order.
+    pub seed: u64,
+    /// Initial weights are uniform in ±`init_scale`.
+    pub init_scale: f64,
+}
+
+impl Default for Training {
+    fn default() -> Self {
+        let encoding = Encoding {
+            harmonics: 5,
+            phase: 2.0,
+        };
+        let n = encoding.len() as f64;
+        Training {
+            encoding,
+            delta: 100.0,
+            learning_rate: 0.5 / (n * n),
+            final_rate_fraction: 0.01,
+            epochs: 3000,
+            grid: 20,
+            seed: 2016,
+            init_scale: 0.01,
+        }
+    }
+}
+
+/// The confidences of a square grid over [0, 1]², `points` per side, corners included.
+pub fn grid(points: usize) -> impl Iterator<Item = (f64, f64)> + Clone {
+    let step = 1.0 / (points.max(2) - 1) as f64;
+    (0..points).flat_map(move |i| (0..points).map(move |j| (i as f64 * step, j as f64 * step)))
+}
+
+/// Mean and maximum absolute error of the neuron against the model over a grid, per case.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Errors {
+    pub mean: f64,
+    pub max: f64,
+}
+
+/// The format version of a saved [`FusionNeuron`]; loading any other version is an error.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The two trained neurons (agree, differ) and how they were made.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FusionNeuron {
+    pub format_version: u32,
+    pub training: Training,
+    pub agree: QuadraticNeuron,
+    pub differ: QuadraticNeuron,
+}
+
+impl FusionNeuron {
+    /// Trains one neuron per case on the training grid towards the model's γI snapped by Ψ
+    /// (steps 0–3 of the paper's algorithm, repeated for `epochs`). Deterministic in the seed.
+    pub fn train(training: &Training) -> FusionNeuron {
+        let mut rng = ChaCha8Rng::seed_from_u64(training.seed);
+        let enc = training.encoding;
+        let n = enc.len();
+        let [agree, differ] = Case::ALL.map(|case| {
+            let mut neuron = QuadraticNeuron::random(n, training.init_scale, &mut rng);
+            let samples: Vec<([Complex64; MAX_INPUTS], Complex64)> = grid(training.grid)
+                .map(|(a, v)| {
+                    let mut x = [Complex64::new(0.0, 0.0); MAX_INPUTS];
+                    enc.encode(a, v, &mut x);
+                    let d = snap(Complex64::new(model_confidence(case, a, v), 0.0), training.delta);
+                    (x, d)
+                })
+                .collect();
+            let mut order: Vec<usize> = (0..samples.len()).collect();
+            let last = training.epochs.saturating_sub(1).max(1) as f64;
+            for epoch in 0..training.epochs {
+                let t = epoch as f64 / last;
+                let rate =
+                    training.learning_rate * (1.0 - t * (1.0 - training.final_rate_fraction));
+                order.shuffle(&mut rng);
+                for &i in &order {
+                    let (x, d) = &samples[i];
+                    neuron.learn(x, *d, rate);
+                }
+            }
+            neuron
+        });
+        FusionNeuron {
+            format_version: FORMAT_VERSION,
+            training: *training,
+            agree,
+            differ,
+        }
+    }
+
+    /// The raw complex output y of the neuron of `case` at (γA, γV).
+    pub fn output(&self, case: Case, speech: f64, gesture: f64) -> Complex64 {
+        let mut x = [Complex64::new(0.0, 0.0); MAX_INPUTS];
+        self.training.encoding.encode(speech, gesture, &mut x);
+        match case {
+            Case::Agree => self.agree.output(&x),
+            Case::Differ => self.differ.output(&x),
+        }
+    }
+
+    /// The fused confidence: Re y, clamped into [0, 1].
+    pub fn confidence(&self, case: Case, speech: f64, gesture: f64) -> f64 {
+        self.output(case, speech, gesture).re.clamp(0.0, 1.0)
+    }
+
+    /// Errors of [`FusionNeuron::confidence`] against the model on a grid of `points`² pairs.
+    pub fn errors(&self, case: Case, points: usize) -> Errors {
+        let (mut sum, mut max, mut count) = (0.0, 0.0f64, 0usize);
+        for (a, v) in grid(points) {
+            let e = (self.confidence(case, a, v) - model_confidence(case, a, v)).abs();
+            sum += e;
+            max = max.max(e);
+            count += 1;
+        }
+        Errors {
+            mean: sum / count as f64,
+            max,
+        }
+    }
+}
