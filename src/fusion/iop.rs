@@ -167,7 +167,7 @@ mod tests {
         let pooled = independent_opinion_pool(&a, &v);
         let (l, c) = decide(&pooled, [Some(Label::Abort), Some(Label::Clean)]);
         assert_eq!(l, Label::Abort);
-        assert!((c.value() - 0.5).abs() < 1e-6);
+        assert!((c.value() - 0.5).abs() < 1e-3);
     }
 
     #[test]

@@ -27,8 +27,8 @@ const MAX_INPUTS: usize = 4 * MAX_HARMONICS + 1;
 pub struct Encoding {
     /// K, the harmonics of each confidence.
     pub harmonics: usize,
-    /// ω, the phase (radians) of the first harmonic at confidence 1. Below π the unit interval
-    /// is less than half a period, so the fit need not be an even periodic extension.
+    /// ω, the phase (radians) of the first harmonic at confidence 1 (default π: the unit
+    /// interval is half a period; of ω ∈ {2, 2.5, π} it fits the *differ* case best).
     pub phase: f64,
 }
 
@@ -93,16 +93,18 @@ impl QuadraticNeuron {
         y
     }
 
-    /// One step of training for input X towards the desired output d: ε = d − y and
-    /// ΔA = α ε X̄ Xᵀ (eq. 7), i.e. Δaⱼₖ = α ε x̄ⱼ xₖ. Returns ε.
+    /// One step of training for input X towards the desired output d (eq. 7): ε = d − y and
+    /// Δaⱼₖ = α ε xⱼ x̄ₖ, the gradient step on |ε|² for y of eq. 6. The paper prints
+    /// ΔA = α ε X̄ Xᵀ, whose (j, k) entry x̄ⱼ xₖ is this one transposed (exact if eq. 6 read aₖⱼ);
+    /// taken literally with eq. 6 it does not learn (see the tests). Returns ε.
     pub fn learn(&mut self, x: &[Complex64], desired: Complex64, rate: f64) -> Complex64 {
         let error = desired - self.output(x);
         let n = self.weights.nrows();
         let step = error * rate;
         for (k, column) in self.weights.as_mut_slice().chunks_exact_mut(n).enumerate() {
-            let sk = step * x[k];
+            let sk = step * x[k].conj();
             for (ajk, xj) in column.iter_mut().zip(&x[..n]) {
-                *ajk += xj.conj() * sk;
+                *ajk += xj * sk;
             }
         }
         error
@@ -138,7 +140,7 @@ impl Default for Training {
     fn default() -> Self {
         let encoding = Encoding {
             harmonics: 5,
-            phase: 2.0,
+            phase: std::f64::consts::PI,
         };
         let n = encoding.len() as f64;
         Training {
@@ -246,5 +248,145 @@ impl FusionNeuron {
             mean: sum / count as f64,
             max,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small() -> Training {
+        let encoding = Encoding {
+            harmonics: 2,
+            phase: 2.0,
+        };
+        let n = encoding.len() as f64;
+        Training {
+            encoding,
+            learning_rate: 0.5 / (n * n),
+            epochs: 40,
+            ..Training::default()
+        }
+    }
+
+    #[test]
+    fn snap_goes_to_the_nearest_grid_corner() {
+        let y = snap(Complex64::new(0.234, -0.071), 10.0);
+        assert!((y.re - 0.2).abs() < 1e-12 && (y.im + 0.1).abs() < 1e-12);
+        let y = snap(Complex64::new(0.234, 0.004), 100.0);
+        assert!((y.re - 0.23).abs() < 1e-12 && y.im == 0.0);
+    }
+
+    #[test]
+    fn encoding_is_unit_phases_of_each_confidence_and_its_multiples() {
+        let enc = Encoding {
+            harmonics: 3,
+            phase: 2.0,
+        };
+        let mut x = [Complex64::new(0.0, 0.0); MAX_INPUTS];
+        enc.encode(0.3, 0.7, &mut x);
+        assert_eq!(x[0], Complex64::new(1.0, 0.0));
+        for (m, g) in [(0, 0.3), (1, 0.7)] {
+            for i in 0..3 {
+                let h = x[1 + m * 6 + 2 * i];
+                let expect = Complex64::from_polar(1.0, 2.0 * g * (i + 1) as f64);
+                assert!((h - expect).norm() < 1e-12);
+                assert!((x[2 + m * 6 + 2 * i] - expect.conj()).norm() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn output_is_the_quadratic_form_of_eq_6() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let q = QuadraticNeuron::random(5, 1.0, &mut rng);
+        let x: Vec<Complex64> = (0..5).map(|i| Complex64::from_polar(1.0, i as f64)).collect();
+        let direct: Complex64 = (0..5)
+            .flat_map(|j| (0..5).map(move |k| (j, k)))
+            .map(|(j, k)| x[j].conj() * x[k] * q.weights[(j, k)])
+            .sum();
+        assert!((q.output(&x) - direct).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_learning_step_moves_the_output_towards_the_target() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let enc = Encoding {
+            harmonics: 2,
+            phase: 2.0,
+        };
+        let mut q = QuadraticNeuron::random(enc.len(), 0.1, &mut rng);
+        let mut x = [Complex64::new(0.0, 0.0); MAX_INPUTS];
+        enc.encode(0.4, 0.9, &mut x);
+        let d = Complex64::new(0.8, 0.0);
+        let before = (d - q.output(&x)).norm();
+        q.learn(&x, d, 0.002);
+        let after = (d - q.output(&x)).norm();
+        assert!(after < before, "{after} !< {before}");
+    }
+
+    /// Eq. 7 exactly as printed, Δaⱼₖ = α ε x̄ⱼ xₖ, for the comparison below.
+    fn learn_as_printed(q: &mut QuadraticNeuron, x: &[Complex64], d: Complex64, rate: f64) {
+        let step = (d - q.output(x)) * rate;
+        let n = q.weights.nrows();
+        for j in 0..n {
+            for k in 0..n {
+                q.weights[(j, k)] += step * x[j].conj() * x[k];
+            }
+        }
+    }
+
+    #[test]
+    fn eq_7_as_printed_does_not_fit_the_model_and_the_gradient_does() {
+        let t = small();
+        let n = t.encoding.len();
+        let samples: Vec<_> = grid(t.grid)
+            .map(|(a, v)| {
+                let mut x = [Complex64::new(0.0, 0.0); MAX_INPUTS];
+                t.encoding.encode(a, v, &mut x);
+                (x, Complex64::new(model_confidence(Case::Agree, a, v), 0.0))
+            })
+            .collect();
+        let mut printed = QuadraticNeuron {
+            weights: DMatrix::zeros(n, n),
+        };
+        let mut gradient = printed.clone();
+        for _ in 0..40 {
+            for (x, d) in &samples {
+                learn_as_printed(&mut printed, x, *d, t.learning_rate);
+                gradient.learn(x, *d, t.learning_rate);
+            }
+        }
+        let mse = |q: &QuadraticNeuron| {
+            samples.iter().map(|(x, d)| (d - q.output(x)).norm_sqr()).sum::<f64>()
+                / samples.len() as f64
+        };
+        assert!(mse(&gradient) < 1e-3, "{}", mse(&gradient));
+        assert!(mse(&printed) > 10.0 * mse(&gradient), "{}", mse(&printed));
+    }
+
+    #[test]
+    fn training_is_deterministic_and_learns_the_model() {
+        let t = small();
+        let a = FusionNeuron::train(&t);
+        let b = FusionNeuron::train(&t);
+        assert_eq!(a, b);
+        let other = FusionNeuron::train(&Training { seed: 3, ..t });
+        assert_ne!(a.agree.weights, other.agree.weights);
+        let untrained = FusionNeuron::train(&Training { epochs: 0, ..t });
+        for case in Case::ALL {
+            let (e, e0) = (a.errors(case, 20), untrained.errors(case, 20));
+            assert!(e.mean < 0.05 && e.mean < e0.mean / 5.0, "{case:?}: {e:?} vs {e0:?}");
+        }
+    }
+
+    #[test]
+    fn a_coarse_snapping_grid_limits_the_accuracy() {
+        // With lines 1/2 apart the targets are only 0, 0.5, 1: the fit follows the steps.
+        let t = small();
+        let fine = FusionNeuron::train(&t);
+        let coarse = FusionNeuron::train(&Training { delta: 2.0, ..t });
+        let (f, c) = (fine.errors(Case::Agree, 20), coarse.errors(Case::Agree, 20));
+        assert!(c.mean > 2.0 * f.mean, "coarse {c:?} vs fine {f:?}");
     }
 }

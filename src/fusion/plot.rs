@@ -14,7 +14,7 @@ use super::neuron::FusionNeuron;
 pub const CELLS: usize = 50;
 
 /// Largest error shown on the error row's colour scale (larger errors saturate).
-const ERROR_SCALE: f64 = 0.1;
+const ERROR_SCALE: f64 = 0.04;
 
 /// Writing a figure failed.
 #[derive(Debug, thiserror::Error)]
@@ -107,7 +107,13 @@ where
                 1 => neuron.confidence(case, a, v),
                 _ => (neuron.confidence(case, a, v) - model_confidence(case, a, v)).abs(),
             };
-            panel(half, &format!("{what}, {}", case_name(case)), max, value)?;
+            let caption = if r == 2 {
+                let e = neuron.errors(case, 100);
+                format!("{what}, {}: mean {:.4}, max {:.4}", case_name(case), e.mean, e.max)
+            } else {
+                format!("{what}, {}", case_name(case))
+            };
+            panel(half, &caption, max, value)?;
         }
         colour_bar(&bar, max)?;
     }
