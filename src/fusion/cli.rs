@@ -2,8 +2,6 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
-
 use super::model::Case;
 use super::neuron::{Encoding, FusionNeuron, Training};
 use super::{plot, Fuser, Method, DEFAULT_NEURON_PATH};
@@ -108,7 +106,7 @@ pub fn fuse(args: FuseArgs) -> anyhow::Result<()> {
 
 fn load(path: Option<&PathBuf>) -> anyhow::Result<FusionNeuron> {
     match path {
-        Some(p) => FusionNeuron::load(p).with_context(|| "loading the fusion neuron"),
+        Some(p) => Ok(FusionNeuron::load(p)?),
         None => Ok(FusionNeuron::bundled()),
     }
 }

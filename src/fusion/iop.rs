@@ -66,7 +66,10 @@ impl Opinion {
     }
 
     fn smoothed(self) -> Opinion {
-        Opinion(self.0.map(|p| (1.0 - SMOOTHING) * p + SMOOTHING / LABELS as f64))
+        Opinion(
+            self.0
+                .map(|p| (1.0 - SMOOTHING) * p + SMOOTHING / LABELS as f64),
+        )
     }
 
     pub fn probability(&self, label: Label) -> f64 {
@@ -127,7 +130,10 @@ mod tests {
     fn conflicting_opinions_go_to_the_more_confident() {
         let a = Opinion::from_cue(Label::GoLeft, conf(0.9));
         let v = Opinion::from_cue(Label::Drop, conf(0.5));
-        let (l, c) = decide(&independent_opinion_pool(&a, &v), [Some(Label::GoLeft), None]);
+        let (l, c) = decide(
+            &independent_opinion_pool(&a, &v),
+            [Some(Label::GoLeft), None],
+        );
         assert_eq!(l, Label::GoLeft);
         assert!(c.value() < a.probability(Label::GoLeft));
     }

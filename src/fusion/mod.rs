@@ -48,7 +48,7 @@ impl std::fmt::Display for Method {
 /// Saving or loading a fusion neuron failed.
 #[derive(Debug, thiserror::Error)]
 pub enum FusionError {
-    #[error(transparent)]
+    #[error("cannot load the fusion neuron")]
     Input(#[from] InputError),
     #[error("cannot write {path}: {source}")]
     Write {
@@ -184,7 +184,13 @@ impl FusionNeuron {
         let bad = |line: usize, e: serde_json::Error| {
             InputError::at_line(path, line, format!("not a fusion neuron: {e}"))
         };
-        let version: Version = serde_json::from_str(text).map_err(|e| bad(e.line(), e))?;
+        let version: Version = serde_json::from_str(text).map_err(|e| {
+            InputError::at_line(
+                path,
+                e.line(),
+                format!("not a fusion neuron (expected a JSON object with format_version): {e}"),
+            )
+        })?;
         if version.format_version != neuron::FORMAT_VERSION {
             return Err(InputError::new(
                 path,

@@ -114,7 +114,10 @@ impl QuadraticNeuron {
 /// Ψ (eq. 8): the nearest corner of the grid with lines 1/δ apart on the complex plane,
 /// Ψ(Y) = round(δ Re Y)/δ + i round(δ Im Y)/δ.
 pub fn snap(y: Complex64, delta: f64) -> Complex64 {
-    Complex64::new((delta * y.re).round() / delta, (delta * y.im).round() / delta)
+    Complex64::new(
+        (delta * y.re).round() / delta,
+        (delta * y.im).round() / delta,
+    )
 }
 
 /// How the neuron is trained: the paper's grids, the snapping grid and the LMS schedule.
@@ -194,7 +197,10 @@ impl FusionNeuron {
                 .map(|(a, v)| {
                     let mut x = [Complex64::new(0.0, 0.0); MAX_INPUTS];
                     enc.encode(a, v, &mut x);
-                    let d = snap(Complex64::new(model_confidence(case, a, v), 0.0), training.delta);
+                    let d = snap(
+                        Complex64::new(model_confidence(case, a, v), 0.0),
+                        training.delta,
+                    );
                     (x, d)
                 })
                 .collect();
@@ -300,7 +306,9 @@ mod tests {
     fn output_is_the_quadratic_form_of_eq_6() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let q = QuadraticNeuron::random(5, 1.0, &mut rng);
-        let x: Vec<Complex64> = (0..5).map(|i| Complex64::from_polar(1.0, i as f64)).collect();
+        let x: Vec<Complex64> = (0..5)
+            .map(|i| Complex64::from_polar(1.0, i as f64))
+            .collect();
         let direct: Complex64 = (0..5)
             .flat_map(|j| (0..5).map(move |k| (j, k)))
             .map(|(j, k)| x[j].conj() * x[k] * q.weights[(j, k)])
@@ -358,7 +366,10 @@ mod tests {
             }
         }
         let mse = |q: &QuadraticNeuron| {
-            samples.iter().map(|(x, d)| (d - q.output(x)).norm_sqr()).sum::<f64>()
+            samples
+                .iter()
+                .map(|(x, d)| (d - q.output(x)).norm_sqr())
+                .sum::<f64>()
                 / samples.len() as f64
         };
         assert!(mse(&gradient) < 1e-3, "{}", mse(&gradient));
@@ -376,7 +387,10 @@ mod tests {
         let untrained = FusionNeuron::train(&Training { epochs: 0, ..t });
         for case in Case::ALL {
             let (e, e0) = (a.errors(case, 20), untrained.errors(case, 20));
-            assert!(e.mean < 0.05 && e.mean < e0.mean / 5.0, "{case:?}: {e:?} vs {e0:?}");
+            assert!(
+                e.mean < 0.05 && e.mean < e0.mean / 5.0,
+                "{case:?}: {e:?} vs {e0:?}"
+            );
         }
     }
 

@@ -51,7 +51,9 @@ pub fn heat_maps(neuron: &FusionNeuron, stem: &Path) -> Result<Vec<PathBuf>, Plo
     }
     write(&svg, svg_text.as_bytes())?;
     // The bitmap backend writes its own file: draw into a temporary beside it, then rename.
-    let name = png.file_name().map_or("fig.png".into(), |n| n.to_string_lossy().into_owned());
+    let name = png
+        .file_name()
+        .map_or("fig.png".into(), |n| n.to_string_lossy().into_owned());
     let tmp = png.with_file_name(format!(".{}.tmp{}.png", name, std::process::id()));
     {
         let root = BitMapBackend::new(&tmp, size).into_drawing_area();
@@ -109,7 +111,12 @@ where
             };
             let caption = if r == 2 {
                 let e = neuron.errors(case, 100);
-                format!("{what}, {}: mean {:.4}, max {:.4}", case_name(case), e.mean, e.max)
+                format!(
+                    "{what}, {}: mean {:.4}, max {:.4}",
+                    case_name(case),
+                    e.mean,
+                    e.max
+                )
             } else {
                 format!("{what}, {}", case_name(case))
             };
@@ -152,7 +159,10 @@ where
             let (a, v) = ((i as f64 + 0.5) * step, (j as f64 + 0.5) * step);
             let colour = ViridisRGB::get_color_normalized(value(a, v).min(max), 0.0, max);
             Rectangle::new(
-                [(i as f64 * step, j as f64 * step), ((i + 1) as f64 * step, (j + 1) as f64 * step)],
+                [
+                    (i as f64 * step, j as f64 * step),
+                    ((i + 1) as f64 * step, (j + 1) as f64 * step),
+                ],
                 colour.filled(),
             )
         })
