@@ -34,7 +34,8 @@ fn apprentice() -> Command {
 fn the_committed_neuron_meets_the_error_target_on_the_validation_grid() {
     let neuron = FusionNeuron::bundled();
     assert_eq!(
-        neuron.training.grid, 20,
+        neuron.training().grid,
+        20,
         "trained on the paper's 20×20 grid"
     );
     for case in Case::ALL {
@@ -56,10 +57,13 @@ fn the_committed_file_is_the_neuron_built_into_the_program() {
 #[cfg_attr(debug_assertions, ignore)]
 fn retraining_with_the_recorded_parameters_reproduces_the_committed_neuron() {
     let committed = FusionNeuron::bundled();
-    let retrained = FusionNeuron::train(&committed.training);
+    let retrained = FusionNeuron::train(committed.training());
     for (a, b) in [
-        (&committed.agree, &retrained.agree),
-        (&committed.differ, &retrained.differ),
+        (committed.neuron(Case::Agree), retrained.neuron(Case::Agree)),
+        (
+            committed.neuron(Case::Differ),
+            retrained.neuron(Case::Differ),
+        ),
     ] {
         let diff = (&a.weights - &b.weights)
             .iter()
@@ -132,13 +136,13 @@ fn a_saved_neuron_loads_back_and_bad_files_are_input_errors() {
     let dir = tempfile::tempdir().unwrap();
     let small = Training {
         epochs: 2,
-        ..FusionNeuron::bundled().training
+        ..*FusionNeuron::bundled().training()
     };
     let neuron = FusionNeuron::train(&small);
     let path = dir.path().join("sub/neuron.json");
     neuron.save(&path).unwrap();
     let loaded = FusionNeuron::load(&path).unwrap();
-    assert_eq!(loaded.training, neuron.training);
+    assert_eq!(loaded.training(), neuron.training());
     for case in Case::ALL {
         for (a, v) in [(0.0, 0.0), (0.3, 0.8), (1.0, 0.5)] {
             let (x, y) = (loaded.output(case, a, v), neuron.output(case, a, v));
@@ -263,8 +267,8 @@ fn cli_trains_and_evaluates_a_neuron() {
         .success()
         .stdout(predicate::str::contains("valid 100²"));
     let trained = FusionNeuron::load(&model).unwrap();
-    assert_eq!(trained.training.epochs, 3);
-    assert_eq!(trained.training.encoding.harmonics, 2);
+    assert_eq!(trained.training().epochs, 3);
+    assert_eq!(trained.training().encoding.harmonics, 2);
     let out = dir.path().join("eval");
     apprentice()
         .args(["fuse", "eval", "--out"])

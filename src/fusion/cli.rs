@@ -165,7 +165,7 @@ fn eval(args: EvalArgs) -> anyhow::Result<()> {
 }
 
 fn print_errors(neuron: &FusionNeuron) {
-    let t = neuron.training;
+    let t = *neuron.training();
     println!(
         "quadratic neuron: K = {} harmonics (n = {}), ω = {}, δ = {} (grid lines {} apart), \
          α = {:.3e}, {} epochs, seed {}",

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 use crate::error::InputError;
 use iop::Opinion;
-use model::{Cue, Pair};
+use model::{Case, Cue, Pair};
 use neuron::FusionNeuron;
 
 /// The trained default neuron, committed with the code (retrain: `apprentice fuse train`).
@@ -202,7 +202,7 @@ impl FusionNeuron {
             ));
         }
         let n: FusionNeuron = serde_json::from_str(text).map_err(|e| bad(e.line(), e))?;
-        let enc = n.training.encoding;
+        let enc = n.training().encoding;
         if enc.harmonics == 0 || enc.harmonics > neuron::MAX_HARMONICS || !enc.phase.is_finite() {
             return Err(InputError::new(
                 path,
@@ -212,7 +212,8 @@ impl FusionNeuron {
                 ),
             ));
         }
-        for (name, q) in [("agree", &n.agree), ("differ", &n.differ)] {
+        for (name, case) in [("agree", Case::Agree), ("differ", Case::Differ)] {
+            let q = n.neuron(case);
             let w = &q.weights;
             if w.nrows() != enc.len() || w.ncols() != enc.len() {
                 return Err(InputError::new(

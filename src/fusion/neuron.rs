@@ -60,6 +60,25 @@ impl Encoding {
     }
 }
 
+impl Encoding {
+    /// Writes the real features z(γA, γV) = (1, cos kωγA, sin kωγA, …) into the first n entries
+    /// of `z`; X = Cz pairs them as cos ± i sin (see [`Encoding::encode`]).
+    pub fn encode_real(&self, speech: f64, gesture: f64, z: &mut [f64]) {
+        z[0] = 1.0;
+        let k = self.harmonics;
+        for (m, gamma) in [speech, gesture].into_iter().enumerate() {
+            let (s, c) = (self.phase * gamma).sin_cos();
+            let (mut hc, mut hs) = (c, s);
+            for i in 0..k {
+                let base = 1 + m * 2 * k + 2 * i;
+                z[base] = hc;
+                z[base + 1] = hs;
+                (hc, hs) = (hc * c - hs * s, hc * s + hs * c);
+            }
+        }
+    }
+}
+
 /// One complex-valued quadratic neuron: the weight matrix A of y = X*AX.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct QuadraticNeuron {
@@ -78,19 +97,21 @@ impl QuadraticNeuron {
         QuadraticNeuron { weights }
     }
 
-    /// y = Σⱼ Σₖ x̄ⱼ xₖ aⱼₖ (eq. 6).
+    /// y = Σⱼ Σₖ x̄ⱼ xₖ aⱼₖ (eq. 6), evaluated as X*(AX): the columns of A are summed into AX
+    /// element by element (no chain of dependent additions), then one dot product.
     pub fn output(&self, x: &[Complex64]) -> Complex64 {
         let n = self.weights.nrows();
         let a = self.weights.as_slice(); // column-major: aⱼₖ = a[k·n + j]
-        let mut y = Complex64::new(0.0, 0.0);
-        for (k, column) in a.chunks_exact(n).enumerate() {
-            let mut s = Complex64::new(0.0, 0.0);
-            for (ajk, xj) in column.iter().zip(&x[..n]) {
-                s += xj.conj() * ajk;
+        let mut ax = [Complex64::new(0.0, 0.0); MAX_INPUTS];
+        let ax = &mut ax[..n];
+        for (column, xk) in a.chunks_exact(n).zip(&x[..n]) {
+            for (v, ajk) in ax.iter_mut().zip(column) {
+                *v += ajk * xk;
             }
-            y += s * x[k];
         }
-        y
+        ax.iter()
+            .zip(&x[..n])
+            .fold(Complex64::new(0.0, 0.0), |y, (v, xj)| y + xj.conj() * v)
     }
 
     /// One step of training for input X towards the desired output d (eq. 7): ε = d − y and
@@ -108,6 +129,49 @@ impl QuadraticNeuron {
             }
         }
         error
+    }
+}
+
+/// Re y of a neuron as a real quadratic form, for fast use: with the encoding's real features
+/// z = (1, cos kωγA, sin kωγA, …, cos kωγV, sin kωγV), X = Cz for a fixed C, so
+/// Re(X*AX) = zᵀQz with Q = Re(C*AC) (symmetrised). Same value as eq. 6, a quarter of the work.
+#[derive(Clone, Debug, PartialEq)]
+struct RealForm {
+    q: Vec<f64>,
+}
+
+impl RealForm {
+    fn new(neuron: &QuadraticNeuron) -> RealForm {
+        let n = neuron.weights.nrows();
+        // C: x₀ = z₀; each pair (x₂ᵢ₊₁, x₂ᵢ₊₂) = (z₂ᵢ₊₁ + iz₂ᵢ₊₂, z₂ᵢ₊₁ − iz₂ᵢ₊₂).
+        let mut c = DMatrix::<Complex64>::zeros(n, n);
+        if n > 0 {
+            c[(0, 0)] = Complex64::new(1.0, 0.0);
+        }
+        for p in (1..n.saturating_sub(1)).step_by(2) {
+            c[(p, p)] = Complex64::new(1.0, 0.0);
+            c[(p, p + 1)] = Complex64::new(0.0, 1.0);
+            c[(p + 1, p)] = Complex64::new(1.0, 0.0);
+            c[(p + 1, p + 1)] = Complex64::new(0.0, -1.0);
+        }
+        let m = c.adjoint() * &neuron.weights * &c;
+        let q = DMatrix::from_fn(n, n, |j, k| 0.5 * (m[(j, k)].re + m[(k, j)].re));
+        RealForm {
+            q: q.as_slice().to_vec(),
+        }
+    }
+
+    /// zᵀQz, as z·(Qz) with Qz summed column by column.
+    fn eval(&self, z: &[f64]) -> f64 {
+        let n = z.len();
+        let mut qz = [0.0; MAX_INPUTS];
+        let qz = &mut qz[..n];
+        for (column, zk) in self.q.chunks_exact(n).zip(z) {
+            for (v, qjk) in qz.iter_mut().zip(column) {
+                *v += qjk * zk;
+            }
+        }
+        qz.iter().zip(z).map(|(v, zj)| v * zj).sum()
     }
 }
 
@@ -175,13 +239,44 @@ pub struct Errors {
 /// The format version of a saved [`FusionNeuron`]; loading any other version is an error.
 pub const FORMAT_VERSION: u32 = 1;
 
-/// The two trained neurons (agree, differ) and how they were made.
+/// The two trained neurons (agree, differ) and how they were made. Saved and loaded with serde
+/// (see `FusionNeuron::save`); the fast real forms are rebuilt on load.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(from = "StoredFusionNeuron", into = "StoredFusionNeuron")]
 pub struct FusionNeuron {
-    pub format_version: u32,
-    pub training: Training,
-    pub agree: QuadraticNeuron,
-    pub differ: QuadraticNeuron,
+    format_version: u32,
+    training: Training,
+    agree: QuadraticNeuron,
+    differ: QuadraticNeuron,
+    real: [RealForm; 2],
+}
+
+/// The saved form of a [`FusionNeuron`].
+#[derive(Clone, Serialize, Deserialize)]
+struct StoredFusionNeuron {
+    format_version: u32,
+    training: Training,
+    agree: QuadraticNeuron,
+    differ: QuadraticNeuron,
+}
+
+impl From<StoredFusionNeuron> for FusionNeuron {
+    fn from(s: StoredFusionNeuron) -> Self {
+        let mut n = FusionNeuron::new(s.training, s.agree, s.differ);
+        n.format_version = s.format_version;
+        n
+    }
+}
+
+impl From<FusionNeuron> for StoredFusionNeuron {
+    fn from(n: FusionNeuron) -> Self {
+        StoredFusionNeuron {
+            format_version: n.format_version,
+            training: n.training,
+            agree: n.agree,
+            differ: n.differ,
+        }
+    }
 }
 
 impl FusionNeuron {
@@ -218,27 +313,54 @@ impl FusionNeuron {
             }
             neuron
         });
+        FusionNeuron::new(*training, agree, differ)
+    }
+
+    /// Two trained neurons with the training that made them (the current format version).
+    pub fn new(training: Training, agree: QuadraticNeuron, differ: QuadraticNeuron) -> Self {
+        let real = [RealForm::new(&agree), RealForm::new(&differ)];
         FusionNeuron {
             format_version: FORMAT_VERSION,
-            training: *training,
+            training,
             agree,
             differ,
+            real,
         }
     }
 
-    /// The raw complex output y of the neuron of `case` at (γA, γV).
+    pub fn format_version(&self) -> u32 {
+        self.format_version
+    }
+
+    pub fn training(&self) -> &Training {
+        &self.training
+    }
+
+    /// The neuron of a case of eq. 4.
+    pub fn neuron(&self, case: Case) -> &QuadraticNeuron {
+        match case {
+            Case::Agree => &self.agree,
+            Case::Differ => &self.differ,
+        }
+    }
+
+    /// The raw complex output y = X*AX (eq. 6) of the neuron of `case` at (γA, γV).
     pub fn output(&self, case: Case, speech: f64, gesture: f64) -> Complex64 {
         let mut x = [Complex64::new(0.0, 0.0); MAX_INPUTS];
         self.training.encoding.encode(speech, gesture, &mut x);
-        match case {
-            Case::Agree => self.agree.output(&x),
-            Case::Differ => self.differ.output(&x),
-        }
+        self.neuron(case).output(&x)
     }
 
-    /// The fused confidence: Re y, clamped into [0, 1].
+    /// The fused confidence: Re y, clamped into [0, 1] (computed by the real form of Re y).
     pub fn confidence(&self, case: Case, speech: f64, gesture: f64) -> f64 {
-        self.output(case, speech, gesture).re.clamp(0.0, 1.0)
+        let enc = self.training.encoding;
+        let mut z = [0.0; MAX_INPUTS];
+        enc.encode_real(speech, gesture, &mut z);
+        let form = match case {
+            Case::Agree => &self.real[0],
+            Case::Differ => &self.real[1],
+        };
+        form.eval(&z[..enc.len()]).clamp(0.0, 1.0)
     }
 
     /// Errors of [`FusionNeuron::confidence`] against the model on a grid of `points`² pairs.
@@ -314,6 +436,29 @@ mod tests {
             .map(|(j, k)| x[j].conj() * x[k] * q.weights[(j, k)])
             .sum();
         assert!((q.output(&x) - direct).norm() < 1e-12);
+    }
+
+    #[test]
+    fn the_real_form_gives_the_real_part_of_eq_6() {
+        let t = small();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let n = t.encoding.len();
+        let a = QuadraticNeuron::random(n, 1.0, &mut rng);
+        let d = QuadraticNeuron::random(n, 1.0, &mut rng);
+        let f = FusionNeuron::new(t, a, d);
+        for (ga, gv) in grid(7) {
+            for case in Case::ALL {
+                let y = f.output(case, ga, gv);
+                let mut z = [0.0; MAX_INPUTS];
+                t.encoding.encode_real(ga, gv, &mut z);
+                let form = &f.real[case as usize];
+                assert!(
+                    (form.eval(&z[..n]) - y.re).abs() < 1e-9,
+                    "{case:?} {ga} {gv}"
+                );
+                assert!((f.confidence(case, ga, gv) - y.re.clamp(0.0, 1.0)).abs() < 1e-9);
+            }
+        }
     }
 
     #[test]

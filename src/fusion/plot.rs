@@ -84,7 +84,7 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let training = neuron.training;
+    let training = *neuron.training();
     let title = format!(
         "Integrated confidence γI (paper Fig. 6): model and quadratic neuron (K = {}, δ = {})",
         training.encoding.harmonics, training.delta
