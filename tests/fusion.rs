@@ -79,9 +79,11 @@ fn every_method_fuses_through_one_interface() {
     let also_left = recognition(Label::GoLeft, 0.6);
     let drop = recognition(Label::Drop, 0.9);
     let still = recognition(Label::Still, 1.0);
+    assert!("vote".parse::<Method>().is_err());
     for method in [Method::Model, Method::Neuron, Method::Iop] {
         let f = Fuser::new(method);
         assert_eq!(f.method(), method);
+        assert_eq!(method.to_string().parse::<Method>(), Ok(method));
         assert_eq!(f.fuse(None, None), None, "{method}");
         assert_eq!(f.fuse(None, Some(&still)), None, "{method}");
         let agree = f.fuse(Some(&go_left), Some(&also_left)).unwrap();
@@ -177,6 +179,11 @@ fn a_saved_neuron_loads_back_and_bad_files_are_input_errors() {
         e.message.contains("agree.weights is 21×21, expected 13×13"),
         "{e}"
     );
+    let mut value: serde_json::Value = serde_json::from_str(&json).unwrap();
+    value["differ"]["weights"][1] = 49.into();
+    value["differ"]["weights"][2] = 9.into();
+    let e = input_error(&value.to_string());
+    assert!(e.message.contains("differ.weights is 49×9"), "{e}");
     let missing = dir.path().join("missing.json");
     assert!(matches!(
         FusionNeuron::load(&missing),

@@ -45,6 +45,16 @@ impl std::fmt::Display for Method {
     }
 }
 
+impl std::str::FromStr for Method {
+    type Err = String;
+
+    /// `model`, `neuron` or `iop`, as on the command line.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        <Method as clap::ValueEnum>::from_str(s.trim(), true)
+            .map_err(|_| format!("unknown fusion method {s:?}: expected model, neuron or iop"))
+    }
+}
+
 /// Saving or loading a fusion neuron failed.
 #[derive(Debug, thiserror::Error)]
 pub enum FusionError {

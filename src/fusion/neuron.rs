@@ -143,6 +143,10 @@ struct RealForm {
 impl RealForm {
     fn new(neuron: &QuadraticNeuron) -> RealForm {
         let n = neuron.weights.nrows();
+        if neuron.weights.ncols() != n {
+            // Not a neuron; loading rejects it (`FusionNeuron::load`), the form stays empty.
+            return RealForm { q: Vec::new() };
+        }
         // C: x₀ = z₀; each pair (x₂ᵢ₊₁, x₂ᵢ₊₂) = (z₂ᵢ₊₁ + iz₂ᵢ₊₂, z₂ᵢ₊₁ − iz₂ᵢ₊₂).
         let mut c = DMatrix::<Complex64>::zeros(n, n);
         if n > 0 {
@@ -283,8 +287,12 @@ impl FusionNeuron {
     /// Trains one neuron per case on the training grid towards the model's γI snapped by Ψ
     /// (steps 0–3 of the paper's algorithm, repeated for `epochs`). Deterministic in the seed.
     pub fn train(training: &Training) -> FusionNeuron {
-        let mut rng = ChaCha8Rng::seed_from_u64(training.seed);
         let enc = training.encoding;
+        assert!(
+            (1..=MAX_HARMONICS).contains(&enc.harmonics),
+            "an encoding has 1 to {MAX_HARMONICS} harmonics"
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(training.seed);
         let n = enc.len();
         let [agree, differ] = Case::ALL.map(|case| {
             let mut neuron = QuadraticNeuron::random(n, training.init_scale, &mut rng);
@@ -317,7 +325,7 @@ impl FusionNeuron {
     }
 
     /// Two trained neurons with the training that made them (the current format version).
-    pub fn new(training: Training, agree: QuadraticNeuron, differ: QuadraticNeuron) -> Self {
+    fn new(training: Training, agree: QuadraticNeuron, differ: QuadraticNeuron) -> Self {
         let real = [RealForm::new(&agree), RealForm::new(&differ)];
         FusionNeuron {
             format_version: FORMAT_VERSION,
