@@ -1,17 +1,252 @@
 //! Command-line entry points of the gesture channel.
 
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+
+use super::eval::{evaluate, skeleton_files};
+use super::import::read_skeleton;
+use super::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
+use super::skeleton::to_native_csv;
+use super::synth;
+
 /// Gesture files: synthesise, train, classify.
 #[derive(Debug, clap::Args)]
-pub struct GestureArgs {}
+pub struct GestureArgs {
+    #[command(subcommand)]
+    pub command: GestureCommand,
+}
 
-pub fn gesture(_args: GestureArgs) -> anyhow::Result<()> {
-    anyhow::bail!("gesture recognition is not built yet")
+#[derive(Debug, clap::Subcommand)]
+pub enum GestureCommand {
+    /// Write synthetic skeleton recordings: train/, test/ and continuous/
+    Synth(SynthArgs),
+    /// Train both GWR layers on labelled recordings and save the model
+    Train(TrainArgs),
+    /// Classify gesture files: final label and confidence, or the live window
+    Classify(ClassifyArgs),
+    /// Convert a MediaPipe or MSRC-12 file to the native CSV format
+    Convert(ConvertArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SynthArgs {
+    /// Folder to write into
+    #[arg(long, default_value = "recordings/gestures")]
+    pub out: PathBuf,
+    /// Seed of every variation
+    #[arg(long, default_value_t = synth::DEFAULT_SEED)]
+    pub seed: u64,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct TrainArgs {
+    /// Folder of labelled training recordings
+    #[arg(default_value = "recordings/gestures/train")]
+    pub dir: PathBuf,
+    /// Where to save the model
+    #[arg(long, default_value = DEFAULT_MODEL)]
+    pub out: PathBuf,
+    /// Training epochs of each layer (Table I: 100)
+    #[arg(long, default_value_t = 100)]
+    pub epochs: usize,
+    /// Seed of the initial neurons and the presentation order
+    #[arg(long, default_value_t = 2016)]
+    pub seed: u64,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ClassifyArgs {
+    /// Gesture files (native CSV, MediaPipe JSONL or long CSV, MSRC-12)
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// One JSON object per line
+    #[arg(long)]
+    pub json: bool,
+    /// Print the window's (time, label, confidence) every 3 frames
+    #[arg(long)]
+    pub live: bool,
+    /// With --live, pace the output at the recording's own speed
+    #[arg(long, requires = "live")]
+    pub realtime: bool,
+    /// Trained model [default: the committed models/gesture.json]
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    /// A skeleton file in any supported format
+    pub input: PathBuf,
+    /// The native CSV to write
+    pub output: PathBuf,
+}
+
+pub fn gesture(args: GestureArgs) -> anyhow::Result<()> {
+    match args.command {
+        GestureCommand::Synth(a) => synth_cmd(a),
+        GestureCommand::Train(a) => train_cmd(a),
+        GestureCommand::Classify(a) => classify_cmd(a),
+        GestureCommand::Convert(a) => convert_cmd(a),
+    }
+}
+
+fn load_model(path: Option<PathBuf>) -> anyhow::Result<Arc<GestureModel>> {
+    let path = path.unwrap_or_else(GestureModel::default_path);
+    Ok(Arc::new(GestureModel::load(&path)?))
+}
+
+fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
+    let files = synth::write_recordings(&a.out, a.seed).map_err(|e| e.into_anyhow())?;
+    println!(
+        "wrote {} synthetic recordings under {} (seed {})",
+        files.len(),
+        a.out.display(),
+        a.seed
+    );
+    Ok(())
+}
+
+fn train_cmd(a: TrainArgs) -> anyhow::Result<()> {
+    let files = skeleton_files(&a.dir)?;
+    let mut recordings = Vec::with_capacity(files.len());
+    for f in files {
+        let rec = read_skeleton(&f)?;
+        recordings.push((f, rec));
+    }
+    let mut options = TrainOptions {
+        seed: a.seed,
+        ..TrainOptions::default()
+    };
+    options.layer1.epochs = a.epochs;
+    options.layer2.epochs = a.epochs;
+    let start = Instant::now();
+    let model = GestureModel::train(&recordings, options).map_err(|e| e.into_anyhow())?;
+    let elapsed = start.elapsed();
+    model.save(&a.out).map_err(|e| e.into_anyhow())?;
+    println!(
+        "trained on {} recordings, {} epochs: layer 1 {} neurons, layer 2 {} neurons (paper: 337, 316) in {:.2} s",
+        recordings.len(),
+        a.epochs,
+        model.hierarchy.layer1.len(),
+        model.hierarchy.layer2.len(),
+        elapsed.as_secs_f64()
+    );
+    println!("saved {}", a.out.display());
+    Ok(())
+}
+
+fn classify_cmd(a: ClassifyArgs) -> anyhow::Result<()> {
+    let model = load_model(a.model)?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    for f in &a.files {
+        let rec = read_skeleton(f)?;
+        for g in &rec.gaps {
+            eprintln!(
+                "{}: warning: {} not tracked from {:.2} s to {:.2} s ({} frames), held at its last position",
+                f.display(),
+                g.joint.as_str(),
+                g.from,
+                g.to,
+                g.frames
+            );
+        }
+        if a.live {
+            let mut s = model.stream();
+            let (start, t0) = (Instant::now(), rec.frames.first().map_or(0.0, |f| f.t));
+            for frame in &rec.frames {
+                if a.realtime {
+                    let due = Duration::from_secs_f64((frame.t - t0).max(0.0));
+                    if let Some(wait) = due.checked_sub(start.elapsed()) {
+                        std::thread::sleep(wait);
+                    }
+                }
+                let Some(o) = s.push(frame) else { continue };
+                if a.json {
+                    let v = serde_json::json!({
+                        "file": f, "time": o.time, "label": o.label,
+                        "confidence": o.confidence, "advice": o.advice,
+                    });
+                    writeln!(out, "{v}")?;
+                } else {
+                    let advice = o
+                        .advice
+                        .map_or(String::new(), |a| format!("  → advice {}", a.label));
+                    writeln!(
+                        out,
+                        "{}\t{:.2}\t{}\t{}{advice}",
+                        f.display(),
+                        o.time,
+                        o.label,
+                        o.confidence
+                    )?;
+                }
+                out.flush()?;
+            }
+        } else {
+            let r = model.classify_recording(f, &rec);
+            if a.json {
+                writeln!(
+                    out,
+                    "{}",
+                    serde_json::to_string(&r).context("serialising a result")?
+                )?;
+            } else {
+                writeln!(out, "{}\t{}\t{}", f.display(), r.label, r.confidence)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn convert_cmd(a: ConvertArgs) -> anyhow::Result<()> {
+    let rec = read_skeleton(&a.input)?;
+    crate::io::write_atomic(&a.output, to_native_csv(&rec.frames).as_bytes())
+        .with_context(|| format!("cannot write {}", a.output.display()))?;
+    println!(
+        "wrote {} frames to {}",
+        rec.frames.len(),
+        a.output.display()
+    );
+    Ok(())
 }
 
 /// Evaluate the gesture channel over the test recordings.
 #[derive(Debug, clap::Args)]
-pub struct GestureEvalArgs {}
+pub struct GestureEvalArgs {
+    /// Folder of labelled test recordings
+    #[arg(default_value = "recordings/gestures/test")]
+    pub dir: PathBuf,
+    /// Trained model [default: the committed models/gesture.json]
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Print the matrix and the per-file results as one JSON object
+    #[arg(long)]
+    pub json: bool,
+}
 
-pub fn gesture_eval(_args: GestureEvalArgs) -> anyhow::Result<()> {
-    anyhow::bail!("gesture evaluation is not built yet")
+pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
+    let model = load_model(args.model)?;
+    let files = skeleton_files(&args.dir)?;
+    let (m, results) = evaluate(&model, &files)?;
+    if args.json {
+        let files: Vec<_> = results
+            .iter()
+            .map(|(t, r)| serde_json::json!({"file": r.file, "truth": t, "label": r.label, "confidence": r.confidence}))
+            .collect();
+        let v = serde_json::json!({"accuracy": m.accuracy(), "confusion": m, "files": files});
+        println!("{v}");
+    } else {
+        println!(
+            "gesture confusion matrix over {} recordings in {} (count, average confidence):",
+            m.total(),
+            args.dir.display()
+        );
+        print!("{}", m.render());
+    }
+    Ok(())
 }

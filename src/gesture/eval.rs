@@ -1,0 +1,136 @@
+//! Evaluation of the gesture channel: the confusion matrix with average confidences over
+//! labelled recordings (paper Fig. 7b) and the accuracy.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use super::import::read_skeleton;
+use super::model::{label_from_file_name, GestureModel, GestureResult};
+use crate::advice::Label;
+use crate::error::InputError;
+
+/// Counts and summed confidences, rows = true label, columns = predicted label.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Confusion {
+    pub counts: [[usize; 8]; 8],
+    pub confidence_sums: [[f64; 8]; 8],
+}
+
+impl Confusion {
+    pub fn add(&mut self, truth: Label, predicted: Label, confidence: f64) {
+        self.counts[truth.index()][predicted.index()] += 1;
+        self.confidence_sums[truth.index()][predicted.index()] += confidence;
+    }
+
+    pub fn total(&self) -> usize {
+        self.counts.iter().flatten().sum()
+    }
+
+    pub fn correct(&self) -> usize {
+        (0..8).map(|i| self.counts[i][i]).sum()
+    }
+
+    /// Share of recordings whose final label is right (0 with none).
+    pub fn accuracy(&self) -> f64 {
+        let n = self.total();
+        if n == 0 {
+            0.0
+        } else {
+            self.correct() as f64 / n as f64
+        }
+    }
+
+    /// Average confidence of a cell, `None` when empty.
+    pub fn average_confidence(&self, truth: Label, predicted: Label) -> Option<f64> {
+        let n = self.counts[truth.index()][predicted.index()];
+        (n > 0).then(|| self.confidence_sums[truth.index()][predicted.index()] / n as f64)
+    }
+
+    /// The matrix as text: each cell `count (average confidence)`, like Fig. 7b.
+    pub fn render(&self) -> String {
+        let mut s = format!("{:>9} |", "true\\pred");
+        for l in Label::GESTURE {
+            let _ = write!(s, " {:>10}", l.as_str());
+        }
+        s.push('\n');
+        s.push_str(&"-".repeat(11 + 11 * 8));
+        s.push('\n');
+        for t in Label::GESTURE {
+            let _ = write!(s, "{:>9} |", t.as_str());
+            for p in Label::GESTURE {
+                match self.average_confidence(t, p) {
+                    Some(c) => {
+                        let _ = write!(s, " {:>3} ({:.2})", self.counts[t.index()][p.index()], c);
+                    }
+                    None => {
+                        let _ = write!(s, " {:>10}", ".");
+                    }
+                }
+            }
+            s.push('\n');
+        }
+        let _ = writeln!(
+            s,
+            "accuracy {}/{} = {:.1}%",
+            self.correct(),
+            self.total(),
+            100.0 * self.accuracy()
+        );
+        s
+    }
+}
+
+/// The true label of a recording: its label column's, else its file name's.
+pub fn true_label(path: &Path, rec: &super::skeleton::Recording) -> Result<Label, InputError> {
+    rec.majority_label()
+        .or_else(|| label_from_file_name(path))
+        .ok_or_else(|| {
+            InputError::new(
+                path,
+                "no ground truth: expected a label column or a file name like go_left-5.csv",
+            )
+        })
+}
+
+/// Classifies every file and fills the confusion matrix.
+pub fn evaluate(
+    model: &Arc<GestureModel>,
+    files: &[PathBuf],
+) -> Result<(Confusion, Vec<(Label, GestureResult)>), InputError> {
+    let mut m = Confusion::default();
+    let mut results = Vec::with_capacity(files.len());
+    for f in files {
+        let rec = read_skeleton(f)?;
+        let truth = true_label(f, &rec)?;
+        let r = model.classify_recording(f, &rec);
+        m.add(truth, r.label, r.confidence.value());
+        results.push((truth, r));
+    }
+    Ok((m, results))
+}
+
+/// The skeleton files of a folder (`.csv`, `.jsonl`, `.txt`), sorted by name.
+pub fn skeleton_files(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| InputError::io(dir, &e))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.is_file()
+                && matches!(
+                    p.extension().and_then(|e| e.to_str()),
+                    Some("csv" | "jsonl" | "txt")
+                )
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(InputError::new(
+            dir,
+            "no skeleton files: expected .csv, .jsonl or .txt recordings",
+        ));
+    }
+    Ok(files)
+}

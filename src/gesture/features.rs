@@ -1,0 +1,298 @@
+//! Per-frame gesture features (paper §IV-B): the hand interaction type s (one hand, physical,
+//! symmetric), the 3D motion intensity v of the most salient hand, its angle φ to the y axis in
+//! the image plane, and its distance h from the head. Joints are first reduced to their median
+//! over each 3 frames (10 vectors per second at 30 fps), as the paper does against noise.
+
+use serde::{Deserialize, Serialize};
+
+use super::skeleton::{Frame, Point};
+use crate::advice::Label;
+
+/// Length of a feature vector: s one-hot (3), v (3), φ, h.
+pub const FEATURE_DIM: usize = 8;
+/// Frames per median block (paper: "the median value for each joint every 3 frames").
+pub const BLOCK: usize = 3;
+
+/// A hand above this distance below the head, or this far in front of it, takes part in a
+/// gesture; hands hanging at rest are about 0.85 m below the head.
+const RAISED_BELOW_HEAD: f64 = 0.70;
+const RAISED_IN_FRONT: f64 = 0.25;
+/// Both hands closer than this overlap: a *physical* interaction.
+const PHYSICAL_DISTANCE: f64 = 0.20;
+
+/// How the two hands take part (paper Fig. 5d).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interaction {
+    OneHand,
+    /// Both hands overlap.
+    Physical,
+    /// Both hands move, mirrored.
+    Symmetric,
+}
+
+/// Median skeleton of one block: head, left hand, right hand.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Skeleton {
+    pub t: f64,
+    pub joints: [Point; 3],
+}
+
+/// One feature vector m_i = (s_i, v_i, φ_i, h_i) with the block's annotated label λ_i.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    pub t: f64,
+    pub features: [f64; FEATURE_DIM],
+    pub label: Option<Label>,
+    pub interaction: Interaction,
+}
+
+fn sub(a: Point, b: Point) -> Point {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm(a: Point) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+fn median3(mut v: [f64; BLOCK]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[1]
+}
+
+fn is_raised(hand: Point, head: Point) -> bool {
+    hand[1] > head[1] - RAISED_BELOW_HEAD || head[2] - hand[2] > RAISED_IN_FRONT
+}
+
+/// The features of a median skeleton, given the previous one (none at the start: no motion).
+pub fn features(prev: Option<&Skeleton>, cur: &Skeleton) -> ([f64; FEATURE_DIM], Interaction) {
+    let [head, left, right] = cur.joints;
+    let (lr, rr) = (is_raised(left, head), is_raised(right, head));
+    let interaction = if lr && rr {
+        if norm(sub(left, right)) < PHYSICAL_DISTANCE {
+            Interaction::Physical
+        } else {
+            Interaction::Symmetric
+        }
+    } else {
+        Interaction::OneHand
+    };
+    let velocity = |k: usize| -> Point {
+        match prev {
+            Some(p) if cur.t > p.t => {
+                let d = sub(cur.joints[k], p.joints[k]);
+                let dt = cur.t - p.t;
+                [d[0] / dt, d[1] / dt, d[2] / dt]
+            }
+            _ => [0.0; 3],
+        }
+    };
+    // The most salient hand: with both hands in the gesture, the right hand (the other mirrors
+    // it or overlaps it); with one raised, that one; at rest, the one that moves more.
+    let salient = match (lr, rr) {
+        (true, true) | (false, true) => 2,
+        (true, false) => 1,
+        (false, false) => {
+            if norm(velocity(1)) > norm(velocity(2)) {
+                1
+            } else {
+                2
+            }
+        }
+    };
+    let hand = cur.joints[salient];
+    let v = velocity(salient);
+    let d = sub(hand, head);
+    let phi = d[0].atan2(-d[1]); // angle to the (downward) y axis in the image plane
+    let h = norm(d);
+    let s = match interaction {
+        Interaction::OneHand => [1.0, 0.0, 0.0],
+        Interaction::Physical => [0.0, 1.0, 0.0],
+        Interaction::Symmetric => [0.0, 0.0, 1.0],
+    };
+    ([s[0], s[1], s[2], v[0], v[1], v[2], phi, h], interaction)
+}
+
+/// Turns frames, one at a time, into feature vectors, one per 3 frames. A joint lost by the
+/// tracker is held at its last position; frames before every joint has been seen are skipped.
+#[derive(Clone, Debug, Default)]
+pub struct FeatureExtractor {
+    last: [Option<Point>; 3],
+    block: Vec<(f64, [Point; 3], Option<Label>)>,
+    prev: Option<Skeleton>,
+}
+
+impl FeatureExtractor {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Feeds one frame; returns a feature vector when it completes a block of 3.
+    pub fn push(&mut self, frame: &Frame) -> Option<Sample> {
+        for k in 0..3 {
+            if let Some(p) = frame.joints[k] {
+                self.last[k] = Some(p);
+            }
+        }
+        let [Some(h), Some(l), Some(r)] = self.last else {
+            return None;
+        };
+        self.block.push((frame.t, [h, l, r], frame.label));
+        if self.block.len() < BLOCK {
+            return None;
+        }
+        let b = std::mem::take(&mut self.block);
+        let joints = std::array::from_fn(|k| {
+            std::array::from_fn(|d| median3([b[0].1[k][d], b[1].1[k][d], b[2].1[k][d]]))
+        });
+        let cur = Skeleton {
+            t: median3([b[0].0, b[1].0, b[2].0]),
+            joints,
+        };
+        let (features, interaction) = features(self.prev.as_ref(), &cur);
+        self.prev = Some(cur);
+        Some(Sample {
+            t: cur.t,
+            features,
+            label: block_label([b[0].2, b[1].2, b[2].2]),
+            interaction,
+        })
+    }
+}
+
+/// The label of a block: the one at least two of its frames carry, else the last frame's.
+fn block_label(l: [Option<Label>; BLOCK]) -> Option<Label> {
+    if l[0] == l[1] || l[0] == l[2] {
+        l[0]
+    } else if l[1] == l[2] {
+        l[1]
+    } else {
+        l[2]
+    }
+}
+
+/// All feature vectors of a recording.
+pub fn extract(frames: &[Frame]) -> Vec<Sample> {
+    let mut fx = FeatureExtractor::new();
+    frames.iter().filter_map(|f| fx.push(f)).collect()
+}
+
+/// Min–max scaling of the continuous features (v, φ, h) to about [0, 1], fitted on the
+/// training set between its 2nd and 98th percentiles so a few tracking spikes do not squash
+/// the range; the one-hot interaction type is left as it is. Saved with the model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Normalisation {
+    pub low: [f64; FEATURE_DIM],
+    pub high: [f64; FEATURE_DIM],
+}
+
+impl Normalisation {
+    /// The identity scaling.
+    pub fn identity() -> Self {
+        Normalisation {
+            low: [0.0; FEATURE_DIM],
+            high: [1.0; FEATURE_DIM],
+        }
+    }
+
+    /// Fits the scaling on training feature vectors.
+    pub fn fit<'a>(samples: impl IntoIterator<Item = &'a [f64; FEATURE_DIM]>) -> Self {
+        let rows: Vec<&[f64; FEATURE_DIM]> = samples.into_iter().collect();
+        let mut n = Normalisation::identity();
+        if rows.is_empty() {
+            return n;
+        }
+        for d in 3..FEATURE_DIM {
+            let mut col: Vec<f64> = rows.iter().map(|r| r[d]).collect();
+            col.sort_by(f64::total_cmp);
+            let at = |q: f64| col[((col.len() - 1) as f64 * q).round() as usize];
+            let (lo, hi) = (at(0.02), at(0.98));
+            n.low[d] = lo;
+            n.high[d] = if hi - lo > 1e-9 { hi } else { lo + 1.0 };
+        }
+        n
+    }
+
+    pub fn apply(&self, x: &[f64; FEATURE_DIM]) -> [f64; FEATURE_DIM] {
+        std::array::from_fn(|d| (x[d] - self.low[d]) / (self.high[d] - self.low[d]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn skel(t: f64, head: Point, l: Point, r: Point) -> Skeleton {
+        Skeleton {
+            t,
+            joints: [head, l, r],
+        }
+    }
+
+    #[test]
+    fn interaction_type_follows_the_hands() {
+        let head = [0.0, 1.6, 2.0];
+        let rest = skel(0.0, head, [0.2, 0.75, 2.0], [-0.2, 0.75, 2.0]);
+        assert_eq!(features(None, &rest).1, Interaction::OneHand);
+        let one = skel(0.1, head, [0.2, 0.75, 2.0], [-0.1, 1.2, 1.7]);
+        let (f, i) = features(Some(&rest), &one);
+        assert_eq!(i, Interaction::OneHand);
+        assert_eq!(&f[..3], &[1.0, 0.0, 0.0]);
+        // the raised right hand is salient: it moved 0.1 m in x in 0.1 s
+        assert!((f[3] - 1.0).abs() < 1e-9);
+        let sym = skel(0.1, head, [0.3, 1.2, 1.8], [-0.3, 1.2, 1.8]);
+        assert_eq!(features(None, &sym).1, Interaction::Symmetric);
+        let phys = skel(0.1, head, [-0.05, 1.2, 1.75], [0.05, 1.2, 1.8]);
+        assert_eq!(features(None, &phys).1, Interaction::Physical);
+    }
+
+    #[test]
+    fn angle_and_distance_are_measured_from_the_head() {
+        let head = [0.0, 1.6, 2.0];
+        let s = skel(0.0, head, [0.2, 0.75, 2.0], [-0.5, 1.6, 2.0]); // right hand level, to −x
+        let (f, _) = features(None, &s);
+        // right hand raised (at head height): φ = −90°, h = 0.5
+        assert!((f[6] + std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+        assert!((f[7] - 0.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_median_of_each_three_frames_removes_a_spike() {
+        let mut frames: Vec<Frame> = (0..9)
+            .map(|i| {
+                Frame::new(
+                    i as f64 / 30.0,
+                    [0.0, 1.6, 2.0],
+                    [0.2, 0.75, 2.0],
+                    [-0.2, 0.75, 2.0],
+                )
+            })
+            .collect();
+        frames[4].joints[2] = Some([-0.2, 1.5, 2.0]); // one-frame tracking spike
+        let s = extract(&frames);
+        assert_eq!(s.len(), 3);
+        assert!(s
+            .iter()
+            .all(|x| x.features[3..6].iter().all(|v| v.abs() < 1e-9)));
+        assert!(s.iter().all(|x| x.interaction == Interaction::OneHand));
+    }
+
+    #[test]
+    fn normalisation_maps_the_training_range_to_the_unit_interval() {
+        let rows: Vec<[f64; FEATURE_DIM]> = (0..101)
+            .map(|i| {
+                let v = i as f64;
+                [1.0, 0.0, 0.0, v, -v, 2.0 * v, v / 10.0, 5.0]
+            })
+            .collect();
+        let n = Normalisation::fit(rows.iter());
+        let lo = n.apply(&rows[2]);
+        let hi = n.apply(&rows[98]);
+        assert!((lo[3]).abs() < 1e-9 && (hi[3] - 1.0).abs() < 1e-9);
+        assert_eq!(lo[0], 1.0, "the one-hot interaction type is not scaled");
+        assert!(
+            n.apply(&rows[50])[7].is_finite(),
+            "a constant column does not divide by 0"
+        );
+    }
+}

@@ -1,0 +1,77 @@
+//! The two hierarchically arranged GWR networks (paper §IV-B, Fig. 4B): layer 1 learns feature
+//! vectors; layer 2 learns trajectories of 3 consecutive layer-1 best-matching weight vectors
+//! (eq. 1) and carries the gesture labels.
+
+use serde::{Deserialize, Serialize};
+
+use super::features::FEATURE_DIM;
+use super::gwr::{Gwr, GwrParams};
+use crate::advice::Label;
+
+/// Length of a layer-2 trajectory, in layer-1 best matches (eq. 1).
+pub const TRAJECTORY: usize = 3;
+
+/// Both networks.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Hierarchy {
+    pub layer1: Gwr,
+    pub layer2: Gwr,
+}
+
+/// Eq. 1: Ω(x_i) = {w_b(x_i), w_b(x_{i−1}), w_b(x_{i−2})}, concatenated; `bmus` newest first.
+pub fn trajectory(layer1: &Gwr, bmus: [usize; TRAJECTORY]) -> Vec<f64> {
+    let mut v = Vec::with_capacity(TRAJECTORY * layer1.dim());
+    for b in bmus {
+        v.extend_from_slice(layer1.weight(b));
+    }
+    v
+}
+
+/// Labelled, normalised feature sequences, one per recording (trajectories never span two).
+pub type Sequences = [Vec<([f64; FEATURE_DIM], Label)>];
+
+impl Hierarchy {
+    /// Trains layer 1 on every feature vector, then layer 2 on the trajectories of layer-1
+    /// best matches within each recording, and attaches each trajectory's label (that of its
+    /// newest vector) to its layer-2 best match.
+    pub fn train(sequences: &Sequences, p1: GwrParams, p2: GwrParams, seed: u64) -> Hierarchy {
+        let inputs1: Vec<Vec<f64>> = sequences
+            .iter()
+            .flatten()
+            .map(|(x, _)| x.to_vec())
+            .collect();
+        let layer1 = Gwr::train(p1, &inputs1, seed);
+        let (inputs2, labels2) = Self::trajectories(&layer1, sequences);
+        let mut layer2 = Gwr::train(p2, &inputs2, seed.wrapping_add(1));
+        layer2.attach_labels(
+            inputs2
+                .iter()
+                .map(Vec::as_slice)
+                .zip(labels2.iter().copied()),
+        );
+        Hierarchy { layer1, layer2 }
+    }
+
+    /// The layer-2 inputs of labelled sequences, with their labels.
+    pub fn trajectories(layer1: &Gwr, sequences: &Sequences) -> (Vec<Vec<f64>>, Vec<Label>) {
+        let mut inputs = Vec::new();
+        let mut labels = Vec::new();
+        for seq in sequences {
+            let bmus: Vec<usize> = seq.iter().map(|(x, _)| layer1.best_match(x).0).collect();
+            for i in TRAJECTORY - 1..seq.len() {
+                inputs.push(trajectory(layer1, [bmus[i], bmus[i - 1], bmus[i - 2]]));
+                labels.push(seq[i].1);
+            }
+        }
+        (inputs, labels)
+    }
+
+    /// The label layer 2 gives a trajectory of layer-1 best matches (newest first).
+    pub fn predict(&self, bmus: [usize; TRAJECTORY]) -> Label {
+        let x = trajectory(&self.layer1, bmus);
+        self.layer2
+            .classify(&x)
+            .map(|(l, _)| l)
+            .unwrap_or(Label::Still)
+    }
+}

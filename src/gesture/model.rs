@@ -1,0 +1,257 @@
+//! A trained gesture model: the normalisation fitted on the training set and both networks,
+//! saved and loaded with serde (SPEC §8), and classification of whole files.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::features::{extract, Normalisation, FEATURE_DIM};
+use super::gwr::GwrParams;
+use super::hierarchy::Hierarchy;
+use super::import::read_skeleton;
+use super::skeleton::{Frame, Gap, Recording};
+use super::window::{StreamClassifier, WindowOutput};
+use super::GestureError;
+use crate::advice::{Advice, Confidence, Label, Recognition};
+use crate::error::InputError;
+
+/// Bumped whenever the saved layout changes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Where the committed default model lives, relative to the project root.
+pub const DEFAULT_MODEL: &str = "models/gesture.json";
+
+/// How to train a model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainOptions {
+    pub layer1: GwrParams,
+    pub layer2: GwrParams,
+    pub seed: u64,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        TrainOptions {
+            layer1: GwrParams::layer1(),
+            layer2: GwrParams::layer2(),
+            seed: 2016,
+        }
+    }
+}
+
+/// Normalisation and both networks, with how they were trained.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GestureModel {
+    pub format_version: u32,
+    pub options: TrainOptions,
+    /// File names of the training recordings.
+    pub trained_on: Vec<String>,
+    pub normalisation: Normalisation,
+    pub hierarchy: Hierarchy,
+}
+
+/// The result for one gesture file: the advice it gives (label, confidence) and every advice
+/// the window emitted along the way.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GestureResult {
+    pub file: PathBuf,
+    pub label: Label,
+    pub confidence: Confidence,
+    /// The window's label counts / 5 at the moment `label` reached `confidence`.
+    pub scores: [f64; 8],
+    /// Advice emitted while streaming, with the time it was emitted.
+    pub advice: Vec<(f64, Advice)>,
+    pub windows: usize,
+    /// Tracking gaps too long to interpolate.
+    pub gaps: Vec<Gap>,
+}
+
+impl GestureResult {
+    /// The file's result as what the gesture modality made of it.
+    pub fn recognition(&self) -> Recognition {
+        Recognition {
+            label: self.label,
+            confidence: self.confidence,
+            scores: self.scores,
+        }
+    }
+}
+
+/// A recording's label when it has no label column: its file name up to a final `-N`/`_N`
+/// (`go_left-3.csv` → go_left).
+pub fn label_from_file_name(path: &Path) -> Option<Label> {
+    let stem = path.file_stem()?.to_str()?;
+    let trimmed = stem.trim_end_matches(|c: char| c.is_ascii_digit());
+    let trimmed = trimmed.trim_end_matches(['-', '_', '.']);
+    trimmed.parse().ok()
+}
+
+impl GestureModel {
+    /// The committed default model: `models/gesture.json` under the working directory if it is
+    /// there, else under the project's source folder.
+    pub fn default_path() -> PathBuf {
+        let local = PathBuf::from(DEFAULT_MODEL);
+        if local.exists() {
+            local
+        } else {
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_MODEL)
+        }
+    }
+
+    /// Loads a saved model; a missing, malformed or other-version file is bad input.
+    pub fn load(path: &Path) -> Result<GestureModel, InputError> {
+        let bytes = std::fs::read(path).map_err(|e| InputError::io(path, &e))?;
+        #[derive(Deserialize)]
+        struct Version {
+            format_version: u32,
+        }
+        let v: Version = serde_json::from_slice(&bytes)
+            .map_err(|e| InputError::new(path, format!("not a gesture model: {e}")))?;
+        if v.format_version != FORMAT_VERSION {
+            return Err(InputError::new(
+                path,
+                format!(
+                    "gesture model format {} : expected {FORMAT_VERSION}; retrain with `apprentice gesture train`",
+                    v.format_version
+                ),
+            ));
+        }
+        let model: GestureModel = serde_json::from_slice(&bytes)
+            .map_err(|e| InputError::new(path, format!("not a gesture model: {e}")))?;
+        model.check().map_err(|m| InputError::new(path, m))?;
+        Ok(model)
+    }
+
+    /// Loads the default model.
+    pub fn load_default() -> Result<GestureModel, InputError> {
+        Self::load(&Self::default_path())
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let (l1, l2) = (&self.hierarchy.layer1, &self.hierarchy.layer2);
+        if l1.dim() != FEATURE_DIM || l2.dim() != 3 * FEATURE_DIM || l1.len() < 2 || l2.len() < 2 {
+            return Err("gesture model networks have the wrong shape".into());
+        }
+        Ok(())
+    }
+
+    /// Saves the model atomically as JSON.
+    pub fn save(&self, path: &Path) -> Result<(), GestureError> {
+        let json = serde_json::to_vec(self).expect("a model always serialises");
+        crate::io::write_atomic(path, &json).map_err(|source| GestureError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    /// Trains on labelled recordings (label column, else the file name's label).
+    pub fn train(
+        recordings: &[(PathBuf, Recording)],
+        options: TrainOptions,
+    ) -> Result<GestureModel, GestureError> {
+        if recordings.is_empty() {
+            return Err(GestureError::NoTrainingData);
+        }
+        let mut raw = Vec::new();
+        for (path, rec) in recordings {
+            let fallback = label_from_file_name(path);
+            let samples = extract(&rec.frames);
+            let mut seq = Vec::with_capacity(samples.len());
+            for s in samples {
+                let label = s.label.or(fallback).ok_or_else(|| {
+                    InputError::new(
+                        path,
+                        "no label: expected a label column or a file name like go_left-1.csv",
+                    )
+                })?;
+                seq.push((s.features, label));
+            }
+            raw.push(seq);
+        }
+        let normalisation = Normalisation::fit(raw.iter().flatten().map(|(x, _)| x));
+        let sequences: Vec<Vec<_>> = raw
+            .into_iter()
+            .map(|seq| {
+                seq.into_iter()
+                    .map(|(x, l)| (normalisation.apply(&x), l))
+                    .collect()
+            })
+            .collect();
+        if sequences.iter().all(|s| s.len() < 3) {
+            return Err(GestureError::NoTrainingData);
+        }
+        let hierarchy = Hierarchy::train(&sequences, options.layer1, options.layer2, options.seed);
+        Ok(GestureModel {
+            format_version: FORMAT_VERSION,
+            options,
+            trained_on: recordings
+                .iter()
+                .map(|(p, _)| {
+                    p.file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default()
+                })
+                .collect(),
+            normalisation,
+            hierarchy,
+        })
+    }
+
+    /// A streaming classifier over this model.
+    pub fn stream(self: &Arc<Self>) -> StreamClassifier {
+        StreamClassifier::new(Arc::clone(self))
+    }
+
+    /// Classifies frames as a stream, returning every window output and the final result.
+    pub fn classify_frames(self: &Arc<Self>, frames: &[Frame]) -> (Vec<WindowOutput>, Recognition) {
+        let mut s = self.stream();
+        let outs: Vec<WindowOutput> = frames.iter().filter_map(|f| s.push(f)).collect();
+        (outs, s.result())
+    }
+
+    /// Classifies a whole gesture file.
+    pub fn classify_file(self: &Arc<Self>, path: &Path) -> Result<GestureResult, InputError> {
+        let rec = read_skeleton(path)?;
+        Ok(self.classify_recording(path, &rec))
+    }
+
+    /// Classifies a recording read already.
+    pub fn classify_recording(self: &Arc<Self>, path: &Path, rec: &Recording) -> GestureResult {
+        let (outs, r) = self.classify_frames(&rec.frames);
+        GestureResult {
+            file: path.to_path_buf(),
+            label: r.label,
+            confidence: r.confidence,
+            scores: r.scores,
+            advice: outs
+                .iter()
+                .filter_map(|o| o.advice.map(|a| (o.time, a)))
+                .collect(),
+            windows: outs.len(),
+            gaps: rec.gaps.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_come_from_file_names() {
+        assert_eq!(
+            label_from_file_name(Path::new("a/go_left-3.csv")),
+            Some(Label::GoLeft)
+        );
+        assert_eq!(
+            label_from_file_name(Path::new("still_12.csv")),
+            Some(Label::Still)
+        );
+        assert_eq!(
+            label_from_file_name(Path::new("abort.csv")),
+            Some(Label::Abort)
+        );
+        assert_eq!(label_from_file_name(Path::new("session-1.csv")), None);
+    }
+}

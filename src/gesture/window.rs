@@ -1,0 +1,231 @@
+//! The sliding window (paper §IV-B): a label predicted every 3 frames, λV the mode of the last
+//! 5 predictions and γV = (occurrences of the mode) / 5; and the streaming classifier that
+//! takes one frame at a time, as a live sensor or a replayed file delivers them.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use super::features::FeatureExtractor;
+use super::hierarchy::TRAJECTORY;
+use super::model::GestureModel;
+use super::skeleton::Frame;
+use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
+
+/// Predictions the mode is taken over.
+pub const WINDOW: usize = 5;
+
+/// The last [`WINDOW`] predictions.
+#[derive(Clone, Debug, Default)]
+pub struct SlidingWindow {
+    predictions: VecDeque<Label>,
+}
+
+impl SlidingWindow {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a prediction; returns the mode, γV = count / 5, and the count of every label.
+    /// A tie goes to the label predicted most recently.
+    pub fn push(&mut self, label: Label) -> (Label, Confidence, [u8; 8]) {
+        if self.predictions.len() == WINDOW {
+            self.predictions.pop_front();
+        }
+        self.predictions.push_back(label);
+        let mut counts = [0u8; 8];
+        for l in &self.predictions {
+            counts[l.index()] += 1;
+        }
+        let max = counts.iter().copied().max().unwrap_or(0);
+        let mode = self
+            .predictions
+            .iter()
+            .rev()
+            .find(|l| counts[l.index()] == max)
+            .copied()
+            .unwrap_or(Label::Still);
+        let gamma = Confidence::clamped(f64::from(max) / WINDOW as f64);
+        (mode, gamma, counts)
+    }
+
+    pub fn is_full(&self) -> bool {
+        self.predictions.len() == WINDOW
+    }
+
+    pub fn clear(&mut self) {
+        self.predictions.clear();
+    }
+}
+
+/// What the window says after one prediction.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct WindowOutput {
+    /// Time of the newest frame block, seconds.
+    pub time: f64,
+    pub label: Label,
+    pub confidence: Confidence,
+    /// How many of the last 5 predictions each label got (indexed by [`Label::index`]).
+    pub counts: [u8; 8],
+    /// Whether the window was full.
+    pub full: bool,
+    /// Advice emitted at this moment: the mode has just become a non-still label.
+    pub advice: Option<Advice>,
+}
+
+impl WindowOutput {
+    /// The window as a [`Recognition`]: scores are the label counts / 5.
+    pub fn recognition(&self) -> Recognition {
+        Recognition {
+            label: self.label,
+            confidence: self.confidence,
+            scores: self.counts.map(|c| f64::from(c) / WINDOW as f64),
+        }
+    }
+}
+
+/// Per label: how often the window reported it, its highest confidence and the window then.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct LabelTally {
+    reports: usize,
+    best: Option<WindowOutput>,
+}
+
+/// Classifies a stream of frames: features every 3 frames, a layer-2 prediction once 3
+/// layer-1 best matches are known, then the window. It emits an [`Advice`] when the window's
+/// mode becomes a non-still label, once per gesture; it re-arms when the mode is still again.
+#[derive(Clone, Debug)]
+pub struct StreamClassifier {
+    model: Arc<GestureModel>,
+    extractor: FeatureExtractor,
+    bmus: VecDeque<usize>,
+    window: SlidingWindow,
+    armed: bool,
+    tally: [LabelTally; 8],
+    outputs: usize,
+}
+
+impl StreamClassifier {
+    pub fn new(model: Arc<GestureModel>) -> Self {
+        StreamClassifier {
+            model,
+            extractor: FeatureExtractor::new(),
+            bmus: VecDeque::with_capacity(TRAJECTORY),
+            window: SlidingWindow::new(),
+            armed: true,
+            tally: [LabelTally::default(); 8],
+            outputs: 0,
+        }
+    }
+
+    /// Forgets everything seen so far (a new recording).
+    pub fn reset(&mut self) {
+        *self = StreamClassifier::new(Arc::clone(&self.model));
+    }
+
+    /// Feeds one frame; returns the window's output when this frame completed a prediction.
+    pub fn push(&mut self, frame: &Frame) -> Option<WindowOutput> {
+        let sample = self.extractor.push(frame)?;
+        let x = self.model.normalisation.apply(&sample.features);
+        let (b, _) = self.model.hierarchy.layer1.best_match(&x);
+        if self.bmus.len() == TRAJECTORY {
+            self.bmus.pop_back();
+        }
+        self.bmus.push_front(b);
+        if self.bmus.len() < TRAJECTORY {
+            return None;
+        }
+        let prediction = self
+            .model
+            .hierarchy
+            .predict([self.bmus[0], self.bmus[1], self.bmus[2]]);
+        let (label, confidence, counts) = self.window.push(prediction);
+        let mut advice = None;
+        if label.is_advice() {
+            if self.armed {
+                advice = Some(Advice::new(label, confidence, Modality::Gesture));
+                self.armed = false;
+            }
+        } else {
+            self.armed = true;
+        }
+        let out = WindowOutput {
+            time: sample.t,
+            label,
+            confidence,
+            counts,
+            full: self.window.is_full(),
+            advice,
+        };
+        let tally = &mut self.tally[label.index()];
+        tally.reports += 1;
+        if tally.best.is_none_or(|b| confidence > b.confidence) {
+            tally.best = Some(out);
+        }
+        self.outputs += 1;
+        Some(out)
+    }
+
+    /// How many window outputs so far.
+    pub fn outputs(&self) -> usize {
+        self.outputs
+    }
+
+    /// The whole-recording result so far: the non-still label the window reported most often,
+    /// with its highest window confidence (the window at that moment gives the scores); still,
+    /// with its highest confidence, if the window never reported anything else.
+    pub fn result(&self) -> Recognition {
+        let best_advice = Label::ADVICE
+            .into_iter()
+            .filter(|l| self.tally[l.index()].reports > 0)
+            .max_by(|a, b| {
+                let (ta, tb) = (&self.tally[a.index()], &self.tally[b.index()]);
+                let ca = ta.best.map_or(0.0, |o| o.confidence.value());
+                let cb = tb.best.map_or(0.0, |o| o.confidence.value());
+                ta.reports
+                    .cmp(&tb.reports)
+                    .then(ca.total_cmp(&cb))
+                    .then(b.index().cmp(&a.index()))
+            });
+        let label = best_advice.unwrap_or(Label::Still);
+        match self.tally[label.index()].best {
+            Some(out) => out.recognition(),
+            None => Recognition {
+                label: Label::Still,
+                confidence: Confidence::ZERO,
+                scores: [0.0; 8],
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_mode_and_confidence_follow_the_last_five_predictions() {
+        let mut w = SlidingWindow::new();
+        let seq = [
+            Label::Still,
+            Label::Get,
+            Label::Get,
+            Label::Still,
+            Label::Get,
+            Label::Get,
+            Label::Get,
+        ];
+        let outs: Vec<_> = seq.iter().map(|&l| w.push(l)).collect();
+        assert_eq!(outs[0].0, Label::Still);
+        assert_eq!(outs[0].1.value(), 0.2);
+        // tie 1–1 goes to the most recent
+        assert_eq!(outs[1].0, Label::Get);
+        assert_eq!(outs[4].0, Label::Get);
+        assert!((outs[4].1.value() - 0.6).abs() < 1e-12);
+        // last five: get still get get get
+        assert!((outs[6].1.value() - 0.8).abs() < 1e-12);
+        assert_eq!(outs[6].2[Label::Get.index()], 4);
+        assert!(w.is_full());
+    }
+}
