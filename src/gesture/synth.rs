@@ -190,11 +190,23 @@ impl Track {
 struct Performance {
     label: Label,
     hands: [Track; 2],
+    /// When the stroke (the meaningful part) starts and ends. The preparation before it and
+    /// the retraction after it (Kendon's gesture phases) look alike for every class, so the
+    /// ground truth labels them still: they carry no advice.
+    stroke: (f64, f64),
 }
 
 impl Performance {
     fn duration(&self) -> f64 {
         self.hands[0].duration().max(self.hands[1].duration())
+    }
+
+    fn label_at(&self, t: f64) -> Label {
+        if t >= self.stroke.0 && t < self.stroke.1 {
+            self.label
+        } else {
+            Label::Still
+        }
     }
 }
 
@@ -301,8 +313,24 @@ fn perform(label: Label, body: &Body, rng: &mut ChaCha8Rng) -> Performance {
             tracks[1].hold(dur);
         }
     }
-    // The idle hand waits at rest as long as the other moves.
+    // The stroke: the active hand's track without its first (preparation) and last
+    // (retraction) movement.
+    let active = if tracks[hand].segs.len() > 1 {
+        hand
+    } else {
+        1 - hand
+    };
+    let segs = &tracks[active].segs;
     let total = tracks[0].duration().max(tracks[1].duration());
+    let stroke = if label == Label::Still || segs.len() < 3 {
+        (0.0, total)
+    } else {
+        (
+            segs[0].dur(),
+            tracks[active].duration() - segs[segs.len() - 1].dur(),
+        )
+    };
+    // The idle hand waits at rest as long as the other moves.
     for t in &mut tracks {
         let gap = total - t.duration();
         if gap > 1e-9 {
@@ -312,6 +340,7 @@ fn perform(label: Label, body: &Body, rng: &mut ChaCha8Rng) -> Performance {
     Performance {
         label,
         hands: tracks,
+        stroke,
     }
 }
 
@@ -327,7 +356,7 @@ fn render(body: &Body, parts: &[(f64, Performance)], end: f64, rng: &mut ChaCha8
         for (t0, p) in parts {
             if t >= *t0 && t < t0 + p.duration() {
                 hands = [p.hands[0].at(t - t0), p.hands[1].at(t - t0)];
-                label = p.label;
+                label = p.label_at(t - t0);
             }
         }
         let sway = body.sway(t);

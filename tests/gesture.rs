@@ -1,0 +1,334 @@
+//! The gesture channel as a user sees it: the committed recordings and model, training,
+//! streaming, saving and loading, and the command line.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use apprentice::advice::Label;
+use apprentice::gesture::eval::{evaluate, skeleton_files};
+use apprentice::gesture::import::read_skeleton;
+use apprentice::gesture::model::{GestureModel, TrainOptions, FORMAT_VERSION};
+use apprentice::gesture::skeleton::Frame;
+use apprentice::gesture::synth;
+use assert_cmd::Command;
+use predicates::prelude::*;
+use proptest::prelude::*;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn committed_model() -> Arc<GestureModel> {
+    Arc::new(GestureModel::load(&root().join("models/gesture.json")).expect("committed model"))
+}
+
+fn test_files() -> Vec<PathBuf> {
+    skeleton_files(&root().join("recordings/gestures/test")).unwrap()
+}
+
+fn train_set() -> Vec<(PathBuf, apprentice::gesture::Recording)> {
+    skeleton_files(&root().join("recordings/gestures/train"))
+        .unwrap()
+        .into_iter()
+        .map(|f| {
+            let r = read_skeleton(&f).unwrap();
+            (f, r)
+        })
+        .collect()
+}
+
+#[test]
+fn the_committed_model_classifies_the_held_out_test_repetitions() {
+    let model = committed_model();
+    let files = test_files();
+    assert_eq!(files.len(), 32, "4 repetitions of 8 classes");
+    let (m, results) = evaluate(&model, &files).unwrap();
+    assert!(
+        m.accuracy() >= 0.9,
+        "accuracy {}\n{}",
+        m.accuracy(),
+        m.render()
+    );
+    // every class is recognised at least once, and still files give no advice
+    for l in Label::GESTURE {
+        assert!(m.counts[l.index()][l.index()] > 0, "{l} never recognised");
+    }
+    for (truth, r) in &results {
+        if *truth == Label::Still && r.label == Label::Still {
+            assert!(r.advice.is_empty());
+        }
+    }
+}
+
+#[test]
+fn training_on_the_train_set_generalises_to_the_test_set() {
+    let mut opts = TrainOptions::default();
+    opts.layer1.epochs = 8;
+    opts.layer2.epochs = 8;
+    let train = train_set();
+    let model = Arc::new(GestureModel::train(&train, opts).unwrap());
+    assert!(
+        *model == GestureModel::train(&train, opts).unwrap(),
+        "training is deterministic"
+    );
+    assert!(model.hierarchy.layer1.len() > 50 && model.hierarchy.layer2.len() > 50);
+    let (m, _) = evaluate(&model, &test_files()).unwrap();
+    assert!(
+        m.accuracy() >= 0.85,
+        "accuracy {}\n{}",
+        m.accuracy(),
+        m.render()
+    );
+}
+
+#[test]
+fn the_committed_model_was_trained_on_the_committed_training_set() {
+    let model = committed_model();
+    let names: Vec<String> = train_set()
+        .iter()
+        .map(|(p, _)| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(model.trained_on, names);
+    assert_eq!(model.format_version, FORMAT_VERSION);
+    assert_eq!(model.options.layer1.epochs, 100);
+    assert_eq!(model.options.layer1.activity_threshold, 0.85);
+    assert_eq!(model.options.layer2.activity_threshold, 0.65);
+}
+
+#[test]
+fn streaming_frame_by_frame_agrees_with_whole_file_classification() {
+    let model = committed_model();
+    let mut files = test_files();
+    files.push(root().join("recordings/gestures/continuous/session-1.csv"));
+    for f in files {
+        let whole = model.classify_file(&f).unwrap();
+        let rec = read_skeleton(&f).unwrap();
+        let mut s = model.stream();
+        let mut advice = Vec::new();
+        for frame in &rec.frames {
+            if let Some(o) = s.push(frame) {
+                if let Some(a) = o.advice {
+                    advice.push((o.time, a));
+                }
+            }
+        }
+        let r = s.result();
+        assert_eq!(
+            (whole.label, whole.confidence),
+            (r.label, r.confidence),
+            "{}",
+            f.display()
+        );
+        assert_eq!(whole.recognition(), r);
+        assert_eq!(whole.advice, advice);
+        if whole.label.is_advice() {
+            assert!(
+                !advice.is_empty(),
+                "{}: a gesture result comes with advice",
+                f.display()
+            );
+        }
+        assert!(advice.iter().all(|(_, a)| a.label.is_advice()));
+    }
+}
+
+#[test]
+fn the_continuous_recording_gives_advice_once_per_gesture_and_rearms_after_still() {
+    let model = committed_model();
+    let r = model
+        .classify_file(&root().join("recordings/gestures/continuous/session-1.csv"))
+        .unwrap();
+    // 8 gestures separated by still: at least one advice each, never two in a row without still
+    assert!(r.advice.len() >= synth::SESSION.len(), "{:?}", r.advice);
+    let got: Vec<Label> = r.advice.iter().map(|(_, a)| a.label).collect();
+    let hits = synth::SESSION.iter().filter(|l| got.contains(l)).count();
+    assert!(hits >= 6, "advice {got:?} for session {:?}", synth::SESSION);
+}
+
+#[test]
+fn synth_regenerates_the_committed_recordings_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let written = synth::write_recordings(dir.path(), synth::DEFAULT_SEED).unwrap();
+    assert_eq!(written.len(), 65);
+    for w in written {
+        let rel = w.strip_prefix(dir.path()).unwrap();
+        let committed = root().join("recordings/gestures").join(rel);
+        assert_eq!(
+            std::fs::read(&w).unwrap(),
+            std::fs::read(&committed).unwrap(),
+            "{} differs from a fresh synthesis",
+            rel.display()
+        );
+    }
+}
+
+#[test]
+fn models_save_and_load_and_bad_model_files_are_input_errors() {
+    let model = committed_model();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("m.json");
+    model.save(&p).unwrap();
+    let loaded = Arc::new(GestureModel::load(&p).unwrap());
+    // JSON keeps every weight to within a rounding of its last digit: same shape, same answers
+    assert_eq!(loaded.hierarchy.layer1.len(), model.hierarchy.layer1.len());
+    assert_eq!(loaded.hierarchy.layer2.len(), model.hierarchy.layer2.len());
+    assert_eq!(loaded.trained_on, model.trained_on);
+    for f in test_files().iter().take(8) {
+        let (a, b) = (
+            model.classify_file(f).unwrap(),
+            loaded.classify_file(f).unwrap(),
+        );
+        assert!(
+            a == b,
+            "{} classified differently after a round trip",
+            f.display()
+        );
+    }
+    let text = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(
+        &p,
+        text.replacen("\"format_version\":1", "\"format_version\":99", 1),
+    )
+    .unwrap();
+    let err = GestureModel::load(&p).unwrap_err();
+    assert!(err.to_string().contains("expected 1"), "{err}");
+    std::fs::write(&p, "{").unwrap();
+    assert!(GestureModel::load(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("not a gesture model"));
+    assert!(GestureModel::load(Path::new("/nonexistent/m.json")).is_err());
+}
+
+fn frame_strategy() -> impl Strategy<Value = Vec<Frame>> {
+    let point = || (-1.0..1.0f64, 0.0..2.0f64, 1.0..3.0f64).prop_map(|(x, y, z)| [x, y, z]);
+    proptest::collection::vec((point(), point(), point(), 0.01..0.1f64), 0..120).prop_map(|v| {
+        let mut t = 0.0;
+        v.into_iter()
+            .map(|(h, l, r, dt)| {
+                t += dt;
+                Frame::new(t, h, l, r)
+            })
+            .collect()
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn once_the_window_is_full_confidences_are_fifths(frames in frame_strategy()) {
+        let model = committed_model();
+        let (outs, result) = model.classify_frames(&frames);
+        for (i, o) in outs.iter().enumerate() {
+            let fifths = o.confidence.value() * 5.0;
+            prop_assert!((fifths - fifths.round()).abs() < 1e-9);
+            prop_assert!(fifths.round() >= 1.0 && fifths.round() <= 5.0);
+            prop_assert_eq!(o.full, i >= 4);
+            prop_assert_eq!(o.counts.iter().map(|&c| c as usize).sum::<usize>(), (i + 1).min(5));
+            prop_assert_eq!(o.counts[o.label.index()] as f64, fifths.round());
+        }
+        prop_assert!(result.confidence.value() <= 1.0);
+        // one prediction every 3 frames once 3 layer-1 best matches are known
+        prop_assert_eq!(outs.len(), (frames.len() / 3).saturating_sub(2));
+    }
+}
+
+fn apprentice() -> Command {
+    let mut c = Command::cargo_bin("apprentice").unwrap();
+    c.current_dir(root());
+    c
+}
+
+#[test]
+fn cli_classify_prints_one_json_object_per_file() {
+    let out = apprentice()
+        .args([
+            "gesture",
+            "classify",
+            "--json",
+            "recordings/gestures/test/get-5.csv",
+            "recordings/gestures/test/still-5.csv",
+        ])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8(out).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    for v in &lines {
+        assert!(v["file"].is_string() && v["label"].is_string() && v["confidence"].is_number());
+    }
+    assert_eq!(lines[1]["label"], "still");
+}
+
+#[test]
+fn cli_live_streams_time_label_and_confidence() {
+    apprentice()
+        .args([
+            "gesture",
+            "classify",
+            "--live",
+            "recordings/gestures/test/clean-5.csv",
+        ])
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("\tclean\t").and(predicate::str::contains("advice clean")),
+        );
+}
+
+#[test]
+fn cli_bad_gesture_files_exit_2_naming_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.csv");
+    std::fs::write(
+        &p,
+        "t,head_x,head_y,head_z,left_hand_x,left_hand_y,left_hand_z,right_hand_x,right_hand_y,right_hand_z\n0,0,1.6,2,0.2,0.8,2,-0.2,0.8,2\n0.03,0,NaN,2,0.2,0.8,2,-0.2,0.8,2\n",
+    )
+    .unwrap();
+    apprentice()
+        .args(["gesture", "classify"])
+        .arg(&p)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("bad.csv:3:").and(predicate::str::contains("finite")));
+    let empty = dir.path().join("empty.csv");
+    std::fs::write(&empty, "").unwrap();
+    apprentice()
+        .args(["gesture", "classify"])
+        .arg(&empty)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("empty.csv: empty file"));
+}
+
+#[test]
+fn cli_train_reports_neuron_counts_and_eval_reports_accuracy() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.json");
+    apprentice()
+        .args([
+            "gesture",
+            "train",
+            "recordings/gestures/train",
+            "--epochs",
+            "2",
+            "--out",
+        ])
+        .arg(&model)
+        .assert()
+        .success()
+        .stdout(predicate::str::is_match(r"layer 1 \d+ neurons, layer 2 \d+ neurons").unwrap());
+    apprentice()
+        .args(["gesture-eval", "--model"])
+        .arg(&model)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("accuracy").and(predicate::str::contains("true\\pred")));
+}
