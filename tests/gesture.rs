@@ -138,10 +138,14 @@ fn the_continuous_recording_gives_advice_once_per_gesture_and_rearms_after_still
     let r = model
         .classify_file(&root().join("recordings/gestures/continuous/session-1.csv"))
         .unwrap();
-    // 8 gestures separated by still: at least one advice each, never two in a row without still
-    assert!(r.advice.len() >= synth::SESSION.len(), "{:?}", r.advice);
+    // 8 gestures separated by still: one advice each, most of them right
+    assert_eq!(r.advice.len(), synth::SESSION.len(), "{:?}", r.advice);
     let got: Vec<Label> = r.advice.iter().map(|(_, a)| a.label).collect();
-    let hits = synth::SESSION.iter().filter(|l| got.contains(l)).count();
+    let hits = synth::SESSION
+        .iter()
+        .zip(&got)
+        .filter(|(a, b)| a == b)
+        .count();
     assert!(hits >= 6, "advice {got:?} for session {:?}", synth::SESSION);
 }
 

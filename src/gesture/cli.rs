@@ -13,6 +13,13 @@ use super::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
 use super::skeleton::to_native_csv;
 use super::synth;
 
+/// `println!` that returns an error instead of panicking when stdout is closed (`| head`).
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        writeln!(std::io::stdout(), $($arg)*)?
+    };
+}
+
 /// Gesture files: synthesise, train, classify.
 #[derive(Debug, clap::Args)]
 pub struct GestureArgs {
@@ -101,7 +108,7 @@ fn load_model(path: Option<PathBuf>) -> anyhow::Result<Arc<GestureModel>> {
 
 fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
     let files = synth::write_recordings(&a.out, a.seed).map_err(|e| e.into_anyhow())?;
-    println!(
+    outln!(
         "wrote {} synthetic recordings under {} (seed {})",
         files.len(),
         a.out.display(),
@@ -127,7 +134,7 @@ fn train_cmd(a: TrainArgs) -> anyhow::Result<()> {
     let model = GestureModel::train(&recordings, options).map_err(|e| e.into_anyhow())?;
     let elapsed = start.elapsed();
     model.save(&a.out).map_err(|e| e.into_anyhow())?;
-    println!(
+    outln!(
         "trained on {} recordings, {} epochs: layer 1 {} neurons, layer 2 {} neurons (paper: 337, 316) in {:.2} s",
         recordings.len(),
         a.epochs,
@@ -135,7 +142,7 @@ fn train_cmd(a: TrainArgs) -> anyhow::Result<()> {
         model.hierarchy.layer2.len(),
         elapsed.as_secs_f64()
     );
-    println!("saved {}", a.out.display());
+    outln!("saved {}", a.out.display());
     Ok(())
 }
 
@@ -207,7 +214,7 @@ fn convert_cmd(a: ConvertArgs) -> anyhow::Result<()> {
     let rec = read_skeleton(&a.input)?;
     crate::io::write_atomic(&a.output, to_native_csv(&rec.frames).as_bytes())
         .with_context(|| format!("cannot write {}", a.output.display()))?;
-    println!(
+    outln!(
         "wrote {} frames to {}",
         rec.frames.len(),
         a.output.display()
@@ -239,14 +246,14 @@ pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
             .map(|(t, r)| serde_json::json!({"file": r.file, "truth": t, "label": r.label, "confidence": r.confidence}))
             .collect();
         let v = serde_json::json!({"accuracy": m.accuracy(), "confusion": m, "files": files});
-        println!("{v}");
+        outln!("{v}");
     } else {
-        println!(
+        outln!(
             "gesture confusion matrix over {} recordings in {} (count, average confidence):",
             m.total(),
             args.dir.display()
         );
-        print!("{}", m.render());
+        write!(std::io::stdout(), "{}", m.render())?;
     }
     Ok(())
 }

@@ -94,7 +94,8 @@ struct LabelTally {
 
 /// Classifies a stream of frames: features every 3 frames, a layer-2 prediction once 3
 /// layer-1 best matches are known, then the window. It emits an [`Advice`] when the window's
-/// mode becomes a non-still label, once per gesture; it re-arms when the mode is still again.
+/// mode becomes a non-still label, once per gesture; it re-arms when the window is entirely
+/// still again (5 still predictions: half a second without gesture).
 #[derive(Clone, Debug)]
 pub struct StreamClassifier {
     model: Arc<GestureModel>,
@@ -147,7 +148,9 @@ impl StreamClassifier {
                 advice = Some(Advice::new(label, confidence, Modality::Gesture));
                 self.armed = false;
             }
-        } else {
+        } else if usize::from(counts[Label::Still.index()]) == WINDOW {
+            // Re-arm only once the window is entirely still: a still prediction or two during
+            // a gesture's hold phase must not split one gesture into two pieces of advice.
             self.armed = true;
         }
         let out = WindowOutput {
