@@ -336,3 +336,107 @@ fn cli_train_reports_neuron_counts_and_eval_reports_accuracy() {
         .success()
         .stdout(predicate::str::contains("accuracy").and(predicate::str::contains("true\\pred")));
 }
+
+/// Writes a recording the way MediaPipe (JSONL and long CSV) and MSRC-12 files carry it.
+fn export_foreign(frames: &[Frame], dir: &Path) -> [PathBuf; 3] {
+    use std::fmt::Write as _;
+    let (mut jsonl, mut long, mut msrc) = (
+        String::new(),
+        String::from("frame,landmark,x,y,z,visibility\n"),
+        String::new(),
+    );
+    for f in frames {
+        let [h, l, r] = f.joints.map(|p| p.expect("interpolated"));
+        // MediaPipe world landmarks: hips at the origin 1 m up and 2 m away, y down
+        let mp = |p: [f64; 3]| [p[0], 1.0 - p[1], p[2] - 2.0];
+        let lms: Vec<String> = (0..33)
+            .map(|k| {
+                let p = match k {
+                    0 => mp(h),
+                    15 => mp(l),
+                    16 => mp(r),
+                    _ => [0.0, 0.0, 0.0],
+                };
+                format!("[{},{},{},0.99]", p[0], p[1], p[2])
+            })
+            .collect();
+        let _ = writeln!(
+            jsonl,
+            "{{\"t\":{},\"world_landmarks\":[{}]}}",
+            f.t,
+            lms.join(",")
+        );
+        // long CSV time is frame / 30: use the frame's index on a 30 fps grid
+        let n = (f.t * 30.0).round() as i64;
+        for (name, p) in [
+            ("nose", mp(h)),
+            ("left_wrist", mp(l)),
+            ("right_wrist", mp(r)),
+        ] {
+            let _ = writeln!(long, "{n},{name},{},{},{},0.9", p[0], p[1], p[2]);
+        }
+        let mut row = vec![format!("{}", (f.t * 1000.0).round())];
+        for j in 0..20 {
+            let p = match j {
+                3 => h,
+                7 => l,
+                11 => r,
+                _ => [0.1 * j as f64, 1.0, 2.0],
+            };
+            row.extend([p[0], p[1], p[2], 1.0].map(|v| v.to_string()));
+        }
+        let _ = writeln!(msrc, "{}", row.join(" "));
+    }
+    let paths = [
+        dir.join("pose.jsonl"),
+        dir.join("pose-long.csv"),
+        dir.join("kinect.txt"),
+    ];
+    for (p, text) in paths.iter().zip([jsonl, long, msrc]) {
+        std::fs::write(p, text).unwrap();
+    }
+    paths
+}
+
+#[test]
+fn mediapipe_and_msrc12_files_classify_like_the_native_file() {
+    let model = committed_model();
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["get-6.csv", "abort-6.csv", "go_left-7.csv"] {
+        let native = root().join("recordings/gestures/test").join(name);
+        let want = model.classify_file(&native).unwrap();
+        let rec = read_skeleton(&native).unwrap();
+        for p in export_foreign(&rec.frames, dir.path()) {
+            let got = model.classify_file(&p).unwrap();
+            assert_eq!(got.label, want.label, "{name} as {}", p.display());
+            assert!(
+                (got.confidence.value() - want.confidence.value()).abs() <= 0.2 + 1e-9,
+                "{name} as {}: {} vs {}",
+                p.display(),
+                got.confidence,
+                want.confidence
+            );
+        }
+    }
+}
+
+#[test]
+fn cli_convert_writes_native_csv_from_a_foreign_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = read_skeleton(&root().join("recordings/gestures/test/clean-6.csv")).unwrap();
+    let [jsonl, _, _] = export_foreign(&rec.frames, dir.path());
+    let out = dir.path().join("out.csv");
+    apprentice()
+        .args(["gesture", "convert"])
+        .arg(&jsonl)
+        .arg(&out)
+        .assert()
+        .success();
+    let back = read_skeleton(&out).unwrap();
+    assert_eq!(back.frames.len(), rec.frames.len());
+    let (a, b) = (
+        back.frames[40].joints[2].unwrap(),
+        rec.frames[40].joints[2].unwrap(),
+    );
+    assert!((0..3).all(|k| (a[k] - b[k]).abs() < 1e-3), "{a:?} vs {b:?}");
+}

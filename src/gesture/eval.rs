@@ -3,7 +3,6 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use serde::Serialize;
 
@@ -97,7 +96,7 @@ pub fn true_label(path: &Path, rec: &super::skeleton::Recording) -> Result<Label
 
 /// Classifies every file and fills the confusion matrix.
 pub fn evaluate(
-    model: &Arc<GestureModel>,
+    model: &GestureModel,
     files: &[PathBuf],
 ) -> Result<(Confusion, Vec<(Label, GestureResult)>), InputError> {
     let mut m = Confusion::default();

@@ -23,7 +23,7 @@ use std::path::PathBuf;
 
 pub use model::{GestureModel, GestureResult, TrainOptions};
 pub use skeleton::{Frame, Recording};
-pub use window::{StreamClassifier, WindowOutput};
+pub use window::{StreamClassifier, StreamState, WindowOutput};
 
 use crate::error::InputError;
 

@@ -11,7 +11,7 @@ use super::gwr::GwrParams;
 use super::hierarchy::Hierarchy;
 use super::import::read_skeleton;
 use super::skeleton::{Frame, Gap, Recording};
-use super::window::{StreamClassifier, WindowOutput};
+use super::window::{StreamClassifier, StreamState, WindowOutput};
 use super::GestureError;
 use crate::advice::{Advice, Confidence, Label, Recognition};
 use crate::error::InputError;
@@ -204,20 +204,20 @@ impl GestureModel {
     }
 
     /// Classifies frames as a stream, returning every window output and the final result.
-    pub fn classify_frames(self: &Arc<Self>, frames: &[Frame]) -> (Vec<WindowOutput>, Recognition) {
-        let mut s = self.stream();
-        let outs: Vec<WindowOutput> = frames.iter().filter_map(|f| s.push(f)).collect();
+    pub fn classify_frames(&self, frames: &[Frame]) -> (Vec<WindowOutput>, Recognition) {
+        let mut s = StreamState::new();
+        let outs: Vec<WindowOutput> = frames.iter().filter_map(|f| s.push(self, f)).collect();
         (outs, s.result())
     }
 
     /// Classifies a whole gesture file.
-    pub fn classify_file(self: &Arc<Self>, path: &Path) -> Result<GestureResult, InputError> {
+    pub fn classify_file(&self, path: &Path) -> Result<GestureResult, InputError> {
         let rec = read_skeleton(path)?;
         Ok(self.classify_recording(path, &rec))
     }
 
     /// Classifies a recording read already.
-    pub fn classify_recording(self: &Arc<Self>, path: &Path, rec: &Recording) -> GestureResult {
+    pub fn classify_recording(&self, path: &Path, rec: &Recording) -> GestureResult {
         let (outs, r) = self.classify_frames(&rec.frames);
         GestureResult {
             file: path.to_path_buf(),

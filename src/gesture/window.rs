@@ -92,13 +92,13 @@ struct LabelTally {
     best: Option<WindowOutput>,
 }
 
-/// Classifies a stream of frames: features every 3 frames, a layer-2 prediction once 3
-/// layer-1 best matches are known, then the window. It emits an [`Advice`] when the window's
-/// mode becomes a non-still label, once per gesture; it re-arms when the window is entirely
-/// still again (5 still predictions: half a second without gesture).
+/// The state of a stream being classified, for a model passed to each call: features every 3
+/// frames, a layer-2 prediction once 3 layer-1 best matches are known, then the window. It
+/// emits an [`Advice`] when the window's mode becomes a non-still label, once per gesture; it
+/// re-arms when the window is entirely still again (5 still predictions: half a second without
+/// gesture). [`StreamClassifier`] bundles it with its model.
 #[derive(Clone, Debug)]
-pub struct StreamClassifier {
-    model: Arc<GestureModel>,
+pub struct StreamState {
     extractor: FeatureExtractor,
     bmus: VecDeque<usize>,
     window: SlidingWindow,
@@ -107,10 +107,9 @@ pub struct StreamClassifier {
     outputs: usize,
 }
 
-impl StreamClassifier {
-    pub fn new(model: Arc<GestureModel>) -> Self {
-        StreamClassifier {
-            model,
+impl Default for StreamState {
+    fn default() -> Self {
+        StreamState {
             extractor: FeatureExtractor::new(),
             bmus: VecDeque::with_capacity(TRAJECTORY),
             window: SlidingWindow::new(),
@@ -119,17 +118,18 @@ impl StreamClassifier {
             outputs: 0,
         }
     }
+}
 
-    /// Forgets everything seen so far (a new recording).
-    pub fn reset(&mut self) {
-        *self = StreamClassifier::new(Arc::clone(&self.model));
+impl StreamState {
+    pub fn new() -> Self {
+        Self::default()
     }
 
     /// Feeds one frame; returns the window's output when this frame completed a prediction.
-    pub fn push(&mut self, frame: &Frame) -> Option<WindowOutput> {
+    pub fn push(&mut self, model: &GestureModel, frame: &Frame) -> Option<WindowOutput> {
         let sample = self.extractor.push(frame)?;
-        let x = self.model.normalisation.apply(&sample.features);
-        let (b, _) = self.model.hierarchy.layer1.best_match(&x);
+        let x = model.normalisation.apply(&sample.features);
+        let (b, _) = model.hierarchy.layer1.best_match(&x);
         if self.bmus.len() == TRAJECTORY {
             self.bmus.pop_back();
         }
@@ -137,8 +137,7 @@ impl StreamClassifier {
         if self.bmus.len() < TRAJECTORY {
             return None;
         }
-        let prediction = self
-            .model
+        let prediction = model
             .hierarchy
             .predict([self.bmus[0], self.bmus[1], self.bmus[2]]);
         let (label, confidence, counts) = self.window.push(prediction);
@@ -200,6 +199,43 @@ impl StreamClassifier {
                 scores: [0.0; 8],
             },
         }
+    }
+}
+
+/// A stream classifier that owns (a handle on) its model, for a thread that replays a file or
+/// reads a sensor one frame at a time.
+#[derive(Clone, Debug)]
+pub struct StreamClassifier {
+    model: Arc<GestureModel>,
+    state: StreamState,
+}
+
+impl StreamClassifier {
+    pub fn new(model: Arc<GestureModel>) -> Self {
+        StreamClassifier {
+            model,
+            state: StreamState::new(),
+        }
+    }
+
+    /// Forgets everything seen so far (a new recording).
+    pub fn reset(&mut self) {
+        self.state = StreamState::new();
+    }
+
+    /// Feeds one frame; returns the window's output when this frame completed a prediction.
+    pub fn push(&mut self, frame: &Frame) -> Option<WindowOutput> {
+        self.state.push(&self.model, frame)
+    }
+
+    /// How many window outputs so far.
+    pub fn outputs(&self) -> usize {
+        self.state.outputs()
+    }
+
+    /// The whole-recording result so far (see [`StreamState::result`]).
+    pub fn result(&self) -> Recognition {
+        self.state.result()
     }
 }
 
