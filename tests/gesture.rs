@@ -196,6 +196,13 @@ fn models_save_and_load_and_bad_model_files_are_input_errors() {
     .unwrap();
     let err = GestureModel::load(&p).unwrap_err();
     assert!(err.to_string().contains("expected 1"), "{err}");
+    // a hand-edited model with an edge to a missing neuron is refused, not a panic later
+    let text = std::fs::read_to_string(root().join("models/gesture.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["hierarchy"]["layer2"]["edges"][0][0][0] = serde_json::json!(100000);
+    std::fs::write(&p, v.to_string()).unwrap();
+    let err = GestureModel::load(&p).unwrap_err();
+    assert!(err.to_string().contains("layer 2: an edge"), "{err}");
     std::fs::write(&p, "{").unwrap();
     assert!(GestureModel::load(&p)
         .unwrap_err()

@@ -133,3 +133,27 @@ pub fn skeleton_files(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
     }
     Ok(files)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn confusion_counts_cells_and_averages_their_confidences() {
+        let mut m = Confusion::default();
+        m.add(Label::Get, Label::Get, 1.0);
+        m.add(Label::Get, Label::Get, 0.6);
+        m.add(Label::Still, Label::Drop, 0.4);
+        assert_eq!(m.total(), 3);
+        assert_eq!(m.correct(), 2);
+        assert!((m.accuracy() - 2.0 / 3.0).abs() < 1e-12);
+        assert!((m.average_confidence(Label::Get, Label::Get).unwrap() - 0.8).abs() < 1e-12);
+        assert_eq!(m.average_confidence(Label::Get, Label::Drop), None);
+        let text = m.render();
+        assert!(
+            text.contains("2 (0.80)") && text.contains("1 (0.40)"),
+            "{text}"
+        );
+        assert!(text.contains("accuracy 2/3 = 66.7%"));
+    }
+}

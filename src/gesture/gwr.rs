@@ -146,6 +146,33 @@ impl Gwr {
         net
     }
 
+    /// Checks a network read from a file: consistent lengths, edges between existing neurons,
+    /// finite weights. Every other method may then index freely.
+    pub fn validate(&self) -> Result<(), String> {
+        let n = self.counters.len();
+        if self.dim == 0 || self.weights.len() != n * self.dim {
+            return Err(format!(
+                "{} weights for {n} neurons of dimension {}",
+                self.weights.len(),
+                self.dim
+            ));
+        }
+        if self.edges.len() != n || self.histograms.len() != n {
+            return Err(format!(
+                "{n} neurons but {} edge lists and {} label histograms",
+                self.edges.len(),
+                self.histograms.len()
+            ));
+        }
+        if !self.weights.iter().all(|w| w.is_finite()) {
+            return Err("a weight is not a finite number".into());
+        }
+        if self.edges.iter().flatten().any(|&(j, _)| j >= n) {
+            return Err("an edge leads to a neuron that does not exist".into());
+        }
+        Ok(())
+    }
+
     pub fn len(&self) -> usize {
         self.counters.len()
     }

@@ -130,6 +130,12 @@ impl GestureModel {
 
     fn check(&self) -> Result<(), String> {
         let (l1, l2) = (&self.hierarchy.layer1, &self.hierarchy.layer2);
+        l1.validate().map_err(|e| format!("layer 1: {e}"))?;
+        l2.validate().map_err(|e| format!("layer 2: {e}"))?;
+        let n = &self.normalisation;
+        if (0..FEATURE_DIM).any(|d| !(n.high[d] - n.low[d]).is_normal()) {
+            return Err("normalisation has an empty or invalid range".into());
+        }
         if l1.dim() != FEATURE_DIM || l2.dim() != 3 * FEATURE_DIM || l1.len() < 2 || l2.len() < 2 {
             return Err("gesture model networks have the wrong shape".into());
         }
