@@ -210,13 +210,29 @@ impl Performance {
     }
 }
 
-/// The kinematics of each class (SPEC §4, issue: the 8 gestures).
-fn perform(label: Label, body: &Body, rng: &mut ChaCha8Rng) -> Performance {
+/// Which hand performs a one-hand gesture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hand {
+    Left,
+    Right,
+}
+
+/// The kinematics of each class (SPEC §4, issue: the 8 gestures). `hand` fixes the hand of a
+/// one-hand gesture; `None` draws it (right 70 %).
+fn perform(label: Label, body: &Body, hand: Option<Hand>, rng: &mut ChaCha8Rng) -> Performance {
     let k = rng.random_range(0.8..1.25); // speed
     let a = rng.random_range(0.85..1.15); // amplitude
     let d = |base: f64| base / k;
     // The active hand for one-hand gestures: mostly the right hand (index 1, at −x).
-    let hand = if rng.random_bool(0.7) { 1 } else { 0 };
+    let drawn = if rng.random_bool(0.7) {
+        Hand::Right
+    } else {
+        Hand::Left
+    };
+    let hand = match hand.unwrap_or(drawn) {
+        Hand::Left => 0,
+        Hand::Right => 1,
+    };
     let side = if hand == 0 { 1.0 } else { -1.0 };
     let (bx, bz) = (body.bx, body.bz);
     let mut tracks = [Track::new(body.rest[0]), Track::new(body.rest[1])];
@@ -398,13 +414,14 @@ pub fn repetition_seed(seed: u64, label: Label, rep: usize) -> u64 {
     seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ ((label.index() as u64 + 1) << 32) ^ rep as u64
 }
 
-/// One repetition of a gesture, with still before and after, labelled per frame.
-pub fn repetition(label: Label, seed: u64) -> Vec<Frame> {
+/// One repetition of a gesture, with still before and after, labelled per frame; `hand` fixes
+/// the hand of a one-hand gesture (`None`: drawn from the seed).
+pub fn repetition(label: Label, seed: u64, hand: Option<Hand>) -> Vec<Frame> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let body = Body::random(&mut rng);
     let pre = rng.random_range(0.4..0.8);
     let post = rng.random_range(0.4..0.8);
-    let p = perform(label, &body, &mut rng);
+    let p = perform(label, &body, hand, &mut rng);
     let end = pre + p.duration() + post;
     render(&body, &[(pre, p)], end, &mut rng)
 }
@@ -416,7 +433,7 @@ pub fn continuous(labels: &[Label], seed: u64) -> Vec<Frame> {
     let mut t = 1.0;
     let mut parts = Vec::new();
     for &l in labels {
-        let p = perform(l, &body, &mut rng);
+        let p = perform(l, &body, None, &mut rng);
         let d = p.duration();
         parts.push((t, p));
         t += d + rng.random_range(1.0..1.5);
@@ -437,7 +454,9 @@ pub const SESSION: [Label; 8] = [
 ];
 
 /// Writes `train/` (repetitions 1–4 of each class), `test/` (repetitions 5–8) and
-/// `continuous/session-1.csv` under `dir`; returns the files written.
+/// `continuous/session-1.csv` under `dir`; returns the files written. As a trainer would be
+/// asked to, the training set shows both hands: repetitions 1–3 right-handed, 4 left-handed;
+/// the test set and the session draw the hand at random.
 pub fn write_recordings(dir: &Path, seed: u64) -> Result<Vec<PathBuf>, GestureError> {
     let mut written = Vec::new();
     let mut write = |path: PathBuf, frames: &[Frame]| -> Result<(), GestureError> {
@@ -456,7 +475,12 @@ pub fn write_recordings(dir: &Path, seed: u64) -> Result<Vec<PathBuf>, GestureEr
     ] {
         for label in Label::GESTURE {
             for rep in reps.clone() {
-                let frames = repetition(label, repetition_seed(seed, label, rep));
+                let hand = match (set, rep) {
+                    ("train", REPETITIONS) => Some(Hand::Left),
+                    ("train", _) => Some(Hand::Right),
+                    _ => None,
+                };
+                let frames = repetition(label, repetition_seed(seed, label, rep), hand);
                 write(dir.join(set).join(format!("{label}-{rep}.csv")), &frames)?;
             }
         }
@@ -474,16 +498,16 @@ mod tests {
 
     #[test]
     fn repetitions_are_deterministic_and_differ_between_seeds() {
-        let a = repetition(Label::GoLeft, 1);
-        assert_eq!(a, repetition(Label::GoLeft, 1));
-        assert_ne!(a, repetition(Label::GoLeft, 2));
+        let a = repetition(Label::GoLeft, 1, None);
+        assert_eq!(a, repetition(Label::GoLeft, 1, None));
+        assert_ne!(a, repetition(Label::GoLeft, 2, None));
     }
 
     #[test]
     fn go_left_and_go_right_sweep_about_forty_centimetres_the_right_way() {
         for (label, sign) in [(Label::GoLeft, -1.0), (Label::GoRight, 1.0)] {
             for seed in 0..4 {
-                let frames = repetition(label, seed);
+                let frames = repetition(label, seed, None);
                 let xs: Vec<(f64, f64)> = frames
                     .iter()
                     .filter(|f| f.label == Some(label))
@@ -519,7 +543,7 @@ mod tests {
     #[test]
     fn two_hand_gestures_have_their_interaction_type() {
         let count = |label: Label, kind: Interaction| -> usize {
-            let frames = repetition(label, 11);
+            let frames = repetition(label, 11, None);
             let text = to_native_csv(&frames);
             let rec = parse_native(Path::new("s.csv"), &text).unwrap();
             extract(&rec.frames)
