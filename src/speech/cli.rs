@@ -1,15 +1,102 @@
 //! Command-line entry points of the speech channel.
 
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use super::eval::{evaluate, read_manifest};
+use super::lexicon::Lexicon;
+use super::replay::{write_sidecar, Sidecar};
+use super::{Backend, BackendConfig, SpeechChannel, SpeechResult};
+
+/// The speech recordings' manifest, relative to the working directory.
+pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
+
+fn channel(asr: Backend, commands: Option<&Path>) -> anyhow::Result<SpeechChannel> {
+    let lexicon = match commands {
+        Some(p) => Lexicon::from_commands_file(p)?,
+        None => Lexicon::bundled().clone(),
+    };
+    SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon)
+        .with_context(|| format!("cannot start the {asr} recogniser"))
+}
+
 /// Recognise WAV files: N-best, matched sentence, label and confidence.
 #[derive(Debug, clap::Args)]
 pub struct RecognizeArgs {
     /// WAV files (any format hound reads).
     #[arg(required = true)]
-    pub files: Vec<std::path::PathBuf>,
+    pub files: Vec<PathBuf>,
+    /// Recogniser.
+    #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
+    pub asr: Backend,
+    /// One JSON object per file per line.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write each file's N-best list next to it as NAME.nbest.json (for `--asr replay`).
+    #[arg(long)]
+    pub save_nbest: bool,
+    /// Command sentences (`label: sentence` a line) instead of the bundled lexicon/commands.txt.
+    #[arg(long)]
+    pub commands: Option<PathBuf>,
 }
 
-pub fn recognize(_args: RecognizeArgs) -> anyhow::Result<()> {
-    anyhow::bail!("speech recognition is not built yet")
+fn print_result(r: &SpeechResult, json: bool) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(r)?);
+        return Ok(());
+    }
+    if let Some(f) = &r.file {
+        println!("{}", f.display());
+    }
+    for (i, h) in r.nbest.iter().enumerate() {
+        let score = h.score.map(|s| format!(" ({s})")).unwrap_or_default();
+        let mark = if h.text == r.hypothesis { "*" } else { " " };
+        println!("  {mark}{:>2}. {}{score}", i + 1, h.text);
+    }
+    println!(
+        "  matched {:?} (distance {}) -> {} confidence {}",
+        r.sentence, r.distance, r.label, r.confidence
+    );
+    Ok(())
+}
+
+pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
+    let mut ch = channel(args.asr, args.commands.as_deref())?;
+    let mut failed = None;
+    for file in &args.files {
+        let outcome = (|| -> anyhow::Result<()> {
+            if args.save_nbest {
+                let nbest = ch.nbest_wav(file)?;
+                let sidecar = Sidecar {
+                    backend: ch.backend_name().to_string(),
+                    nbest: nbest.clone(),
+                };
+                write_sidecar(file, &sidecar).with_context(|| {
+                    format!(
+                        "cannot write {}",
+                        super::replay::sidecar_path(file).display()
+                    )
+                })?;
+                let mut r = ch.match_hypotheses(nbest)?;
+                r.file = Some(file.clone());
+                print_result(&r, args.json)
+            } else {
+                print_result(&ch.recognize_wav(file)?, args.json)
+            }
+        })();
+        if let Err(e) = outcome {
+            // One bad utterance does not stop the others; the exit status tells.
+            let e = e.context(format!("{}", file.display()));
+            eprintln!("apprentice: {e:#}");
+            failed.get_or_insert(e);
+        }
+    }
+    match failed {
+        Some(e) if args.files.len() == 1 => Err(e),
+        Some(e) => Err(e.context("some files could not be recognised")),
+        None => Ok(()),
+    }
 }
 
 /// Capture one utterance from the default input device.
@@ -22,8 +109,32 @@ pub fn listen(_args: ListenArgs) -> anyhow::Result<()> {
 
 /// Evaluate the speech channel over the recordings.
 #[derive(Debug, clap::Args)]
-pub struct SpeechEvalArgs {}
+pub struct SpeechEvalArgs {
+    /// Recogniser; `replay` uses the committed N-best sidecars (made by pocketsphinx).
+    #[arg(long, value_enum, default_value_t = Backend::Replay)]
+    pub asr: Backend,
+    /// The recordings' manifest (`file speaker label text`, tab-separated).
+    #[arg(long, default_value = DEFAULT_MANIFEST)]
+    pub manifest: PathBuf,
+    /// Only speakers whose name contains this.
+    #[arg(long)]
+    pub speaker: Option<String>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
 
-pub fn speech_eval(_args: SpeechEvalArgs) -> anyhow::Result<()> {
-    anyhow::bail!("speech evaluation is not built yet")
+pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
+    let mut items = read_manifest(&args.manifest)?;
+    if let Some(s) = &args.speaker {
+        items.retain(|i| i.speaker.contains(s.as_str()));
+    }
+    let mut ch = channel(args.asr, None)?;
+    let report = evaluate(&mut ch, &items);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{report}");
+    }
+    Ok(())
 }

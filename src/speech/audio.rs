@@ -1,0 +1,223 @@
+//! Audio in the form every recogniser takes: 16 kHz, mono, 16-bit samples (SPEC §3.1).
+//!
+//! Any WAV that hound reads (8–32-bit integer or float, any rate, any channel count) is mixed
+//! down to mono and resampled with rubato's FFT resampler.
+
+use std::path::Path;
+
+use rubato::{FftFixedIn, Resampler};
+
+use crate::error::InputError;
+
+/// The sample rate of the recognisers' audio.
+pub const SAMPLE_RATE: u32 = 16_000;
+
+/// One utterance: 16 kHz mono 16-bit samples.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Audio {
+    pub samples: Vec<i16>,
+}
+
+impl Audio {
+    /// Duration in seconds.
+    pub fn seconds(&self) -> f64 {
+        self.samples.len() as f64 / SAMPLE_RATE as f64
+    }
+
+    /// The audio as a 16 kHz mono 16-bit WAV file's bytes.
+    pub fn to_wav_bytes(&self) -> Vec<u8> {
+        let spec = hound::WavSpec {
+            channels: 1,
+            sample_rate: SAMPLE_RATE,
+            bits_per_sample: 16,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let mut cursor = std::io::Cursor::new(Vec::new());
+        {
+            let mut w = hound::WavWriter::new(&mut cursor, spec)
+                .expect("writing a WAV header to memory cannot fail");
+            for &s in &self.samples {
+                w.write_sample(s).expect("writing to memory cannot fail");
+            }
+            w.finalize().expect("writing to memory cannot fail");
+        }
+        cursor.into_inner()
+    }
+
+    /// Saves the audio as a 16 kHz mono 16-bit WAV (atomically).
+    pub fn save_wav(&self, path: &Path) -> std::io::Result<()> {
+        crate::io::write_atomic(path, &self.to_wav_bytes())
+    }
+
+    /// Audio from samples at any rate, mixed to mono already, in [-1, 1].
+    pub fn from_mono_f32(samples: &[f32], rate: u32) -> Result<Audio, String> {
+        let resampled = resample(samples, rate)?;
+        Ok(Audio {
+            samples: resampled.iter().map(|&x| to_i16(x)).collect(),
+        })
+    }
+}
+
+fn to_i16(x: f32) -> i16 {
+    (x.clamp(-1.0, 1.0) * i16::MAX as f32).round() as i16
+}
+
+/// Reads a WAV file and converts it to 16 kHz mono 16-bit. Unreadable, malformed or empty
+/// files are an [`InputError`] naming the file.
+pub fn read_wav(path: &Path) -> Result<Audio, InputError> {
+    let bad = |m: String| InputError::new(path, m);
+    let mut reader = hound::WavReader::open(path).map_err(|e| match e {
+        hound::Error::IoError(io) => InputError::io(path, &io),
+        other => bad(format!("not a readable WAV file ({other})")),
+    })?;
+    let spec = reader.spec();
+    if spec.channels == 0 || spec.sample_rate == 0 {
+        return Err(bad(
+            "WAV header with 0 channels or a sample rate of 0".into()
+        ));
+    }
+    let interleaved: Vec<f32> = match spec.sample_format {
+        hound::SampleFormat::Float => reader
+            .samples::<f32>()
+            .collect::<Result<_, _>>()
+            .map_err(|e| bad(format!("malformed WAV data ({e})")))?,
+        hound::SampleFormat::Int => {
+            let scale = 1.0 / (1u64 << (spec.bits_per_sample.clamp(1, 32) - 1)) as f32;
+            reader
+                .samples::<i32>()
+                .map(|s| s.map(|v| v as f32 * scale))
+                .collect::<Result<_, _>>()
+                .map_err(|e| bad(format!("malformed WAV data ({e})")))?
+        }
+    };
+    let channels = spec.channels as usize;
+    let mono: Vec<f32> = interleaved
+        .chunks_exact(channels)
+        .map(|frame| frame.iter().sum::<f32>() / channels as f32)
+        .collect();
+    if mono.is_empty() {
+        return Err(bad("empty WAV file: no samples".into()));
+    }
+    if spec.sample_format == hound::SampleFormat::Int
+        && spec.bits_per_sample == 16
+        && spec.sample_rate == SAMPLE_RATE
+        && channels == 1
+    {
+        // Already in the recognisers' format: keep the samples bit for bit.
+        return Ok(Audio {
+            samples: mono.iter().map(|&x| (x * 32768.0).round() as i16).collect(),
+        });
+    }
+    Audio::from_mono_f32(&mono, spec.sample_rate).map_err(bad)
+}
+
+/// Resamples mono audio from `rate` to 16 kHz, keeping the duration (delay removed).
+pub fn resample(input: &[f32], rate: u32) -> Result<Vec<f32>, String> {
+    if rate == SAMPLE_RATE || input.is_empty() {
+        return Ok(input.to_vec());
+    }
+    let mut r = FftFixedIn::<f32>::new(rate as usize, SAMPLE_RATE as usize, 1024, 2, 1)
+        .map_err(|e| format!("cannot resample from {rate} Hz: {e}"))?;
+    let err = |e: rubato::ResampleError| format!("resampling failed: {e}");
+    let delay = r.output_delay();
+    let expected = (input.len() as u64 * SAMPLE_RATE as u64 / rate as u64) as usize;
+    let mut out = Vec::with_capacity(expected + delay + 2048);
+    let mut pos = 0;
+    while pos + r.input_frames_next() <= input.len() {
+        let n = r.input_frames_next();
+        let o = r.process(&[&input[pos..pos + n]], None).map_err(err)?;
+        out.extend_from_slice(&o[0]);
+        pos += n;
+    }
+    if pos < input.len() {
+        let o = r
+            .process_partial(Some(&[&input[pos..]]), None)
+            .map_err(err)?;
+        out.extend_from_slice(&o[0]);
+    }
+    while out.len() < expected + delay {
+        let o = r.process_partial::<&[f32]>(None, None).map_err(err)?;
+        if o[0].is_empty() {
+            break;
+        }
+        out.extend_from_slice(&o[0]);
+    }
+    let end = (delay + expected).min(out.len());
+    Ok(out[delay.min(end)..end].to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(path: &Path, rate: u32, channels: u16, frames: usize) {
+        let spec = hound::WavSpec {
+            channels,
+            sample_rate: rate,
+            bits_per_sample: 16,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let mut w = hound::WavWriter::create(path, spec).unwrap();
+        for i in 0..frames {
+            let t = i as f32 / rate as f32;
+            let v = (0.5 * (2.0 * std::f32::consts::PI * 440.0 * t).sin() * 32767.0) as i16;
+            for _ in 0..channels {
+                w.write_sample(v).unwrap();
+            }
+        }
+        w.finalize().unwrap();
+    }
+
+    #[test]
+    fn stereo_44k_becomes_16k_mono_of_the_same_duration() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.wav");
+        write(&p, 44_100, 2, 44_100);
+        let a = read_wav(&p).unwrap();
+        assert!(
+            (a.samples.len() as i64 - 16_000).abs() <= 1,
+            "{}",
+            a.samples.len()
+        );
+        // The 440 Hz tone keeps its amplitude (about 0.5 of full scale).
+        let peak = a.samples[2000..14000]
+            .iter()
+            .map(|s| s.abs())
+            .max()
+            .unwrap();
+        assert!((15_000..17_500).contains(&peak), "{peak}");
+    }
+
+    #[test]
+    fn native_format_is_kept_bit_for_bit_and_round_trips() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.wav");
+        write(&p, 16_000, 1, 800);
+        let a = read_wav(&p).unwrap();
+        let q = dir.path().join("b.wav");
+        a.save_wav(&q).unwrap();
+        assert_eq!(read_wav(&q).unwrap(), a);
+        assert_eq!(std::fs::read(&p).unwrap(), std::fs::read(&q).unwrap());
+    }
+
+    #[test]
+    fn malformed_and_empty_files_are_input_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("junk.wav");
+        std::fs::write(&p, b"RIFF this is no wave").unwrap();
+        let e = read_wav(&p).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with(&format!("{}: not a readable WAV", p.display())),
+            "{e}"
+        );
+        let empty = dir.path().join("empty.wav");
+        write(&empty, 16_000, 1, 0);
+        assert!(read_wav(&empty).unwrap_err().message.contains("empty"));
+        let missing = dir.path().join("nope.wav");
+        assert!(read_wav(&missing)
+            .unwrap_err()
+            .message
+            .contains("cannot read"));
+    }
+}

@@ -1,0 +1,336 @@
+//! Evaluation of the speech channel over labelled recordings: the confusion matrix with
+//! average confidences (the paper's Fig. 7a), accuracy per speaker, and how often
+//! out-of-domain utterances stay below a confidence of 0.5.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::advice::Label;
+use crate::error::InputError;
+
+use super::{SpeechChannel, SpeechResult};
+
+/// Confidence below which an utterance counts as rejected.
+pub const REJECT_BELOW: f64 = 0.5;
+
+/// One recording of the manifest.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Item {
+    pub file: PathBuf,
+    pub speaker: String,
+    /// The advice class spoken; `None` for an out-of-domain utterance.
+    pub label: Option<Label>,
+    pub text: String,
+}
+
+/// Reads `manifest.tsv`: a header `file speaker label text` (tab-separated), then one
+/// recording a line; `label` is `ood` for out-of-domain speech; files are relative to the
+/// manifest's folder.
+pub fn read_manifest(path: &Path) -> Result<Vec<Item>, InputError> {
+    let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut items = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        if n == 0 {
+            if line.split('\t').collect::<Vec<_>>() != ["file", "speaker", "label", "text"] {
+                return Err(InputError::at_line(
+                    path,
+                    1,
+                    "expected the header `file\tspeaker\tlabel\ttext`",
+                ));
+            }
+            continue;
+        }
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split('\t').collect();
+        if f.len() != 4 {
+            return Err(InputError::at_line(
+                path,
+                n + 1,
+                format!("expected 4 tab-separated fields, found {}", f.len()),
+            ));
+        }
+        let label = match f[2] {
+            "ood" => None,
+            l => Some(
+                l.parse::<Label>()
+                    .map_err(|e| InputError::at_line(path, n + 1, e.to_string()))?,
+            ),
+        };
+        items.push(Item {
+            file: dir.join(f[0]),
+            speaker: f[1].to_string(),
+            label,
+            text: f[3].to_string(),
+        });
+    }
+    Ok(items)
+}
+
+/// One cell of the confusion matrix: how many, and their average confidence.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Cell {
+    pub count: usize,
+    pub confidence_sum: f64,
+}
+
+impl Cell {
+    pub fn average(&self) -> f64 {
+        if self.count == 0 {
+            0.0
+        } else {
+            self.confidence_sum / self.count as f64
+        }
+    }
+}
+
+/// Accuracy of one speaker over the in-domain recordings.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SpeakerScore {
+    pub correct: usize,
+    pub total: usize,
+    pub ood_rejected: usize,
+    pub ood_total: usize,
+}
+
+impl SpeakerScore {
+    pub fn accuracy(&self) -> f64 {
+        ratio(self.correct, self.total)
+    }
+}
+
+fn ratio(a: usize, b: usize) -> f64 {
+    if b == 0 {
+        0.0
+    } else {
+        a as f64 / b as f64
+    }
+}
+
+/// The evaluation of one backend over a manifest.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub backend: String,
+    /// `matrix[actual][predicted]` over the advice classes, in [`Label::ADVICE`] order.
+    pub matrix: [[Cell; 7]; 7],
+    pub speakers: BTreeMap<String, SpeakerScore>,
+    /// Recordings the recogniser failed on (counted as wrong), with the error.
+    pub failures: Vec<(PathBuf, String)>,
+    /// Every result, for inspection.
+    pub results: Vec<(PathBuf, Option<Label>, Option<SpeechResult>)>,
+}
+
+impl Report {
+    pub fn correct(&self) -> usize {
+        self.speakers.values().map(|s| s.correct).sum()
+    }
+
+    pub fn total(&self) -> usize {
+        self.speakers.values().map(|s| s.total).sum()
+    }
+
+    pub fn accuracy(&self) -> f64 {
+        ratio(self.correct(), self.total())
+    }
+
+    /// Out-of-domain utterances with a confidence below [`REJECT_BELOW`], and how many there are.
+    pub fn ood_rejection(&self) -> (usize, usize) {
+        let r = self.speakers.values().map(|s| s.ood_rejected).sum();
+        let t = self.speakers.values().map(|s| s.ood_total).sum();
+        (r, t)
+    }
+
+    /// In-domain utterances whose confidence is at least [`REJECT_BELOW`].
+    pub fn accepted_in_domain(&self) -> usize {
+        self.results
+            .iter()
+            .filter(|(_, l, r)| {
+                l.is_some()
+                    && r.as_ref()
+                        .is_some_and(|r| r.confidence.value() >= REJECT_BELOW)
+            })
+            .count()
+    }
+
+    /// Accuracy over the speakers whose name starts with `prefix` (e.g. `festival`).
+    pub fn accuracy_of(&self, prefix: &str) -> f64 {
+        let (c, t) = self
+            .speakers
+            .iter()
+            .filter(|(n, _)| n.starts_with(prefix))
+            .fold((0, 0), |(c, t), (_, s)| (c + s.correct, t + s.total));
+        ratio(c, t)
+    }
+}
+
+/// Runs the channel over every item.
+pub fn evaluate(channel: &mut SpeechChannel, items: &[Item]) -> Report {
+    let mut report = Report {
+        backend: channel.backend_name().to_string(),
+        matrix: [[Cell::default(); 7]; 7],
+        speakers: BTreeMap::new(),
+        failures: Vec::new(),
+        results: Vec::new(),
+    };
+    for item in items {
+        let result = channel.recognize_wav(&item.file);
+        let speaker = report.speakers.entry(item.speaker.clone()).or_default();
+        match (&result, item.label) {
+            (Ok(r), Some(actual)) => {
+                speaker.total += 1;
+                if r.label == actual {
+                    speaker.correct += 1;
+                }
+                let cell = &mut report.matrix[actual.index()][r.label.index()];
+                cell.count += 1;
+                cell.confidence_sum += r.confidence.value();
+            }
+            (Ok(r), None) => {
+                speaker.ood_total += 1;
+                if r.confidence.value() < REJECT_BELOW {
+                    speaker.ood_rejected += 1;
+                }
+            }
+            (Err(_), Some(_)) => speaker.total += 1,
+            // No hypothesis at all for out-of-domain speech is a rejection too.
+            (Err(_), None) => {
+                speaker.ood_total += 1;
+                speaker.ood_rejected += 1;
+            }
+        }
+        if let Err(e) = &result {
+            report.failures.push((item.file.clone(), e.to_string()));
+        }
+        report
+            .results
+            .push((item.file.clone(), item.label, result.ok()));
+    }
+    report
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "speech channel, backend {}", self.backend)?;
+        writeln!(
+            f,
+            "confusion matrix: rows = spoken class, columns = recognised class, \
+             cells = count (average confidence)"
+        )?;
+        write!(f, "{:>10}", "")?;
+        for l in Label::ADVICE {
+            write!(f, " {:>11}", l.as_str())?;
+        }
+        writeln!(f)?;
+        for a in Label::ADVICE {
+            write!(f, "{:>10}", a.as_str())?;
+            for p in Label::ADVICE {
+                let c = self.matrix[a.index()][p.index()];
+                if c.count == 0 {
+                    write!(f, " {:>11}", ".")?;
+                } else {
+                    write!(f, " {:>11}", format!("{} ({:.2})", c.count, c.average()))?;
+                }
+            }
+            writeln!(f)?;
+        }
+        writeln!(f, "accuracy per speaker:")?;
+        for (name, s) in &self.speakers {
+            writeln!(
+                f,
+                "  {name:<28} {:>3}/{:<3} {:>6.1}%   out-of-domain below {REJECT_BELOW}: {}/{}",
+                s.correct,
+                s.total,
+                100.0 * s.accuracy(),
+                s.ood_rejected,
+                s.ood_total
+            )?;
+        }
+        let (r, t) = self.ood_rejection();
+        writeln!(
+            f,
+            "overall: {}/{} correct ({:.1}%); out-of-domain rejected (confidence < {REJECT_BELOW}): \
+             {r}/{t} ({:.1}%); in-domain accepted (confidence >= {REJECT_BELOW}): {}/{}",
+            self.correct(),
+            self.total(),
+            100.0 * self.accuracy(),
+            100.0 * ratio(r, t),
+            self.accepted_in_domain(),
+            self.total()
+        )?;
+        for (file, e) in &self.failures {
+            writeln!(f, "failed: {}: {e}", file.display())?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::speech::replay::{write_sidecar, Sidecar};
+    use crate::speech::{Backend, Hypothesis, SpeechChannel};
+
+    #[test]
+    fn a_replayed_manifest_gives_matrix_speakers_and_rejections() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = [
+            ("a/go_left-1.wav", "a", "go_left", "go left", "go left"),
+            ("a/get-1.wav", "a", "get", "pick it up", "go home"),
+            (
+                "b/clean-1.wav",
+                "b",
+                "clean",
+                "wipe the table",
+                "wipe the table",
+            ),
+            (
+                "b/ood-1.wav",
+                "b",
+                "ood",
+                "what time is it",
+                "what time is it",
+            ),
+        ];
+        let mut manifest = String::from("file\tspeaker\tlabel\ttext\n");
+        for (file, spk, label, text, heard) in rows {
+            manifest.push_str(&format!("{file}\t{spk}\t{label}\t{text}\n"));
+            let wav = dir.path().join(file);
+            std::fs::create_dir_all(wav.parent().unwrap()).unwrap();
+            let s = Sidecar {
+                backend: "test".into(),
+                nbest: vec![Hypothesis::new(heard, None)],
+            };
+            write_sidecar(&wav, &s).unwrap();
+        }
+        let m = dir.path().join("manifest.tsv");
+        std::fs::write(&m, manifest).unwrap();
+        let items = read_manifest(&m).unwrap();
+        assert_eq!(items[3].label, None);
+        let mut ch = SpeechChannel::new(Backend::Replay).unwrap();
+        let r = evaluate(&mut ch, &items);
+        assert_eq!((r.correct(), r.total()), (2, 3));
+        assert_eq!(r.matrix[Label::Get.index()][Label::GoHome.index()].count, 1);
+        assert_eq!(
+            r.matrix[Label::GoLeft.index()][Label::GoLeft.index()].average(),
+            1.0
+        );
+        assert_eq!(r.speakers["a"].accuracy(), 0.5);
+        assert_eq!(r.ood_rejection().1, 1);
+        let text = r.to_string();
+        assert!(text.contains("1 (1.00)"), "{text}");
+    }
+
+    #[test]
+    fn a_bad_manifest_line_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = dir.path().join("manifest.tsv");
+        std::fs::write(&m, "file\tspeaker\tlabel\ttext\nx.wav\ta\tjump\tjump\n").unwrap();
+        let e = read_manifest(&m).unwrap_err();
+        assert_eq!(e.line, Some(2));
+    }
+}

@@ -1,0 +1,330 @@
+//! The lexicon: command sentences and the pronunciation dictionary, and the phonemic
+//! representation DOCKS compares (paper §IV-A).
+//!
+//! Text becomes phonemes word by word: numbers are spelled out first, a word is looked up in
+//! the CMU dictionary and, if missing, given phonemes by the letter-to-sound rules; a
+//! word-boundary token separates words, so "go left" and "goal eft" differ.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use crate::advice::Label;
+use crate::error::InputError;
+
+use super::{lts, numbers};
+
+/// The CMU phone set of the PocketSphinx US-English model (39 phonemes, no stress marks).
+pub const PHONES: [&str; 39] = [
+    "AA", "AE", "AH", "AO", "AW", "AY", "B", "CH", "D", "DH", "EH", "ER", "EY", "F", "G", "HH",
+    "IH", "IY", "JH", "K", "L", "M", "N", "NG", "OW", "OY", "P", "R", "S", "SH", "T", "TH", "UH",
+    "UW", "V", "W", "Y", "Z", "ZH",
+];
+
+/// One phoneme, or the word boundary: an index into [`PHONES`], or [`Phone::BOUNDARY`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Phone(u8);
+
+impl Phone {
+    /// The token between two words.
+    pub const BOUNDARY: Phone = Phone(PHONES.len() as u8);
+
+    /// The phone named `s` (ARPAbet, stress digits ignored).
+    pub fn parse(s: &str) -> Option<Phone> {
+        let s = s.trim_end_matches(|c: char| c.is_ascii_digit());
+        PHONES.iter().position(|p| *p == s).map(|i| Phone(i as u8))
+    }
+
+    pub fn as_str(self) -> &'static str {
+        PHONES.get(self.0 as usize).copied().unwrap_or("|")
+    }
+}
+
+/// Writes a phoneme sequence as text: `G OW | L EH F T`.
+pub fn phones_to_string(phones: &[Phone]) -> String {
+    phones
+        .iter()
+        .map(|p| p.as_str())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// One command sentence: the advice class it expresses and its words.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Command {
+    pub label: Label,
+    pub text: String,
+}
+
+/// The bundled command sentences (`lexicon/commands.txt`).
+pub const BUNDLED_COMMANDS: &str = include_str!("../../lexicon/commands.txt");
+const BUNDLED_DICT: &str = include_str!("../../lexicon/cmudict-en-us.dict");
+
+/// Reads command sentences: `label: sentence` a line, `#` comments and blank lines skipped.
+/// Every advice class needs at least one sentence; `still` is not a spoken command.
+pub fn parse_commands(text: &str, path: &Path) -> Result<Vec<Command>, InputError> {
+    let mut commands = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let (label, sentence) = line.split_once(':').ok_or_else(|| {
+            InputError::at_line(
+                path,
+                n + 1,
+                "expected `label: sentence`, e.g. `go_left: go left`",
+            )
+        })?;
+        let label: Label = label
+            .parse()
+            .map_err(|e| InputError::at_line(path, n + 1, format!("{e}")))?;
+        if !label.is_advice() {
+            return Err(InputError::at_line(
+                path,
+                n + 1,
+                "`still` is not a spoken command",
+            ));
+        }
+        let text = normalize(sentence).join(" ");
+        if text.is_empty() {
+            return Err(InputError::at_line(path, n + 1, "empty sentence"));
+        }
+        commands.push(Command { label, text });
+    }
+    if let Some(l) = Label::ADVICE
+        .into_iter()
+        .find(|l| !commands.iter().any(|c| c.label == *l))
+    {
+        return Err(InputError::new(
+            path,
+            format!("no sentence for the advice class {l}"),
+        ));
+    }
+    Ok(commands)
+}
+
+/// Reads a pronunciation dictionary in the CMU/Sphinx format: `word PH PH …` a line, variants
+/// written `word(2)`; the first pronunciation of each word is kept.
+pub fn parse_dictionary(
+    text: &str,
+    path: &Path,
+) -> Result<HashMap<String, Vec<Phone>>, InputError> {
+    let mut dict = HashMap::with_capacity(140_000);
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with(";;;") {
+            continue;
+        }
+        let mut parts = line.split_whitespace();
+        let word = parts.next().unwrap_or_default();
+        if word.ends_with(')') {
+            continue; // a pronunciation variant
+        }
+        let phones = parts
+            .map(|p| {
+                Phone::parse(p).ok_or_else(|| {
+                    InputError::at_line(path, n + 1, format!("unknown phoneme {p:?}"))
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        if phones.is_empty() {
+            return Err(InputError::at_line(path, n + 1, "a word without phonemes"));
+        }
+        dict.entry(word.to_lowercase()).or_insert(phones);
+    }
+    Ok(dict)
+}
+
+/// Lower-case words of a text: punctuation dropped, numbers spelled out, the decoder's filler
+/// tokens (`<sil>`, `[noise]`, `++garbage++`) and variant marks (`word(2)`) removed.
+pub fn normalize(text: &str) -> Vec<String> {
+    let mut words = Vec::new();
+    let tokens = text
+        .split_whitespace()
+        .filter(|t| !(t.starts_with('<') || t.starts_with('[') || t.starts_with("++")))
+        .flat_map(|t| t.split(['-', '_', '/']));
+    for raw in tokens {
+        let raw = match raw.find('(') {
+            Some(i) if raw.ends_with(')') => &raw[..i],
+            _ => raw,
+        };
+        let lower = raw.to_lowercase();
+        let token: String = lower
+            .trim_matches(|c: char| !c.is_alphanumeric())
+            .chars()
+            .filter(|c| c.is_alphanumeric() || *c == '\'' || *c == '.')
+            .collect();
+        if token.is_empty() {
+            continue;
+        }
+        match numbers::spell_number(&token) {
+            Some(spelled) => words.extend(spelled.split(' ').map(str::to_string)),
+            None => words.extend(
+                token
+                    .split('.')
+                    .filter(|w| !w.is_empty())
+                    .map(str::to_string),
+            ),
+        }
+    }
+    words
+}
+
+/// Command sentences and pronunciations: everything DOCKS needs to turn text into phonemes.
+#[derive(Clone, Debug)]
+pub struct Lexicon {
+    pub commands: Vec<Command>,
+    dict: &'static HashMap<String, Vec<Phone>>,
+    pub source: PathBuf,
+}
+
+impl Lexicon {
+    /// The bundled lexicon (`lexicon/commands.txt` and the CMU dictionary), parsed once per
+    /// process.
+    pub fn bundled() -> &'static Lexicon {
+        static LEXICON: OnceLock<Lexicon> = OnceLock::new();
+        LEXICON.get_or_init(|| {
+            let commands = parse_commands(BUNDLED_COMMANDS, Path::new("lexicon/commands.txt"))
+                .expect("the bundled command sentences are valid (tested)");
+            Lexicon::with_commands(commands, Path::new("lexicon/commands.txt"))
+        })
+    }
+
+    /// The bundled dictionary with other command sentences.
+    pub fn with_commands(commands: Vec<Command>, source: &Path) -> Lexicon {
+        Lexicon {
+            commands,
+            dict: bundled_dictionary(),
+            source: source.to_path_buf(),
+        }
+    }
+
+    /// Command sentences from a file, with the bundled dictionary.
+    pub fn from_commands_file(path: &Path) -> Result<Lexicon, InputError> {
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+        Ok(Lexicon::with_commands(parse_commands(&text, path)?, path))
+    }
+
+    /// The dictionary pronunciation of a (normalized) word, if it has one.
+    pub fn lookup(&self, word: &str) -> Option<&[Phone]> {
+        self.dict.get(word).map(Vec::as_slice)
+    }
+
+    /// Whether the dictionary knows the word.
+    pub fn knows(&self, word: &str) -> bool {
+        self.dict.contains_key(word)
+    }
+
+    /// Phonemes of one normalized word: the dictionary's, else the letter-to-sound rules'.
+    pub fn word_phones(&self, word: &str) -> Vec<Phone> {
+        match self.lookup(word) {
+            Some(p) => p.to_vec(),
+            None => lts::word_to_phonemes(word)
+                .into_iter()
+                .filter_map(Phone::parse)
+                .collect(),
+        }
+    }
+
+    /// Phonemes of a text, with [`Phone::BOUNDARY`] between words.
+    pub fn phonemes(&self, text: &str) -> Vec<Phone> {
+        let mut out = Vec::new();
+        for word in normalize(text) {
+            let phones = self.word_phones(&word);
+            if phones.is_empty() {
+                continue;
+            }
+            if !out.is_empty() {
+                out.push(Phone::BOUNDARY);
+            }
+            out.extend(phones);
+        }
+        out
+    }
+
+    /// Every distinct word of the command sentences, sorted.
+    pub fn command_words(&self) -> Vec<String> {
+        let mut words: Vec<String> = self
+            .commands
+            .iter()
+            .flat_map(|c| c.text.split(' ').map(str::to_string))
+            .collect();
+        words.sort();
+        words.dedup();
+        words
+    }
+}
+
+fn bundled_dictionary() -> &'static HashMap<String, Vec<Phone>> {
+    static DICT: OnceLock<HashMap<String, Vec<Phone>>> = OnceLock::new();
+    DICT.get_or_init(|| {
+        parse_dictionary(BUNDLED_DICT, Path::new("lexicon/cmudict-en-us.dict"))
+            .expect("the bundled dictionary is valid (tested)")
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bundled_commands_cover_every_class_with_four_phrasings() {
+        let lex = Lexicon::bundled();
+        for l in Label::ADVICE {
+            let n = lex.commands.iter().filter(|c| c.label == l).count();
+            assert!(n >= 4, "{l} has {n} phrasings");
+        }
+        // Every command word is in the dictionary, so command phonemes are exact.
+        for w in lex.command_words() {
+            assert!(lex.knows(&w), "{w} missing from the dictionary");
+        }
+    }
+
+    #[test]
+    fn phonemes_have_word_boundaries() {
+        let lex = Lexicon::bundled();
+        assert_eq!(
+            phones_to_string(&lex.phonemes("Go left!")),
+            "G OW | L EH F T"
+        );
+        assert_eq!(
+            phones_to_string(&lex.phonemes("<s> go(2) [noise] left </s>")),
+            "G OW | L EH F T"
+        );
+    }
+
+    #[test]
+    fn numbers_are_spelled_before_lookup() {
+        let lex = Lexicon::bundled();
+        assert_eq!(
+            lex.phonemes("go 2 the left"),
+            lex.phonemes("go two the left")
+        );
+        assert_eq!(normalize("turn 90 degrees"), ["turn", "ninety", "degrees"]);
+    }
+
+    #[test]
+    fn out_of_dictionary_words_get_rule_phonemes() {
+        let lex = Lexicon::bundled();
+        assert!(!lex.knows("blorfish"));
+        let p = lex.phonemes("blorfish left");
+        assert_eq!(phones_to_string(&p), "B L AO R F IH SH | L EH F T");
+    }
+
+    #[test]
+    fn malformed_command_files_name_the_line() {
+        let p = Path::new("cmds.txt");
+        let e = parse_commands("go_left: go left\nwalk about\n", p).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "cmds.txt:2: expected `label: sentence`, e.g. `go_left: go left`"
+        );
+        let e = parse_commands("jump: jump\n", p).unwrap_err();
+        assert_eq!(e.line, Some(1));
+        let e = parse_commands("go_left: go left\n", p).unwrap_err();
+        assert!(e.message.contains("go_right"), "{e}");
+        let e = parse_dictionary("go G OW\nleft L EH F XX\n", p).unwrap_err();
+        assert_eq!(e.line, Some(2));
+    }
+}

@@ -1,0 +1,203 @@
+//! An OpenAI-compatible `/v1/audio/transcriptions` endpoint (whisper.cpp server,
+//! faster-whisper-server, LocalAI): a multipart upload of the WAV, the 1-best text back.
+
+use serde_json::Value;
+
+use super::audio::Audio;
+use super::http;
+use super::recognizer::{BackendConfig, Hypothesis, Recognizer};
+use super::SpeechError;
+
+/// Where a local whisper.cpp server listens by default.
+pub const DEFAULT_BASE_URL: &str = "http://127.0.0.1:8080";
+
+pub struct OpenAi {
+    agent: ureq::Agent,
+    url: String,
+    key: Option<String>,
+    model: String,
+    language: String,
+}
+
+impl OpenAi {
+    pub fn new(config: &BackendConfig) -> Result<OpenAi, SpeechError> {
+        let base = config
+            .openai_base_url
+            .clone()
+            .unwrap_or_else(|| DEFAULT_BASE_URL.to_string());
+        let base = base.trim_end_matches('/');
+        let base = base.strip_suffix("/v1").unwrap_or(base);
+        Ok(OpenAi {
+            agent: http::agent(config.timeout()),
+            url: format!("{base}/v1/audio/transcriptions"),
+            key: config.openai_api_key.clone(),
+            model: config
+                .openai_model
+                .clone()
+                .unwrap_or_else(|| "whisper-1".into()),
+            language: config
+                .language()
+                .split('-')
+                .next()
+                .unwrap_or("en")
+                .to_string(),
+        })
+    }
+
+    /// The multipart/form-data body and its boundary: the WAV file, model, language, format.
+    pub fn multipart(&self, audio: &Audio) -> (String, Vec<u8>) {
+        let wav = audio.to_wav_bytes();
+        // A boundary that cannot occur in the fields: derived from nothing in the audio is
+        // enough, as the WAV part is binary and length-delimited by the boundary search.
+        let boundary = format!("apprentice-{:016x}", wav.len() as u64 ^ 0x5eed_cafe_f00d);
+        let mut body = Vec::with_capacity(wav.len() + 512);
+        for (name, value) in [
+            ("model", self.model.as_str()),
+            ("language", self.language.as_str()),
+            ("response_format", "json"),
+        ] {
+            body.extend_from_slice(
+                format!(
+                    "--{boundary}\r\nContent-Disposition: form-data; name=\"{name}\"\r\n\r\n{value}\r\n"
+                )
+                .as_bytes(),
+            );
+        }
+        body.extend_from_slice(
+            format!(
+                "--{boundary}\r\nContent-Disposition: form-data; name=\"file\"; filename=\"utterance.wav\"\r\nContent-Type: audio/wav\r\n\r\n"
+            )
+            .as_bytes(),
+        );
+        body.extend_from_slice(&wav);
+        body.extend_from_slice(format!("\r\n--{boundary}--\r\n").as_bytes());
+        (boundary, body)
+    }
+}
+
+/// The text of a transcription reply, `{"text": "…"}`.
+pub fn parse_response(body: &str) -> Result<Vec<Hypothesis>, SpeechError> {
+    let bad = |m: String| SpeechError::backend("openai", m);
+    let v: Value =
+        serde_json::from_str(body).map_err(|e| bad(format!("malformed JSON in the reply: {e}")))?;
+    let text = v
+        .get("text")
+        .and_then(Value::as_str)
+        .ok_or_else(|| bad("malformed reply: expected {\"text\": …}".into()))?;
+    let text = text.trim();
+    if text.is_empty() {
+        return Err(bad("empty result: nothing was recognised".into()));
+    }
+    Ok(vec![Hypothesis::new(text, None)])
+}
+
+impl Recognizer for OpenAi {
+    fn name(&self) -> &'static str {
+        "openai"
+    }
+
+    fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
+        let key = self.key.as_deref();
+        let (boundary, body) = self.multipart(audio);
+        let mut req = self.agent.post(&self.url).header(
+            "Content-Type",
+            format!("multipart/form-data; boundary={boundary}"),
+        );
+        if let Some(k) = key {
+            req = req.header("Authorization", format!("Bearer {k}"));
+        }
+        let mut resp = req
+            .send(&body[..])
+            .map_err(|e| http::transport_error("openai", &self.url, &e, key))?;
+        let status = resp.status().as_u16();
+        let text = resp
+            .body_mut()
+            .read_to_string()
+            .map_err(|e| http::transport_error("openai", &self.url, &e, key))?;
+        if status != 200 {
+            return Err(http::status_error("openai", status, &text, key));
+        }
+        parse_response(&text)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::speech::http::test_server::{dead_url, start, Reply};
+    use std::time::Duration;
+
+    const KEY: &str = "sk-local-test-999";
+
+    fn client(base: &str) -> OpenAi {
+        OpenAi::new(&BackendConfig {
+            openai_base_url: Some(base.to_string()),
+            openai_api_key: Some(KEY.into()),
+            timeout: Some(Duration::from_millis(1500)),
+            ..BackendConfig::default()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn the_wav_is_uploaded_as_multipart_and_the_text_returned() {
+        let (url, rx) = start(vec![Reply::new(200, r#"{"text": " Pick it up. "}"#)]);
+        let audio = Audio {
+            samples: vec![5; 320],
+        };
+        let n = client(&format!("{url}/v1/")).recognize(&audio).unwrap();
+        assert_eq!(n, vec![Hypothesis::new("Pick it up.", None)]);
+        let req = rx.recv().unwrap();
+        assert!(
+            req.head.starts_with("POST /v1/audio/transcriptions "),
+            "{}",
+            req.head
+        );
+        let head = req.head.to_ascii_lowercase();
+        assert!(head.contains("content-type: multipart/form-data; boundary="));
+        assert!(head.contains(&format!("authorization: bearer {KEY}")));
+        let body = String::from_utf8_lossy(&req.body);
+        assert!(body.contains("name=\"model\"\r\n\r\nwhisper-1\r\n"));
+        assert!(body.contains("filename=\"utterance.wav\""));
+        let wav = audio.to_wav_bytes();
+        assert!(
+            req.body.windows(wav.len()).any(|w| w == wav),
+            "the WAV is in the body"
+        );
+    }
+
+    #[test]
+    fn errors_are_clear_and_never_show_the_key() {
+        for (status, body, expected) in [
+            (
+                401,
+                r#"{"error": {"message": "Incorrect API key sk-local-test-999"}}"#,
+                "HTTP 401, the API key was rejected",
+            ),
+            (429, r#"{"error": {"message": "slow down"}}"#, "HTTP 429"),
+            (500, "", "HTTP 500, server error"),
+            (200, "<html>", "malformed JSON"),
+            (200, r#"{"text": "  "}"#, "empty result"),
+            (200, r#"{"words": []}"#, "malformed reply"),
+        ] {
+            let (url, _rx) = start(vec![Reply::new(status, body)]);
+            let e = client(&url)
+                .recognize(&Audio {
+                    samples: vec![0; 16],
+                })
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with("openai: ") && e.contains(expected),
+                "{status} {body}: {e}"
+            );
+            assert!(!e.contains(KEY), "{e}");
+        }
+        let e = client(&dead_url())
+            .recognize(&Audio {
+                samples: vec![0; 16],
+            })
+            .unwrap_err();
+        assert!(e.to_string().contains("/v1/audio/transcriptions"), "{e}");
+    }
+}

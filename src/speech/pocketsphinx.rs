@@ -1,0 +1,418 @@
+//! Offline recognition with PocketSphinx (Debian's 5prealpha library and its US-English model),
+//! through a small hand-written FFI.
+//!
+//! The decoder is loaded once per process and shared (behind a mutex) by the open-vocabulary
+//! and the grammar backend, which only switch its search. Its log goes to a file or nowhere.
+
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use super::audio::Audio;
+use super::recognizer::{BackendConfig, Hypothesis, Recognizer};
+use super::{SpeechError, NBEST};
+
+/// Debian's location of the US-English model (package `pocketsphinx-en-us`).
+pub const DEFAULT_MODEL: &str = "/usr/share/pocketsphinx/model/en-us";
+
+#[allow(non_camel_case_types)]
+mod ffi {
+    use std::ffi::{c_char, c_int, c_void};
+
+    #[repr(C)]
+    pub struct ps_decoder_t {
+        _private: [u8; 0],
+    }
+    #[repr(C)]
+    pub struct cmd_ln_t {
+        _private: [u8; 0],
+    }
+    #[repr(C)]
+    pub struct arg_t {
+        _private: [u8; 0],
+    }
+    #[repr(C)]
+    pub struct ps_nbest_t {
+        _private: [u8; 0],
+    }
+
+    // pocketsphinx.h, ps_search.h (pocketsphinx 5prealpha)
+    #[link(name = "pocketsphinx")]
+    extern "C" {
+        pub fn ps_args() -> *const arg_t;
+        pub fn ps_init(config: *mut cmd_ln_t) -> *mut ps_decoder_t;
+        pub fn ps_free(ps: *mut ps_decoder_t) -> c_int;
+        pub fn ps_start_utt(ps: *mut ps_decoder_t) -> c_int;
+        pub fn ps_process_raw(
+            ps: *mut ps_decoder_t,
+            data: *const i16,
+            n_samples: usize,
+            no_search: c_int,
+            full_utt: c_int,
+        ) -> c_int;
+        pub fn ps_end_utt(ps: *mut ps_decoder_t) -> c_int;
+        pub fn ps_get_hyp(ps: *mut ps_decoder_t, out_best_score: *mut i32) -> *const c_char;
+        pub fn ps_nbest(ps: *mut ps_decoder_t) -> *mut ps_nbest_t;
+        pub fn ps_nbest_next(nbest: *mut ps_nbest_t) -> *mut ps_nbest_t;
+        pub fn ps_nbest_hyp(nbest: *mut ps_nbest_t, out_score: *mut i32) -> *const c_char;
+        pub fn ps_nbest_free(nbest: *mut ps_nbest_t);
+        pub fn ps_set_jsgf_string(
+            ps: *mut ps_decoder_t,
+            name: *const c_char,
+            jsgf: *const c_char,
+        ) -> c_int;
+        pub fn ps_set_search(ps: *mut ps_decoder_t, name: *const c_char) -> c_int;
+        pub fn ps_get_search(ps: *mut ps_decoder_t) -> *const c_char;
+    }
+
+    // cmd_ln.h, err.h (sphinxbase 5prealpha)
+    #[link(name = "sphinxbase")]
+    extern "C" {
+        pub fn cmd_ln_parse_r(
+            inout: *mut cmd_ln_t,
+            defn: *const arg_t,
+            argc: i32,
+            argv: *mut *mut c_char,
+            strict: i32,
+        ) -> *mut cmd_ln_t;
+        pub fn cmd_ln_free_r(cmdln: *mut cmd_ln_t) -> c_int;
+        pub fn err_set_logfp(stream: *mut c_void);
+        pub fn err_set_logfile(path: *const c_char) -> c_int;
+    }
+}
+
+/// Which search the shared decoder runs for an utterance.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Search {
+    /// The model's trigram language model (open vocabulary).
+    LanguageModel,
+    /// A JSGF grammar, registered under this name.
+    Grammar { name: String, jsgf: String },
+}
+
+/// One loaded PocketSphinx decoder. The C objects are owned here and freed on drop.
+struct Decoder {
+    ps: *mut ffi::ps_decoder_t,
+    config: *mut ffi::cmd_ln_t,
+    /// The strings the configuration points into (sphinxbase keeps the pointers).
+    _argv: Vec<CString>,
+    default_search: CString,
+    grammars: Vec<String>,
+    model: PathBuf,
+}
+
+// The decoder is only ever used behind `DECODER`'s mutex, by one thread at a time.
+unsafe impl Send for Decoder {}
+
+impl Drop for Decoder {
+    fn drop(&mut self) {
+        // SAFETY: both pointers came from ps_init / cmd_ln_parse_r and are freed once.
+        unsafe {
+            ffi::ps_free(self.ps);
+            ffi::cmd_ln_free_r(self.config);
+        }
+    }
+}
+
+static DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
+
+fn setup_err(m: impl Into<String>) -> SpeechError {
+    SpeechError::Setup(m.into())
+}
+
+fn cstring(s: &str) -> Result<CString, SpeechError> {
+    CString::new(s).map_err(|_| setup_err(format!("a NUL byte in {s:?}")))
+}
+
+/// Sends the library's log to `log` (appended) or nowhere.
+fn silence_log(log: Option<&Path>) -> Result<(), SpeechError> {
+    match log {
+        Some(path) => {
+            let p = cstring(&path.to_string_lossy())?;
+            // SAFETY: p is a valid C string for the duration of the call.
+            if unsafe { ffi::err_set_logfile(p.as_ptr()) } < 0 {
+                return Err(setup_err(format!(
+                    "{}: cannot open the PocketSphinx log file",
+                    path.display()
+                )));
+            }
+        }
+        // SAFETY: NULL disables logging (err.h).
+        None => unsafe { ffi::err_set_logfp(std::ptr::null_mut::<c_void>()) },
+    }
+    Ok(())
+}
+
+impl Decoder {
+    fn load(model: &Path, log: Option<&Path>) -> Result<Decoder, SpeechError> {
+        let hmm = model.join("en-us");
+        let lm = model.join("en-us.lm.bin");
+        let dict = model.join("cmudict-en-us.dict");
+        for p in [&hmm, &lm, &dict] {
+            if !p.exists() {
+                return Err(setup_err(format!(
+                    "{}: PocketSphinx model file missing; install the Debian package \
+                     pocketsphinx-en-us (scripts/setup) or set APPRENTICE_POCKETSPHINX_MODEL",
+                    p.display()
+                )));
+            }
+        }
+        silence_log(log)?;
+        let args = [
+            "apprentice",
+            "-hmm",
+            &hmm.to_string_lossy(),
+            "-lm",
+            &lm.to_string_lossy(),
+            "-dict",
+            &dict.to_string_lossy(),
+        ]
+        .iter()
+        .map(|s| cstring(s))
+        .collect::<Result<Vec<_>, _>>()?;
+        let mut argv: Vec<*mut c_char> = args.iter().map(|s| s.as_ptr() as *mut c_char).collect();
+        // SAFETY: argv holds argc valid C strings that outlive the configuration (kept in
+        // `_argv`); ps_args() is the library's static argument table.
+        let config = unsafe {
+            ffi::cmd_ln_parse_r(
+                std::ptr::null_mut(),
+                ffi::ps_args(),
+                argv.len() as i32,
+                argv.as_mut_ptr(),
+                1,
+            )
+        };
+        if config.is_null() {
+            return Err(setup_err("PocketSphinx rejected its configuration"));
+        }
+        // SAFETY: config is a valid configuration; ps_init retains it.
+        let ps = unsafe { ffi::ps_init(config) };
+        if ps.is_null() {
+            // SAFETY: config came from cmd_ln_parse_r and is not used after this.
+            unsafe { ffi::cmd_ln_free_r(config) };
+            return Err(setup_err(format!(
+                "{}: PocketSphinx could not load its model",
+                model.display()
+            )));
+        }
+        // SAFETY: ps is valid; the returned name is owned by the decoder, copied at once.
+        let default_search = unsafe { CStr::from_ptr(ffi::ps_get_search(ps)) }.to_owned();
+        Ok(Decoder {
+            ps,
+            config,
+            _argv: args,
+            default_search,
+            grammars: Vec::new(),
+            model: model.to_path_buf(),
+        })
+    }
+
+    fn select(&mut self, search: &Search) -> Result<(), SpeechError> {
+        let name = match search {
+            Search::LanguageModel => self.default_search.clone(),
+            Search::Grammar { name, jsgf } => {
+                let cname = cstring(name)?;
+                if !self.grammars.contains(name) {
+                    let cjsgf = cstring(jsgf)?;
+                    // SAFETY: valid decoder and C strings; the library copies the grammar.
+                    if unsafe { ffi::ps_set_jsgf_string(self.ps, cname.as_ptr(), cjsgf.as_ptr()) }
+                        < 0
+                    {
+                        return Err(setup_err(format!(
+                            "PocketSphinx rejected the JSGF grammar {name:?}"
+                        )));
+                    }
+                    self.grammars.push(name.clone());
+                }
+                cname
+            }
+        };
+        // SAFETY: valid decoder; the search was registered above or at init.
+        if unsafe { ffi::ps_set_search(self.ps, name.as_ptr()) } < 0 {
+            return Err(setup_err(format!("PocketSphinx has no search {name:?}")));
+        }
+        Ok(())
+    }
+
+    /// Decodes one utterance: the best hypothesis, then the lattice's N-best, deduplicated and
+    /// sorted by score (best first), at most `NBEST`.
+    fn decode(&mut self, samples: &[i16]) -> Result<Vec<Hypothesis>, SpeechError> {
+        let fail = |m: &str| SpeechError::backend("pocketsphinx", m);
+        // SAFETY: valid decoder; samples is a live slice of n samples.
+        unsafe {
+            if ffi::ps_start_utt(self.ps) < 0 {
+                return Err(fail("cannot start an utterance"));
+            }
+            if ffi::ps_process_raw(self.ps, samples.as_ptr(), samples.len(), 0, 1) < 0 {
+                ffi::ps_end_utt(self.ps);
+                return Err(fail("cannot process the audio"));
+            }
+            if ffi::ps_end_utt(self.ps) < 0 {
+                return Err(fail("cannot end the utterance"));
+            }
+        }
+        let mut hyps: Vec<(String, i32)> = Vec::new();
+        let mut score = 0i32;
+        // SAFETY: the hypothesis string is owned by the decoder and copied at once.
+        let best = unsafe { ffi::ps_get_hyp(self.ps, &mut score) };
+        if !best.is_null() {
+            hyps.push((
+                unsafe { CStr::from_ptr(best) }
+                    .to_string_lossy()
+                    .into_owned(),
+                score,
+            ));
+        }
+        // ps_nbest() already stands on the first path: read the current hypothesis before
+        // moving on (pocketsphinx_batch -nbest calls next first and drops the top one).
+        // SAFETY: the iterator is used per the header: hyp, then next (which frees it at
+        // the end), or free when we stop early.
+        unsafe {
+            let mut it = ffi::ps_nbest(self.ps);
+            let mut taken = 0;
+            while !it.is_null() {
+                let mut s = 0i32;
+                let h = ffi::ps_nbest_hyp(it, &mut s);
+                if !h.is_null() {
+                    hyps.push((CStr::from_ptr(h).to_string_lossy().into_owned(), s));
+                }
+                taken += 1;
+                if taken >= 4 * NBEST {
+                    ffi::ps_nbest_free(it);
+                    break;
+                }
+                it = ffi::ps_nbest_next(it);
+            }
+        }
+        Ok(tidy_nbest(hyps))
+    }
+}
+
+/// Text of a decoder hypothesis without sentence markers and fillers.
+fn clean(text: &str) -> String {
+    super::lexicon::normalize(text).join(" ")
+}
+
+/// Deduplicates (by cleaned text, keeping the best score), sorts by score (best first, stable)
+/// and keeps at most [`NBEST`]. Empty hypotheses (silence) are dropped.
+fn tidy_nbest(hyps: Vec<(String, i32)>) -> Vec<Hypothesis> {
+    let mut best: Vec<(String, i32)> = Vec::new();
+    for (text, score) in hyps {
+        let text = clean(&text);
+        if text.is_empty() {
+            continue;
+        }
+        match best.iter_mut().find(|(t, _)| *t == text) {
+            Some(entry) => entry.1 = entry.1.max(score),
+            None => best.push((text, score)),
+        }
+    }
+    best.sort_by_key(|h| std::cmp::Reverse(h.1));
+    best.truncate(NBEST);
+    best.into_iter()
+        .map(|(t, s)| Hypothesis::new(t, Some(s as f64)))
+        .collect()
+}
+
+/// Runs `f` on the process's decoder, loading it first if needed.
+fn with_decoder<T>(
+    config: &BackendConfig,
+    f: impl FnOnce(&mut Decoder) -> Result<T, SpeechError>,
+) -> Result<T, SpeechError> {
+    let model = config
+        .pocketsphinx_model
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
+    let mut guard = DECODER.lock().unwrap_or_else(|e| e.into_inner());
+    if guard.as_ref().is_none_or(|d| d.model != model) {
+        // A failed load keeps the decoder already loaded.
+        *guard = Some(Decoder::load(&model, config.pocketsphinx_log.as_deref())?);
+    }
+    f(guard.as_mut().expect("loaded just above"))
+}
+
+/// The PocketSphinx recogniser, with the search it runs.
+pub struct PocketSphinx {
+    config: BackendConfig,
+    search: Search,
+    name: &'static str,
+}
+
+impl PocketSphinx {
+    /// Open vocabulary: the model's language model. Loads the model now (once per process).
+    pub fn open_vocabulary(config: &BackendConfig) -> Result<PocketSphinx, SpeechError> {
+        Self::with_search(config, Search::LanguageModel, "pocketsphinx")
+    }
+
+    /// The decoder running `search`, reported under `name`.
+    pub fn with_search(
+        config: &BackendConfig,
+        search: Search,
+        name: &'static str,
+    ) -> Result<PocketSphinx, SpeechError> {
+        with_decoder(config, |d| d.select(&search))?;
+        Ok(PocketSphinx {
+            config: config.clone(),
+            search,
+            name,
+        })
+    }
+}
+
+impl Recognizer for PocketSphinx {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
+        with_decoder(&self.config, |d| {
+            d.select(&self.search)?;
+            d.decode(&audio.samples)
+        })
+    }
+}
+
+/// Whether a model is installed where the configuration points (tests skip nothing: they
+/// use this only to give a clear message).
+pub fn model_installed(config: &BackendConfig) -> bool {
+    let model = config
+        .pocketsphinx_model
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
+    model.join("en-us.lm.bin").exists()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nbest_is_deduplicated_sorted_and_cut_at_ten() {
+        let mut hyps = vec![
+            ("<s> go left </s>".to_string(), -100),
+            ("go left".to_string(), -90),
+            ("<sil>".to_string(), -10),
+            ("go lift".to_string(), -200),
+        ];
+        for i in 0..20 {
+            hyps.push((format!("word{i}"), -300 - i));
+        }
+        let n = tidy_nbest(hyps);
+        assert_eq!(n.len(), NBEST);
+        assert_eq!(n[0], Hypothesis::new("go left", Some(-90.0)));
+        assert_eq!(n[1].text, "go lift");
+        assert!(n.windows(2).all(|w| w[0].score >= w[1].score));
+    }
+
+    #[test]
+    fn a_missing_model_is_a_clear_setup_error() {
+        let config = BackendConfig {
+            pocketsphinx_model: Some("/nonexistent/model".into()),
+            ..BackendConfig::default()
+        };
+        let e = PocketSphinx::open_vocabulary(&config)
+            .err()
+            .expect("no model there");
+        assert!(e.to_string().contains("pocketsphinx-en-us"), "{e}");
+    }
+}

@@ -1,0 +1,170 @@
+//! The recogniser interface: audio in, up to 10 hypotheses out. One file per backend.
+
+use std::path::Path;
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use super::audio::{read_wav, Audio};
+use super::lexicon::Lexicon;
+use super::{google, grammar, openai, pocketsphinx, replay, SpeechError};
+
+/// One recognition hypothesis: its text and the backend's score where it gives one
+/// (PocketSphinx: log path score; Google: confidence of the top alternative).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Hypothesis {
+    pub text: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub score: Option<f64>,
+}
+
+impl Hypothesis {
+    pub fn new(text: impl Into<String>, score: Option<f64>) -> Self {
+        Hypothesis {
+            text: text.into(),
+            score,
+        }
+    }
+}
+
+/// Turns audio into an N-best list. Implementations keep their expensive state (a loaded
+/// model, an HTTP agent) between calls.
+pub trait Recognizer: Send {
+    /// The backend's name as written on the command line.
+    fn name(&self) -> &'static str;
+
+    /// Hypotheses for 16 kHz mono audio, best first.
+    fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError>;
+
+    /// Hypotheses for a WAV file; by default the file is read and converted, then
+    /// [`Recognizer::recognize`] runs on it.
+    fn recognize_file(&mut self, path: &Path) -> Result<Vec<Hypothesis>, SpeechError> {
+        let audio = read_wav(path)?;
+        self.recognize(&audio)
+    }
+}
+
+/// The recognisers to choose from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backend {
+    /// Offline, open vocabulary: PocketSphinx with its US-English language model.
+    Pocketsphinx,
+    /// Offline, closed set: PocketSphinx restricted to a JSGF grammar of the command sentences.
+    Grammar,
+    /// Google Cloud Speech-to-Text v1 (`speech:recognize`).
+    Google,
+    /// An OpenAI-compatible `/v1/audio/transcriptions` server.
+    Openai,
+    /// The N-best list stored next to each recording (`NAME.nbest.json`).
+    Replay,
+}
+
+impl Backend {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Backend::Pocketsphinx => "pocketsphinx",
+            Backend::Grammar => "grammar",
+            Backend::Google => "google",
+            Backend::Openai => "openai",
+            Backend::Replay => "replay",
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Where the cloud backends are and how to reach them. The API keys are never printed:
+/// `Debug` hides them.
+#[derive(Clone, Default)]
+pub struct BackendConfig {
+    /// Google `speech:recognize` URL (default: Google's v1 endpoint).
+    pub google_endpoint: Option<String>,
+    pub google_api_key: Option<String>,
+    /// Base URL of the OpenAI-compatible server (the path `/v1/audio/transcriptions` is added).
+    pub openai_base_url: Option<String>,
+    pub openai_api_key: Option<String>,
+    /// Model name sent to the OpenAI-compatible server (default `whisper-1`).
+    pub openai_model: Option<String>,
+    /// BCP-47 language code (default `en-US`).
+    pub language: Option<String>,
+    /// Timeout of one HTTP request (default 15 s).
+    pub timeout: Option<Duration>,
+    /// PocketSphinx model folder (default Debian's `/usr/share/pocketsphinx/model/en-us`).
+    pub pocketsphinx_model: Option<std::path::PathBuf>,
+    /// A file for PocketSphinx's log (default: no log at all).
+    pub pocketsphinx_log: Option<std::path::PathBuf>,
+}
+
+impl std::fmt::Debug for BackendConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let hidden = |k: &Option<String>| k.as_ref().map(|_| "<hidden>");
+        f.debug_struct("BackendConfig")
+            .field("google_endpoint", &self.google_endpoint)
+            .field("google_api_key", &hidden(&self.google_api_key))
+            .field("openai_base_url", &self.openai_base_url)
+            .field("openai_api_key", &hidden(&self.openai_api_key))
+            .field("openai_model", &self.openai_model)
+            .field("language", &self.language)
+            .field("timeout", &self.timeout)
+            .field("pocketsphinx_model", &self.pocketsphinx_model)
+            .field("pocketsphinx_log", &self.pocketsphinx_log)
+            .finish()
+    }
+}
+
+impl BackendConfig {
+    /// Configuration from the environment: `APPRENTICE_GOOGLE_ENDPOINT`,
+    /// `APPRENTICE_GOOGLE_API_KEY` (or `GOOGLE_API_KEY`), `APPRENTICE_OPENAI_BASE_URL`,
+    /// `APPRENTICE_OPENAI_API_KEY` (or `OPENAI_API_KEY`), `APPRENTICE_OPENAI_MODEL`,
+    /// `APPRENTICE_SPEECH_LANGUAGE`, `APPRENTICE_SPEECH_TIMEOUT` (seconds),
+    /// `APPRENTICE_POCKETSPHINX_MODEL`, `APPRENTICE_POCKETSPHINX_LOG`.
+    pub fn from_env() -> BackendConfig {
+        let var = |names: &[&str]| {
+            names
+                .iter()
+                .find_map(|n| std::env::var(n).ok().filter(|v| !v.trim().is_empty()))
+        };
+        BackendConfig {
+            google_endpoint: var(&["APPRENTICE_GOOGLE_ENDPOINT"]),
+            google_api_key: var(&["APPRENTICE_GOOGLE_API_KEY", "GOOGLE_API_KEY"]),
+            openai_base_url: var(&["APPRENTICE_OPENAI_BASE_URL"]),
+            openai_api_key: var(&["APPRENTICE_OPENAI_API_KEY", "OPENAI_API_KEY"]),
+            openai_model: var(&["APPRENTICE_OPENAI_MODEL"]),
+            language: var(&["APPRENTICE_SPEECH_LANGUAGE"]),
+            timeout: var(&["APPRENTICE_SPEECH_TIMEOUT"])
+                .and_then(|s| s.parse::<f64>().ok())
+                .filter(|s| *s > 0.0)
+                .map(Duration::from_secs_f64),
+            pocketsphinx_model: var(&["APPRENTICE_POCKETSPHINX_MODEL"]).map(Into::into),
+            pocketsphinx_log: var(&["APPRENTICE_POCKETSPHINX_LOG"]).map(Into::into),
+        }
+    }
+
+    pub fn timeout(&self) -> Duration {
+        self.timeout.unwrap_or(Duration::from_secs(15))
+    }
+
+    pub fn language(&self) -> &str {
+        self.language.as_deref().unwrap_or("en-US")
+    }
+}
+
+/// The recogniser for a backend choice.
+pub fn build(
+    backend: Backend,
+    config: &BackendConfig,
+    lexicon: &Lexicon,
+) -> Result<Box<dyn Recognizer>, SpeechError> {
+    Ok(match backend {
+        Backend::Pocketsphinx => Box::new(pocketsphinx::PocketSphinx::open_vocabulary(config)?),
+        Backend::Grammar => Box::new(grammar::Grammar::new(config, lexicon)?),
+        Backend::Google => Box::new(google::Google::new(config)?),
+        Backend::Openai => Box::new(openai::OpenAi::new(config)?),
+        Backend::Replay => Box::new(replay::Replay),
+    })
+}

@@ -1,0 +1,111 @@
+//! Replay: the N-best list stored next to a recording (`NAME.nbest.json`), so experiments
+//! reuse a recogniser's output without running it (or loading its model) again.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::audio::Audio;
+use super::recognizer::{Hypothesis, Recognizer};
+use super::SpeechError;
+use crate::error::InputError;
+
+/// The sidecar file's content.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sidecar {
+    /// The recogniser that produced the list.
+    pub backend: String,
+    pub nbest: Vec<Hypothesis>,
+}
+
+/// `dir/NAME.wav` → `dir/NAME.nbest.json`.
+pub fn sidecar_path(wav: &Path) -> PathBuf {
+    wav.with_extension("nbest.json")
+}
+
+/// Reads the sidecar of a recording; missing or malformed files are an [`InputError`].
+pub fn read_sidecar(wav: &Path) -> Result<Sidecar, InputError> {
+    let path = sidecar_path(wav);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            InputError::new(
+                &path,
+                "no N-best sidecar for this recording; make one with \
+                 `apprentice recognize FILE --asr pocketsphinx --save-nbest`",
+            )
+        } else {
+            InputError::io(&path, &e)
+        }
+    })?;
+    serde_json::from_str(&text).map_err(|e| {
+        InputError::at_line(
+            &path,
+            e.line(),
+            format!("expected {{\"backend\": …, \"nbest\": [{{\"text\": …, \"score\": …}}]}}: {e}"),
+        )
+    })
+}
+
+/// Writes the sidecar of a recording (atomically), pretty-printed for review.
+pub fn write_sidecar(wav: &Path, sidecar: &Sidecar) -> std::io::Result<()> {
+    let mut json = serde_json::to_vec_pretty(sidecar).expect("a sidecar always serialises");
+    json.push(b'\n');
+    crate::io::write_atomic(&sidecar_path(wav), &json)
+}
+
+/// The replay recogniser.
+pub struct Replay;
+
+impl Recognizer for Replay {
+    fn name(&self) -> &'static str {
+        "replay"
+    }
+
+    fn recognize(&mut self, _audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
+        Err(SpeechError::backend(
+            "replay",
+            "live audio has no sidecar; replay only works on recordings",
+        ))
+    }
+
+    fn recognize_file(&mut self, path: &Path) -> Result<Vec<Hypothesis>, SpeechError> {
+        Ok(read_sidecar(path)?.nbest)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sidecars_round_trip_and_replay() {
+        let dir = tempfile::tempdir().unwrap();
+        let wav = dir.path().join("get-1.wav");
+        let s = Sidecar {
+            backend: "pocketsphinx".into(),
+            nbest: vec![
+                Hypothesis::new("pick it up", Some(-1234.0)),
+                Hypothesis::new("pick it", None),
+            ],
+        };
+        write_sidecar(&wav, &s).unwrap();
+        assert!(dir.path().join("get-1.nbest.json").exists());
+        assert_eq!(read_sidecar(&wav).unwrap(), s);
+        assert_eq!(Replay.recognize_file(&wav).unwrap(), s.nbest);
+    }
+
+    #[test]
+    fn missing_and_malformed_sidecars_name_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let wav = dir.path().join("x.wav");
+        let e = read_sidecar(&wav).unwrap_err();
+        assert!(
+            e.path.ends_with("x.nbest.json") && e.message.contains("--save-nbest"),
+            "{e}"
+        );
+        std::fs::write(sidecar_path(&wav), "{\"backend\": \"p\",\n \"nbest\": 3}").unwrap();
+        let e = read_sidecar(&wav).unwrap_err();
+        assert_eq!(e.line, Some(2), "{e}");
+    }
+}
