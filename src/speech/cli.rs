@@ -7,7 +7,7 @@ use anyhow::Context;
 use super::eval::{evaluate, read_manifest};
 use super::lexicon::Lexicon;
 use super::replay::{write_sidecar, Sidecar};
-use super::{Backend, BackendConfig, SpeechChannel, SpeechResult};
+use super::{mic, Backend, BackendConfig, SpeechChannel, SpeechResult};
 
 /// The speech recordings' manifest, relative to the working directory.
 pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
@@ -101,10 +101,54 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
 
 /// Capture one utterance from the default input device.
 #[derive(Debug, clap::Args)]
-pub struct ListenArgs {}
+pub struct ListenArgs {
+    /// Recogniser.
+    #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
+    pub asr: Backend,
+    /// Push-to-talk: press Enter to start and Enter again to stop (else energy end-pointing).
+    #[arg(long)]
+    pub push_to_talk: bool,
+    /// Longest utterance, in seconds.
+    #[arg(long, default_value_t = 8.0)]
+    pub max_seconds: f64,
+    /// Silence that ends the utterance once speech began, in seconds.
+    #[arg(long, default_value_t = 0.8)]
+    pub silence_seconds: f64,
+    /// Where to save the captured utterance (16 kHz mono WAV).
+    #[arg(long, default_value = "utterance.wav")]
+    pub save: PathBuf,
+    /// Print the result as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
 
-pub fn listen(_args: ListenArgs) -> anyhow::Result<()> {
-    anyhow::bail!("microphone capture is not built yet")
+pub fn listen(args: ListenArgs) -> anyhow::Result<()> {
+    if args.asr == Backend::Replay {
+        anyhow::bail!("--asr replay works on recordings with sidecars; use `apprentice recognize`");
+    }
+    let mut ch = channel(args.asr, None)?;
+    let options = mic::CaptureOptions {
+        max_seconds: args.max_seconds,
+        silence_seconds: args.silence_seconds,
+        ..mic::CaptureOptions::default()
+    };
+    let audio = if args.push_to_talk {
+        eprintln!("press Enter to start speaking, Enter again to stop");
+        let mut line = String::new();
+        std::io::stdin().read_line(&mut line)?;
+        eprintln!("recording… press Enter to stop");
+        mic::capture_push_to_talk(&options, &mic::enter_pressed())?
+    } else {
+        eprintln!("listening… speak now; silence ends the utterance");
+        mic::capture_utterance(&options)?
+    };
+    audio
+        .save_wav(&args.save)
+        .with_context(|| format!("cannot save {}", args.save.display()))?;
+    eprintln!("saved {:.1} s to {}", audio.seconds(), args.save.display());
+    let mut r = ch.recognize_audio(&audio)?;
+    r.file = Some(args.save.clone());
+    print_result(&r, args.json)
 }
 
 /// Evaluate the speech channel over the recordings.

@@ -14,6 +14,7 @@ pub mod grammar;
 mod http;
 pub mod lexicon;
 pub mod lts;
+pub mod mic;
 
 pub mod numbers;
 pub mod openai;
