@@ -7,7 +7,7 @@ use anyhow::Context;
 use super::eval::{evaluate, read_manifest};
 use super::lexicon::Lexicon;
 use super::replay::{write_sidecar, Sidecar};
-use super::{mic, Backend, BackendConfig, SpeechChannel, SpeechResult};
+use super::{mic, Backend, BackendConfig, SpeechChannel, SpeechError, SpeechResult};
 
 /// The speech recordings' manifest, relative to the working directory.
 pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
@@ -17,8 +17,10 @@ fn channel(asr: Backend, commands: Option<&Path>) -> anyhow::Result<SpeechChanne
         Some(p) => Lexicon::from_commands_file(p)?,
         None => Lexicon::bundled().clone(),
     };
-    SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon)
-        .with_context(|| format!("cannot start the {asr} recogniser"))
+    SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon).map_err(|e| {
+        e.into_anyhow()
+            .context(format!("cannot start the {asr} recogniser"))
+    })
 }
 
 /// Recognise WAV files: N-best, matched sentence, label and confidence.
@@ -63,11 +65,11 @@ fn print_result(r: &SpeechResult, json: bool) -> anyhow::Result<()> {
 
 pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     let mut ch = channel(args.asr, args.commands.as_deref())?;
-    let mut failed = None;
+    let mut failed = Vec::new();
     for file in &args.files {
         let outcome = (|| -> anyhow::Result<()> {
             if args.save_nbest {
-                let nbest = ch.nbest_wav(file)?;
+                let nbest = ch.nbest_wav(file).map_err(SpeechError::into_anyhow)?;
                 let sidecar = Sidecar {
                     backend: ch.backend_name().to_string(),
                     nbest: nbest.clone(),
@@ -78,23 +80,37 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
                         super::replay::sidecar_path(file).display()
                     )
                 })?;
-                let mut r = ch.match_hypotheses(nbest)?;
+                let mut r = ch
+                    .match_hypotheses(nbest)
+                    .map_err(SpeechError::into_anyhow)?;
                 r.file = Some(file.clone());
                 print_result(&r, args.json)
             } else {
-                print_result(&ch.recognize_wav(file)?, args.json)
+                let r = ch.recognize_wav(file).map_err(SpeechError::into_anyhow)?;
+                print_result(&r, args.json)
             }
         })();
         if let Err(e) = outcome {
-            // One bad utterance does not stop the others; the exit status tells.
-            let e = e.context(format!("{}", file.display()));
-            eprintln!("apprentice: {e:#}");
-            failed.get_or_insert(e);
+            // One bad utterance does not stop the others; the exit status tells. Bad input
+            // already names the file.
+            let e = if crate::error::is_input_error(&e) {
+                e
+            } else {
+                e.context(format!("{}", file.display()))
+            };
+            if args.files.len() > 1 {
+                eprintln!("apprentice: {e:#}");
+            }
+            failed.push(e);
         }
     }
-    match failed {
+    let n = failed.len();
+    match failed.into_iter().next() {
         Some(e) if args.files.len() == 1 => Err(e),
-        Some(e) => Err(e.context("some files could not be recognised")),
+        Some(e) => Err(e.context(format!(
+            "{n} of {} files could not be recognised; the first",
+            args.files.len()
+        ))),
         None => Ok(()),
     }
 }
@@ -137,16 +153,19 @@ pub fn listen(args: ListenArgs) -> anyhow::Result<()> {
         let mut line = String::new();
         std::io::stdin().read_line(&mut line)?;
         eprintln!("recording… press Enter to stop");
-        mic::capture_push_to_talk(&options, &mic::enter_pressed())?
+        mic::capture_push_to_talk(&options, &mic::enter_pressed())
+            .map_err(SpeechError::into_anyhow)?
     } else {
         eprintln!("listening… speak now; silence ends the utterance");
-        mic::capture_utterance(&options)?
+        mic::capture_utterance(&options).map_err(SpeechError::into_anyhow)?
     };
     audio
         .save_wav(&args.save)
         .with_context(|| format!("cannot save {}", args.save.display()))?;
     eprintln!("saved {:.1} s to {}", audio.seconds(), args.save.display());
-    let mut r = ch.recognize_audio(&audio)?;
+    let mut r = ch
+        .recognize_audio(&audio)
+        .map_err(SpeechError::into_anyhow)?;
     r.file = Some(args.save.clone());
     print_result(&r, args.json)
 }

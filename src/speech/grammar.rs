@@ -19,6 +19,7 @@ pub fn jsgf(lexicon: &Lexicon) -> String {
 /// The grammar recogniser.
 pub struct Grammar {
     decoder: PocketSphinx,
+    sentences: Vec<String>,
 }
 
 impl Grammar {
@@ -30,6 +31,7 @@ impl Grammar {
         };
         Ok(Grammar {
             decoder: PocketSphinx::with_search(config, search, "grammar")?,
+            sentences: lexicon.commands.iter().map(|c| c.text.clone()).collect(),
         })
     }
 }
@@ -45,8 +47,22 @@ impl Recognizer for Grammar {
         "grammar"
     }
 
+    /// Only complete sentences of the grammar: the decoder also reports the best partial
+    /// path when no final state was reached, which is not a sentence of the grammar.
     fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
-        self.decoder.recognize(audio)
+        let hyps: Vec<Hypothesis> = self
+            .decoder
+            .recognize(audio)?
+            .into_iter()
+            .filter(|h| self.sentences.contains(&h.text))
+            .collect();
+        if hyps.is_empty() {
+            return Err(SpeechError::backend(
+                "grammar",
+                "empty result: no complete command sentence was recognised",
+            ));
+        }
+        Ok(hyps)
     }
 }
 

@@ -59,6 +59,23 @@ pub enum SpeechError {
 }
 
 impl SpeechError {
+    /// The bad input behind this error, if that is what it is.
+    pub fn input_error(&self) -> Option<&InputError> {
+        match self {
+            SpeechError::Input(e) => Some(e),
+            _ => None,
+        }
+    }
+
+    /// As an `anyhow` error whose chain holds the [`InputError`] itself when the input was
+    /// bad, so callers can tell bad input (exit status 2) with `error::is_input_error`.
+    pub fn into_anyhow(self) -> anyhow::Error {
+        match self {
+            SpeechError::Input(e) => e.into(),
+            other => other.into(),
+        }
+    }
+
     pub(crate) fn backend(backend: &'static str, message: impl Into<String>) -> Self {
         SpeechError::Backend {
             backend,

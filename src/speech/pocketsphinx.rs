@@ -6,6 +6,7 @@
 
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use super::audio::Audio;
@@ -115,6 +116,12 @@ impl Drop for Decoder {
 }
 
 static DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
+static LOADS: AtomicUsize = AtomicUsize::new(0);
+
+/// How many times this process has loaded a PocketSphinx model (once, normally).
+pub fn model_loads() -> usize {
+    LOADS.load(Ordering::SeqCst)
+}
 
 fn setup_err(m: impl Into<String>) -> SpeechError {
     SpeechError::Setup(m.into())
@@ -166,6 +173,16 @@ impl Decoder {
             &lm.to_string_lossy(),
             "-dict",
             &dict.to_string_lossy(),
+            // Cepstral mean from the utterance itself, no adaptive noise removal and no voice
+            // activity detection: the library carries their running estimates from one
+            // utterance to the next, so with them a file's result would depend on the files
+            // decoded before it in the same process.
+            "-cmn",
+            "batch",
+            "-remove_noise",
+            "no",
+            "-remove_silence",
+            "no",
         ]
         .iter()
         .map(|s| cstring(s))
@@ -327,6 +344,7 @@ fn with_decoder<T>(
     if guard.as_ref().is_none_or(|d| d.model != model) {
         // A failed load keeps the decoder already loaded.
         *guard = Some(Decoder::load(&model, config.pocketsphinx_log.as_deref())?);
+        LOADS.fetch_add(1, Ordering::SeqCst);
     }
     f(guard.as_mut().expect("loaded just above"))
 }
@@ -370,16 +388,6 @@ impl Recognizer for PocketSphinx {
             d.decode(&audio.samples)
         })
     }
-}
-
-/// Whether a model is installed where the configuration points (tests skip nothing: they
-/// use this only to give a clear message).
-pub fn model_installed(config: &BackendConfig) -> bool {
-    let model = config
-        .pocketsphinx_model
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
-    model.join("en-us.lm.bin").exists()
 }
 
 #[cfg(test)]

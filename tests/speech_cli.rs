@@ -1,0 +1,248 @@
+//! The speech channel as a user sees it: `apprentice recognize` and `speech-eval` on the
+//! committed recordings, with the real PocketSphinx library and model.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+use apprentice::advice::Label;
+use apprentice::speech::eval::{evaluate, read_manifest};
+use apprentice::speech::{pocketsphinx, Backend, SpeechChannel};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn recording(name: &str) -> PathBuf {
+    root().join("recordings/speech").join(name)
+}
+
+fn apprentice() -> Command {
+    let mut c = Command::cargo_bin("apprentice").unwrap();
+    c.current_dir(root());
+    c
+}
+
+#[test]
+fn recognize_prints_one_json_object_per_file() {
+    let out = apprentice()
+        .args(["recognize", "--json"])
+        .arg(recording("festival-kal/go_left-1.wav"))
+        .arg(recording("festival-ked/clean-2.wav"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "PocketSphinx's log stays off the terminal"
+    );
+    let lines: Vec<Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    for key in [
+        "file",
+        "nbest",
+        "sentence",
+        "distance",
+        "label",
+        "confidence",
+    ] {
+        assert!(lines[0].get(key).is_some(), "{key}");
+    }
+    assert_eq!(lines[0]["label"], "go_left");
+    assert_eq!(lines[1]["label"], "clean");
+    let nbest = lines[0]["nbest"].as_array().unwrap();
+    assert!(!nbest.is_empty() && nbest.len() <= 10);
+}
+
+#[test]
+fn recognize_text_output_shows_the_evidence() {
+    let out = apprentice()
+        .arg("recognize")
+        .arg(recording("festival-kal/get-1.wav"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains(" 1. "), "{text}");
+    assert!(
+        text.contains("matched \"") && text.contains("-> get confidence"),
+        "{text}"
+    );
+}
+
+#[test]
+fn bad_wav_files_exit_2_with_a_one_line_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("noise.wav");
+    std::fs::write(&bad, b"not a wave at all").unwrap();
+    let out = apprentice().arg("recognize").arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains(&bad.display().to_string()) && err.contains("not a readable WAV"),
+        "{err}"
+    );
+}
+
+#[test]
+fn replay_reads_the_sidecar_without_the_recogniser() {
+    let out = apprentice()
+        .args(["recognize", "--json", "--asr", "replay"])
+        .arg(recording("festival-ked/drop-1.wav"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["backend"], "replay");
+    assert_eq!(v["label"], "drop");
+    // A recording without a sidecar is bad input, named.
+    let dir = tempfile::tempdir().unwrap();
+    let wav = dir.path().join("x.wav");
+    std::fs::copy(recording("festival-ked/drop-1.wav"), &wav).unwrap();
+    let out = apprentice()
+        .args(["recognize", "--asr", "replay"])
+        .arg(&wav)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("x.nbest.json"));
+}
+
+#[test]
+fn save_nbest_writes_a_sidecar_that_replay_reproduces() {
+    let dir = tempfile::tempdir().unwrap();
+    let wav = dir.path().join("u.wav");
+    std::fs::copy(recording("festival-kal/go_home-1.wav"), &wav).unwrap();
+    let live = apprentice()
+        .args(["recognize", "--json", "--save-nbest"])
+        .arg(&wav)
+        .output()
+        .unwrap();
+    assert!(live.status.success());
+    assert!(dir.path().join("u.nbest.json").exists());
+    let replay = apprentice()
+        .args(["recognize", "--json", "--asr", "replay"])
+        .arg(&wav)
+        .output()
+        .unwrap();
+    let live: Value = serde_json::from_slice(&live.stdout).unwrap();
+    let replay: Value = serde_json::from_slice(&replay.stdout).unwrap();
+    for key in ["nbest", "sentence", "distance", "label", "confidence"] {
+        assert_eq!(live[key], replay[key], "{key}");
+    }
+}
+
+#[test]
+fn speech_eval_prints_the_confusion_matrix_and_rejection() {
+    let out = apprentice().arg("speech-eval").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("confusion matrix"), "{text}");
+    for speaker in ["festival-kal", "festival-ked", "espeak-en-us"] {
+        assert!(text.contains(speaker), "{text}");
+    }
+    assert!(
+        text.contains("out-of-domain rejected (confidence < 0.5)"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_committed_recordings_meet_the_accuracy_target() {
+    // The sidecars hold PocketSphinx's open-vocabulary N-best lists, so this checks DOCKS and
+    // the lexicon against the recordings without decoding them again.
+    let items = read_manifest(&root().join("recordings/speech/manifest.tsv")).unwrap();
+    assert_eq!(
+        items.iter().filter(|i| i.label.is_some()).count(),
+        4 * 7 * 4
+    );
+    assert!(items.iter().filter(|i| i.label.is_none()).count() >= 10);
+    let mut ch = SpeechChannel::new(Backend::Replay).unwrap();
+    let report = evaluate(&mut ch, &items);
+    assert!(report.failures.is_empty(), "{:?}", report.failures);
+    let festival = report.accuracy_of("festival");
+    assert!(festival >= 0.9, "festival accuracy {festival}");
+    let (rejected, total) = report.ood_rejection();
+    assert!(
+        rejected * 2 > total,
+        "out-of-domain rejected {rejected}/{total}"
+    );
+}
+
+#[test]
+fn the_grammar_backend_only_hears_command_sentences_and_shares_the_model() {
+    let mut open = SpeechChannel::new(Backend::Pocketsphinx).unwrap();
+    let mut grammar = SpeechChannel::new(Backend::Grammar).unwrap();
+    let sentences: Vec<String> = grammar
+        .lexicon()
+        .commands
+        .iter()
+        .map(|c| c.text.clone())
+        .collect();
+    // Out-of-domain speech: either some command sentences, or no complete sentence at all.
+    for ood in [
+        "festival-kal/ood-1.wav",
+        "festival-ked/ood-2.wav",
+        "festival-slt/ood-3.wav",
+    ] {
+        match grammar.recognize_wav(&recording(ood)) {
+            Ok(g) => assert!(
+                g.nbest.iter().all(|h| sentences.contains(&h.text)),
+                "{:?}",
+                g.nbest
+            ),
+            Err(e) => assert!(
+                e.to_string().contains("no complete command sentence"),
+                "{e}"
+            ),
+        }
+    }
+
+    let right = recording("festival-kal/go_right-1.wav");
+    assert_eq!(open.recognize_wav(&right).unwrap().label, Label::GoRight);
+    let g = grammar.recognize_wav(&right).unwrap();
+    assert_eq!(g.label, Label::GoRight);
+    assert_eq!(g.distance, 0);
+    assert_eq!(
+        pocketsphinx::model_loads(),
+        1,
+        "one model for the whole process"
+    );
+}
+
+#[test]
+fn a_cloud_backend_without_a_key_is_a_clear_error() {
+    let out = apprentice()
+        .args(["recognize", "--asr", "google"])
+        .arg(recording("festival-kal/go_left-1.wav"))
+        .env_remove("GOOGLE_API_KEY")
+        .env_remove("APPRENTICE_GOOGLE_API_KEY")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("APPRENTICE_GOOGLE_API_KEY"));
+}
+
+#[test]
+fn decoding_does_not_depend_on_what_was_decoded_before() {
+    let mut ch = SpeechChannel::new(Backend::Pocketsphinx).unwrap();
+    let a = recording("festival-ked/get-2.wav");
+    let first = ch.recognize_wav(&a).unwrap();
+    ch.recognize_wav(&recording("espeak-en-us/ood-3.wav"))
+        .unwrap();
+    ch.recognize_wav(&recording("festival-slt/go_home-4.wav"))
+        .unwrap();
+    assert_eq!(ch.recognize_wav(&a).unwrap(), first);
+    // And the committed sidecar holds exactly what the live decoder says now.
+    let mut replay = SpeechChannel::new(Backend::Replay).unwrap();
+    assert_eq!(replay.recognize_wav(&a).unwrap().nbest, first.nbest);
+}
