@@ -246,3 +246,21 @@ fn decoding_does_not_depend_on_what_was_decoded_before() {
     let mut replay = SpeechChannel::new(Backend::Replay).unwrap();
     assert_eq!(replay.recognize_wav(&a).unwrap().nbest, first.nbest);
 }
+
+#[test]
+fn listen_without_an_input_device_is_a_clear_error_and_alsa_stays_quiet() {
+    // An ALSA configuration whose default device leads nowhere; alsa-lib itself complains
+    // ("ALSA lib pcm.c: Unknown PCM nosuchpcm", as `arecord` shows), but not to our terminal.
+    let dir = tempfile::tempdir().unwrap();
+    let conf = dir.path().join("asound.conf");
+    std::fs::write(&conf, "pcm.!default { type plug slave.pcm \"nosuchpcm\" }\n").unwrap();
+    let out = apprentice()
+        .args(["listen", "--max-seconds", "1"])
+        .env("ALSA_CONFIG_PATH", &conf)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("apprentice: microphone: no usable input device"), "{err}");
+    assert!(!err.contains("ALSA lib"), "{err}");
+}

@@ -194,7 +194,7 @@ fn open_input() -> Result<Input, SpeechError> {
     })?;
     let supported = device
         .default_input_config()
-        .map_err(|e| capture_error("the input device has no usable configuration", e))?;
+        .map_err(|e| capture_error("no usable input device", e))?;
     let rate = supported.sample_rate();
     let format = supported.sample_format();
     let config = supported.config();
