@@ -253,7 +253,11 @@ fn listen_without_an_input_device_is_a_clear_error_and_alsa_stays_quiet() {
     // ("ALSA lib pcm.c: Unknown PCM nosuchpcm", as `arecord` shows), but not to our terminal.
     let dir = tempfile::tempdir().unwrap();
     let conf = dir.path().join("asound.conf");
-    std::fs::write(&conf, "pcm.!default { type plug slave.pcm \"nosuchpcm\" }\n").unwrap();
+    std::fs::write(
+        &conf,
+        "pcm.!default { type plug slave.pcm \"nosuchpcm\" }\n",
+    )
+    .unwrap();
     let out = apprentice()
         .args(["listen", "--max-seconds", "1"])
         .env("ALSA_CONFIG_PATH", &conf)
@@ -261,6 +265,9 @@ fn listen_without_an_input_device_is_a_clear_error_and_alsa_stays_quiet() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(err.contains("apprentice: microphone: no usable input device"), "{err}");
+    assert!(
+        err.contains("apprentice: microphone: no usable input device"),
+        "{err}"
+    );
     assert!(!err.contains("ALSA lib"), "{err}");
 }

@@ -283,6 +283,13 @@ mod tests {
     }
 
     #[test]
+    fn the_channel_can_move_to_a_worker_thread() {
+        fn assert_send<T: Send>() {}
+        assert_send::<SpeechChannel>();
+        assert_send::<SpeechResult>();
+    }
+
+    #[test]
     fn an_empty_result_is_an_error_not_a_panic() {
         let mut ch =
             SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone());

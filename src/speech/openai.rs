@@ -47,8 +47,8 @@ impl OpenAi {
     /// The multipart/form-data body and its boundary: the WAV file, model, language, format.
     pub fn multipart(&self, audio: &Audio) -> (String, Vec<u8>) {
         let wav = audio.to_wav_bytes();
-        // A boundary that cannot occur in the fields: derived from nothing in the audio is
-        // enough, as the WAV part is binary and length-delimited by the boundary search.
+        // A fixed-form boundary; the text fields cannot contain it, and the chance of its 28
+        // bytes appearing inside the WAV data is negligible.
         let boundary = format!("apprentice-{:016x}", wav.len() as u64 ^ 0x5eed_cafe_f00d);
         let mut body = Vec::with_capacity(wav.len() + 512);
         for (name, value) in [
