@@ -1,29 +1,203 @@
 //! Command-line entry points of the speech channel.
 
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use super::eval::{evaluate, read_manifest};
+use super::lexicon::Lexicon;
+use super::replay::{write_sidecar, Sidecar};
+use super::{mic, Backend, BackendConfig, SpeechChannel, SpeechError, SpeechResult};
+
+/// The speech recordings' manifest, relative to the working directory.
+pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
+
+fn channel(asr: Backend, commands: Option<&Path>) -> anyhow::Result<SpeechChannel> {
+    let lexicon = match commands {
+        Some(p) => Lexicon::from_commands_file(p)?,
+        None => Lexicon::bundled().clone(),
+    };
+    SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon).map_err(|e| {
+        e.into_anyhow()
+            .context(format!("cannot start the {asr} recogniser"))
+    })
+}
+
 /// Recognise WAV files: N-best, matched sentence, label and confidence.
 #[derive(Debug, clap::Args)]
 pub struct RecognizeArgs {
     /// WAV files (any format hound reads).
     #[arg(required = true)]
-    pub files: Vec<std::path::PathBuf>,
+    pub files: Vec<PathBuf>,
+    /// Recogniser.
+    #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
+    pub asr: Backend,
+    /// One JSON object per file per line.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write each file's N-best list next to it as NAME.nbest.json (for `--asr replay`).
+    #[arg(long)]
+    pub save_nbest: bool,
+    /// Command sentences (`label: sentence` a line) instead of the bundled lexicon/commands.txt.
+    #[arg(long)]
+    pub commands: Option<PathBuf>,
 }
 
-pub fn recognize(_args: RecognizeArgs) -> anyhow::Result<()> {
-    anyhow::bail!("speech recognition is not built yet")
+fn print_result(r: &SpeechResult, json: bool) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(r)?);
+        return Ok(());
+    }
+    if let Some(f) = &r.file {
+        println!("{}", f.display());
+    }
+    for (i, h) in r.nbest.iter().enumerate() {
+        let score = h.score.map(|s| format!(" ({s})")).unwrap_or_default();
+        let mark = if h.text == r.hypothesis { "*" } else { " " };
+        println!("  {mark}{:>2}. {}{score}", i + 1, h.text);
+    }
+    println!(
+        "  matched {:?} (distance {}) -> {} confidence {}",
+        r.sentence, r.distance, r.label, r.confidence
+    );
+    Ok(())
+}
+
+pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
+    let mut ch = channel(args.asr, args.commands.as_deref())?;
+    let mut failed = Vec::new();
+    for file in &args.files {
+        let outcome = (|| -> anyhow::Result<()> {
+            if args.save_nbest {
+                let nbest = ch.nbest_wav(file).map_err(SpeechError::into_anyhow)?;
+                let sidecar = Sidecar {
+                    backend: ch.backend_name().to_string(),
+                    nbest: nbest.clone(),
+                };
+                write_sidecar(file, &sidecar).with_context(|| {
+                    format!(
+                        "cannot write {}",
+                        super::replay::sidecar_path(file).display()
+                    )
+                })?;
+                let mut r = ch
+                    .match_hypotheses(nbest)
+                    .map_err(SpeechError::into_anyhow)?;
+                r.file = Some(file.clone());
+                print_result(&r, args.json)
+            } else {
+                let r = ch.recognize_wav(file).map_err(SpeechError::into_anyhow)?;
+                print_result(&r, args.json)
+            }
+        })();
+        if let Err(e) = outcome {
+            // One bad utterance does not stop the others; the exit status tells. Bad input
+            // already names the file.
+            let e = if crate::error::is_input_error(&e) {
+                e
+            } else {
+                e.context(format!("{}", file.display()))
+            };
+            if args.files.len() > 1 {
+                eprintln!("apprentice: {e:#}");
+            }
+            failed.push(e);
+        }
+    }
+    let n = failed.len();
+    match failed.into_iter().next() {
+        Some(e) if args.files.len() == 1 => Err(e),
+        Some(e) => Err(e.context(format!(
+            "{n} of {} files could not be recognised; the first",
+            args.files.len()
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// Capture one utterance from the default input device.
 #[derive(Debug, clap::Args)]
-pub struct ListenArgs {}
+pub struct ListenArgs {
+    /// Recogniser.
+    #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
+    pub asr: Backend,
+    /// Push-to-talk: press Enter to start and Enter again to stop (else energy end-pointing).
+    #[arg(long)]
+    pub push_to_talk: bool,
+    /// Longest utterance, in seconds.
+    #[arg(long, default_value_t = 8.0)]
+    pub max_seconds: f64,
+    /// Silence that ends the utterance once speech began, in seconds.
+    #[arg(long, default_value_t = 0.8)]
+    pub silence_seconds: f64,
+    /// Where to save the captured utterance (16 kHz mono WAV).
+    #[arg(long, default_value = "utterance.wav")]
+    pub save: PathBuf,
+    /// Print the result as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
 
-pub fn listen(_args: ListenArgs) -> anyhow::Result<()> {
-    anyhow::bail!("microphone capture is not built yet")
+pub fn listen(args: ListenArgs) -> anyhow::Result<()> {
+    if args.asr == Backend::Replay {
+        anyhow::bail!("--asr replay works on recordings with sidecars; use `apprentice recognize`");
+    }
+    let mut ch = channel(args.asr, None)?;
+    let options = mic::CaptureOptions {
+        max_seconds: args.max_seconds,
+        silence_seconds: args.silence_seconds,
+        ..mic::CaptureOptions::default()
+    };
+    let audio = if args.push_to_talk {
+        eprintln!("press Enter to start speaking, Enter again to stop");
+        let mut line = String::new();
+        std::io::stdin().read_line(&mut line)?;
+        eprintln!("recording… press Enter to stop");
+        mic::capture_push_to_talk(&options, &mic::enter_pressed())
+            .map_err(SpeechError::into_anyhow)?
+    } else {
+        eprintln!("listening… speak now; silence ends the utterance");
+        mic::capture_utterance(&options).map_err(SpeechError::into_anyhow)?
+    };
+    audio
+        .save_wav(&args.save)
+        .with_context(|| format!("cannot save {}", args.save.display()))?;
+    eprintln!("saved {:.1} s to {}", audio.seconds(), args.save.display());
+    let mut r = ch
+        .recognize_audio(&audio)
+        .map_err(SpeechError::into_anyhow)?;
+    r.file = Some(args.save.clone());
+    print_result(&r, args.json)
 }
 
 /// Evaluate the speech channel over the recordings.
 #[derive(Debug, clap::Args)]
-pub struct SpeechEvalArgs {}
+pub struct SpeechEvalArgs {
+    /// Recogniser; `replay` uses the committed N-best sidecars (made by pocketsphinx).
+    #[arg(long, value_enum, default_value_t = Backend::Replay)]
+    pub asr: Backend,
+    /// The recordings' manifest (`file speaker label text`, tab-separated).
+    #[arg(long, default_value = DEFAULT_MANIFEST)]
+    pub manifest: PathBuf,
+    /// Only speakers whose name contains this.
+    #[arg(long)]
+    pub speaker: Option<String>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
 
-pub fn speech_eval(_args: SpeechEvalArgs) -> anyhow::Result<()> {
-    anyhow::bail!("speech evaluation is not built yet")
+pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
+    let mut items = read_manifest(&args.manifest)?;
+    if let Some(s) = &args.speaker {
+        items.retain(|i| i.speaker.contains(s.as_str()));
+    }
+    let mut ch = channel(args.asr, None)?;
+    let report = evaluate(&mut ch, &items);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{report}");
+    }
+    Ok(())
 }

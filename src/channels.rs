@@ -1,0 +1,143 @@
+//! The recognition channels as frontends use them: a recording in, one advice out, with the
+//! evidence the journal keeps (SPEC §8: modality, input, label and confidence).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use serde_json::json;
+
+use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
+use crate::engine::script::Channels;
+use crate::fusion::{Fuser, Method};
+use crate::gesture::{GestureModel, GestureResult};
+use crate::speech::{Backend, SpeechChannel, SpeechResult};
+
+/// Speech channels (one per backend, each built once), the gesture model and the fuser.
+pub struct Recorders {
+    default_backend: Backend,
+    speech: HashMap<Backend, SpeechChannel>,
+    gesture_model: Option<PathBuf>,
+    gesture: Option<GestureModel>,
+    fuser: Fuser,
+}
+
+impl Recorders {
+    /// Channels that build what they need on first use: the speech backend `asr`, the gesture
+    /// model at `gesture_model` (default: the committed one), fusion by `method`.
+    pub fn new(asr: Backend, gesture_model: Option<PathBuf>, method: Method) -> Recorders {
+        Recorders {
+            default_backend: asr,
+            speech: HashMap::new(),
+            gesture_model,
+            gesture: None,
+            fuser: Fuser::new(method),
+        }
+    }
+
+    fn speech_channel(&mut self, asr: Option<&str>) -> anyhow::Result<&mut SpeechChannel> {
+        let backend = match asr {
+            Some(name) => name
+                .parse::<Backend>()
+                .map_err(|e| anyhow::anyhow!("asr = {name:?}: {e}"))?,
+            None => self.default_backend,
+        };
+        if !self.speech.contains_key(&backend) {
+            let channel = SpeechChannel::new(backend).map_err(|e| e.into_anyhow())?;
+            self.speech.insert(backend, channel);
+        }
+        Ok(self.speech.get_mut(&backend).expect("inserted above"))
+    }
+
+    /// What the speech channel makes of a recording.
+    pub fn recognize(&mut self, wav: &Path, asr: Option<&str>) -> anyhow::Result<SpeechResult> {
+        self.speech_channel(asr)?
+            .recognize_wav(wav)
+            .map_err(|e| e.into_anyhow())
+    }
+
+    /// What the gesture channel makes of a skeleton file.
+    pub fn classify(&mut self, file: &Path) -> anyhow::Result<GestureResult> {
+        if self.gesture.is_none() {
+            let model = match &self.gesture_model {
+                Some(p) => GestureModel::load(p)?,
+                None => GestureModel::load_default()?,
+            };
+            self.gesture = Some(model);
+        }
+        let model = self.gesture.as_ref().expect("loaded above");
+        Ok(model.classify_file(file)?)
+    }
+}
+
+/// The journal's evidence for an utterance: the file, the N-best list and the match.
+pub fn speech_evidence(r: &SpeechResult) -> serde_json::Value {
+    json!({
+        "wav": r.file,
+        "backend": r.backend,
+        "nbest": r.nbest,
+        "hypothesis": r.hypothesis,
+        "sentence": r.sentence,
+        "distance": r.distance,
+        "label": r.label,
+        "confidence": r.confidence,
+    })
+}
+
+/// The journal's evidence for a gesture file.
+pub fn gesture_evidence(r: &GestureResult) -> serde_json::Value {
+    json!({
+        "gesture": r.file,
+        "label": r.label,
+        "confidence": r.confidence,
+        "windows": r.windows,
+        "scores": r.scores,
+    })
+}
+
+/// A modality's advice, or `still` (no advice) with its confidence for the record.
+fn as_advice(r: &Recognition, modality: Modality) -> Advice {
+    r.advice(modality)
+        .unwrap_or_else(|| Advice::new(r.label, r.confidence, modality))
+}
+
+impl Channels for Recorders {
+    fn speech(&mut self, wav: &Path, asr: Option<&str>) -> anyhow::Result<(Advice, serde_json::Value)> {
+        let r = self.recognize(wav, asr)?;
+        Ok((r.advice(), speech_evidence(&r)))
+    }
+
+    fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, serde_json::Value)> {
+        let r = self.classify(file)?;
+        Ok((as_advice(&r.recognition(), Modality::Gesture), gesture_evidence(&r)))
+    }
+
+    fn fused(
+        &mut self,
+        wav: &Path,
+        asr: Option<&str>,
+        gesture: &Path,
+        method: Option<&str>,
+    ) -> anyhow::Result<(Advice, serde_json::Value)> {
+        let s = self.recognize(wav, asr)?;
+        let g = self.classify(gesture)?;
+        let fuser = match method {
+            Some(m) => Fuser::new(
+                m.parse::<Method>()
+                    .map_err(|e| anyhow::anyhow!("method = {m:?}: {e}"))
+                    .context("fusing")?,
+            ),
+            None => self.fuser.clone(),
+        };
+        let (sr, gr) = (s.recognition(), g.recognition());
+        let advice = fuser
+            .fuse(Some(&sr), Some(&gr))
+            .unwrap_or_else(|| Advice::new(Label::Still, Confidence::ZERO, Modality::Fused));
+        let evidence = json!({
+            "method": fuser.method(),
+            "speech": speech_evidence(&s),
+            "gesture": gesture_evidence(&g),
+        });
+        Ok((advice, evidence))
+    }
+}
