@@ -37,16 +37,19 @@ impl Recorders {
 
     fn speech_channel(&mut self, asr: Option<&str>) -> anyhow::Result<&mut SpeechChannel> {
         let backend = match asr {
-            Some(name) => name
-                .parse::<Backend>()
-                .map_err(|e| anyhow::anyhow!("asr = {name:?}: {e}"))?,
+            Some(name) => <Backend as clap::ValueEnum>::from_str(name, true).map_err(|_| {
+                anyhow::anyhow!(
+                    "asr = {name:?}: expected pocketsphinx, grammar, google, openai or replay"
+                )
+            })?,
             None => self.default_backend,
         };
-        if !self.speech.contains_key(&backend) {
-            let channel = SpeechChannel::new(backend).map_err(|e| e.into_anyhow())?;
-            self.speech.insert(backend, channel);
+        match self.speech.entry(backend) {
+            std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                Ok(e.insert(SpeechChannel::new(backend).map_err(|e| e.into_anyhow())?))
+            }
         }
-        Ok(self.speech.get_mut(&backend).expect("inserted above"))
     }
 
     /// What the speech channel makes of a recording.
@@ -102,14 +105,21 @@ fn as_advice(r: &Recognition, modality: Modality) -> Advice {
 }
 
 impl Channels for Recorders {
-    fn speech(&mut self, wav: &Path, asr: Option<&str>) -> anyhow::Result<(Advice, serde_json::Value)> {
+    fn speech(
+        &mut self,
+        wav: &Path,
+        asr: Option<&str>,
+    ) -> anyhow::Result<(Advice, serde_json::Value)> {
         let r = self.recognize(wav, asr)?;
         Ok((r.advice(), speech_evidence(&r)))
     }
 
     fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, serde_json::Value)> {
         let r = self.classify(file)?;
-        Ok((as_advice(&r.recognition(), Modality::Gesture), gesture_evidence(&r)))
+        Ok((
+            as_advice(&r.recognition(), Modality::Gesture),
+            gesture_evidence(&r),
+        ))
     }
 
     fn fused(

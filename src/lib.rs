@@ -4,6 +4,7 @@
 //! the learner, and the frontends that drive one session engine.
 
 pub mod advice;
+pub mod channels;
 pub mod engine;
 pub mod error;
 pub mod experiment;

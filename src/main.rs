@@ -50,9 +50,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Train(args) => apprentice::tui::train(args),
         Command::Demo(args) => engine_cli::demo(args),
-        Command::Script(args) => {
-            engine_cli::script(args, &mut apprentice::engine::script::KeysOnly)
-        }
+        Command::Script(args) => engine_cli::script(args),
         Command::Replay(args) => engine_cli::replay(args),
         Command::Policy(args) => engine_cli::policy(args),
         Command::Experiment(args) => experiment_cli::experiment(args),

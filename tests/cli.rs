@@ -180,3 +180,37 @@ fn experiments_write_their_outputs_and_do_not_depend_on_threads() {
         assert!(std::fs::metadata(a.join(f)).unwrap().len() > 1000, "{f}");
     }
 }
+
+#[test]
+fn a_script_advises_through_speech_gesture_and_fusion() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/multimodal.toml");
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("0 failed"));
+    let journal = std::fs::read_to_string(dir.path().join("multimodal.journal.jsonl")).unwrap();
+    // The journal keeps each advice's input: the N-best list, the gesture file, the fusion.
+    assert!(journal.contains("\"nbest\""));
+    assert!(journal.contains("go_right-5.csv"));
+    assert!(journal.contains("\"modality\":\"fused\""));
+}
+
+#[test]
+fn a_missing_recording_in_a_script_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("s.toml");
+    std::fs::write(&script, "[[do]]\nadvise = { gesture = \"nowhere.csv\" }\n").unwrap();
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("nowhere.csv"));
+}

@@ -8,10 +8,13 @@ use rand::SeedableRng;
 use super::journal::replay as replay_journal;
 use super::script::{Channels, Script};
 use super::{Event, Params, Record, Session};
+use crate::channels::Recorders;
 use crate::error::InputError;
 use crate::experiment::{OracleTrainer, Trainer};
+use crate::fusion::Method;
 use crate::learn::LearnParams;
 use crate::learn::QTable;
+use crate::speech::Backend;
 use crate::world::{Action, Oracle, Outcome, Side, State, World, WorldParams};
 
 /// Learning and world parameters shared by the subcommands that run agents.
@@ -216,9 +219,24 @@ pub struct ScriptArgs {
     /// Folder for the journal and the JSON transcript
     #[arg(long, default_value = "sessions")]
     pub out: PathBuf,
+    /// Speech recogniser for `wav` advice without its own `asr`
+    #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
+    pub asr: Backend,
+    /// Fusion method for advice with both a `wav` and a `gesture`
+    #[arg(long, value_enum, default_value_t = Method::Model)]
+    pub fusion: Method,
+    /// Gesture model (default: the committed one)
+    #[arg(long)]
+    pub gesture_model: Option<PathBuf>,
 }
 
-pub fn script(args: ScriptArgs, channels: &mut dyn Channels) -> anyhow::Result<()> {
+pub fn script(args: ScriptArgs) -> anyhow::Result<()> {
+    let mut channels = Recorders::new(args.asr, args.gesture_model.clone(), args.fusion);
+    run_script(args, &mut channels)
+}
+
+/// Runs a script with the given channels, writes its transcript and reports.
+pub fn run_script(args: ScriptArgs, channels: &mut dyn Channels) -> anyhow::Result<()> {
     let script = Script::load(&args.file)?;
     let stem = args
         .file

@@ -20,6 +20,8 @@
 //! [[do]]
 //! advise = { gesture = "wave.csv" }           # through the gesture channel
 //! [[do]]
+//! advise = { wav = "get.wav", gesture = "get.csv", method = "model" }   # both, fused
+//! [[do]]
 //! episodes = 10
 //! expect = { episodes = 10 }
 //! ```
@@ -80,6 +82,15 @@ pub enum AdviseSpec {
         confidence: Confidence,
         #[serde(default = "default_modality")]
         modality: Modality,
+    },
+    /// A recording and a gesture at the same moment, fused (`method`: model, neuron or iop).
+    Multimodal {
+        wav: PathBuf,
+        gesture: PathBuf,
+        #[serde(default)]
+        asr: Option<String>,
+        #[serde(default)]
+        method: Option<String>,
     },
     /// A recording through the speech channel; `asr` names the recogniser backend.
     Speech {
@@ -155,6 +166,14 @@ pub trait Channels {
         asr: Option<&str>,
     ) -> anyhow::Result<(Advice, serde_json::Value)>;
     fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, serde_json::Value)>;
+    /// An utterance and a gesture of the same moment, fused into one advice.
+    fn fused(
+        &mut self,
+        wav: &Path,
+        asr: Option<&str>,
+        gesture: &Path,
+        method: Option<&str>,
+    ) -> anyhow::Result<(Advice, serde_json::Value)>;
 }
 
 /// Channels for scripts that use keystrokes only.
@@ -175,6 +194,18 @@ impl Channels for KeysOnly {
         anyhow::bail!(
             "{}: gesture input is not available in this build",
             file.display()
+        )
+    }
+    fn fused(
+        &mut self,
+        wav: &Path,
+        _: Option<&str>,
+        _: &Path,
+        _: Option<&str>,
+    ) -> anyhow::Result<(Advice, serde_json::Value)> {
+        anyhow::bail!(
+            "{}: multimodal input is not available in this build",
+            wav.display()
         )
     }
 }
@@ -339,6 +370,22 @@ impl Script {
                 AdviseSpec::Speech { wav, asr } => {
                     let (a, ev) = channels
                         .speech(&base.join(wav), asr.as_deref())
+                        .map_err(at)?;
+                    (a, Some(ev))
+                }
+                AdviseSpec::Multimodal {
+                    wav,
+                    gesture,
+                    asr,
+                    method,
+                } => {
+                    let (a, ev) = channels
+                        .fused(
+                            &base.join(wav),
+                            asr.as_deref(),
+                            &base.join(gesture),
+                            method.as_deref(),
+                        )
                         .map_err(at)?;
                     (a, Some(ev))
                 }

@@ -20,7 +20,8 @@ pub struct ExperimentArgs {
     #[arg(long, default_value_t = 500)]
     pub episodes: u32,
     /// Comma-separated conditions: autonomous, oracle[:p=P], noisy[:p=P][:q=Q][:conf=LO-HI][:wrong=LO-HI],
-    /// each with an optional :theta=θmin (default 0.25)
+    /// speech[:p=P], gesture[:p=P], multimodal[:p=P][:method=model|neuron|iop], each with an optional
+    /// :theta=θmin (default 0.25); or a preset: paper (Figs. 8 and 9), fig8, fig9, simulated
     #[arg(long, default_value = DEFAULT_CONDITIONS)]
     pub conditions: String,
     /// Seed of the whole experiment

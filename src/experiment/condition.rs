@@ -3,12 +3,30 @@
 
 use std::sync::Arc;
 
+use super::recorded;
 use super::trainer::{Autonomous, NoisyTrainer, OracleTrainer, Trainer};
+use crate::fusion::Method;
 
-/// The conditions run when none are given: autonomous SARSA, perfect advice, and noisy
-/// advice under the four thresholds of the paper's Fig. 8.
-pub const DEFAULT_CONDITIONS: &str =
-    "autonomous,oracle,noisy:theta=0,noisy:theta=0.25,noisy:theta=0.5,noisy:theta=0.75";
+/// The paper's conditions, run when none are given: autonomous SARSA, speech-only and
+/// gesture-only advice (Fig. 9), and multimodal advice under the four thresholds of Fig. 8.
+pub const DEFAULT_CONDITIONS: &str = "paper";
+
+/// Named sets of conditions.
+pub const PRESETS: [(&str, &str); 4] = [
+    (
+        "paper",
+        "autonomous,speech,gesture,multimodal:theta=0,multimodal:theta=0.25,multimodal:theta=0.5,multimodal:theta=0.75",
+    ),
+    (
+        "fig8",
+        "autonomous,multimodal:theta=0,multimodal:theta=0.25,multimodal:theta=0.5,multimodal:theta=0.75",
+    ),
+    ("fig9", "autonomous,speech,gesture,multimodal:theta=0.25"),
+    (
+        "simulated",
+        "autonomous,oracle,noisy:theta=0,noisy:theta=0.25,noisy:theta=0.5,noisy:theta=0.75",
+    ),
+];
 
 /// One condition: a name, a simulated trainer and the threshold θmin its agents use.
 #[derive(Clone)]
@@ -35,9 +53,21 @@ pub struct ConditionError {
     pub problem: String,
 }
 
-/// Parses a comma-separated list of conditions.
+/// Parses a comma-separated list of conditions; a preset name (`paper`, `fig8`, `fig9`,
+/// `simulated`) stands for its list.
 pub fn parse_conditions(list: &str) -> Result<Vec<Condition>, ConditionError> {
-    let conditions: Vec<Condition> = list
+    let expanded: Vec<&str> = list
+        .split(',')
+        .map(str::trim)
+        .map(|item| {
+            PRESETS
+                .iter()
+                .find(|(name, _)| *name == item)
+                .map_or(item, |(_, set)| *set)
+        })
+        .collect();
+    let expanded = expanded.join(",");
+    let conditions: Vec<Condition> = expanded
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
@@ -88,9 +118,19 @@ impl Condition {
                 let wrong = range(&mut opts, "wrong", (0.0, 0.5)).map_err(&err)?;
                 Arc::new(NoisyTrainer { p, q, right, wrong })
             }
+            "speech" => Arc::new(recorded::speech_trainer(take("p", 0.3)?).map_err(&err)?),
+            "gesture" => Arc::new(recorded::gesture_trainer(take("p", 0.3)?).map_err(&err)?),
+            "multimodal" => {
+                let p = take("p", 0.3)?;
+                let method = match opts.remove("method") {
+                    None => Method::Model,
+                    Some(m) => m.parse::<Method>().map_err(&err)?,
+                };
+                Arc::new(recorded::multimodal_trainer(p, method).map_err(&err)?)
+            }
             other => {
                 return Err(err(format!(
-                    "unknown kind {other:?}: expected autonomous, oracle or noisy"
+                    "unknown kind {other:?}: expected autonomous, oracle, noisy, speech, gesture, multimodal or a preset (paper, fig8, fig9, simulated)"
                 )))
             }
         };
@@ -129,7 +169,7 @@ mod tests {
 
     #[test]
     fn parses_the_default_set_and_options() {
-        let c = parse_conditions(DEFAULT_CONDITIONS).unwrap();
+        let c = parse_conditions("simulated").unwrap();
         assert_eq!(c.len(), 6);
         assert_eq!(c[3].theta_min, 0.25);
         assert_eq!(c[5].theta_min, 0.75);

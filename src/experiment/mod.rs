@@ -3,10 +3,11 @@
 
 pub mod cli;
 mod condition;
+pub mod recorded;
 pub mod report;
 mod trainer;
 
-pub use condition::{parse_conditions, Condition, ConditionError, DEFAULT_CONDITIONS};
+pub use condition::{parse_conditions, Condition, ConditionError, DEFAULT_CONDITIONS, PRESETS};
 pub use trainer::{FuseFn, NoisyTrainer, OracleTrainer, RecognitionPool, RecordedTrainer, Trainer};
 
 use rand::SeedableRng;
@@ -216,5 +217,18 @@ mod tests {
         .unwrap();
         let advised = |r: &ConditionRun| r.agents.iter().map(|a| a.advised_steps).sum::<u64>();
         assert!(advised(&runs[1]) < advised(&runs[0]));
+    }
+
+    #[test]
+    fn recorded_conditions_deliver_advice_through_the_recordings() {
+        let s = settings(4, 30);
+        let runs = run(&parse_conditions("fig9").unwrap(), &s, &|| {}).unwrap();
+        assert_eq!(runs.len(), 4);
+        for r in &runs[1..] {
+            assert!(r.agents.iter().all(|a| a.advised_steps > 0), "{}", r.name);
+        }
+        // Speech recognition is imperfect: some delivered advice differs from the oracle's.
+        let pool = recorded::bundled_speech().unwrap();
+        assert!(recorded::accuracy(&pool) < 1.0 && recorded::accuracy(&pool) > 0.5);
     }
 }

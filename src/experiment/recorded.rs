@@ -41,7 +41,9 @@ pub fn speech_pool(manifest: &Path) -> Result<RecognitionPool, String> {
     let mut pool = Vec::new();
     for item in items {
         let Some(label) = item.label else { continue };
-        let r = channel.recognize_wav(&item.file).map_err(|e| e.to_string())?;
+        let r = channel
+            .recognize_wav(&item.file)
+            .map_err(|e| e.to_string())?;
         pool.push((label, r.recognition()));
     }
     Ok(RecognitionPool::new(pool))
@@ -71,7 +73,11 @@ fn cached(
         [] => Ok(pool),
         missing => Err(format!(
             "no recording of {}",
-            missing.iter().map(|l| l.as_str()).collect::<Vec<_>>().join(", ")
+            missing
+                .iter()
+                .map(|l| l.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         )),
     }
 }

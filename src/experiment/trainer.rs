@@ -97,6 +97,11 @@ impl RecognitionPool {
             .collect()
     }
 
+    /// The recognitions of the recordings of one class.
+    pub fn class(&self, label: Label) -> &[Recognition] {
+        &self.by_class[label.index()]
+    }
+
     /// A random repetition of `label`.
     pub fn draw(&self, label: Label, rng: &mut ChaCha8Rng) -> Option<&Recognition> {
         let reps = &self.by_class[label.index()];
