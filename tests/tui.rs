@@ -136,3 +136,60 @@ fn a_trainer_advises_steps_runs_and_quits_and_the_journal_replays() {
         "{text}"
     );
 }
+
+#[test]
+fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
+    let dir = tempfile::tempdir().unwrap();
+    let journal = dir.path().join("s.jsonl");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let wav = root.join("recordings/speech/festival-kal/get-1.wav");
+    let gesture = root.join("recordings/gestures/test/go_right-5.csv");
+    let bin = env!("CARGO_BIN_EXE_apprentice");
+    let name = format!("apprentice-test-channels-{}", std::process::id());
+    let t = Tmux::start(
+        &name,
+        &format!(
+            "{bin} train --asr replay --wavs {} --gestures {} --journal {}",
+            wav.display(),
+            gesture.display(),
+            journal.display()
+        ),
+    );
+    t.wait_for("the screen", |s| s.contains("next action:"));
+    t.keys(&["w"]);
+    let s = t.wait_for("the recognised utterance", |s| {
+        s.contains("speech   get 1.00")
+    });
+    assert!(s.contains("fused    get 0.63 from speech"), "{s}");
+    t.keys(&["f"]);
+    t.wait_for("live gesture labels", |s| s.contains("live, t ="));
+    let s = t.wait_for("the gesture's advice", |s| s.contains("gesture: go_right"));
+    assert!(
+        s.contains("from gesture") || s.contains("from speech + gesture"),
+        "{s}"
+    );
+    t.keys(&["q"]);
+    let start = Instant::now();
+    while t.alive() {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the screen did not quit"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let text = std::fs::read_to_string(&journal).unwrap();
+    assert!(
+        text.contains("get-1.wav") && text.contains("go_right-5.csv"),
+        "the journal keeps the inputs"
+    );
+    let out = Command::new(bin)
+        .arg("replay")
+        .arg(&journal)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+}

@@ -1,13 +1,26 @@
 //! The screen's state: what the learner and the channels last reported, and what keys mean.
 
 use std::collections::VecDeque;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
+use super::channels::ChannelUpdate;
 use super::worker::{Snapshot, Update};
-use crate::advice::{Advice, Label};
+use crate::advice::{Advice, Label, Modality, Recognition};
 use crate::engine::{Event, Record};
+use crate::fusion::Fuser;
+
+/// Speech and gesture advice this close in time are fused as one moment.
+pub const FUSION_WINDOW: Duration = Duration::from_secs(2);
+
+/// A modality's last advice: what it recognised, when, and the evidence for the journal.
+#[derive(Clone, Debug)]
+pub struct Heard {
+    pub recognition: Recognition,
+    pub at: Instant,
+    pub evidence: serde_json::Value,
+}
 
 /// Delays between automatic steps, slowest first; `+` and `-` move along it.
 pub const SPEEDS_MS: [u64; 8] = [1000, 500, 200, 100, 50, 20, 5, 0];
@@ -47,6 +60,7 @@ pub enum Request {
     Engine(Event),
     Delay(Duration),
     Talk,
+    SayRecording,
     PlayGesture,
     Quit,
 }
@@ -67,6 +81,11 @@ pub struct App {
     pub journal: Option<String>,
     pub error: Option<String>,
     pub closed: bool,
+    pub fuser: Fuser,
+    pub last_speech: Option<Heard>,
+    pub last_gesture: Option<Heard>,
+    /// The last fused advice and which modalities it came from.
+    pub fused: Option<(Advice, String)>,
 }
 
 const LOG_LINES: usize = 200;
@@ -85,6 +104,10 @@ impl App {
             journal,
             error: None,
             closed: false,
+            fuser: Fuser::new(crate::fusion::Method::Model),
+            last_speech: None,
+            last_gesture: None,
+            fused: None,
         }
     }
 
@@ -95,9 +118,14 @@ impl App {
         self.log.push_back(line);
     }
 
-    /// Takes in what the learner reported.
-    pub fn update(&mut self, update: Update) {
+    /// Takes in what the learner or a channel reported; returns advice to send the learner.
+    pub fn update(&mut self, update: Update) -> Option<Event> {
+        self.update_at(update, Instant::now())
+    }
+
+    pub fn update_at(&mut self, update: Update, now: Instant) -> Option<Event> {
         match update {
+            Update::Channel(c) => return self.channel(c, now),
             Update::Snapshot(s) => self.snapshot = Some(s),
             Update::Records(records) => {
                 for r in records {
@@ -113,6 +141,106 @@ impl App {
                 self.closed = true;
             }
         }
+        None
+    }
+
+    fn channel(&mut self, update: ChannelUpdate, now: Instant) -> Option<Event> {
+        match update {
+            ChannelUpdate::SpeechBusy(t) => self.speech = ChannelStatus::Busy(t),
+            ChannelUpdate::SpeechFailed(e) => {
+                self.log(format!("speech: {e}"));
+                self.speech = ChannelStatus::Failed(e);
+            }
+            ChannelUpdate::Speech(r) => {
+                let heard = r.nbest.first().map_or("", |h| h.text.as_str());
+                self.speech = ChannelStatus::Result {
+                    label: r.label,
+                    confidence: r.confidence.value(),
+                    detail: format!("heard \"{heard}\" ≈ \"{}\"", r.sentence),
+                };
+                self.log(format!(
+                    "speech: \"{heard}\" matched \"{}\" (distance {}): {} {:.2}",
+                    r.sentence,
+                    r.distance,
+                    r.label,
+                    r.confidence.value()
+                ));
+                self.last_speech = Some(Heard {
+                    recognition: r.recognition(),
+                    at: now,
+                    evidence: crate::channels::speech_evidence(&r),
+                });
+                return self.fuse(now);
+            }
+            ChannelUpdate::GestureBusy(t) => self.gesture = ChannelStatus::Busy(t),
+            ChannelUpdate::GestureFailed(e) => {
+                self.log(format!("gesture: {e}"));
+                self.gesture = ChannelStatus::Failed(e);
+            }
+            ChannelUpdate::GestureLive { file, output } => {
+                self.gesture = ChannelStatus::Result {
+                    label: output.label,
+                    confidence: output.confidence.value(),
+                    detail: format!("live, t = {:.1} s", output.time),
+                };
+                if let Some(advice) = output.advice {
+                    self.log(format!(
+                        "gesture: {} {:.2} at {:.1} s",
+                        advice.label,
+                        advice.confidence.value(),
+                        output.time
+                    ));
+                    self.last_gesture = Some(Heard {
+                        recognition: output.recognition(),
+                        at: now,
+                        evidence: serde_json::json!({
+                            "gesture": file,
+                            "time": output.time,
+                            "label": output.label,
+                            "confidence": output.confidence,
+                            "counts": output.counts,
+                        }),
+                    });
+                    return self.fuse(now);
+                }
+            }
+            ChannelUpdate::GestureDone(file) => {
+                self.log(format!("gesture: {} finished", file.display()));
+                if let ChannelStatus::Result { detail, .. } = &mut self.gesture {
+                    *detail = "finished".into();
+                }
+            }
+        }
+        None
+    }
+
+    /// Fuses the modalities' latest advice of this moment into one (paper §IV-C).
+    fn fuse(&mut self, now: Instant) -> Option<Event> {
+        let recent = |h: &Option<Heard>| {
+            h.as_ref()
+                .filter(|h| now.duration_since(h.at) <= FUSION_WINDOW)
+                .cloned()
+        };
+        let (speech, gesture) = (recent(&self.last_speech), recent(&self.last_gesture));
+        let advice = self.fuser.fuse(
+            speech.as_ref().map(|h| &h.recognition),
+            gesture.as_ref().map(|h| &h.recognition),
+        )?;
+        let from = match (&speech, &gesture) {
+            (Some(_), Some(_)) => "speech + gesture",
+            (Some(_), None) => "speech",
+            _ => "gesture",
+        };
+        self.fused = Some((advice, from.to_string()));
+        debug_assert_eq!(advice.modality, Modality::Fused);
+        Some(Event::Advise {
+            advice,
+            input: Some(serde_json::json!({
+                "method": self.fuser.method(),
+                "speech": speech.map(|h| h.evidence),
+                "gesture": gesture.map(|h| h.evidence),
+            })),
+        })
     }
 
     fn record(&mut self, r: Record) {
@@ -210,6 +338,7 @@ impl App {
                 path: save_path.to_path_buf(),
             })),
             KeyCode::Char('t') => Some(Request::Talk),
+            KeyCode::Char('w') => Some(Request::SayRecording),
             KeyCode::Char('f') => Some(Request::PlayGesture),
             KeyCode::Char(c) => ADVICE_KEYS.iter().find(|(k, _)| *k == c).map(|(_, label)| {
                 Request::Engine(Event::Advise {

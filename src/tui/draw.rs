@@ -150,8 +150,19 @@ fn advice(frame: &mut Frame, app: &App, area: Rect) {
     let mut lines = vec![
         channel_line("speech", &app.speech),
         channel_line("gesture", &app.gesture),
-        Line::from(""),
     ];
+    lines.push(match &app.fused {
+        Some((a, from)) => Line::from(vec![
+            Span::styled("fused    ", Style::default().add_modifier(Modifier::BOLD)),
+            Span::raw(format!(
+                "{} {:.2} from {from} ({})",
+                a.label,
+                a.confidence.value(),
+                app.fuser.method()
+            )),
+        ]),
+        None => Line::from(format!("fused    none yet ({})", app.fuser.method())),
+    });
     match &app.last_advice {
         Some((a, passed)) => {
             let c = a.confidence.value();
@@ -260,7 +271,7 @@ fn help(frame: &mut Frame, app: &App, area: Rect) {
     let lines = vec![
         Line::from(format!("advice: {}", keys.join("  "))),
         Line::from(format!(
-            "space step  enter run/pause  +/- speed ({speed})  t talk  f gesture  s save Q-table  q quit"
+            "space step  enter run/pause  +/- speed ({speed})  t talk  w recording  f gesture  s save  q quit"
         )),
     ];
     frame.render_widget(

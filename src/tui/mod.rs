@@ -5,6 +5,7 @@
 //! another thread; this loop only drains both, updates [`App`] and draws.
 
 pub mod app;
+pub mod channels;
 pub mod draw;
 pub mod worker;
 
@@ -20,6 +21,29 @@ use app::{App, ChannelStatus, Request};
 use worker::{Command, Update};
 
 use crate::engine::cli::ParamArgs;
+use crate::fusion::{Fuser, Method};
+use crate::speech::Backend;
+
+/// The bundled recordings a trainer without a microphone or camera can replay.
+fn bundled_inputs() -> (Vec<PathBuf>, Vec<PathBuf>) {
+    let wavs = crate::speech::eval::read_manifest(&crate::experiment::recorded::speech_manifest())
+        .map(|items| items.into_iter().map(|i| i.file).collect())
+        .unwrap_or_default();
+    let mut gestures: Vec<PathBuf> = std::fs::read_dir(
+        crate::experiment::recorded::gesture_test_dir().with_file_name("continuous"),
+    )
+    .into_iter()
+    .flatten()
+    .flatten()
+    .map(|e| e.path())
+    .collect();
+    gestures.sort();
+    gestures.extend(
+        crate::gesture::eval::skeleton_files(&crate::experiment::recorded::gesture_test_dir())
+            .unwrap_or_default(),
+    );
+    (wavs, gestures)
+}
 
 /// Teach the robot interactively in the terminal.
 #[derive(Debug, clap::Args)]
@@ -33,6 +57,21 @@ pub struct TrainArgs {
     /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file)
     #[arg(long)]
     pub journal: Option<PathBuf>,
+    /// Speech recogniser (t: microphone, w: the next recording)
+    #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
+    pub asr: Backend,
+    /// How speech and gesture advice of one moment are fused
+    #[arg(long, value_enum, default_value_t = Method::Model)]
+    pub fusion: Method,
+    /// Gesture model (default: the committed one)
+    #[arg(long)]
+    pub gesture_model: Option<PathBuf>,
+    /// Gesture files replayed with f, in turn (default: the bundled continuous session and test repetitions)
+    #[arg(long)]
+    pub gestures: Vec<PathBuf>,
+    /// Recordings said with w, in turn (default: those of the bundled manifest)
+    #[arg(long)]
+    pub wavs: Vec<PathBuf>,
     #[command(flatten)]
     pub params: ParamArgs,
 }
@@ -70,14 +109,50 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| new_journal(args.seed));
     let save_path = journal.with_extension("qtable.json");
     let (updates_tx, updates) = crossbeam_channel::unbounded();
+    let updates_tx_for_channels = updates_tx.clone();
     let (learner, handle) = worker::spawn(args.seed, params, Some(journal.clone()), updates_tx)
         .with_context(|| format!("starting the session {}", journal.display()))?;
     let mut app = App::new(Some(journal.display().to_string()));
-    app.speech = ChannelStatus::Idle("no recogniser in this build".into());
-    app.gesture = ChannelStatus::Idle("no gesture model in this build".into());
+    app.fuser = Fuser::new(args.fusion);
+    let (mut wavs, mut gestures) = (args.wavs.clone(), args.gestures.clone());
+    if wavs.is_empty() || gestures.is_empty() {
+        let (w, g) = bundled_inputs();
+        if wavs.is_empty() {
+            wavs = w;
+        }
+        if gestures.is_empty() {
+            gestures = g;
+        }
+    }
+    app.speech = ChannelStatus::Idle(format!(
+        "{}: t talk, w say a recording ({})",
+        args.asr,
+        wavs.len()
+    ));
+    app.gesture = ChannelStatus::Idle(format!("f play a gesture file ({})", gestures.len()));
+    let stem = journal.with_extension("");
+    let mut inputs = Inputs {
+        channels: channels::Channels::start(
+            args.asr,
+            args.gesture_model.clone(),
+            stem,
+            updates_tx_for_channels,
+        ),
+        wavs,
+        gestures,
+        next_wav: 0,
+        next_gesture: 0,
+    };
 
     let mut terminal = ratatui::init();
-    let result = event_loop(&mut terminal, &mut app, &learner, &updates, &save_path);
+    let result = event_loop(
+        &mut terminal,
+        &mut app,
+        &learner,
+        &updates,
+        &save_path,
+        &mut inputs,
+    );
     let _ = learner.send(Command::Quit);
     // Drain until the learner has closed the journal.
     while let Ok(u) = updates.recv_timeout(Duration::from_secs(5)) {
@@ -97,12 +172,28 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The channels and the recordings they replay in turn.
+struct Inputs {
+    channels: channels::Channels,
+    wavs: Vec<PathBuf>,
+    gestures: Vec<PathBuf>,
+    next_wav: usize,
+    next_gesture: usize,
+}
+
+fn next(list: &[PathBuf], i: &mut usize) -> Option<PathBuf> {
+    let p = list.get(*i % list.len().max(1))?.clone();
+    *i += 1;
+    Some(p)
+}
+
 fn event_loop(
     terminal: &mut ratatui::DefaultTerminal,
     app: &mut App,
     learner: &Sender<Command>,
     updates: &Receiver<Update>,
     save_path: &std::path::Path,
+    inputs: &mut Inputs,
 ) -> anyhow::Result<()> {
     let input = input_thread();
     learner.send(Command::Delay(app.delay())).ok();
@@ -121,18 +212,26 @@ fn event_loop(
                         Some(Request::Quit) => return Ok(()),
                         Some(Request::Engine(e)) => { learner.send(Command::Engine(e)).ok(); }
                         Some(Request::Delay(d)) => { learner.send(Command::Delay(d)).ok(); }
-                        Some(Request::Talk) => app.log("speech: no recogniser in this build".into()),
-                        Some(Request::PlayGesture) => app.log("gesture: no gesture model in this build".into()),
+                        Some(Request::Talk) => inputs.channels.talk(),
+                        Some(Request::SayRecording) => match next(&inputs.wavs, &mut inputs.next_wav) {
+                            Some(w) => inputs.channels.say(w),
+                            None => app.log("speech: no recordings to say (--wavs)".into()),
+                        },
+                        Some(Request::PlayGesture) => match next(&inputs.gestures, &mut inputs.next_gesture) {
+                            Some(g) => inputs.channels.play(g),
+                            None => app.log("gesture: no files to play (--gestures)".into()),
+                        },
                         None => {}
                     }
                 }
             }
             recv(updates) -> u => {
                 let Ok(u) = u else { return Ok(()) };
-                app.update(u);
                 // Take in everything already waiting before drawing again.
-                for u in updates.try_iter().take(10_000) {
-                    app.update(u);
+                for u in std::iter::once(u).chain(updates.try_iter().take(10_000)) {
+                    if let Some(advice) = app.update(u) {
+                        learner.send(Command::Engine(advice)).ok();
+                    }
                 }
             }
             default(Duration::from_millis(500)) => {}

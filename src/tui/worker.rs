@@ -45,6 +45,8 @@ pub enum Update {
     Closed {
         q_hash: String,
     },
+    /// A recognition channel reports.
+    Channel(super::channels::ChannelUpdate),
 }
 
 fn snapshot(session: &Session) -> Snapshot {
