@@ -350,3 +350,97 @@ impl App {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::advice::{Confidence, Modality};
+    use crate::gesture::WindowOutput;
+
+    fn speech(label: Label, c: f64) -> ChannelUpdate {
+        let lexicon = crate::speech::Lexicon::bundled().clone();
+        let docks = crate::speech::Docks::new(&lexicon);
+        let m = docks
+            .match_texts(&lexicon, &[label.as_str().replace('_', " ").as_str()])
+            .unwrap();
+        let mut r = crate::speech::SpeechResult {
+            file: None,
+            backend: "test".into(),
+            nbest: vec![],
+            hypothesis: m.hypothesis.clone(),
+            sentence: m.sentence.clone(),
+            distance: m.distance,
+            label,
+            confidence: Confidence::new(c).unwrap(),
+            scores: Default::default(),
+        };
+        r.scores.insert(label, c);
+        ChannelUpdate::Speech(r)
+    }
+
+    fn gesture(label: Label, c: f64) -> ChannelUpdate {
+        let mut counts = [0u8; 8];
+        counts[label.index()] = (c * 5.0).round() as u8;
+        ChannelUpdate::GestureLive {
+            file: "g.csv".into(),
+            output: WindowOutput {
+                time: 1.0,
+                label,
+                confidence: Confidence::new(c).unwrap(),
+                counts,
+                full: true,
+                advice: Some(Advice::new(
+                    label,
+                    Confidence::new(c).unwrap(),
+                    Modality::Gesture,
+                )),
+            },
+        }
+    }
+
+    fn advised(e: Option<Event>) -> Advice {
+        match e {
+            Some(Event::Advise { advice, .. }) => advice,
+            other => panic!("expected advice, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn speech_and_gesture_of_one_moment_are_fused_and_later_ones_are_not() {
+        let mut app = App::new(None);
+        let t0 = Instant::now();
+        let a = advised(app.update_at(Update::Channel(speech(Label::Clean, 0.8)), t0));
+        assert_eq!(a.modality, Modality::Fused);
+        assert!((a.confidence.value() - (1.8f64).ln() / 3f64.ln()).abs() < 1e-9);
+        // Agreeing gesture within the window: both count (eq. 4, φ = γA + γV).
+        let b = advised(app.update_at(
+            Update::Channel(gesture(Label::Clean, 0.6)),
+            t0 + Duration::from_millis(500),
+        ));
+        assert!((b.confidence.value() - (2.4f64).ln() / 3f64.ln()).abs() < 1e-9);
+        assert_eq!(app.fused.as_ref().unwrap().1, "speech + gesture");
+        // A gesture long after the utterance is fused alone.
+        let c = advised(app.update_at(
+            Update::Channel(gesture(Label::Get, 0.6)),
+            t0 + Duration::from_secs(5),
+        ));
+        assert_eq!(c.label, Label::Get);
+        assert!((c.confidence.value() - (1.6f64).ln() / 3f64.ln()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_failing_channel_shows_in_its_panel_only() {
+        let mut app = App::new(None);
+        assert!(app
+            .update(Update::Channel(ChannelUpdate::SpeechFailed(
+                "microphone: no input device".into()
+            )))
+            .is_none());
+        assert_eq!(
+            app.speech,
+            ChannelStatus::Failed("microphone: no input device".into())
+        );
+        assert_eq!(app.gesture, ChannelStatus::Off);
+        assert!(app.error.is_none());
+    }
+}
