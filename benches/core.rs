@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 
-use apprentice::engine::{Engine, Event, Params};
+use apprentice::engine::{Engine, Event, Params, Record};
 use apprentice::experiment::{parse_conditions, run, Settings};
 
 /// The eight conditions of the speed target: autonomous, oracle and six noisy settings.
@@ -17,11 +17,16 @@ fn steps(c: &mut Criterion) {
         b.iter_batched_ref(
             || Engine::new(1, Params::default()).expect("default parameters are valid"),
             |e| {
+                // A consumer as the experiments have: it keeps each episode's reward.
+                let mut total = 0.0;
                 for _ in 0..N {
                     e.handle(Event::Step, &mut |r| {
-                        std::hint::black_box(r);
+                        if let Record::EpisodeEnd { reward, .. } = r {
+                            total += reward;
+                        }
                     });
                 }
+                std::hint::black_box(total)
             },
             BatchSize::LargeInput,
         )

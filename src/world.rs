@@ -146,6 +146,7 @@ impl State {
         }
     }
 
+    #[inline]
     pub fn id(&self) -> StateId {
         let o = self.hand_object as u16;
         let h = self.hand_position as u16;
@@ -179,6 +180,7 @@ impl State {
     }
 
     /// Both sides clean and the hand empty at home (the sponge is then home too).
+    #[inline]
     pub fn is_success(&self) -> bool {
         self.left_clean
             && self.right_clean
@@ -195,6 +197,7 @@ impl State {
 
     /// The effect of `action`, or `None` if its condition does not hold (the action is refused).
     /// `abort` is not handled here: it always ends the episode.
+    #[inline]
     pub fn apply(&self, action: Action) -> Option<State> {
         let mut next = *self;
         match action {
@@ -410,6 +413,7 @@ impl World {
     }
 
     /// Performs `action`.
+    #[inline]
     pub fn step(&mut self, action: Action) -> Step {
         self.steps += 1;
         let (state, reward, refused, terminated) = match action {

@@ -91,30 +91,34 @@ impl Sarsa {
 
     /// ε-greedy: a uniformly random action with probability ε, otherwise a greedy one (ties
     /// broken uniformly at random, so an untrained table explores evenly).
+    #[inline]
     pub fn epsilon_greedy<R: Rng + ?Sized>(&self, state: State, rng: &mut R) -> Action {
         if rng.random::<f64>() < self.params.epsilon {
             return Action::ALL[rng.random_range(0..Action::COUNT)];
         }
+        // One pass: the best value and the set of actions that share it, as a bit mask.
         let row = self.q.row(state);
-        let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let ties = row.iter().filter(|&&v| v == best).count();
-        let pick = if ties == 1 {
-            0
-        } else {
-            rng.random_range(0..ties)
-        };
-        let i = row
-            .iter()
-            .enumerate()
-            .filter(|(_, &v)| v == best)
-            .nth(pick)
-            .map(|(i, _)| i)
-            .expect("pick < number of ties");
-        Action::ALL[i]
+        let (mut best, mut ties) = (row[0], 1u8);
+        for (i, &v) in row.iter().enumerate().skip(1) {
+            if v > best {
+                best = v;
+                ties = 1 << i;
+            } else if v == best {
+                ties |= 1 << i;
+            }
+        }
+        let n = ties.count_ones();
+        if n > 1 {
+            for _ in 0..rng.random_range(0..n) {
+                ties &= ties - 1; // drop the lowest tied action
+            }
+        }
+        Action::ALL[ties.trailing_zeros() as usize]
     }
 
     /// Policy shaping: follow `advice` when its confidence exceeds θmin, otherwise keep the
     /// ε-greedy `proposed` action.
+    #[inline]
     pub fn shape(&self, proposed: Action, advice: Option<&Advice>) -> Choice {
         match advice.filter(|a| a.passes(self.params.theta_min)) {
             Some(a) => Choice {
@@ -130,6 +134,7 @@ impl Sarsa {
 
     /// The SARSA update of Q(s, a) towards r + γ Q(s', a'), with `next` = (s', a') the action
     /// actually taken next, or `None` when the step ended the episode.
+    #[inline]
     pub fn update(
         &mut self,
         state: State,

@@ -52,15 +52,18 @@ impl QTable {
         }
     }
 
+    #[inline]
     pub fn get(&self, s: State, a: Action) -> f64 {
         self.values[s.id().index() * Action::COUNT + a.index()]
     }
 
+    #[inline]
     pub fn get_mut(&mut self, s: State, a: Action) -> &mut f64 {
         &mut self.values[s.id().index() * Action::COUNT + a.index()]
     }
 
     /// The 7 action values of a state, in [`Action::ALL`] order.
+    #[inline]
     pub fn row(&self, s: State) -> &[f64] {
         let i = s.id().index() * Action::COUNT;
         &self.values[i..i + Action::COUNT]
