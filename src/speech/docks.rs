@@ -11,12 +11,70 @@ use crate::advice::{Confidence, Label, Recognition};
 
 use super::lexicon::{Lexicon, Phone};
 
-/// A command sentence in phonemic form.
+/// A command sentence in phonemic form, with its bit masks for the distance computation.
 #[derive(Clone, Debug)]
 struct Sentence {
     label: Label,
     text: String,
     phones: Vec<Phone>,
+    /// `peq[p]` has bit i set where the sentence's i-th token is phone p (sentences of at
+    /// most 64 tokens; longer ones use the plain dynamic programme).
+    peq: Option<Vec<u64>>,
+}
+
+impl Sentence {
+    fn new(label: Label, text: String, phones: Vec<Phone>) -> Sentence {
+        let peq = (!phones.is_empty() && phones.len() <= 64).then(|| {
+            let mut peq = vec![0u64; Phone::COUNT];
+            for (i, p) in phones.iter().enumerate() {
+                peq[p.index()] |= 1 << i;
+            }
+            peq
+        });
+        Sentence {
+            label,
+            text,
+            phones,
+            peq,
+        }
+    }
+
+    /// L(h, s): the Levenshtein distance from a hypothesis to this sentence.
+    fn distance(&self, hypothesis: &[Phone]) -> usize {
+        match &self.peq {
+            Some(peq) => bit_parallel_levenshtein(peq, self.phones.len(), hypothesis),
+            None => strsim::generic_levenshtein(&self.phones, &hypothesis.to_vec()),
+        }
+    }
+}
+
+/// The Levenshtein distance between a pattern of `m` ≤ 64 tokens (given by its match masks)
+/// and a text, by Myers' bit-vector algorithm in Hyyrö's form for whole-string distance
+/// (Hyyrö 2001, "Explaining and extending the bit-parallel approximate string matching
+/// algorithm of Myers"): one column of the DP table per text token, in a few word operations.
+fn bit_parallel_levenshtein(peq: &[u64], m: usize, text: &[Phone]) -> usize {
+    let last = 1u64 << (m - 1);
+    let mut pv = u64::MAX; // vertical +1 deltas: column 0 is 0, 1, 2, …, m
+    let mut mv = 0u64; // vertical −1 deltas
+    let mut score = m;
+    for t in text {
+        let eq = peq[t.index()];
+        let xv = eq | mv;
+        let xh = (((eq & pv).wrapping_add(pv)) ^ pv) | eq;
+        let mut ph = mv | !(xh | pv);
+        let mut mh = pv & xh;
+        if ph & last != 0 {
+            score += 1;
+        } else if mh & last != 0 {
+            score -= 1;
+        }
+        // Row 0 of the table grows by one per text token: shift a +1 in.
+        ph = (ph << 1) | 1;
+        mh <<= 1;
+        pv = mh | !(xv | ph);
+        mv = ph & xv;
+    }
+    score
 }
 
 /// The command sentences, turned into phonemes once.
@@ -70,11 +128,7 @@ impl Docks {
         let sentences = lexicon
             .commands
             .iter()
-            .map(|c| Sentence {
-                label: c.label,
-                text: c.text.clone(),
-                phones: lexicon.phonemes(&c.text),
-            })
+            .map(|c| Sentence::new(c.label, c.text.clone(), lexicon.phonemes(&c.text)))
             .collect();
         Docks { sentences }
     }
@@ -87,7 +141,7 @@ impl Docks {
         let mut best: Option<(usize, usize, usize, Confidence)> = None;
         for (h, hp) in phones.iter().enumerate() {
             for (s, sentence) in self.sentences.iter().enumerate() {
-                let distance = strsim::generic_levenshtein(hp, &sentence.phones);
+                let distance = sentence.distance(hp);
                 let gamma = confidence(distance, sentence.phones.len()); // γA
                 let slot = &mut scores[sentence.label.index()];
                 *slot = slot.max(gamma.value());
@@ -139,6 +193,24 @@ mod tests {
     fn docks() -> (&'static Lexicon, Docks) {
         let lex = Lexicon::bundled();
         (lex, Docks::new(lex))
+    }
+
+    fn phones(v: &[u8]) -> Vec<Phone> {
+        v.iter()
+            .map(|&i| Phone::from_index(i as usize % Phone::COUNT))
+            .collect()
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn bit_parallel_distance_equals_the_textbook_one(
+            a in proptest::collection::vec(0u8..6, 0..70),
+            b in proptest::collection::vec(0u8..6, 0..30),
+        ) {
+            let (a, b) = (phones(&a), phones(&b));
+            let s = Sentence::new(Label::Get, String::new(), a.clone());
+            proptest::prop_assert_eq!(s.distance(&b), strsim::generic_levenshtein(&a, &b));
+        }
     }
 
     #[test]

@@ -35,8 +35,21 @@ impl Phone {
         PHONES.iter().position(|p| *p == s).map(|i| Phone(i as u8))
     }
 
+    /// How many distinct tokens there are: the phonemes and the boundary.
+    pub const COUNT: usize = PHONES.len() + 1;
+
     pub fn as_str(self) -> &'static str {
         PHONES.get(self.0 as usize).copied().unwrap_or("|")
+    }
+
+    /// The token's index, below [`Phone::COUNT`].
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// The token of an index below [`Phone::COUNT`] (the boundary for anything above).
+    pub fn from_index(i: usize) -> Phone {
+        Phone(i.min(PHONES.len()) as u8)
     }
 }
 

@@ -151,7 +151,7 @@ fn silence_log(log: Option<&Path>) -> Result<(), SpeechError> {
 }
 
 impl Decoder {
-    fn load(model: &Path, log: Option<&Path>) -> Result<Decoder, SpeechError> {
+    fn load(model: &Path, log: Option<&Path>, extra: &[String]) -> Result<Decoder, SpeechError> {
         let hmm = model.join("en-us");
         let lm = model.join("en-us.lm.bin");
         let dict = model.join("cmudict-en-us.dict");
@@ -185,7 +185,9 @@ impl Decoder {
             "no",
         ]
         .iter()
-        .map(|s| cstring(s))
+        .map(|s| s.to_string())
+        .chain(extra.iter().cloned())
+        .map(|s| cstring(&s))
         .collect::<Result<Vec<_>, _>>()?;
         let mut argv: Vec<*mut c_char> = args.iter().map(|s| s.as_ptr() as *mut c_char).collect();
         // SAFETY: argv holds argc valid C strings that outlive the configuration (kept in
@@ -343,7 +345,11 @@ fn with_decoder<T>(
     let mut guard = DECODER.lock().unwrap_or_else(|e| e.into_inner());
     if guard.as_ref().is_none_or(|d| d.model != model) {
         // A failed load keeps the decoder already loaded.
-        *guard = Some(Decoder::load(&model, config.pocketsphinx_log.as_deref())?);
+        *guard = Some(Decoder::load(
+            &model,
+            config.pocketsphinx_log.as_deref(),
+            &config.pocketsphinx_args,
+        )?);
         LOADS.fetch_add(1, Ordering::SeqCst);
     }
     f(guard.as_mut().expect("loaded just above"))

@@ -98,6 +98,8 @@ pub struct BackendConfig {
     pub pocketsphinx_model: Option<std::path::PathBuf>,
     /// A file for PocketSphinx's log (default: no log at all).
     pub pocketsphinx_log: Option<std::path::PathBuf>,
+    /// Extra decoder options, e.g. `["-beam", "1e-40"]` (after the built-in ones, so they win).
+    pub pocketsphinx_args: Vec<String>,
 }
 
 impl std::fmt::Debug for BackendConfig {
@@ -113,6 +115,7 @@ impl std::fmt::Debug for BackendConfig {
             .field("timeout", &self.timeout)
             .field("pocketsphinx_model", &self.pocketsphinx_model)
             .field("pocketsphinx_log", &self.pocketsphinx_log)
+            .field("pocketsphinx_args", &self.pocketsphinx_args)
             .finish()
     }
 }
@@ -122,7 +125,8 @@ impl BackendConfig {
     /// `APPRENTICE_GOOGLE_API_KEY` (or `GOOGLE_API_KEY`), `APPRENTICE_OPENAI_BASE_URL`,
     /// `APPRENTICE_OPENAI_API_KEY` (or `OPENAI_API_KEY`), `APPRENTICE_OPENAI_MODEL`,
     /// `APPRENTICE_SPEECH_LANGUAGE`, `APPRENTICE_SPEECH_TIMEOUT` (seconds),
-    /// `APPRENTICE_POCKETSPHINX_MODEL`, `APPRENTICE_POCKETSPHINX_LOG`.
+    /// `APPRENTICE_POCKETSPHINX_MODEL`, `APPRENTICE_POCKETSPHINX_LOG`,
+    /// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options).
     pub fn from_env() -> BackendConfig {
         let var = |names: &[&str]| {
             names
@@ -142,6 +146,9 @@ impl BackendConfig {
                 .map(Duration::from_secs_f64),
             pocketsphinx_model: var(&["APPRENTICE_POCKETSPHINX_MODEL"]).map(Into::into),
             pocketsphinx_log: var(&["APPRENTICE_POCKETSPHINX_LOG"]).map(Into::into),
+            pocketsphinx_args: var(&["APPRENTICE_POCKETSPHINX_ARGS"])
+                .map(|a| a.split_whitespace().map(str::to_string).collect())
+                .unwrap_or_default(),
         }
     }
 
