@@ -2,16 +2,19 @@
 //! `scripts/virtual-mic`), a recording played into it, its monitor captured through cpal as the
 //! default input device, and the command recognised by PocketSphinx and DOCKS.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::thread::JoinHandle;
 use std::time::Duration;
 
 use apprentice::advice::Label;
-use apprentice::speech::mic::{capture_utterance, CaptureOptions};
+use apprentice::speech::mic::{capture_push_to_talk, capture_utterance, CaptureOptions};
 use apprentice::speech::{Backend, SpeechChannel};
 
-#[test]
-fn a_command_played_into_the_virtual_microphone_is_recognised() {
+/// One virtual microphone for the whole test binary: its tests take turns.
+static MIC: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn start_virtual_mic() -> &'static Path {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let status = Command::new(root.join("scripts/virtual-mic"))
         .arg("start")
@@ -21,23 +24,39 @@ fn a_command_played_into_the_virtual_microphone_is_recognised() {
         status.success(),
         "scripts/virtual-mic start failed (is pulseaudio installed?)"
     );
-    // Load the model first: capture must be running when the recording plays.
-    let mut channel = SpeechChannel::new(Backend::Pocketsphinx).expect("PocketSphinx loads");
-    let wav = root.join("recordings/speech/festival-kal/go_right-1.wav");
-    let player = std::thread::spawn(move || {
-        std::thread::sleep(Duration::from_millis(1500));
+    root
+}
+
+/// Plays a recording into the virtual microphone after a delay.
+fn play_later(wav: PathBuf, delay_ms: u64) -> JoinHandle<bool> {
+    std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(delay_ms));
         Command::new("paplay")
             .args(["-d", "apprentice_mic"])
             .arg(&wav)
             .status()
             .expect("run paplay")
-    });
+            .success()
+    })
+}
+
+#[test]
+fn a_command_played_into_the_virtual_microphone_is_recognised() {
+    let _turn = MIC.lock().unwrap_or_else(|e| e.into_inner());
+    let root = start_virtual_mic();
+    // Load the model first: capture must be running when the recording plays.
+    let mut channel = SpeechChannel::new(Backend::Pocketsphinx).expect("PocketSphinx loads");
+    let player = play_later(
+        root.join("recordings/speech/festival-kal/go_right-1.wav"),
+        1500,
+    );
     let options = CaptureOptions {
         max_seconds: 10.0,
         ..CaptureOptions::default()
     };
     let audio = capture_utterance(&options).expect("capture from the virtual microphone");
-    assert!(player.join().unwrap().success());
+    assert!(player.join().unwrap());
+    // End-pointing cut the utterance: not the 10 s maximum.
     assert!(
         audio.seconds() > 0.8 && audio.seconds() < 6.0,
         "{} s",
@@ -46,4 +65,28 @@ fn a_command_played_into_the_virtual_microphone_is_recognised() {
     let r = channel.recognize_audio(&audio).expect("recognised");
     assert_eq!(r.label, Label::GoRight, "{:?}", r.nbest);
     assert!(r.confidence.value() > 0.5, "{}", r.confidence);
+}
+
+#[test]
+fn push_to_talk_records_until_the_stop_signal() {
+    let _turn = MIC.lock().unwrap_or_else(|e| e.into_inner());
+    let root = start_virtual_mic();
+    let mut channel = SpeechChannel::new(Backend::Pocketsphinx).expect("PocketSphinx loads");
+    let player = play_later(root.join("recordings/speech/festival-ked/drop-1.wav"), 500);
+    let (stop_tx, stop_rx) = crossbeam_channel::bounded(1);
+    let stopper = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(4500));
+        stop_tx.send(()).expect("the capture is listening");
+    });
+    let audio = capture_push_to_talk(&CaptureOptions::default(), &stop_rx).expect("capture");
+    stopper.join().unwrap();
+    assert!(player.join().unwrap());
+    // Stopped by the signal after about 4.5 s, well before the 8 s maximum.
+    assert!(
+        audio.seconds() > 3.5 && audio.seconds() < 6.0,
+        "{} s",
+        audio.seconds()
+    );
+    let r = channel.recognize_audio(&audio).expect("recognised");
+    assert_eq!(r.label, Label::Drop, "{:?}", r.nbest);
 }
