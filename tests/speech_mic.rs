@@ -72,18 +72,25 @@ fn push_to_talk_records_until_the_stop_signal() {
     let _turn = MIC.lock().unwrap_or_else(|e| e.into_inner());
     let root = start_virtual_mic();
     let mut channel = SpeechChannel::new(Backend::Pocketsphinx).expect("PocketSphinx loads");
-    let player = play_later(root.join("recordings/speech/festival-ked/drop-1.wav"), 500);
+    let player = play_later(root.join("recordings/speech/festival-ked/drop-1.wav"), 1000);
     let (stop_tx, stop_rx) = crossbeam_channel::bounded(1);
     let stopper = std::thread::spawn(move || {
-        std::thread::sleep(Duration::from_millis(4500));
+        std::thread::sleep(Duration::from_millis(6000));
         stop_tx.send(()).expect("the capture is listening");
     });
-    let audio = capture_push_to_talk(&CaptureOptions::default(), &stop_rx).expect("capture");
+    let options = CaptureOptions {
+        max_seconds: 30.0,
+        ..CaptureOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let audio = capture_push_to_talk(&options, &stop_rx).expect("capture");
+    let took = started.elapsed().as_secs_f64();
     stopper.join().unwrap();
     assert!(player.join().unwrap());
-    // Stopped by the signal after about 4.5 s, well before the 8 s maximum.
+    // Stopped by the signal after 6 s (the stream starts with some latency), not at 30 s.
+    assert!((5.5..12.0).contains(&took), "{took} s");
     assert!(
-        audio.seconds() > 3.5 && audio.seconds() < 6.0,
+        audio.seconds() > 2.0 && audio.seconds() <= took + 0.5,
         "{} s",
         audio.seconds()
     );

@@ -183,6 +183,11 @@ impl Decoder {
             "no",
             "-remove_silence",
             "no",
+            // At most 4000 active HMMs a frame (the library's default is 30000): decoding a
+            // 1-second command takes about half the time, and on the committed recordings
+            // the labels are as accurate (README.speech.md).
+            "-maxhmmpf",
+            "4000",
         ]
         .iter()
         .map(|s| s.to_string())
