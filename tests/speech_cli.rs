@@ -271,3 +271,23 @@ fn listen_without_an_input_device_is_a_clear_error_and_alsa_stays_quiet() {
     );
     assert!(!err.contains("ALSA lib"), "{err}");
 }
+
+#[test]
+fn the_decoder_log_goes_to_a_file_when_asked_and_nowhere_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("pocketsphinx.log");
+    let out = apprentice()
+        .args(["recognize", "--json"])
+        .arg(recording("festival-slt/go_home-1.wav"))
+        .env("APPRENTICE_POCKETSPHINX_LOG", &log)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.contains("INFO"), "the library's log is in the file");
+}
