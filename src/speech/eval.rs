@@ -72,6 +72,18 @@ pub fn read_manifest(path: &Path) -> Result<Vec<Item>, InputError> {
     Ok(items)
 }
 
+/// The recordings of each advice class (out-of-domain ones left out), in manifest order: what
+/// a simulated trainer draws a random repetition from.
+pub fn by_label(items: &[Item]) -> BTreeMap<Label, Vec<&Item>> {
+    let mut map: BTreeMap<Label, Vec<&Item>> = BTreeMap::new();
+    for item in items {
+        if let Some(l) = item.label {
+            map.entry(l).or_default().push(item);
+        }
+    }
+    map
+}
+
 /// One cell of the confusion matrix: how many, and their average confidence.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Cell {
@@ -311,6 +323,9 @@ mod tests {
         std::fs::write(&m, manifest).unwrap();
         let items = read_manifest(&m).unwrap();
         assert_eq!(items[3].label, None);
+        let classes = by_label(&items);
+        assert_eq!(classes.len(), 3);
+        assert_eq!(classes[&Label::Get][0].text, "pick it up");
         let mut ch = SpeechChannel::new(Backend::Replay).unwrap();
         let r = evaluate(&mut ch, &items);
         assert_eq!((r.correct(), r.total()), (2, 3));
