@@ -64,6 +64,9 @@ fn print_result(r: &SpeechResult, json: bool) -> anyhow::Result<()> {
 }
 
 pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
+    if args.save_nbest && args.asr == Backend::Replay {
+        anyhow::bail!("--save-nbest with --asr replay would only copy each sidecar onto itself");
+    }
     let mut ch = channel(args.asr, args.commands.as_deref())?;
     let mut failed = Vec::new();
     for file in &args.files {

@@ -197,6 +197,16 @@ mod tests {
     }
 
     #[test]
+    fn a_long_utterance_in_several_results_is_joined() {
+        let body = r#"{"results": [
+            {"alternatives": [{"transcript": "go to the", "confidence": 0.8}, {"transcript": "go to a"}]},
+            {"alternatives": [{"transcript": "left side"}, {"transcript": "lift side"}]}]}"#;
+        let n = parse_response(body).unwrap();
+        assert_eq!(n[0], Hypothesis::new("go to the left side", Some(0.8)));
+        assert_eq!(n[1].text, "go to a left side");
+    }
+
+    #[test]
     fn http_errors_are_clear_and_never_show_the_key() {
         let cases = [
             (

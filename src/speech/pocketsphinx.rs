@@ -219,8 +219,20 @@ impl Decoder {
                 model.display()
             )));
         }
-        // SAFETY: ps is valid; the returned name is owned by the decoder, copied at once.
-        let default_search = unsafe { CStr::from_ptr(ffi::ps_get_search(ps)) }.to_owned();
+        // SAFETY: ps is valid; the returned name (if any) is owned by the decoder and copied
+        // at once.
+        let name = unsafe { ffi::ps_get_search(ps) };
+        if name.is_null() {
+            // SAFETY: both came from the library and are not used after this.
+            unsafe {
+                ffi::ps_free(ps);
+                ffi::cmd_ln_free_r(config);
+            }
+            return Err(setup_err(
+                "PocketSphinx loaded no search from its language model",
+            ));
+        }
+        let default_search = unsafe { CStr::from_ptr(name) }.to_owned();
         Ok(Decoder {
             ps,
             config,
