@@ -151,7 +151,7 @@ fn silence_log(log: Option<&Path>) -> Result<(), SpeechError> {
 }
 
 impl Decoder {
-    fn load(model: &Path, log: Option<&Path>) -> Result<Decoder, SpeechError> {
+    fn load(model: &Path, log: Option<&Path>, extra: &[String]) -> Result<Decoder, SpeechError> {
         let hmm = model.join("en-us");
         let lm = model.join("en-us.lm.bin");
         let dict = model.join("cmudict-en-us.dict");
@@ -183,9 +183,16 @@ impl Decoder {
             "no",
             "-remove_silence",
             "no",
+            // At most 4000 active HMMs a frame (the library's default is 30000): decoding a
+            // 1-second command takes about half the time, and on the committed recordings
+            // the labels are as accurate (README.speech.md).
+            "-maxhmmpf",
+            "4000",
         ]
         .iter()
-        .map(|s| cstring(s))
+        .map(|s| s.to_string())
+        .chain(extra.iter().cloned())
+        .map(|s| cstring(&s))
         .collect::<Result<Vec<_>, _>>()?;
         let mut argv: Vec<*mut c_char> = args.iter().map(|s| s.as_ptr() as *mut c_char).collect();
         // SAFETY: argv holds argc valid C strings that outlive the configuration (kept in
@@ -212,8 +219,20 @@ impl Decoder {
                 model.display()
             )));
         }
-        // SAFETY: ps is valid; the returned name is owned by the decoder, copied at once.
-        let default_search = unsafe { CStr::from_ptr(ffi::ps_get_search(ps)) }.to_owned();
+        // SAFETY: ps is valid; the returned name (if any) is owned by the decoder and copied
+        // at once.
+        let name = unsafe { ffi::ps_get_search(ps) };
+        if name.is_null() {
+            // SAFETY: both came from the library and are not used after this.
+            unsafe {
+                ffi::ps_free(ps);
+                ffi::cmd_ln_free_r(config);
+            }
+            return Err(setup_err(
+                "PocketSphinx loaded no search from its language model",
+            ));
+        }
+        let default_search = unsafe { CStr::from_ptr(name) }.to_owned();
         Ok(Decoder {
             ps,
             config,
@@ -343,7 +362,11 @@ fn with_decoder<T>(
     let mut guard = DECODER.lock().unwrap_or_else(|e| e.into_inner());
     if guard.as_ref().is_none_or(|d| d.model != model) {
         // A failed load keeps the decoder already loaded.
-        *guard = Some(Decoder::load(&model, config.pocketsphinx_log.as_deref())?);
+        *guard = Some(Decoder::load(
+            &model,
+            config.pocketsphinx_log.as_deref(),
+            &config.pocketsphinx_args,
+        )?);
         LOADS.fetch_add(1, Ordering::SeqCst);
     }
     f(guard.as_mut().expect("loaded just above"))
