@@ -91,7 +91,6 @@ impl Sarsa {
 
     /// ε-greedy: a uniformly random action with probability ε, otherwise a greedy one (ties
     /// broken uniformly at random, so an untrained table explores evenly).
-    #[inline]
     pub fn epsilon_greedy<R: Rng + ?Sized>(&self, state: State, rng: &mut R) -> Action {
         if rng.random::<f64>() < self.params.epsilon {
             return Action::ALL[rng.random_range(0..Action::COUNT)];
@@ -118,7 +117,6 @@ impl Sarsa {
 
     /// Policy shaping: follow `advice` when its confidence exceeds θmin, otherwise keep the
     /// ε-greedy `proposed` action.
-    #[inline]
     pub fn shape(&self, proposed: Action, advice: Option<&Advice>) -> Choice {
         match advice.filter(|a| a.passes(self.params.theta_min)) {
             Some(a) => Choice {
@@ -134,7 +132,6 @@ impl Sarsa {
 
     /// The SARSA update of Q(s, a) towards r + γ Q(s', a'), with `next` = (s', a') the action
     /// actually taken next, or `None` when the step ended the episode.
-    #[inline]
     pub fn update(
         &mut self,
         state: State,

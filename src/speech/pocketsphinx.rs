@@ -185,7 +185,7 @@ impl Decoder {
             "no",
             // At most 4000 active HMMs a frame (the library's default is 30000): decoding a
             // 1-second command takes about half the time, and on the committed recordings
-            // the labels are as accurate (README.speech.md).
+            // the labels are as accurate (docs/speech.md).
             "-maxhmmpf",
             "4000",
         ]
