@@ -219,10 +219,17 @@ pub struct ScriptArgs {
     /// Folder for the journal and the JSON transcript
     #[arg(long, default_value = "sessions")]
     pub out: PathBuf,
-    /// Speech recogniser for `wav` advice without its own `asr`
+    #[command(flatten)]
+    pub channels: ChannelArgs,
+}
+
+/// How recordings become advice: the speech recogniser, the gesture model, the fusion method.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ChannelArgs {
+    /// Speech recogniser (for advice without its own)
     #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
     pub asr: Backend,
-    /// Fusion method for advice with both a `wav` and a `gesture`
+    /// How speech and gesture advice of one moment are fused
     #[arg(long, value_enum, default_value_t = Method::Model)]
     pub fusion: Method,
     /// Gesture model (default: the committed one)
@@ -231,7 +238,8 @@ pub struct ScriptArgs {
 }
 
 pub fn script(args: ScriptArgs) -> anyhow::Result<()> {
-    let mut channels = Recorders::new(args.asr, args.gesture_model.clone(), args.fusion);
+    let c = &args.channels;
+    let mut channels = Recorders::new(c.asr, c.gesture_model.clone(), c.fusion);
     run_script(args, &mut channels)
 }
 

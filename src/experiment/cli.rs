@@ -46,13 +46,6 @@ pub struct ExperimentArgs {
     pub params: ParamArgs,
 }
 
-fn new_folder(seed: u64) -> PathBuf {
-    (1..)
-        .map(|n| PathBuf::from(format!("experiments/run-{seed}-{n}")))
-        .find(|p| !p.exists())
-        .expect("some folder name is free")
-}
-
 pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
     let bad = |m: String| anyhow::Error::from(InputError::new("command line", m));
     let conditions =
@@ -66,7 +59,10 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
         seed: args.seed,
         params: args.params.params(0.25)?,
     };
-    let out = args.out.clone().unwrap_or_else(|| new_folder(args.seed));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::io::first_free(|n| format!("experiments/run-{}-{n}", args.seed)));
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
 
     let total = (conditions.len() * args.agents) as u64;

@@ -20,9 +20,8 @@ use crossterm::event::{self, Event as TermEvent, KeyEventKind};
 use app::{App, ChannelStatus, Request};
 use worker::{Command, Update};
 
-use crate::engine::cli::ParamArgs;
-use crate::fusion::{Fuser, Method};
-use crate::speech::Backend;
+use crate::engine::cli::{ChannelArgs, ParamArgs};
+use crate::fusion::Fuser;
 
 /// The bundled recordings a trainer without a microphone or camera can replay.
 fn bundled_inputs() -> (Vec<PathBuf>, Vec<PathBuf>) {
@@ -57,15 +56,8 @@ pub struct TrainArgs {
     /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file)
     #[arg(long)]
     pub journal: Option<PathBuf>,
-    /// Speech recogniser (t: microphone, w: the next recording)
-    #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
-    pub asr: Backend,
-    /// How speech and gesture advice of one moment are fused
-    #[arg(long, value_enum, default_value_t = Method::Model)]
-    pub fusion: Method,
-    /// Gesture model (default: the committed one)
-    #[arg(long)]
-    pub gesture_model: Option<PathBuf>,
+    #[command(flatten)]
+    pub channels: ChannelArgs,
     /// Gesture files replayed with f, in turn (default: the bundled continuous session and test repetitions)
     #[arg(long)]
     pub gestures: Vec<PathBuf>,
@@ -74,13 +66,6 @@ pub struct TrainArgs {
     pub wavs: Vec<PathBuf>,
     #[command(flatten)]
     pub params: ParamArgs,
-}
-
-fn new_journal(seed: u64) -> PathBuf {
-    (1..)
-        .map(|n| PathBuf::from(format!("sessions/session-{seed}-{n}.jsonl")))
-        .find(|p| !p.exists())
-        .expect("some file name is free")
 }
 
 fn input_thread() -> Receiver<TermEvent> {
@@ -103,17 +88,16 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         anyhow::bail!("the trainer screen needs a terminal; for headless runs use `apprentice script` or `apprentice demo`");
     }
     let params = args.params.params(args.theta)?;
-    let journal = args
-        .journal
-        .clone()
-        .unwrap_or_else(|| new_journal(args.seed));
+    let journal = args.journal.clone().unwrap_or_else(|| {
+        crate::io::first_free(|n| format!("sessions/session-{}-{n}.jsonl", args.seed))
+    });
     let save_path = journal.with_extension("qtable.json");
     let (updates_tx, updates) = crossbeam_channel::unbounded();
     let updates_tx_for_channels = updates_tx.clone();
     let (learner, handle) = worker::spawn(args.seed, params, Some(journal.clone()), updates_tx)
         .with_context(|| format!("starting the session {}", journal.display()))?;
     let mut app = App::new(Some(journal.display().to_string()));
-    app.fuser = Fuser::new(args.fusion);
+    app.fuser = Fuser::new(args.channels.fusion);
     let (mut wavs, mut gestures) = (args.wavs.clone(), args.gestures.clone());
     if wavs.is_empty() || gestures.is_empty() {
         let (w, g) = bundled_inputs();
@@ -126,15 +110,15 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
     }
     app.speech = ChannelStatus::Idle(format!(
         "{}: t talk, w say a recording ({})",
-        args.asr,
+        args.channels.asr,
         wavs.len()
     ));
     app.gesture = ChannelStatus::Idle(format!("f play a gesture file ({})", gestures.len()));
     let stem = journal.with_extension("");
     let mut inputs = Inputs {
         channels: channels::Channels::start(
-            args.asr,
-            args.gesture_model.clone(),
+            args.channels.asr,
+            args.channels.gesture_model.clone(),
             stem,
             updates_tx_for_channels,
         ),
