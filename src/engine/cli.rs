@@ -226,7 +226,7 @@ pub struct ScriptArgs {
 /// How recordings become advice: the speech recogniser, the gesture model, the fusion method.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ChannelArgs {
-    /// Speech recogniser (for advice without its own)
+    /// Speech recogniser (in scripts: for advice that names none)
     #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
     pub asr: Backend,
     /// How speech and gesture advice of one moment are fused

@@ -18,8 +18,8 @@ pub fn draw(frame: &mut Frame, app: &App) {
         .direction(Direction::Vertical)
         .constraints([
             Constraint::Length(10),
-            Constraint::Min(8),
-            Constraint::Length(7),
+            Constraint::Min(5),
+            Constraint::Length(6),
             Constraint::Length(2),
         ])
         .split(frame.area());
@@ -94,15 +94,6 @@ fn table(frame: &mut Frame, app: &App, area: Rect) {
             cell(hand_at(Place::Home).into()),
             cell(hand_at(Place::Right).into())
         )),
-        Line::from(""),
-        Line::from(format!(
-            "episode {}  step {}  reward {:+.2}  successes {}/{}",
-            s.episodes + 1,
-            s.step,
-            s.episode_reward,
-            app.successes,
-            app.rewards.len()
-        )),
         Line::from(vec![
             Span::raw("next action: "),
             Span::styled(
@@ -117,6 +108,13 @@ fn table(frame: &mut Frame, app: &App, area: Rect) {
                 "   [running]"
             }),
         ]),
+        Line::from(format!(
+            "episode {}  step {}  reward {:+.2}",
+            s.episodes + 1,
+            s.step,
+            s.episode_reward
+        )),
+        Line::from(format!("successes {}/{}", app.successes, app.rewards.len())),
     ];
     frame.render_widget(Paragraph::new(lines).block(block), area);
 }

@@ -109,11 +109,11 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         }
     }
     app.speech = ChannelStatus::Idle(format!(
-        "{}: t talk, w say a recording ({})",
+        "{}; t talk, w recording ({})",
         args.channels.asr,
         wavs.len()
     ));
-    app.gesture = ChannelStatus::Idle(format!("f play a gesture file ({})", gestures.len()));
+    app.gesture = ChannelStatus::Idle(format!("f play a file ({})", gestures.len()));
     let stem = journal.with_extension("");
     let mut inputs = Inputs {
         channels: channels::Channels::start(
