@@ -288,7 +288,11 @@ mod tests {
     use ratatui::Terminal;
 
     fn screen(app: &App) -> String {
-        let mut t = Terminal::new(TestBackend::new(100, 32)).unwrap();
+        screen_of(app, 100, 32)
+    }
+
+    fn screen_of(app: &App, width: u16, height: u16) -> String {
+        let mut t = Terminal::new(TestBackend::new(width, height)).unwrap();
         t.draw(|f| draw(f, app)).unwrap();
         let buf = t.backend().buffer().clone();
         (0..buf.area.height)
@@ -348,5 +352,17 @@ mod tests {
         assert!(s.contains("episode 13"), "{s}");
         assert_eq!(app.rewards.len(), 12);
         insta::assert_snapshot!("after_12_episodes", s);
+    }
+
+    #[test]
+    fn an_80x24_terminal_still_shows_the_next_action_and_the_advice() {
+        let app = app_after(vec![Event::Advise {
+            advice: Advice::keystroke(Label::Clean),
+            input: None,
+        }]);
+        let s = screen_of(&app, 80, 24);
+        assert!(s.contains("next action:"), "{s}");
+        assert!(s.contains("pending  clean"), "{s}");
+        assert!(s.contains("q quit") || s.contains("space step"), "{s}");
     }
 }
