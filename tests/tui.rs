@@ -65,6 +65,18 @@ impl Tmux {
         }
     }
 
+    /// Waits for the program to quit (its tmux session ends with it); fails after 20 s.
+    fn wait_until_gone(&self) {
+        let start = Instant::now();
+        while self.alive() {
+            assert!(
+                start.elapsed() < Duration::from_secs(20),
+                "the screen did not quit"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
     fn alive(&self) -> bool {
         Command::new("tmux")
             .args(["has-session", "-t", &self.name])
@@ -116,14 +128,7 @@ fn a_trainer_advises_steps_runs_and_quits_and_the_journal_replays() {
     t.wait_for("the Q-table saved", |s| s.contains("saved Q-table"));
 
     t.keys(&["Escape"]);
-    let start = Instant::now();
-    while t.alive() {
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "the screen did not quit"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    t.wait_until_gone();
     assert!(Path::new(&journal.with_extension("qtable.json")).exists());
     let out = Command::new(bin)
         .arg("replay")
@@ -169,14 +174,7 @@ fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
         "{s}"
     );
     t.keys(&["q"]);
-    let start = Instant::now();
-    while t.alive() {
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "the screen did not quit"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    t.wait_until_gone();
     let text = std::fs::read_to_string(&journal).unwrap();
     assert!(
         text.contains("get-1.wav") && text.contains("go_right-5.csv"),
