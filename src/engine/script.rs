@@ -30,7 +30,6 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::journal::Journal;
 use super::{Event, ParamChange, Params, Record, Session};
 use crate::advice::{Advice, Confidence, Label, Modality};
 use crate::error::InputError;
@@ -552,11 +551,6 @@ fn check(e: &Expect, records: &[Record], session: &Session) -> Vec<Check> {
         push("q_hash", h.clone(), Some(got.clone()), got == *h);
     }
     out
-}
-
-/// The journal of a finished script read back (for tests and tools).
-pub fn read_journal(path: &Path) -> Result<Journal, InputError> {
-    Journal::read(path)
 }
 
 #[cfg(test)]

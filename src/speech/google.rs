@@ -115,21 +115,13 @@ impl Recognizer for Google {
     fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
         let key = Some(self.key.as_str());
         let body = serde_json::to_vec(&self.request_body(audio)).expect("JSON always serialises");
-        let mut resp = self
+        let sent = self
             .agent
             .post(&self.endpoint)
             .header("X-Goog-Api-Key", &self.key)
             .header("Content-Type", "application/json")
-            .send(&body[..])
-            .map_err(|e| http::transport_error("google", &self.endpoint, &e, key))?;
-        let status = resp.status().as_u16();
-        let text = resp
-            .body_mut()
-            .read_to_string()
-            .map_err(|e| http::transport_error("google", &self.endpoint, &e, key))?;
-        if status != 200 {
-            return Err(http::status_error("google", status, &text, key));
-        }
+            .send(&body[..]);
+        let text = http::reply_text("google", &self.endpoint, sent, key)?;
         parse_response(&text)
     }
 }

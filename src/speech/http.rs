@@ -43,6 +43,26 @@ pub fn transport_error(
     SpeechError::backend(backend, scrub(&format!("{url}: {what}"), secret))
 }
 
+/// The body of a cloud recogniser's reply: no reply at all, a body that cannot be read, or a
+/// status other than 200 is a clear error for the utterance.
+pub fn reply_text(
+    backend: &'static str,
+    url: &str,
+    sent: Result<ureq::http::Response<ureq::Body>, ureq::Error>,
+    secret: Option<&str>,
+) -> Result<String, SpeechError> {
+    let mut resp = sent.map_err(|e| transport_error(backend, url, &e, secret))?;
+    let status = resp.status().as_u16();
+    let text = resp
+        .body_mut()
+        .read_to_string()
+        .map_err(|e| transport_error(backend, url, &e, secret))?;
+    if status != 200 {
+        return Err(status_error(backend, status, &text, secret));
+    }
+    Ok(text)
+}
+
 /// An HTTP error status as a clear error, with the server's own message when it gave one.
 pub fn status_error(
     backend: &'static str,

@@ -106,17 +106,7 @@ impl Recognizer for OpenAi {
         if let Some(k) = key {
             req = req.header("Authorization", format!("Bearer {k}"));
         }
-        let mut resp = req
-            .send(&body[..])
-            .map_err(|e| http::transport_error("openai", &self.url, &e, key))?;
-        let status = resp.status().as_u16();
-        let text = resp
-            .body_mut()
-            .read_to_string()
-            .map_err(|e| http::transport_error("openai", &self.url, &e, key))?;
-        if status != 200 {
-            return Err(http::status_error("openai", status, &text, key));
-        }
+        let text = http::reply_text("openai", &self.url, req.send(&body[..]), key)?;
         parse_response(&text)
     }
 }
