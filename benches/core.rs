@@ -7,7 +7,7 @@ use apprentice::engine::{Engine, Event, Params, Record};
 use apprentice::experiment::{parse_conditions, run, Settings};
 
 /// The eight conditions of the speed target: autonomous, oracle and six noisy settings.
-const EIGHT: &str = "autonomous,oracle,noisy:theta=0,noisy:theta=0.25,noisy:theta=0.5,noisy:theta=0.75,noisy:q=0.1,noisy:q=0.5";
+const EIGHT: &str = "autonomous,oracle,noisy:theta_min=0,noisy:theta_min=0.25,noisy:theta_min=0.5,noisy:theta_min=0.75,noisy:q=0.1,noisy:q=0.5";
 
 fn steps(c: &mut Criterion) {
     const N: u64 = 100_000;

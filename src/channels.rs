@@ -13,6 +13,27 @@ use crate::fusion::{Fuser, Method};
 use crate::gesture::{GestureModel, GestureResult};
 use crate::speech::{Backend, SpeechChannel, SpeechResult};
 
+/// How recordings become advice: the speech recogniser, the gesture model, the fusion method.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelOptions {
+    /// The speech recogniser (in scripts: for advice that names none).
+    pub asr: Backend,
+    /// How speech and gesture advice of one moment are fused.
+    pub fusion: Method,
+    /// The gesture model; `None` is the committed one.
+    pub gesture_model: Option<PathBuf>,
+}
+
+impl Default for ChannelOptions {
+    fn default() -> Self {
+        ChannelOptions {
+            asr: Backend::Pocketsphinx,
+            fusion: Method::Model,
+            gesture_model: None,
+        }
+    }
+}
+
 /// Speech channels (one per backend, each built once), the gesture model and the fuser.
 pub struct Recorders {
     default_backend: Backend,
@@ -23,15 +44,14 @@ pub struct Recorders {
 }
 
 impl Recorders {
-    /// Channels that build what they need on first use: the speech backend `asr`, the gesture
-    /// model at `gesture_model` (default: the committed one), fusion by `method`.
-    pub fn new(asr: Backend, gesture_model: Option<PathBuf>, method: Method) -> Recorders {
+    /// Channels that build what they need on first use.
+    pub fn new(options: &ChannelOptions) -> Recorders {
         Recorders {
-            default_backend: asr,
+            default_backend: options.asr,
             speech: HashMap::new(),
-            gesture_model,
+            gesture_model: options.gesture_model.clone(),
             gesture: None,
-            fuser: Fuser::new(method),
+            fuser: Fuser::new(options.fusion),
         }
     }
 

@@ -3,7 +3,6 @@
 //! Every frontend (the scripted mode, replay, the experiments, the terminal screen) sends it
 //! [`Event`]s and reads the [`Record`]s it emits; nothing else changes learning state.
 
-pub mod cli;
 pub mod journal;
 pub mod script;
 mod session;
@@ -26,6 +25,21 @@ use crate::world::{Action, Outcome, State, World, WorldParams};
 pub struct Params {
     pub world: WorldParams,
     pub learn: LearnParams,
+}
+
+impl Params {
+    /// Checks every parameter once: the learner's ranges and at least one step an episode.
+    pub fn validate(&self) -> Result<(), InvalidParam> {
+        self.learn.validate()?;
+        if self.world.max_steps == 0 {
+            return Err(InvalidParam {
+                name: "max_steps",
+                value: 0.0,
+                expected: "max_steps >= 1",
+            });
+        }
+        Ok(())
+    }
 }
 
 /// A change of one parameter during a session.
@@ -138,14 +152,8 @@ pub struct Engine {
 
 impl Engine {
     pub fn new(seed: u64, params: Params) -> Result<Engine, InvalidParam> {
+        params.validate()?;
         let agent = Sarsa::new(params.learn)?;
-        if params.world.max_steps == 0 {
-            return Err(InvalidParam {
-                name: "max_steps",
-                value: 0.0,
-                expected: "max_steps >= 1",
-            });
-        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut world = World::new(params.world);
         let state = world.reset(&mut rng);
@@ -278,17 +286,10 @@ impl Engine {
             ParamChange::Gamma(v) => p.learn.gamma = v,
             ParamChange::Epsilon(v) => p.learn.epsilon = v,
             ParamChange::ThetaMin(v) => p.learn.theta_min = v,
-            ParamChange::MaxSteps(0) => {
-                return Err(InvalidParam {
-                    name: "max_steps",
-                    value: 0.0,
-                    expected: "max_steps >= 1",
-                })
-            }
             ParamChange::MaxSteps(v) => p.world.max_steps = v,
             ParamChange::Strict(v) => p.world.strict = v,
         }
-        p.learn.validate()?;
+        p.validate()?;
         self.params = p;
         self.agent.params = p.learn;
         self.world.params = p.world;

@@ -268,9 +268,8 @@ impl Script {
             InputError::at_line(path, line, e.message().replace('\n', " "))
         })?;
         file.params
-            .learn
             .validate()
-            .map_err(|e| InputError::new(path, format!("[params.learn]: {e}")))?;
+            .map_err(|e| InputError::new(path, format!("[params]: {e}")))?;
         let mut commands = Vec::new();
         for spanned in file.commands {
             let line = line_of(spanned.span().start);

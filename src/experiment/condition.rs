@@ -1,5 +1,6 @@
 //! Experimental conditions named on the command line: `KIND[:key=value]...`, for example
-//! `autonomous`, `oracle:p=0.3`, `noisy:q=0.3:conf=0.5-1:wrong=0-0.5:theta=0.25`.
+//! `autonomous`, `oracle:p=0.3`, `noisy:q=0.3:conf=0.5-1:wrong=0-0.5:theta_min=0.25`
+//! (`theta=` is the old spelling of `theta_min=`, still accepted).
 
 use std::sync::Arc;
 
@@ -15,16 +16,16 @@ pub const DEFAULT_CONDITIONS: &str = "paper";
 pub const PRESETS: [(&str, &str); 4] = [
     (
         "paper",
-        "autonomous,speech,gesture,multimodal:theta=0,multimodal:theta=0.25,multimodal:theta=0.5,multimodal:theta=0.75",
+        "autonomous,speech,gesture,multimodal:theta_min=0,multimodal:theta_min=0.25,multimodal:theta_min=0.5,multimodal:theta_min=0.75",
     ),
     (
         "fig8",
-        "autonomous,multimodal:theta=0,multimodal:theta=0.25,multimodal:theta=0.5,multimodal:theta=0.75",
+        "autonomous,multimodal:theta_min=0,multimodal:theta_min=0.25,multimodal:theta_min=0.5,multimodal:theta_min=0.75",
     ),
-    ("fig9", "autonomous,speech,gesture,multimodal:theta=0.25"),
+    ("fig9", "autonomous,speech,gesture,multimodal:theta_min=0.25"),
     (
         "simulated",
-        "autonomous,oracle,noisy:theta=0,noisy:theta=0.25,noisy:theta=0.5,noisy:theta=0.75",
+        "autonomous,oracle,noisy:theta_min=0,noisy:theta_min=0.25,noisy:theta_min=0.5,noisy:theta_min=0.75",
     ),
 ];
 
@@ -32,7 +33,8 @@ pub const PRESETS: [(&str, &str); 4] = [
 #[derive(Clone)]
 pub struct Condition {
     pub name: String,
-    pub theta_min: f64,
+    /// θmin of this condition; `None` keeps the experiment's own (`--theta-min`).
+    pub theta_min: Option<f64>,
     pub trainer: Arc<dyn Trainer>,
 }
 
@@ -83,6 +85,13 @@ pub fn parse_conditions(list: &str) -> Result<Vec<Condition>, ConditionError> {
 }
 
 impl Condition {
+    /// What the agents' random streams are drawn from: the name, with `theta_min=` spelt
+    /// `theta=` as before the rename, so either spelling (and the committed figures) give
+    /// the same agents.
+    pub fn seed_name(&self) -> String {
+        self.name.replace(":theta_min=", ":theta=")
+    }
+
     pub fn parse(name: &str) -> Result<Condition, ConditionError> {
         let err = |problem: String| ConditionError {
             name: name.to_string(),
@@ -97,6 +106,7 @@ impl Condition {
                 .ok_or_else(|| err(format!("option {part:?} is not key=value")))?;
             opts.insert(k.to_string(), v.to_string());
         }
+        let spelt = (opts.contains_key("theta_min"), opts.contains_key("theta"));
         let mut take = |key: &str, default: f64| -> Result<f64, ConditionError> {
             match opts.remove(key) {
                 None => Ok(default),
@@ -107,7 +117,16 @@ impl Condition {
                     .ok_or_else(|| err(format!("{key}={v}: expected a number in [0, 1]"))),
             }
         };
-        let theta_min = take("theta", 0.25)?;
+        let theta_min = match spelt {
+            (true, true) => {
+                return Err(err(
+                    "theta_min and theta (its old spelling) given both".to_string()
+                ))
+            }
+            (true, false) => Some(take("theta_min", 0.0)?),
+            (false, true) => Some(take("theta", 0.0)?),
+            (false, false) => None,
+        };
         let trainer: Arc<dyn Trainer> = match kind {
             "autonomous" => Arc::new(Autonomous),
             "oracle" => Arc::new(OracleTrainer { p: take("p", 0.3)? }),
@@ -171,10 +190,15 @@ mod tests {
     fn parses_the_default_set_and_options() {
         let c = parse_conditions("simulated").unwrap();
         assert_eq!(c.len(), 6);
-        assert_eq!(c[3].theta_min, 0.25);
-        assert_eq!(c[5].theta_min, 0.75);
-        let c = Condition::parse("noisy:q=0.1:conf=0.2-0.9:theta=0.5").unwrap();
-        assert_eq!(c.theta_min, 0.5);
+        assert_eq!(c[1].theta_min, None);
+        assert_eq!(c[3].theta_min, Some(0.25));
+        assert_eq!(c[5].theta_min, Some(0.75));
+        let c = Condition::parse("noisy:q=0.1:conf=0.2-0.9:theta_min=0.5").unwrap();
+        assert_eq!(c.theta_min, Some(0.5));
+        let old = Condition::parse("noisy:q=0.1:conf=0.2-0.9:theta=0.5").unwrap();
+        assert_eq!(old.theta_min, Some(0.5));
+        assert_eq!(old.seed_name(), c.seed_name());
+        assert!(Condition::parse("oracle:theta=0.5:theta_min=0.5").is_err());
     }
 
     #[test]

@@ -1,7 +1,6 @@
 //! Batch experiments (SPEC §6): many agents per condition, each driven through the session
 //! engine by a simulated trainer, in parallel and deterministic under one seed.
 
-pub mod cli;
 mod condition;
 pub mod recorded;
 pub mod report;
@@ -74,9 +73,11 @@ pub fn run_agent(
     settings: &Settings,
     agent: usize,
 ) -> Result<AgentRun, InvalidParam> {
-    let (engine_seed, trainer_seed) = agent_seeds(settings.seed, &condition.name, agent);
+    let (engine_seed, trainer_seed) = agent_seeds(settings.seed, &condition.seed_name(), agent);
     let mut params = settings.params;
-    params.learn.theta_min = condition.theta_min;
+    if let Some(theta_min) = condition.theta_min {
+        params.learn.theta_min = theta_min;
+    }
     let mut engine = Engine::new(engine_seed, params)?;
     let mut rng = ChaCha8Rng::seed_from_u64(trainer_seed);
     let n = settings.episodes as usize;
@@ -137,7 +138,7 @@ pub fn run(
         .iter()
         .map(|c| ConditionRun {
             name: c.name.clone(),
-            theta_min: c.theta_min,
+            theta_min: c.theta_min.unwrap_or(settings.params.learn.theta_min),
             agents: runs.by_ref().take(settings.agents).collect(),
         })
         .collect())
@@ -209,7 +210,7 @@ mod tests {
         // Wrong labels come with confidence below 0.5: θmin = 0.5 keeps only right advice.
         let s = settings(10, 30);
         let runs = run(
-            &parse_conditions("noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta=0,noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta=0.5")
+            &parse_conditions("noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0,noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0.5")
                 .unwrap(),
             &s,
             &|| {},

@@ -3,7 +3,6 @@
 //! the paper's mathematical model (eqs. 2–5), its complex-valued quadratic neuron (eqs. 6–8),
 //! or Bayesian opinion pooling (Independent Opinion Pool, beyond the paper).
 
-pub mod cli;
 pub mod iop;
 pub mod model;
 pub mod neuron;

@@ -8,7 +8,6 @@
 //! - [`model`]: saving, loading, classifying files; [`synth`]: the gesture synthesiser;
 //! - [`eval`]: the confusion matrix (Fig. 7b); [`cli`]: the commands.
 
-pub mod cli;
 pub mod eval;
 pub mod features;
 pub mod gwr;

@@ -8,7 +8,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::advice::Advice;
-use crate::world::{Action, State};
+use crate::world::{Action, Outcome, State, World, WorldParams};
 
 /// Learning parameters, defaults from the paper (§III and §V).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -146,6 +146,31 @@ impl Sarsa {
         let q = self.q.get_mut(state, action);
         *q += self.params.alpha * (target - *q);
     }
+}
+
+/// Follows the greedy action of `q` (first best on ties) from `start` until the episode ends.
+pub fn greedy_rollout(
+    q: &QTable,
+    params: WorldParams,
+    start: State,
+) -> (Vec<Action>, Option<Outcome>) {
+    let mut world = World::new(params);
+    let mut s = world.reset_to(start);
+    let mut actions = Vec::new();
+    for _ in 0..params.max_steps {
+        let row = q.row(s);
+        let best = (0..row.len())
+            .max_by(|&a, &b| row[a].total_cmp(&row[b]).then(b.cmp(&a)))
+            .expect("seven actions");
+        let a = Action::ALL[best];
+        actions.push(a);
+        let step = world.step(a);
+        s = step.state;
+        if step.done() {
+            return (actions, step.outcome());
+        }
+    }
+    (actions, None)
 }
 
 #[cfg(test)]

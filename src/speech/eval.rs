@@ -13,6 +13,9 @@ use crate::error::InputError;
 
 use super::{SpeechChannel, SpeechResult};
 
+/// The speech recordings' manifest, relative to the working directory.
+pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
+
 /// Confidence below which an utterance counts as rejected.
 pub const REJECT_BELOW: f64 = 0.5;
 

@@ -6,7 +6,6 @@
 //! audio into a [`SpeechResult`] that keeps the evidence (N-best, matched sentence, distance).
 
 pub mod audio;
-pub mod cli;
 pub mod docks;
 pub mod eval;
 pub mod google;

@@ -20,7 +20,8 @@ use crossterm::event::{self, Event as TermEvent, KeyEventKind};
 use app::{App, ChannelStatus, Request};
 use worker::{Command, Update};
 
-use crate::engine::cli::{ChannelArgs, ParamArgs};
+use crate::channels::ChannelOptions;
+use crate::engine::Params;
 use crate::fusion::Fuser;
 
 /// The bundled recordings a trainer without a microphone or camera can replay.
@@ -44,28 +45,20 @@ fn bundled_inputs() -> (Vec<PathBuf>, Vec<PathBuf>) {
     (wavs, gestures)
 }
 
-/// Teach the robot interactively in the terminal.
-#[derive(Debug, clap::Args)]
-pub struct TrainArgs {
-    /// Seed of the session
-    #[arg(long, default_value_t = 0)]
+/// What the trainer screen runs: the session, its channels and the recordings it replays.
+#[derive(Debug, Clone, Default)]
+pub struct TrainOptions {
+    /// Seed of the session.
     pub seed: u64,
-    /// Advice is followed when its confidence exceeds θmin
-    #[arg(long, default_value_t = 0.25)]
-    pub theta: f64,
-    /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file)
-    #[arg(long)]
+    /// Learning and world parameters (validated by the caller).
+    pub params: Params,
+    /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file).
     pub journal: Option<PathBuf>,
-    #[command(flatten)]
-    pub channels: ChannelArgs,
-    /// Gesture files replayed with f, in turn (default: the bundled continuous session and test repetitions)
-    #[arg(long)]
+    pub channels: ChannelOptions,
+    /// Gesture files replayed with f, in turn (empty: the bundled ones).
     pub gestures: Vec<PathBuf>,
-    /// Recordings said with w, in turn (default: those of the bundled manifest)
-    #[arg(long)]
+    /// Recordings said with w, in turn (empty: those of the bundled manifest).
     pub wavs: Vec<PathBuf>,
-    #[command(flatten)]
-    pub params: ParamArgs,
 }
 
 fn input_thread() -> Receiver<TermEvent> {
@@ -83,11 +76,11 @@ fn input_thread() -> Receiver<TermEvent> {
     rx
 }
 
-pub fn train(args: TrainArgs) -> anyhow::Result<()> {
+pub fn train(args: TrainOptions) -> anyhow::Result<()> {
     if !std::io::stdout().is_terminal() {
         anyhow::bail!("the trainer screen needs a terminal; for headless runs use `apprentice script` or `apprentice demo`");
     }
-    let params = args.params.params(args.theta)?;
+    let params = args.params;
     let journal = args.journal.clone().unwrap_or_else(|| {
         crate::io::first_free(|n| format!("sessions/session-{}-{n}.jsonl", args.seed))
     });

@@ -1,11 +1,11 @@
-//! Command-line entry points of multimodal fusion: fuse one pair, train the neuron, evaluate it.
+//! `apprentice fuse`: fuse one pair, train the neuron, evaluate it.
 
 use std::path::PathBuf;
 
-use super::model::Case;
-use super::neuron::{Encoding, FusionNeuron, Training};
-use super::{plot, Fuser, Method, DEFAULT_NEURON_PATH};
-use crate::advice::{Confidence, Label};
+use apprentice::advice::{Confidence, Label};
+use apprentice::fusion::model::Case;
+use apprentice::fusion::neuron::{Encoding, FusionNeuron, Training, MAX_HARMONICS};
+use apprentice::fusion::{plot, Fuser, Method, DEFAULT_NEURON_PATH};
 
 /// Fuse a speech and a gesture result (`apprentice fuse go_left 0.8 go_left 0.6`), or train
 /// and evaluate the fusion neuron (`apprentice fuse train`, `apprentice fuse eval`).
@@ -133,11 +133,8 @@ fn train(args: TrainArgs) -> anyhow::Result<()> {
         harmonics: args.harmonics,
         phase: args.phase,
     };
-    if !(1..=super::neuron::MAX_HARMONICS).contains(&args.harmonics) {
-        anyhow::bail!(
-            "--harmonics must be in 1..={}",
-            super::neuron::MAX_HARMONICS
-        );
+    if !(1..=MAX_HARMONICS).contains(&args.harmonics) {
+        anyhow::bail!("--harmonics must be in 1..={}", MAX_HARMONICS);
     }
     let n = encoding.len() as f64;
     let training = Training {

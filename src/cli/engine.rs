@@ -1,69 +1,19 @@
-//! Command-line entry points of the engine: the demo, scripted sessions and replay.
+//! `apprentice demo`, `script`, `replay` and `policy`: the session engine from the command line.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
 use rand::SeedableRng;
 
-use super::journal::replay as replay_journal;
-use super::script::{Channels, Script};
-use super::{Event, Params, Record, Session};
-use crate::channels::Recorders;
-use crate::error::InputError;
-use crate::experiment::{OracleTrainer, Trainer};
-use crate::fusion::Method;
-use crate::learn::LearnParams;
-use crate::learn::QTable;
-use crate::speech::Backend;
-use crate::world::{Action, Oracle, Outcome, Side, State, World, WorldParams};
-
-/// Learning and world parameters shared by the subcommands that run agents.
-#[derive(Debug, Clone, clap::Args)]
-pub struct ParamArgs {
-    /// Learning rate α
-    #[arg(long, default_value_t = 0.3)]
-    pub alpha: f64,
-    /// Discount factor γ
-    #[arg(long, default_value_t = 0.9)]
-    pub gamma: f64,
-    /// Exploration rate ε
-    #[arg(long, default_value_t = 0.1)]
-    pub epsilon: f64,
-    /// Steps after which an episode is truncated
-    #[arg(long, default_value_t = 100)]
-    pub max_steps: u32,
-    /// Strict world: every refused action is a failure
-    #[arg(long)]
-    pub strict: bool,
-    /// Fix the cup's start side (default: drawn per episode)
-    #[arg(long, value_enum)]
-    pub cup: Option<Side>,
-}
-
-impl ParamArgs {
-    pub fn params(&self, theta_min: f64) -> anyhow::Result<Params> {
-        let p = Params {
-            world: WorldParams {
-                max_steps: self.max_steps,
-                strict: self.strict,
-                start_cup: self.cup,
-            },
-            learn: LearnParams {
-                alpha: self.alpha,
-                gamma: self.gamma,
-                epsilon: self.epsilon,
-                theta_min,
-            },
-        };
-        p.learn
-            .validate()
-            .map_err(|e| InputError::new("command line", e.to_string()))?;
-        if p.world.max_steps == 0 {
-            return Err(InputError::new("command line", "--max-steps must be at least 1").into());
-        }
-        Ok(p)
-    }
-}
+use super::params::{ChannelArgs, ParamArgs};
+use apprentice::channels::Recorders;
+use apprentice::engine::journal::replay as replay_journal;
+use apprentice::engine::script::{Channels, Script};
+use apprentice::engine::{Event, Record, Session};
+use apprentice::error::InputError;
+use apprentice::experiment::{OracleTrainer, Trainer};
+use apprentice::learn::{greedy_rollout, QTable};
+use apprentice::world::{Oracle, Outcome, Side, State, WorldParams};
 
 /// Teach one agent with simulated advice and print its learning curve.
 #[derive(Debug, clap::Args)]
@@ -91,7 +41,7 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
     if !(0.0..=1.0).contains(&args.advice) {
         return Err(InputError::new("command line", "--advice must be in [0, 1]").into());
     }
-    let params = args.params.params(0.25)?;
+    let params = args.params.params()?;
     let mut session = Session::new(args.seed, params, Some(&args.journal))?;
     let trainer = OracleTrainer { p: args.advice };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed ^ 0x7EAC_4E55);
@@ -121,7 +71,7 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
             {
                 sum += reward;
                 n += 1;
-                successes += (outcome == crate::world::Outcome::Success) as u32;
+                successes += (outcome == Outcome::Success) as u32;
                 if n == block || episode + 1 == args.episodes {
                     let mean = sum / n as f64;
                     let bar = "█".repeat(((mean + 1.0) * 20.0).round().max(0.0) as usize);
@@ -166,31 +116,6 @@ fn describe_rollout(q: &QTable, world: WorldParams, cup: Side) -> String {
     )
 }
 
-/// Follows the greedy action of `q` (first best on ties) from `start` until the episode ends.
-pub fn greedy_rollout(
-    q: &QTable,
-    params: WorldParams,
-    start: State,
-) -> (Vec<Action>, Option<Outcome>) {
-    let mut world = World::new(params);
-    let mut s = world.reset_to(start);
-    let mut actions = Vec::new();
-    for _ in 0..params.max_steps {
-        let row = q.row(s);
-        let best = (0..row.len())
-            .max_by(|&a, &b| row[a].total_cmp(&row[b]).then(b.cmp(&a)))
-            .expect("seven actions");
-        let a = Action::ALL[best];
-        actions.push(a);
-        let step = world.step(a);
-        s = step.state;
-        if step.done() {
-            return (actions, step.outcome());
-        }
-    }
-    (actions, None)
-}
-
 /// Show the greedy policy of a saved Q-table.
 #[derive(Debug, clap::Args)]
 pub struct PolicyArgs {
@@ -223,23 +148,8 @@ pub struct ScriptArgs {
     pub channels: ChannelArgs,
 }
 
-/// How recordings become advice: the speech recogniser, the gesture model, the fusion method.
-#[derive(Debug, Clone, clap::Args)]
-pub struct ChannelArgs {
-    /// Speech recogniser (in scripts: for advice that names none)
-    #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
-    pub asr: Backend,
-    /// How speech and gesture advice of one moment are fused
-    #[arg(long, value_enum, default_value_t = Method::Model)]
-    pub fusion: Method,
-    /// Gesture model (default: the committed one)
-    #[arg(long)]
-    pub gesture_model: Option<PathBuf>,
-}
-
 pub fn script(args: ScriptArgs) -> anyhow::Result<()> {
-    let c = &args.channels;
-    let mut channels = Recorders::new(c.asr, c.gesture_model.clone(), c.fusion);
+    let mut channels = Recorders::new(&args.channels.options());
     run_script(args, &mut channels)
 }
 
@@ -255,7 +165,7 @@ pub fn run_script(args: ScriptArgs, channels: &mut dyn Channels) -> anyhow::Resu
     let transcript_path = args.out.join(format!("{stem}.transcript.json"));
     let transcript = script.run(&journal, channels)?;
     let json = serde_json::to_string_pretty(&transcript).context("serialising the transcript")?;
-    crate::io::write_atomic(&transcript_path, json.as_bytes())
+    apprentice::io::write_atomic(&transcript_path, json.as_bytes())
         .with_context(|| format!("{}: cannot write", transcript_path.display()))?;
     let checks: usize = transcript.entries.iter().map(|e| e.checks.len()).sum();
     println!(

@@ -6,9 +6,9 @@ use std::path::PathBuf;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::{parse_conditions, report, run, Settings, DEFAULT_CONDITIONS};
-use crate::engine::cli::ParamArgs;
-use crate::error::InputError;
+use super::params::ParamArgs;
+use apprentice::error::InputError;
+use apprentice::experiment::{parse_conditions, report, run, Settings, DEFAULT_CONDITIONS};
 
 /// Run N agents × E episodes per condition, in parallel and deterministic under a seed.
 #[derive(Debug, clap::Args)]
@@ -21,7 +21,7 @@ pub struct ExperimentArgs {
     pub episodes: u32,
     /// Comma-separated conditions: autonomous, oracle[:p=P], noisy[:p=P][:q=Q][:conf=LO-HI][:wrong=LO-HI],
     /// speech[:p=P], gesture[:p=P], multimodal[:p=P][:method=model|neuron|iop], each with an optional
-    /// :theta=θmin (default 0.25); or a preset: paper (Figs. 8 and 9), fig8, fig9, simulated
+    /// :theta_min=θmin (default --theta-min); or a preset: paper (Figs. 8 and 9), fig8, fig9, simulated
     #[arg(long, default_value = DEFAULT_CONDITIONS)]
     pub conditions: String,
     /// Seed of the whole experiment
@@ -57,12 +57,11 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
         agents: args.agents,
         episodes: args.episodes,
         seed: args.seed,
-        params: args.params.params(0.25)?,
+        params: args.params.params()?,
     };
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| crate::io::first_free(|n| format!("experiments/run-{}-{n}", args.seed)));
+    let out = args.out.clone().unwrap_or_else(|| {
+        apprentice::io::first_free(|n| format!("experiments/run-{}-{n}", args.seed))
+    });
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
 
     let total = (conditions.len() * args.agents) as u64;
@@ -99,7 +98,8 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
         .collect();
     let write = |name: &str, bytes: &[u8]| {
         let p = out.join(name);
-        crate::io::write_atomic(&p, bytes).with_context(|| format!("{}: cannot write", p.display()))
+        apprentice::io::write_atomic(&p, bytes)
+            .with_context(|| format!("{}: cannot write", p.display()))
     };
     write("curves.csv", report::curves_csv(&curves).as_bytes())?;
     let summary = serde_json::json!({

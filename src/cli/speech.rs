@@ -1,16 +1,13 @@
-//! Command-line entry points of the speech channel.
+//! `apprentice recognize`, `listen` and `speech-eval`: the speech channel from the command line.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use super::eval::{evaluate, read_manifest};
-use super::lexicon::Lexicon;
-use super::replay::{write_sidecar, Sidecar};
-use super::{mic, Backend, BackendConfig, SpeechChannel, SpeechError, SpeechResult};
-
-/// The speech recordings' manifest, relative to the working directory.
-pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
+use apprentice::speech::eval::{evaluate, read_manifest, DEFAULT_MANIFEST};
+use apprentice::speech::lexicon::Lexicon;
+use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
+use apprentice::speech::{mic, Backend, BackendConfig, SpeechChannel, SpeechError, SpeechResult};
 
 fn channel(asr: Backend, commands: Option<&Path>) -> anyhow::Result<SpeechChannel> {
     let lexicon = match commands {
@@ -77,12 +74,8 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
                     backend: ch.backend_name().to_string(),
                     nbest: nbest.clone(),
                 };
-                write_sidecar(file, &sidecar).with_context(|| {
-                    format!(
-                        "cannot write {}",
-                        super::replay::sidecar_path(file).display()
-                    )
-                })?;
+                write_sidecar(file, &sidecar)
+                    .with_context(|| format!("cannot write {}", sidecar_path(file).display()))?;
                 let mut r = ch
                     .match_hypotheses(nbest)
                     .map_err(SpeechError::into_anyhow)?;
@@ -96,7 +89,7 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
         if let Err(e) = outcome {
             // One bad utterance does not stop the others; the exit status tells. Bad input
             // already names the file.
-            let e = if crate::error::is_input_error(&e) {
+            let e = if apprentice::error::is_input_error(&e) {
                 e
             } else {
                 e.context(format!("{}", file.display()))

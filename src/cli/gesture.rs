@@ -1,4 +1,4 @@
-//! Command-line entry points of the gesture channel.
+//! `apprentice gesture …` and `gesture-eval`: the gesture channel from the command line.
 
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -7,11 +7,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
-use super::eval::{evaluate, skeleton_files};
-use super::import::read_skeleton;
-use super::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
-use super::skeleton::to_native_csv;
-use super::synth;
+use apprentice::gesture::eval::{evaluate, skeleton_files};
+use apprentice::gesture::import::read_skeleton;
+use apprentice::gesture::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
+use apprentice::gesture::skeleton::to_native_csv;
+use apprentice::gesture::synth;
 
 /// `println!` that returns an error instead of panicking when stdout is closed (`| head`).
 macro_rules! outln {
@@ -212,7 +212,7 @@ fn classify_cmd(a: ClassifyArgs) -> anyhow::Result<()> {
 
 fn convert_cmd(a: ConvertArgs) -> anyhow::Result<()> {
     let rec = read_skeleton(&a.input)?;
-    crate::io::write_atomic(&a.output, to_native_csv(&rec.frames).as_bytes())
+    apprentice::io::write_atomic(&a.output, to_native_csv(&rec.frames).as_bytes())
         .with_context(|| format!("cannot write {}", a.output.display()))?;
     outln!(
         "wrote {} frames to {}",
