@@ -4,11 +4,10 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use serde_json::json;
 
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
-use crate::engine::script::Channels;
+use crate::engine::script::AdviceChannels;
 use crate::fusion::{Fuser, Method};
 use crate::gesture::{GestureModel, GestureResult};
 use crate::speech::{Backend, SpeechChannel, SpeechResult};
@@ -35,7 +34,7 @@ impl Default for ChannelOptions {
 }
 
 /// Speech channels (one per backend, each built once), the gesture model and the fuser.
-pub struct Recorders {
+pub struct RecordingChannels {
     default_backend: Backend,
     speech: HashMap<Backend, SpeechChannel>,
     gesture_model: Option<PathBuf>,
@@ -43,10 +42,10 @@ pub struct Recorders {
     fuser: Fuser,
 }
 
-impl Recorders {
+impl RecordingChannels {
     /// Channels that build what they need on first use.
-    pub fn new(options: &ChannelOptions) -> Recorders {
-        Recorders {
+    pub fn new(options: &ChannelOptions) -> RecordingChannels {
+        RecordingChannels {
             default_backend: options.asr,
             speech: HashMap::new(),
             gesture_model: options.gesture_model.clone(),
@@ -55,15 +54,8 @@ impl Recorders {
         }
     }
 
-    fn speech_channel(&mut self, asr: Option<&str>) -> anyhow::Result<&mut SpeechChannel> {
-        let backend = match asr {
-            Some(name) => <Backend as clap::ValueEnum>::from_str(name, true).map_err(|_| {
-                anyhow::anyhow!(
-                    "asr = {name:?}: expected pocketsphinx, grammar, google, openai or replay"
-                )
-            })?,
-            None => self.default_backend,
-        };
+    fn speech_channel(&mut self, asr: Option<Backend>) -> anyhow::Result<&mut SpeechChannel> {
+        let backend = asr.unwrap_or(self.default_backend);
         match self.speech.entry(backend) {
             std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
             std::collections::hash_map::Entry::Vacant(e) => {
@@ -73,7 +65,7 @@ impl Recorders {
     }
 
     /// What the speech channel makes of a recording.
-    pub fn recognize(&mut self, wav: &Path, asr: Option<&str>) -> anyhow::Result<SpeechResult> {
+    pub fn recognize(&mut self, wav: &Path, asr: Option<Backend>) -> anyhow::Result<SpeechResult> {
         self.speech_channel(asr)?
             .recognize_wav(wav)
             .map_err(|e| e.into_anyhow())
@@ -124,11 +116,11 @@ fn as_advice(r: &Recognition, modality: Modality) -> Advice {
         .unwrap_or_else(|| Advice::new(r.label, r.confidence, modality))
 }
 
-impl Channels for Recorders {
+impl AdviceChannels for RecordingChannels {
     fn speech(
         &mut self,
         wav: &Path,
-        asr: Option<&str>,
+        asr: Option<Backend>,
     ) -> anyhow::Result<(Advice, serde_json::Value)> {
         let r = self.recognize(wav, asr)?;
         Ok((r.advice(), speech_evidence(&r)))
@@ -145,18 +137,14 @@ impl Channels for Recorders {
     fn fused(
         &mut self,
         wav: &Path,
-        asr: Option<&str>,
+        asr: Option<Backend>,
         gesture: &Path,
-        method: Option<&str>,
+        method: Option<Method>,
     ) -> anyhow::Result<(Advice, serde_json::Value)> {
         let s = self.recognize(wav, asr)?;
         let g = self.classify(gesture)?;
         let fuser = match method {
-            Some(m) => Fuser::new(
-                m.parse::<Method>()
-                    .map_err(|e| anyhow::anyhow!("method = {m:?}: {e}"))
-                    .context("fusing")?,
-            ),
+            Some(m) => Fuser::new(m),
             None => self.fuser.clone(),
         };
         let (sr, gr) = (s.recognition(), g.recognition());

@@ -6,9 +6,9 @@ use anyhow::Context;
 use rand::SeedableRng;
 
 use super::params::{ChannelArgs, ParamArgs};
-use apprentice::channels::Recorders;
+use apprentice::channels::RecordingChannels;
 use apprentice::engine::journal::replay as replay_journal;
-use apprentice::engine::script::{Channels, Script};
+use apprentice::engine::script::{AdviceChannels, Script};
 use apprentice::engine::{Event, Record, Session};
 use apprentice::error::InputError;
 use apprentice::experiment::{OracleTrainer, Trainer};
@@ -149,12 +149,12 @@ pub struct ScriptArgs {
 }
 
 pub fn script(args: ScriptArgs) -> anyhow::Result<()> {
-    let mut channels = Recorders::new(&args.channels.options());
+    let mut channels = RecordingChannels::new(&args.channels.options());
     run_script(args, &mut channels)
 }
 
 /// Runs a script with the given channels, writes its transcript and reports.
-pub fn run_script(args: ScriptArgs, channels: &mut dyn Channels) -> anyhow::Result<()> {
+pub fn run_script(args: ScriptArgs, channels: &mut dyn AdviceChannels) -> anyhow::Result<()> {
     let script = Script::load(&args.file)?;
     let stem = args
         .file

@@ -21,9 +21,9 @@ pub struct FuseArgs {
 #[derive(Debug, clap::Subcommand)]
 pub enum FuseCommand {
     /// Train the fusion neuron on the 20×20 grid of confidences and save it
-    Train(TrainArgs),
+    Train(NeuronTrainArgs),
     /// Validate the neuron against the model on the 100×100 grid; write Fig. 6 heat maps
-    Eval(EvalArgs),
+    Eval(NeuronEvalArgs),
 }
 
 /// One pair of results: λA γA λV γV.
@@ -50,7 +50,7 @@ pub struct PairArgs {
 }
 
 #[derive(Debug, clap::Args)]
-pub struct TrainArgs {
+pub struct NeuronTrainArgs {
     /// Where to save the trained neuron
     #[arg(long, default_value = DEFAULT_NEURON_PATH)]
     pub out: PathBuf,
@@ -75,7 +75,7 @@ pub struct TrainArgs {
 }
 
 #[derive(Debug, clap::Args)]
-pub struct EvalArgs {
+pub struct NeuronEvalArgs {
     /// Neuron file [default: the committed models/fusion-neuron.json]
     #[arg(long, value_name = "FILE")]
     pub neuron: Option<PathBuf>,
@@ -128,7 +128,7 @@ fn pair(args: PairArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn train(args: TrainArgs) -> anyhow::Result<()> {
+fn train(args: NeuronTrainArgs) -> anyhow::Result<()> {
     let encoding = Encoding {
         harmonics: args.harmonics,
         phase: args.phase,
@@ -152,7 +152,7 @@ fn train(args: TrainArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn eval(args: EvalArgs) -> anyhow::Result<()> {
+fn eval(args: NeuronEvalArgs) -> anyhow::Result<()> {
     let neuron = load(args.neuron.as_ref())?;
     print_errors(&neuron);
     for path in plot::heat_maps(&neuron, &args.out.join("fig6"))? {

@@ -32,7 +32,7 @@ pub enum GestureCommand {
     /// Write synthetic skeleton recordings: train/, test/ and continuous/
     Synth(SynthArgs),
     /// Train both GWR layers on labelled recordings and save the model
-    Train(TrainArgs),
+    Train(GestureTrainArgs),
     /// Classify gesture files: final label and confidence, or the live window
     Classify(ClassifyArgs),
     /// Convert a MediaPipe or MSRC-12 file to the native CSV format
@@ -50,7 +50,7 @@ pub struct SynthArgs {
 }
 
 #[derive(Debug, clap::Args)]
-pub struct TrainArgs {
+pub struct GestureTrainArgs {
     /// Folder of labelled training recordings
     #[arg(default_value = "recordings/gestures/train")]
     pub dir: PathBuf,
@@ -117,7 +117,7 @@ fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn train_cmd(a: TrainArgs) -> anyhow::Result<()> {
+fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
     let files = skeleton_files(&a.dir)?;
     let mut recordings = Vec::with_capacity(files.len());
     for f in files {

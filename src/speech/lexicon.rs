@@ -64,7 +64,7 @@ pub fn phones_to_string(phones: &[Phone]) -> String {
 
 /// One command sentence: the advice class it expresses and its words.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Command {
+pub struct CommandSentence {
     pub label: Label,
     pub text: String,
 }
@@ -75,7 +75,7 @@ const BUNDLED_DICT: &str = include_str!("../../lexicon/cmudict-en-us.dict");
 
 /// Reads command sentences: `label: sentence` a line, `#` comments and blank lines skipped.
 /// Every advice class needs at least one sentence; `still` is not a spoken command.
-pub fn parse_commands(text: &str, path: &Path) -> Result<Vec<Command>, InputError> {
+pub fn parse_commands(text: &str, path: &Path) -> Result<Vec<CommandSentence>, InputError> {
     let mut commands = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -103,7 +103,7 @@ pub fn parse_commands(text: &str, path: &Path) -> Result<Vec<Command>, InputErro
         if text.is_empty() {
             return Err(InputError::at_line(path, n + 1, "empty sentence"));
         }
-        commands.push(Command { label, text });
+        commands.push(CommandSentence { label, text });
     }
     if let Some(l) = Label::ADVICE
         .into_iter()
@@ -187,7 +187,7 @@ pub fn normalize(text: &str) -> Vec<String> {
 /// Command sentences and pronunciations: everything DOCKS needs to turn text into phonemes.
 #[derive(Clone, Debug)]
 pub struct Lexicon {
-    pub commands: Vec<Command>,
+    pub commands: Vec<CommandSentence>,
     dict: &'static HashMap<String, Vec<Phone>>,
     pub source: PathBuf,
 }
@@ -205,7 +205,7 @@ impl Lexicon {
     }
 
     /// The bundled dictionary with other command sentences.
-    pub fn with_commands(commands: Vec<Command>, source: &Path) -> Lexicon {
+    pub fn with_commands(commands: Vec<CommandSentence>, source: &Path) -> Lexicon {
         Lexicon {
             commands,
             dict: bundled_dictionary(),

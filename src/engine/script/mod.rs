@@ -30,10 +30,15 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+mod expect;
+
+pub use expect::{Check, Expect};
+
 use super::{Event, ParamChange, Params, Record, Session};
 use crate::advice::{Advice, Confidence, Label, Modality};
 use crate::error::InputError;
-use crate::world::{Action, Outcome};
+use crate::fusion::Method;
+use crate::speech::Backend;
 
 /// A script file.
 #[derive(Debug, Deserialize)]
@@ -44,13 +49,13 @@ struct ScriptFile {
     #[serde(default)]
     params: Params,
     #[serde(default, rename = "do")]
-    commands: Vec<toml::Spanned<Command>>,
+    commands: Vec<toml::Spanned<Do>>,
 }
 
 /// One `[[do]]` entry: at most one action, then expectations on what it did.
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-pub struct Command {
+pub struct Do {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub advise: Option<AdviseSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -69,8 +74,10 @@ pub struct Command {
     pub expect: Option<Expect>,
 }
 
-/// Where advice in a script comes from.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+/// Where advice in a script comes from: a label (a keystroke), or a table whose fields say
+/// which channel. Names of recognisers and fusion methods are parsed here, at load, so a bad
+/// one is an error with the script's line.
+#[derive(Debug, Clone, Serialize)]
 #[serde(untagged)]
 pub enum AdviseSpec {
     /// A keystroke label, confidence 1.
@@ -79,30 +86,99 @@ pub enum AdviseSpec {
     Given {
         label: Label,
         confidence: Confidence,
-        #[serde(default = "default_modality")]
         modality: Modality,
     },
     /// A recording and a gesture at the same moment, fused (`method`: model, neuron or iop).
     Multimodal {
         wav: PathBuf,
         gesture: PathBuf,
-        #[serde(default)]
-        asr: Option<String>,
-        #[serde(default)]
-        method: Option<String>,
+        asr: Option<Backend>,
+        method: Option<Method>,
     },
     /// A recording through the speech channel; `asr` names the recogniser backend.
-    Speech {
-        wav: PathBuf,
-        #[serde(default)]
-        asr: Option<String>,
-    },
+    Speech { wav: PathBuf, asr: Option<Backend> },
     /// A skeleton recording through the gesture channel.
     Gesture { gesture: PathBuf },
 }
 
-fn default_modality() -> Modality {
-    Modality::Keystroke
+/// Every field an `advise = { … }` table may have; which ones are given picks the channel.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AdviseTable {
+    label: Option<Label>,
+    confidence: Option<Confidence>,
+    modality: Option<Modality>,
+    wav: Option<PathBuf>,
+    gesture: Option<PathBuf>,
+    asr: Option<Backend>,
+    method: Option<Method>,
+}
+
+impl AdviseTable {
+    fn into_spec(self) -> Result<AdviseSpec, &'static str> {
+        let t = self;
+        match (t.label, t.wav, t.gesture) {
+            (Some(label), None, None) if t.asr.is_none() && t.method.is_none() => {
+                Ok(AdviseSpec::Given {
+                    label,
+                    confidence: t
+                        .confidence
+                        .ok_or("a label in a table needs a confidence")?,
+                    modality: t.modality.unwrap_or(Modality::Keystroke),
+                })
+            }
+            (None, Some(wav), Some(gesture)) if t.confidence.is_none() && t.modality.is_none() => {
+                Ok(AdviseSpec::Multimodal {
+                    wav,
+                    gesture,
+                    asr: t.asr,
+                    method: t.method,
+                })
+            }
+            (None, Some(wav), None)
+                if t.method.is_none() && t.confidence.is_none() && t.modality.is_none() =>
+            {
+                Ok(AdviseSpec::Speech { wav, asr: t.asr })
+            }
+            (None, None, Some(gesture))
+                if t.asr.is_none()
+                    && t.method.is_none()
+                    && t.confidence.is_none()
+                    && t.modality.is_none() =>
+            {
+                Ok(AdviseSpec::Gesture { gesture })
+            }
+            _ => Err(
+                "expected { label, confidence[, modality] }, { wav[, asr] }, { gesture } \
+                      or { wav, gesture[, asr][, method] }",
+            ),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for AdviseSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = AdviseSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a label or a table of advice")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<AdviseSpec, E> {
+                Label::deserialize(serde::de::value::StrDeserializer::<E>::new(v))
+                    .map(AdviseSpec::Key)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<AdviseSpec, A::Error> {
+                AdviseTable::deserialize(serde::de::value::MapAccessDeserializer::new(map))?
+                    .into_spec()
+                    .map_err(serde::de::Error::custom)
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 /// Parameter changes: `set = { theta_min = 0.5, epsilon = 0 }`.
@@ -130,59 +206,34 @@ impl SetSpec {
     }
 }
 
-/// What a command should have done. Step fields refer to the command's last step, episode
-/// fields to its last finished episode, advice fields to its advice.
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct Expect {
-    /// The state after the command, as printed: `hand=sponge@home cup=left left=dirty right=dirty`.
-    pub state: Option<String>,
-    pub action: Option<Action>,
-    pub advised: Option<bool>,
-    pub refused: Option<bool>,
-    pub reward: Option<f64>,
-    pub next_action: Option<Action>,
-    pub outcome: Option<Outcome>,
-    pub episode_reward: Option<f64>,
-    /// Episodes completed so far in the session.
-    pub episodes: Option<u32>,
-    /// Whether the advice passed θmin.
-    pub passed: Option<bool>,
-    /// The label the advice carried (after recognition).
-    pub label: Option<Label>,
-    /// The advice's confidence (±0.005).
-    pub confidence: Option<f64>,
-    /// The Q-table hash after the command.
-    pub q_hash: Option<String>,
-}
-
 /// Turns recordings named in a script into advice. The speech and gesture channels implement
-/// it; `evidence` is what the journal keeps as the advice's input.
-pub trait Channels {
+/// it; `evidence` is what the journal keeps as the advice's input. `None` for a backend or a
+/// method means the channels' own default.
+pub trait AdviceChannels {
     fn speech(
         &mut self,
         wav: &Path,
-        asr: Option<&str>,
+        asr: Option<Backend>,
     ) -> anyhow::Result<(Advice, serde_json::Value)>;
     fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, serde_json::Value)>;
     /// An utterance and a gesture of the same moment, fused into one advice.
     fn fused(
         &mut self,
         wav: &Path,
-        asr: Option<&str>,
+        asr: Option<Backend>,
         gesture: &Path,
-        method: Option<&str>,
+        method: Option<Method>,
     ) -> anyhow::Result<(Advice, serde_json::Value)>;
 }
 
 /// Channels for scripts that use keystrokes only.
 pub struct KeysOnly;
 
-impl Channels for KeysOnly {
+impl AdviceChannels for KeysOnly {
     fn speech(
         &mut self,
         wav: &Path,
-        _: Option<&str>,
+        _: Option<Backend>,
     ) -> anyhow::Result<(Advice, serde_json::Value)> {
         anyhow::bail!(
             "{}: speech input is not available in this build",
@@ -198,9 +249,9 @@ impl Channels for KeysOnly {
     fn fused(
         &mut self,
         wav: &Path,
-        _: Option<&str>,
+        _: Option<Backend>,
         _: &Path,
-        _: Option<&str>,
+        _: Option<Method>,
     ) -> anyhow::Result<(Advice, serde_json::Value)> {
         anyhow::bail!(
             "{}: multimodal input is not available in this build",
@@ -209,21 +260,12 @@ impl Channels for KeysOnly {
     }
 }
 
-/// One expectation checked.
-#[derive(Debug, Clone, Serialize)]
-pub struct Check {
-    pub what: String,
-    pub expected: String,
-    pub actual: String,
-    pub ok: bool,
-}
-
 /// One command of the script as it ran.
 #[derive(Debug, Clone, Serialize)]
 pub struct Entry {
     pub index: usize,
     pub line: usize,
-    pub command: Command,
+    pub command: Do,
     pub records: Vec<Record>,
     pub checks: Vec<Check>,
 }
@@ -252,7 +294,7 @@ pub struct Script {
     path: PathBuf,
     seed: u64,
     params: Params,
-    commands: Vec<(usize, Command)>,
+    commands: Vec<(usize, Do)>,
 }
 
 impl Script {
@@ -302,7 +344,11 @@ impl Script {
 
     /// Runs the script, journalling to `journal`. Expectation failures are collected in the
     /// transcript; an input that cannot be used (a missing recording) is an error.
-    pub fn run(&self, journal: &Path, channels: &mut dyn Channels) -> anyhow::Result<Transcript> {
+    pub fn run(
+        &self,
+        journal: &Path,
+        channels: &mut dyn AdviceChannels,
+    ) -> anyhow::Result<Transcript> {
         let mut session = Session::new(self.seed, self.params, Some(journal))?;
         let base = self.path.parent().unwrap_or(Path::new("."));
         let mut entries = Vec::new();
@@ -315,7 +361,7 @@ impl Script {
             let checks = command
                 .expect
                 .as_ref()
-                .map(|e| check(e, &records, &session))
+                .map(|e| e.check(&records, session.engine()))
                 .unwrap_or_default();
             for c in checks.iter().filter(|c| !c.ok) {
                 failures.push(format!(
@@ -351,9 +397,9 @@ impl Script {
 
     fn events(
         &self,
-        c: &Command,
+        c: &Do,
         base: &Path,
-        channels: &mut dyn Channels,
+        channels: &mut dyn AdviceChannels,
         line: usize,
     ) -> anyhow::Result<Vec<Event>> {
         let at = |e: anyhow::Error| e.context(format!("{}:{}", self.path.display(), line));
@@ -366,9 +412,7 @@ impl Script {
                     modality,
                 } => (Advice::new(*label, *confidence, *modality), None),
                 AdviseSpec::Speech { wav, asr } => {
-                    let (a, ev) = channels
-                        .speech(&base.join(wav), asr.as_deref())
-                        .map_err(at)?;
+                    let (a, ev) = channels.speech(&base.join(wav), *asr).map_err(at)?;
                     (a, Some(ev))
                 }
                 AdviseSpec::Multimodal {
@@ -378,12 +422,7 @@ impl Script {
                     method,
                 } => {
                     let (a, ev) = channels
-                        .fused(
-                            &base.join(wav),
-                            asr.as_deref(),
-                            &base.join(gesture),
-                            method.as_deref(),
-                        )
+                        .fused(&base.join(wav), *asr, &base.join(gesture), *method)
                         .map_err(at)?;
                     (a, Some(ev))
                 }
@@ -412,144 +451,6 @@ impl Script {
             Vec::new()
         })
     }
-}
-
-fn check(e: &Expect, records: &[Record], session: &Session) -> Vec<Check> {
-    let engine = session.engine();
-    let last_step = records.iter().rev().find_map(|r| match r {
-        Record::Step {
-            action,
-            advised,
-            refused,
-            reward,
-            ..
-        } => Some((*action, *advised, *refused, *reward)),
-        _ => None,
-    });
-    let last_end = records.iter().rev().find_map(|r| match r {
-        Record::EpisodeEnd {
-            reward, outcome, ..
-        } => Some((*reward, *outcome)),
-        _ => None,
-    });
-    let advice = records.iter().rev().find_map(|r| match r {
-        Record::Advice { advice, passed, .. } => Some((*advice, *passed)),
-        _ => None,
-    });
-    let mut out = Vec::new();
-    let mut push = |what: &str, expected: String, actual: Option<String>, ok: bool| {
-        out.push(Check {
-            what: what.to_string(),
-            expected,
-            actual: actual
-                .unwrap_or_else(|| "nothing (the command produced no such record)".into()),
-            ok,
-        });
-    };
-    let close = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol;
-    if let Some(s) = &e.state {
-        let actual = engine.state().to_string();
-        push("state", s.clone(), Some(actual.clone()), actual == *s);
-    }
-    if let Some(a) = e.action {
-        let got = last_step.map(|s| s.0);
-        push(
-            "action",
-            a.to_string(),
-            got.map(|g| g.to_string()),
-            got == Some(a),
-        );
-    }
-    if let Some(a) = e.advised {
-        let got = last_step.map(|s| s.1);
-        push(
-            "advised",
-            a.to_string(),
-            got.map(|g| g.to_string()),
-            got == Some(a),
-        );
-    }
-    if let Some(a) = e.refused {
-        let got = last_step.map(|s| s.2);
-        push(
-            "refused",
-            a.to_string(),
-            got.map(|g| g.to_string()),
-            got == Some(a),
-        );
-    }
-    if let Some(r) = e.reward {
-        let got = last_step.map(|s| s.3);
-        push(
-            "reward",
-            r.to_string(),
-            got.map(|g| g.to_string()),
-            got.is_some_and(|g| close(g, r, 1e-9)),
-        );
-    }
-    if let Some(a) = e.next_action {
-        let got = engine.next_action();
-        push(
-            "next_action",
-            a.to_string(),
-            Some(got.to_string()),
-            got == a,
-        );
-    }
-    if let Some(o) = e.outcome {
-        let got = last_end.map(|x| x.1);
-        push(
-            "outcome",
-            format!("{o:?}").to_lowercase(),
-            got.map(|g| format!("{g:?}").to_lowercase()),
-            got == Some(o),
-        );
-    }
-    if let Some(r) = e.episode_reward {
-        let got = last_end.map(|x| x.0);
-        push(
-            "episode_reward",
-            r.to_string(),
-            got.map(|g| g.to_string()),
-            got.is_some_and(|g| close(g, r, 1e-9)),
-        );
-    }
-    if let Some(n) = e.episodes {
-        let got = engine.episodes();
-        push("episodes", n.to_string(), Some(got.to_string()), got == n);
-    }
-    if let Some(p) = e.passed {
-        let got = advice.map(|a| a.1);
-        push(
-            "passed",
-            p.to_string(),
-            got.map(|g| g.to_string()),
-            got == Some(p),
-        );
-    }
-    if let Some(l) = e.label {
-        let got = advice.map(|a| a.0.label);
-        push(
-            "label",
-            l.to_string(),
-            got.map(|g| g.to_string()),
-            got == Some(l),
-        );
-    }
-    if let Some(c) = e.confidence {
-        let got = advice.map(|a| a.0.confidence.value());
-        push(
-            "confidence",
-            format!("{c:.3}"),
-            got.map(|g| format!("{g:.3}")),
-            got.is_some_and(|g| close(g, c, 0.005)),
-        );
-    }
-    if let Some(h) = &e.q_hash {
-        let got = engine.learner().q.hash();
-        push("q_hash", h.clone(), Some(got.clone()), got == *h);
-    }
-    out
 }
 
 #[cfg(test)]
@@ -624,6 +525,15 @@ expect = { action = "abort", outcome = "failure", episodes = 1 }
             ("seed = 1\n[[do]]\nstpe = 1\n", "bad.toml:3:"),
             ("seed = \"x\"\n", "bad.toml:1:"),
             ("[params.learn]\nalpha = 3\n", "alpha = 3"),
+            ("[params.world]\nmax_steps = 0\n", "max_steps = 0"),
+            (
+                "[[do]]\nstep = 1\n[[do]]\nadvise = { wav = \"a.wav\", asr = \"sphinx\" }\n",
+                "bad.toml:4:",
+            ),
+            (
+                "[[do]]\nadvise = { wav = \"a.wav\", gesture = \"g.csv\", method = \"vote\" }\n",
+                "bad.toml:2:",
+            ),
         ];
         for (text, want) in cases {
             let err = Script::parse(p, text).err().expect(text).to_string();
