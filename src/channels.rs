@@ -59,16 +59,14 @@ impl RecordingChannels {
         match self.speech.entry(backend) {
             std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
             std::collections::hash_map::Entry::Vacant(e) => {
-                Ok(e.insert(SpeechChannel::new(backend).map_err(|e| e.into_anyhow())?))
+                Ok(e.insert(SpeechChannel::new(backend)?))
             }
         }
     }
 
     /// What the speech channel makes of a recording.
     pub fn recognize(&mut self, wav: &Path, asr: Option<Backend>) -> anyhow::Result<SpeechResult> {
-        self.speech_channel(asr)?
-            .recognize_wav(wav)
-            .map_err(|e| e.into_anyhow())
+        Ok(self.speech_channel(asr)?.recognize_wav(wav)?)
     }
 
     /// What the gesture channel makes of a skeleton file.

@@ -45,8 +45,39 @@ impl fmt::Display for InputError {
     }
 }
 
+/// An error and its causes on one line, `outer: cause: …`, each said once: an error that
+/// shows its source's message (a wrapped [`InputError`]) is not followed by it again.
+pub fn report(err: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for e in err.chain() {
+        let s = e.to_string();
+        if parts.last() != Some(&s) {
+            parts.push(s);
+        }
+    }
+    parts.join(": ")
+}
+
 /// Whether an error (or anything in its chain of causes) is bad input.
 pub fn is_input_error(err: &anyhow::Error) -> bool {
     err.chain()
         .any(|e| e.downcast_ref::<InputError>().is_some())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_input_wrapped_in_a_stage_error_survives_the_question_mark() {
+        fn load() -> anyhow::Result<()> {
+            let e = crate::speech::SpeechError::from(InputError::at_line("a.txt", 3, "no colon"));
+            Err(e)?
+        }
+        let err = load().unwrap_err().context("reading the commands");
+        assert!(is_input_error(&err));
+        assert_eq!(report(&err), "reading the commands: a.txt:3: no colon");
+        let other = anyhow::Error::from(crate::speech::SpeechError::Setup("no model".into()));
+        assert!(!is_input_error(&other));
+    }
 }

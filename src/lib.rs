@@ -4,6 +4,7 @@
 //! the learner, and the frontends that drive one session engine.
 
 pub mod advice;
+pub mod bundled;
 pub mod channels;
 pub mod engine;
 pub mod error;
@@ -13,5 +14,6 @@ pub mod gesture;
 pub mod io;
 pub mod learn;
 pub mod speech;
+pub mod stats;
 pub mod tui;
 pub mod world;

@@ -11,7 +11,7 @@ fn main() -> ExitCode {
     match cli::Cli::parse().run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("apprentice: {err:#}");
+            eprintln!("apprentice: {}", apprentice::error::report(&err));
             if apprentice::error::is_input_error(&err) {
                 ExitCode::from(2)
             } else {

@@ -107,7 +107,7 @@ fn load_model(path: Option<PathBuf>) -> anyhow::Result<Arc<GestureModel>> {
 }
 
 fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
-    let files = synth::write_recordings(&a.out, a.seed).map_err(|e| e.into_anyhow())?;
+    let files = synth::write_recordings(&a.out, a.seed)?;
     outln!(
         "wrote {} synthetic recordings under {} (seed {})",
         files.len(),
@@ -131,9 +131,9 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
     options.layer1.epochs = a.epochs;
     options.layer2.epochs = a.epochs;
     let start = Instant::now();
-    let model = GestureModel::train(&recordings, options).map_err(|e| e.into_anyhow())?;
+    let model = GestureModel::train(&recordings, options)?;
     let elapsed = start.elapsed();
-    model.save(&a.out).map_err(|e| e.into_anyhow())?;
+    model.save(&a.out)?;
     outln!(
         "trained on {} recordings, {} epochs: layer 1 {} neurons, layer 2 {} neurons (paper: 337, 316) in {:.2} s",
         recordings.len(),

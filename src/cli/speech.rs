@@ -7,17 +7,15 @@ use anyhow::Context;
 use apprentice::speech::eval::{evaluate, read_manifest, DEFAULT_MANIFEST};
 use apprentice::speech::lexicon::Lexicon;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
-use apprentice::speech::{mic, Backend, BackendConfig, SpeechChannel, SpeechError, SpeechResult};
+use apprentice::speech::{mic, Backend, BackendConfig, SpeechChannel, SpeechResult};
 
 fn channel(asr: Backend, commands: Option<&Path>) -> anyhow::Result<SpeechChannel> {
     let lexicon = match commands {
         Some(p) => Lexicon::from_commands_file(p)?,
         None => Lexicon::bundled().clone(),
     };
-    SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon).map_err(|e| {
-        e.into_anyhow()
-            .context(format!("cannot start the {asr} recogniser"))
-    })
+    SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon)
+        .with_context(|| format!("cannot start the {asr} recogniser"))
 }
 
 /// Recognise WAV files: N-best, matched sentence, label and confidence.
@@ -69,20 +67,18 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     for file in &args.files {
         let outcome = (|| -> anyhow::Result<()> {
             if args.save_nbest {
-                let nbest = ch.nbest_wav(file).map_err(SpeechError::into_anyhow)?;
+                let nbest = ch.nbest_wav(file)?;
                 let sidecar = Sidecar {
                     backend: ch.backend_name().to_string(),
                     nbest: nbest.clone(),
                 };
                 write_sidecar(file, &sidecar)
                     .with_context(|| format!("cannot write {}", sidecar_path(file).display()))?;
-                let mut r = ch
-                    .match_hypotheses(nbest)
-                    .map_err(SpeechError::into_anyhow)?;
+                let mut r = ch.match_hypotheses(nbest)?;
                 r.file = Some(file.clone());
                 print_result(&r, args.json)
             } else {
-                let r = ch.recognize_wav(file).map_err(SpeechError::into_anyhow)?;
+                let r = ch.recognize_wav(file)?;
                 print_result(&r, args.json)
             }
         })();
@@ -95,7 +91,7 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
                 e.context(format!("{}", file.display()))
             };
             if args.files.len() > 1 {
-                eprintln!("apprentice: {e:#}");
+                eprintln!("apprentice: {}", apprentice::error::report(&e));
             }
             failed.push(e);
         }
@@ -149,19 +145,16 @@ pub fn listen(args: ListenArgs) -> anyhow::Result<()> {
         let mut line = String::new();
         std::io::stdin().read_line(&mut line)?;
         eprintln!("recording… press Enter to stop");
-        mic::capture_push_to_talk(&options, &mic::enter_pressed())
-            .map_err(SpeechError::into_anyhow)?
+        mic::capture_push_to_talk(&options, &mic::enter_pressed())?
     } else {
         eprintln!("listening… speak now; silence ends the utterance");
-        mic::capture_utterance(&options).map_err(SpeechError::into_anyhow)?
+        mic::capture_utterance(&options)?
     };
     audio
         .save_wav(&args.save)
         .with_context(|| format!("cannot save {}", args.save.display()))?;
     eprintln!("saved {:.1} s to {}", audio.seconds(), args.save.display());
-    let mut r = ch
-        .recognize_audio(&audio)
-        .map_err(SpeechError::into_anyhow)?;
+    let mut r = ch.recognize_audio(&audio)?;
     r.file = Some(args.save.clone());
     print_result(&r, args.json)
 }

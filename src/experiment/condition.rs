@@ -137,15 +137,15 @@ impl Condition {
                 let wrong = range(&mut opts, "wrong", (0.0, 0.5)).map_err(&err)?;
                 Arc::new(NoisyTrainer { p, q, right, wrong })
             }
-            "speech" => Arc::new(recorded::speech_trainer(take("p", 0.3)?).map_err(&err)?),
-            "gesture" => Arc::new(recorded::gesture_trainer(take("p", 0.3)?).map_err(&err)?),
+            "speech" => Arc::new(recorded::speech_trainer(take("p", 0.3)?).map_err(|e| err(e.to_string()))?),
+            "gesture" => Arc::new(recorded::gesture_trainer(take("p", 0.3)?).map_err(|e| err(e.to_string()))?),
             "multimodal" => {
                 let p = take("p", 0.3)?;
                 let method = match opts.remove("method") {
                     None => Method::Model,
-                    Some(m) => m.parse::<Method>().map_err(&err)?,
+                    Some(m) => m.parse::<Method>().map_err(|e| err(e.to_string()))?,
                 };
-                Arc::new(recorded::multimodal_trainer(p, method).map_err(&err)?)
+                Arc::new(recorded::multimodal_trainer(p, method).map_err(|e| err(e.to_string()))?)
             }
             other => {
                 return Err(err(format!(

@@ -4,59 +4,63 @@
 //! Speech uses each recording's stored N-best list (the sidecar the offline recogniser wrote)
 //! and DOCKS; gesture uses the committed model on the held-out test repetitions.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use crate::advice::{Label, Modality, Recognition};
+use crate::bundled::{gesture_test_dir, speech_manifest};
+use crate::error::InputError;
 use crate::fusion::{Fuser, Method};
 use crate::gesture::GestureModel;
-use crate::speech::{eval::read_manifest, Backend, SpeechChannel};
+use crate::speech::{eval::read_manifest, Backend, SpeechChannel, SpeechError};
 
 use super::trainer::{RecognitionPool, RecordedTrainer};
 
-/// A file of the project: under the working directory if there, else under the source folder.
-fn project_path(rel: &str) -> PathBuf {
-    let local = PathBuf::from(rel);
-    if local.exists() {
-        local
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+/// Why a recorded pool could not be built. Clone, because a pool is built once per process
+/// and every condition that needs it gets the same answer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RecordedError {
+    /// A committed recording, manifest or model that is missing or malformed.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// The recogniser failed for another reason.
+    #[error("{0}")]
+    Recognizer(String),
+    /// The pool lacks these advice classes.
+    #[error("no recording of {0}")]
+    Missing(String),
+}
+
+impl From<SpeechError> for RecordedError {
+    fn from(e: SpeechError) -> Self {
+        match e {
+            SpeechError::Input(i) => RecordedError::Input(i),
+            other => RecordedError::Recognizer(other.to_string()),
+        }
     }
 }
 
-/// The speech recordings' manifest.
-pub fn speech_manifest() -> PathBuf {
-    project_path("recordings/speech/manifest.tsv")
-}
-
-/// The held-out gesture repetitions.
-pub fn gesture_test_dir() -> PathBuf {
-    project_path("recordings/gestures/test")
-}
-
 /// Every in-domain speech recording recognised from its sidecar N-best list, by spoken class.
-pub fn speech_pool(manifest: &Path) -> Result<RecognitionPool, String> {
-    let items = read_manifest(manifest).map_err(|e| e.to_string())?;
-    let mut channel = SpeechChannel::new(Backend::Replay).map_err(|e| e.to_string())?;
+pub fn speech_pool(manifest: &Path) -> Result<RecognitionPool, RecordedError> {
+    let items = read_manifest(manifest)?;
+    let mut channel = SpeechChannel::new(Backend::Replay)?;
     let mut pool = Vec::new();
     for item in items {
         let Some(label) = item.label else { continue };
-        let r = channel
-            .recognize_wav(&item.file)
-            .map_err(|e| e.to_string())?;
+        let r = channel.recognize_wav(&item.file)?;
         pool.push((label, r.recognition()));
     }
     Ok(RecognitionPool::new(pool))
 }
 
 /// Every test gesture classified by the committed model, by performed class.
-pub fn gesture_pool(dir: &Path) -> Result<RecognitionPool, String> {
-    let model = GestureModel::load_default().map_err(|e| e.to_string())?;
-    let files = crate::gesture::eval::skeleton_files(dir).map_err(|e| e.to_string())?;
+pub fn gesture_pool(dir: &Path) -> Result<RecognitionPool, RecordedError> {
+    let model = GestureModel::load_default()?;
+    let files = crate::gesture::eval::skeleton_files(dir)?;
     let mut pool = Vec::new();
     for f in files {
-        let rec = crate::gesture::import::read_skeleton(&f).map_err(|e| e.to_string())?;
-        let label = crate::gesture::eval::true_label(&f, &rec).map_err(|e| e.to_string())?;
+        let rec = crate::gesture::import::read_skeleton(&f)?;
+        let label = crate::gesture::eval::true_label(&f, &rec)?;
         if label.is_advice() {
             pool.push((label, model.classify_recording(&f, &rec).recognition()));
         }
@@ -65,32 +69,31 @@ pub fn gesture_pool(dir: &Path) -> Result<RecognitionPool, String> {
 }
 
 fn cached(
-    cell: &'static OnceLock<Result<RecognitionPool, String>>,
-    load: impl FnOnce() -> Result<RecognitionPool, String>,
-) -> Result<RecognitionPool, String> {
+    cell: &'static OnceLock<Result<RecognitionPool, RecordedError>>,
+    load: impl FnOnce() -> Result<RecognitionPool, RecordedError>,
+) -> Result<RecognitionPool, RecordedError> {
     let pool = cell.get_or_init(load).clone()?;
     match pool.missing().as_slice() {
         [] => Ok(pool),
-        missing => Err(format!(
-            "no recording of {}",
+        missing => Err(RecordedError::Missing(
             missing
                 .iter()
                 .map(|l| l.as_str())
                 .collect::<Vec<_>>()
-                .join(", ")
+                .join(", "),
         )),
     }
 }
 
 /// The bundled speech pool, recognised once per process.
-pub fn bundled_speech() -> Result<RecognitionPool, String> {
-    static POOL: OnceLock<Result<RecognitionPool, String>> = OnceLock::new();
+pub fn bundled_speech() -> Result<RecognitionPool, RecordedError> {
+    static POOL: OnceLock<Result<RecognitionPool, RecordedError>> = OnceLock::new();
     cached(&POOL, || speech_pool(&speech_manifest()))
 }
 
 /// The bundled gesture pool, classified once per process.
-pub fn bundled_gesture() -> Result<RecognitionPool, String> {
-    static POOL: OnceLock<Result<RecognitionPool, String>> = OnceLock::new();
+pub fn bundled_gesture() -> Result<RecognitionPool, RecordedError> {
+    static POOL: OnceLock<Result<RecognitionPool, RecordedError>> = OnceLock::new();
     cached(&POOL, || gesture_pool(&gesture_test_dir()))
 }
 
@@ -99,7 +102,7 @@ fn own(r: Option<&Recognition>, modality: Modality) -> Option<crate::advice::Adv
 }
 
 /// Speech-only advice: the channel's own label and confidence γA.
-pub fn speech_trainer(p: f64) -> Result<RecordedTrainer, String> {
+pub fn speech_trainer(p: f64) -> Result<RecordedTrainer, RecordedError> {
     Ok(RecordedTrainer {
         p,
         speech: Some(bundled_speech()?),
@@ -109,7 +112,7 @@ pub fn speech_trainer(p: f64) -> Result<RecordedTrainer, String> {
 }
 
 /// Gesture-only advice: the channel's own label and confidence γV (`still` gives none).
-pub fn gesture_trainer(p: f64) -> Result<RecordedTrainer, String> {
+pub fn gesture_trainer(p: f64) -> Result<RecordedTrainer, RecordedError> {
     Ok(RecordedTrainer {
         p,
         speech: None,
@@ -119,7 +122,7 @@ pub fn gesture_trainer(p: f64) -> Result<RecordedTrainer, String> {
 }
 
 /// Both channels at once, fused by `method` (paper §IV-C).
-pub fn multimodal_trainer(p: f64, method: Method) -> Result<RecordedTrainer, String> {
+pub fn multimodal_trainer(p: f64, method: Method) -> Result<RecordedTrainer, RecordedError> {
     let fuser = Fuser::new(method);
     Ok(RecordedTrainer {
         p,

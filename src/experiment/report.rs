@@ -1,5 +1,6 @@
 //! Curves, summary and plots of an experiment (SPEC §6).
 
+use crate::stats::moving_average;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -56,21 +57,6 @@ fn mean_sd(xs: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
         0.0
     };
     (mean, var.sqrt())
-}
-
-/// Trailing moving average over `window` values (fewer at the start).
-pub fn moving_average(xs: &[f64], window: usize) -> Vec<f64> {
-    let w = window.max(1);
-    let mut out = Vec::with_capacity(xs.len());
-    let mut sum = 0.0;
-    for i in 0..xs.len() {
-        sum += xs[i];
-        if i >= w {
-            sum -= xs[i - w];
-        }
-        out.push(sum / (i + 1).min(w) as f64);
-    }
-    out
 }
 
 pub fn curve(run: &ConditionRun, window: usize) -> Curve {
@@ -325,14 +311,6 @@ mod tests {
                 })
                 .collect(),
         }
-    }
-
-    #[test]
-    fn moving_average_is_trailing() {
-        assert_eq!(
-            moving_average(&[1.0, 3.0, 5.0, 7.0], 2),
-            vec![1.0, 2.0, 4.0, 6.0]
-        );
     }
 
     #[test]

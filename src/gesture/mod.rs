@@ -30,7 +30,8 @@ use crate::error::InputError;
 #[derive(Debug, thiserror::Error)]
 pub enum GestureError {
     /// A malformed or unreadable input file.
-    #[error(transparent)]
+    // The input error is the source (not `transparent`), so the exit-code walk finds it.
+    #[error("{0}")]
     Input(#[from] InputError),
     #[error("cannot write {}: {source}", path.display())]
     Write {
@@ -39,14 +40,4 @@ pub enum GestureError {
     },
     #[error("no training data: expected labelled gesture recordings of at least 9 frames")]
     NoTrainingData,
-}
-
-impl GestureError {
-    /// For the command line: bad input stays an [`InputError`] so it maps to exit status 2.
-    pub fn into_anyhow(self) -> anyhow::Error {
-        match self {
-            GestureError::Input(e) => e.into(),
-            other => other.into(),
-        }
-    }
 }

@@ -91,12 +91,7 @@ impl GestureModel {
     /// The committed default model: `models/gesture.json` under the working directory if it is
     /// there, else under the project's source folder.
     pub fn default_path() -> PathBuf {
-        let local = PathBuf::from(DEFAULT_MODEL);
-        if local.exists() {
-            local
-        } else {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_MODEL)
-        }
+        crate::bundled::project_path(DEFAULT_MODEL)
     }
 
     /// Loads a saved model; a missing, malformed or other-version file is bad input.

@@ -19,7 +19,8 @@ pub struct QTable {
 /// A Q-table file that could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum QTableError {
-    #[error(transparent)]
+    // The input error is the source (not `transparent`), so the exit-code walk finds it.
+    #[error("{0}")]
     Input(#[from] InputError),
     #[error("{path}: cannot write: {source}")]
     Write {

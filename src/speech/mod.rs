@@ -41,7 +41,8 @@ pub const NBEST: usize = 10;
 #[derive(Debug, thiserror::Error)]
 pub enum SpeechError {
     /// A malformed or unreadable input file (WAV, sidecar, command sentences).
-    #[error(transparent)]
+    // The input error is the source (not `transparent`), so the exit-code walk finds it.
+    #[error("{0}")]
     Input(#[from] InputError),
     /// A recogniser failed on this utterance (server unreachable, HTTP error, bad reply…).
     #[error("{backend}: {message}")]
@@ -63,15 +64,6 @@ impl SpeechError {
         match self {
             SpeechError::Input(e) => Some(e),
             _ => None,
-        }
-    }
-
-    /// As an `anyhow` error whose chain holds the [`InputError`] itself when the input was
-    /// bad, so callers can tell bad input (exit status 2) with `error::is_input_error`.
-    pub fn into_anyhow(self) -> anyhow::Error {
-        match self {
-            SpeechError::Input(e) => e.into(),
-            other => other.into(),
         }
     }
 

@@ -8,7 +8,7 @@ use ratatui::widgets::{Axis, Block, Borders, Chart, Dataset, GraphType, Paragrap
 use ratatui::Frame;
 
 use super::app::{App, ChannelStatus, ADVICE_KEYS, SPEEDS_MS};
-use crate::experiment::report::moving_average;
+use crate::stats::moving_average;
 use crate::world::{CupPosition, HandObject, Place};
 
 const SMOOTH: usize = 10;

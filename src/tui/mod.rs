@@ -26,20 +26,18 @@ use crate::fusion::Fuser;
 
 /// The bundled recordings a trainer without a microphone or camera can replay.
 fn bundled_inputs() -> (Vec<PathBuf>, Vec<PathBuf>) {
-    let wavs = crate::speech::eval::read_manifest(&crate::experiment::recorded::speech_manifest())
+    let wavs = crate::speech::eval::read_manifest(&crate::bundled::speech_manifest())
         .map(|items| items.into_iter().map(|i| i.file).collect())
         .unwrap_or_default();
-    let mut gestures: Vec<PathBuf> = std::fs::read_dir(
-        crate::experiment::recorded::gesture_test_dir().with_file_name("continuous"),
-    )
-    .into_iter()
-    .flatten()
-    .flatten()
-    .map(|e| e.path())
-    .collect();
+    let mut gestures: Vec<PathBuf> = std::fs::read_dir(crate::bundled::gesture_continuous_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
     gestures.sort();
     gestures.extend(
-        crate::gesture::eval::skeleton_files(&crate::experiment::recorded::gesture_test_dir())
+        crate::gesture::eval::skeleton_files(&crate::bundled::gesture_test_dir())
             .unwrap_or_default(),
     );
     (wavs, gestures)
