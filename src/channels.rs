@@ -8,6 +8,7 @@ use serde_json::json;
 
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 use crate::engine::script::AdviceChannels;
+use crate::error::InputError;
 use crate::fusion::{Fuser, Method};
 use crate::gesture::{GestureModel, GestureResult};
 use crate::speech::{Backend, SpeechChannel, SpeechResult};
@@ -72,11 +73,7 @@ impl RecordingChannels {
     /// What the gesture channel makes of a skeleton file.
     pub fn classify(&mut self, file: &Path) -> anyhow::Result<GestureResult> {
         if self.gesture.is_none() {
-            let model = match &self.gesture_model {
-                Some(p) => GestureModel::load(p)?,
-                None => GestureModel::load_default()?,
-            };
-            self.gesture = Some(model);
+            self.gesture = Some(load_gesture_model(self.gesture_model.as_deref())?);
         }
         let model = self.gesture.as_ref().expect("loaded above");
         Ok(model.classify_file(file)?)
@@ -106,6 +103,24 @@ pub fn gesture_evidence(r: &GestureResult) -> serde_json::Value {
         "windows": r.windows,
         "scores": r.scores,
     })
+}
+
+/// The journal's evidence for a fused advice: the method and each channel's own evidence
+/// (`null` for a channel that had none).
+pub fn fused_evidence(
+    method: Method,
+    speech: Option<serde_json::Value>,
+    gesture: Option<serde_json::Value>,
+) -> serde_json::Value {
+    json!({ "method": method, "speech": speech, "gesture": gesture })
+}
+
+/// The gesture model at `path`, or the committed one: what every channel loads on first use.
+pub fn load_gesture_model(path: Option<&Path>) -> Result<GestureModel, InputError> {
+    match path {
+        Some(p) => GestureModel::load(p),
+        None => GestureModel::load_default(),
+    }
 }
 
 /// A modality's advice, or `still` (no advice) with its confidence for the record.
@@ -149,11 +164,11 @@ impl AdviceChannels for RecordingChannels {
         let advice = fuser
             .fuse(Some(&sr), Some(&gr))
             .unwrap_or_else(|| Advice::new(Label::Still, Confidence::ZERO, Modality::Fused));
-        let evidence = json!({
-            "method": fuser.method(),
-            "speech": speech_evidence(&s),
-            "gesture": gesture_evidence(&g),
-        });
+        let evidence = fused_evidence(
+            fuser.method(),
+            Some(speech_evidence(&s)),
+            Some(gesture_evidence(&g)),
+        );
         Ok((advice, evidence))
     }
 }

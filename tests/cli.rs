@@ -9,6 +9,19 @@ fn apprentice() -> Command {
     Command::cargo_bin("apprentice").expect("the binary is built")
 }
 
+/// Runs `examples/NAME.toml` with its outputs in `out` and checks every expectation held.
+fn example_script_passes(name: &str, out: &Path) {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("examples/{name}.toml"));
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .arg("--out")
+        .arg(out)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("0 failed"));
+}
+
 #[test]
 fn help_lists_every_subcommand_and_defaults() {
     let out = apprentice().arg("--help").assert().success();
@@ -38,15 +51,7 @@ fn help_lists_every_subcommand_and_defaults() {
 #[test]
 fn the_paper_sequence_script_passes_and_its_journal_replays() {
     let dir = tempfile::tempdir().unwrap();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-sequence.toml");
-    apprentice()
-        .arg("script")
-        .arg(&script)
-        .arg("--out")
-        .arg(dir.path())
-        .assert()
-        .success()
-        .stdout(predicate::str::contains("0 failed"));
+    example_script_passes("paper-sequence", dir.path());
     let journal = dir.path().join("paper-sequence.journal.jsonl");
     let transcript: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("paper-sequence.transcript.json")).unwrap(),
@@ -184,15 +189,7 @@ fn experiments_write_their_outputs_and_do_not_depend_on_threads() {
 #[test]
 fn a_script_advises_through_speech_gesture_and_fusion() {
     let dir = tempfile::tempdir().unwrap();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/multimodal.toml");
-    apprentice()
-        .arg("script")
-        .arg(&script)
-        .arg("--out")
-        .arg(dir.path())
-        .assert()
-        .success()
-        .stdout(predicate::str::contains("0 failed"));
+    example_script_passes("multimodal", dir.path());
     let journal = std::fs::read_to_string(dir.path().join("multimodal.journal.jsonl")).unwrap();
     // The journal keeps each advice's input: the N-best list, the gesture file, the fusion.
     assert!(journal.contains("\"nbest\""));
@@ -213,4 +210,40 @@ fn a_missing_recording_in_a_script_is_bad_input() {
         .assert()
         .code(2)
         .stderr(predicate::str::contains("nowhere.csv"));
+}
+
+#[test]
+fn a_bad_recogniser_name_in_a_script_fails_at_load_with_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("s.toml");
+    std::fs::write(
+        &script,
+        "[[do]]\nstep = 1\n[[do]]\nadvise = { wav = \"a.wav\", asr = \"sphinx\" }\n",
+    )
+    .unwrap();
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "s.toml:4: unknown variant `sphinx`",
+        ));
+    // Nothing ran: a script with a bad name writes no journal.
+    assert!(!dir.path().join("s.journal.jsonl").exists());
+}
+
+#[test]
+fn a_malformed_q_table_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let q = dir.path().join("q.json");
+    std::fs::write(&q, "{bad").unwrap();
+    apprentice()
+        .arg("policy")
+        .arg(&q)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("q.json:1: not a Q-table file"));
 }

@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
+use apprentice::channels::load_gesture_model;
 use apprentice::gesture::eval::{evaluate, skeleton_files};
 use apprentice::gesture::import::read_skeleton;
 use apprentice::gesture::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
@@ -102,8 +103,7 @@ pub fn gesture(args: GestureArgs) -> anyhow::Result<()> {
 }
 
 fn load_model(path: Option<PathBuf>) -> anyhow::Result<Arc<GestureModel>> {
-    let path = path.unwrap_or_else(GestureModel::default_path);
-    Ok(Arc::new(GestureModel::load(&path)?))
+    Ok(Arc::new(load_gesture_model(path.as_deref())?))
 }
 
 fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {

@@ -92,18 +92,21 @@ fn from_mediapipe(x: f64, y: f64, z: f64) -> Point {
     ]
 }
 
+/// The non-blank lines of a text, trimmed, with their line numbers (from 1).
+fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty())
+}
+
 /// Per-frame JSONL: one object per line with a time (`t` in seconds, `timestamp_ms`, or
 /// `frame` at 30 fps) and 33 landmarks under `world_landmarks` (or `landmarks`), each an object
 /// `{x, y, z, visibility}` or an array `[x, y, z, visibility]`. No landmarks: nothing tracked.
 pub fn parse_mediapipe_jsonl(path: &Path, text: &str) -> Result<Recording, InputError> {
     let mut frames = Vec::new();
     let mut line_nos = Vec::new();
-    for (idx, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() {
-            continue;
-        }
-        let n = idx + 1;
+    for (n, line) in numbered_lines(text) {
         let err = |m: String| InputError::at_line(path, n, m);
         let v: Value = serde_json::from_str(line).map_err(|e| err(format!("invalid JSON: {e}")))?;
         let t = if let Some(t) = v.get("t").and_then(Value::as_f64) {
@@ -271,12 +274,7 @@ pub fn parse_mediapipe_csv(path: &Path, text: &str) -> Result<Recording, InputEr
 pub fn parse_msrc12(path: &Path, text: &str) -> Result<Recording, InputError> {
     let mut frames = Vec::new();
     let mut line_nos = Vec::new();
-    for (idx, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() {
-            continue;
-        }
-        let n = idx + 1;
+    for (n, line) in numbered_lines(text) {
         let cells: Vec<&str> = line.split_whitespace().collect();
         if cells.len() != 1 + 4 * MSRC12_JOINTS {
             return Err(InputError::at_line(

@@ -6,7 +6,7 @@
 //! - [`features`]: the paper's motion descriptors; [`gwr`]: the GWR network;
 //! - [`hierarchy`]: the two layers (eq. 1); [`window`]: the sliding window and streaming;
 //! - [`model`]: saving, loading, classifying files; [`synth`]: the gesture synthesiser;
-//! - [`eval`]: the confusion matrix (Fig. 7b); [`cli`]: the commands.
+//! - [`eval`]: the confusion matrix (Fig. 7b).
 
 pub mod eval;
 pub mod features;
@@ -20,9 +20,9 @@ pub mod window;
 
 use std::path::PathBuf;
 
-pub use model::{GestureModel, GestureResult, TrainOptions};
+pub use model::{GestureModel, GestureResult, StreamClassifier, TrainOptions};
 pub use skeleton::{Frame, Recording};
-pub use window::{StreamClassifier, StreamState, WindowOutput};
+pub use window::{StreamState, WindowOutput};
 
 use crate::error::InputError;
 

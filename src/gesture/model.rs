@@ -11,7 +11,7 @@ use super::gwr::GwrParams;
 use super::hierarchy::Hierarchy;
 use super::import::read_skeleton;
 use super::skeleton::{Frame, Gap, Recording};
-use super::window::{StreamClassifier, StreamState, WindowOutput};
+use super::window::{StreamState, WindowOutput};
 use super::GestureError;
 use crate::advice::{Advice, Confidence, Label, Recognition};
 use crate::error::InputError;
@@ -207,7 +207,10 @@ impl GestureModel {
     /// Classifies frames as a stream, returning every window output and the final result.
     pub fn classify_frames(&self, frames: &[Frame]) -> (Vec<WindowOutput>, Recognition) {
         let mut s = StreamState::new();
-        let outs: Vec<WindowOutput> = frames.iter().filter_map(|f| s.push(self, f)).collect();
+        let outs: Vec<WindowOutput> = frames
+            .iter()
+            .filter_map(|f| s.push(&self.normalisation, &self.hierarchy, f))
+            .collect();
         (outs, s.result())
     }
 
@@ -232,6 +235,44 @@ impl GestureModel {
             windows: outs.len(),
             gaps: rec.gaps.clone(),
         }
+    }
+}
+
+/// A stream classifier that owns (a handle on) its model, for a thread that replays a file or
+/// reads a sensor one frame at a time.
+#[derive(Clone, Debug)]
+pub struct StreamClassifier {
+    model: Arc<GestureModel>,
+    state: StreamState,
+}
+
+impl StreamClassifier {
+    pub fn new(model: Arc<GestureModel>) -> Self {
+        StreamClassifier {
+            model,
+            state: StreamState::new(),
+        }
+    }
+
+    /// Forgets everything seen so far (a new recording).
+    pub fn reset(&mut self) {
+        self.state = StreamState::new();
+    }
+
+    /// Feeds one frame; returns the window's output when this frame completed a prediction.
+    pub fn push(&mut self, frame: &Frame) -> Option<WindowOutput> {
+        self.state
+            .push(&self.model.normalisation, &self.model.hierarchy, frame)
+    }
+
+    /// How many window outputs so far.
+    pub fn outputs(&self) -> usize {
+        self.state.outputs()
+    }
+
+    /// The whole-recording result so far (see [`StreamState::result`]).
+    pub fn result(&self) -> Recognition {
+        self.state.result()
     }
 }
 

@@ -3,13 +3,11 @@
 //! takes one frame at a time, as a live sensor or a replayed file delivers them.
 
 use std::collections::VecDeque;
-use std::sync::Arc;
 
 use serde::Serialize;
 
-use super::features::FeatureExtractor;
-use super::hierarchy::TRAJECTORY;
-use super::model::GestureModel;
+use super::features::{FeatureExtractor, Normalisation};
+use super::hierarchy::{Hierarchy, TRAJECTORY};
 use super::skeleton::Frame;
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 
@@ -96,7 +94,7 @@ struct LabelTally {
 /// frames, a layer-2 prediction once 3 layer-1 best matches are known, then the window. It
 /// emits an [`Advice`] when the window's mode becomes a non-still label, once per gesture; it
 /// re-arms when the window is entirely still again (5 still predictions: half a second without
-/// gesture). [`StreamClassifier`] bundles it with its model.
+/// gesture). [`StreamClassifier`](super::StreamClassifier) bundles it with its model.
 #[derive(Clone, Debug)]
 pub struct StreamState {
     extractor: FeatureExtractor,
@@ -125,11 +123,17 @@ impl StreamState {
         Self::default()
     }
 
-    /// Feeds one frame; returns the window's output when this frame completed a prediction.
-    pub fn push(&mut self, model: &GestureModel, frame: &Frame) -> Option<WindowOutput> {
+    /// Feeds one frame to a trained model (its feature normalisation and its two layers);
+    /// returns the window's output when this frame completed a prediction.
+    pub fn push(
+        &mut self,
+        normalisation: &Normalisation,
+        hierarchy: &Hierarchy,
+        frame: &Frame,
+    ) -> Option<WindowOutput> {
         let sample = self.extractor.push(frame)?;
-        let x = model.normalisation.apply(&sample.features);
-        let (b, _) = model.hierarchy.layer1.best_match(&x);
+        let x = normalisation.apply(&sample.features);
+        let (b, _) = hierarchy.layer1.best_match(&x);
         if self.bmus.len() == TRAJECTORY {
             self.bmus.pop_back();
         }
@@ -137,9 +141,7 @@ impl StreamState {
         if self.bmus.len() < TRAJECTORY {
             return None;
         }
-        let prediction = model
-            .hierarchy
-            .predict([self.bmus[0], self.bmus[1], self.bmus[2]]);
+        let prediction = hierarchy.predict([self.bmus[0], self.bmus[1], self.bmus[2]]);
         let (label, confidence, counts) = self.window.push(prediction);
         let mut advice = None;
         if label.is_advice() {
@@ -199,43 +201,6 @@ impl StreamState {
                 scores: [0.0; 8],
             },
         }
-    }
-}
-
-/// A stream classifier that owns (a handle on) its model, for a thread that replays a file or
-/// reads a sensor one frame at a time.
-#[derive(Clone, Debug)]
-pub struct StreamClassifier {
-    model: Arc<GestureModel>,
-    state: StreamState,
-}
-
-impl StreamClassifier {
-    pub fn new(model: Arc<GestureModel>) -> Self {
-        StreamClassifier {
-            model,
-            state: StreamState::new(),
-        }
-    }
-
-    /// Forgets everything seen so far (a new recording).
-    pub fn reset(&mut self) {
-        self.state = StreamState::new();
-    }
-
-    /// Feeds one frame; returns the window's output when this frame completed a prediction.
-    pub fn push(&mut self, frame: &Frame) -> Option<WindowOutput> {
-        self.state.push(&self.model, frame)
-    }
-
-    /// How many window outputs so far.
-    pub fn outputs(&self) -> usize {
-        self.state.outputs()
-    }
-
-    /// The whole-recording result so far (see [`StreamState::result`]).
-    pub fn result(&self) -> Recognition {
-        self.state.result()
     }
 }
 

@@ -75,6 +75,21 @@ impl SpeechError {
     }
 }
 
+/// The recogniser for a backend choice.
+pub fn build(
+    backend: Backend,
+    config: &BackendConfig,
+    lexicon: &Lexicon,
+) -> Result<Box<dyn Recognizer>, SpeechError> {
+    Ok(match backend {
+        Backend::Pocketsphinx => Box::new(pocketsphinx::PocketSphinx::open_vocabulary(config)?),
+        Backend::Grammar => Box::new(grammar::Grammar::new(config, lexicon)?),
+        Backend::Google => Box::new(google::Google::new(config)?),
+        Backend::Openai => Box::new(openai::OpenAi::new(config)?),
+        Backend::Replay => Box::new(replay::Replay),
+    })
+}
+
 /// What the speech channel made of one utterance, with all its evidence.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SpeechResult {
@@ -154,7 +169,7 @@ impl SpeechChannel {
         config: &BackendConfig,
         lexicon: Lexicon,
     ) -> Result<SpeechChannel, SpeechError> {
-        let recognizer = recognizer::build(backend, config, &lexicon)?;
+        let recognizer = build(backend, config, &lexicon)?;
         Ok(Self::with_recognizer(recognizer, lexicon))
     }
 

@@ -1,4 +1,5 @@
-//! The recogniser interface: audio in, up to 10 hypotheses out. One file per backend.
+//! The recogniser interface: audio in, up to 10 hypotheses out. One file per backend; the
+//! backends depend on this file, never the other way ([`super::build`] picks one).
 
 use std::path::Path;
 use std::time::Duration;
@@ -6,8 +7,7 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 
 use super::audio::{read_wav, Audio};
-use super::lexicon::Lexicon;
-use super::{google, grammar, openai, pocketsphinx, replay, SpeechError};
+use super::SpeechError;
 
 /// One recognition hypothesis: its text and the backend's score where it gives one
 /// (PocketSphinx: log path score; Google: confidence of the top alternative).
@@ -159,19 +159,4 @@ impl BackendConfig {
     pub fn language(&self) -> &str {
         self.language.as_deref().unwrap_or("en-US")
     }
-}
-
-/// The recogniser for a backend choice.
-pub fn build(
-    backend: Backend,
-    config: &BackendConfig,
-    lexicon: &Lexicon,
-) -> Result<Box<dyn Recognizer>, SpeechError> {
-    Ok(match backend {
-        Backend::Pocketsphinx => Box::new(pocketsphinx::PocketSphinx::open_vocabulary(config)?),
-        Backend::Grammar => Box::new(grammar::Grammar::new(config, lexicon)?),
-        Backend::Google => Box::new(google::Google::new(config)?),
-        Backend::Openai => Box::new(openai::OpenAi::new(config)?),
-        Backend::Replay => Box::new(replay::Replay),
-    })
 }

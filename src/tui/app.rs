@@ -235,11 +235,11 @@ impl App {
         debug_assert_eq!(advice.modality, Modality::Fused);
         Some(Event::Advise {
             advice,
-            input: Some(serde_json::json!({
-                "method": self.fuser.method(),
-                "speech": speech.map(|h| h.evidence),
-                "gesture": gesture.map(|h| h.evidence),
-            })),
+            input: Some(crate::channels::fused_evidence(
+                self.fuser.method(),
+                speech.map(|h| h.evidence),
+                gesture.map(|h| h.evidence),
+            )),
         })
     }
 

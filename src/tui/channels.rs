@@ -187,11 +187,7 @@ fn gesture_thread(model_path: Option<PathBuf>, files: Receiver<PathBuf>, updates
     let mut model: Option<Arc<GestureModel>> = None;
     for file in files {
         if model.is_none() {
-            let loaded = match &model_path {
-                Some(p) => GestureModel::load(p),
-                None => GestureModel::load_default(),
-            };
-            match loaded {
+            match crate::channels::load_gesture_model(model_path.as_deref()) {
                 Ok(m) => model = Some(Arc::new(m)),
                 Err(e) => {
                     send(ChannelUpdate::GestureFailed(e.to_string()));
