@@ -22,6 +22,18 @@ fn example_script_passes(name: &str, out: &Path) {
         .stdout(predicate::str::contains("0 failed"));
 }
 
+/// Writes `text` as `DIR/s.toml` and runs it with its outputs in `dir`.
+fn run_script_text(dir: &Path, text: &str) -> assert_cmd::assert::Assert {
+    let script = dir.join("s.toml");
+    std::fs::write(&script, text).unwrap();
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .arg("--out")
+        .arg(dir)
+        .assert()
+}
+
 #[test]
 fn help_lists_every_subcommand_and_defaults() {
     let out = apprentice().arg("--help").assert().success();
@@ -69,14 +81,7 @@ fn the_paper_sequence_script_passes_and_its_journal_replays() {
 #[test]
 fn a_failing_expectation_exits_1_and_names_it() {
     let dir = tempfile::tempdir().unwrap();
-    let script = dir.path().join("s.toml");
-    std::fs::write(&script, "seed = 1\n[[do]]\nadvise = \"abort\"\n[[do]]\nstep = 1\nexpect = { outcome = \"success\" }\n").unwrap();
-    apprentice()
-        .arg("script")
-        .arg(&script)
-        .arg("--out")
-        .arg(dir.path())
-        .assert()
+    run_script_text(dir.path(), "seed = 1\n[[do]]\nadvise = \"abort\"\n[[do]]\nstep = 1\nexpect = { outcome = \"success\" }\n")
         .code(1)
         .stderr(predicate::str::contains(
             "s.toml:4: do #2: expected outcome success, got failure",
@@ -200,37 +205,25 @@ fn a_script_advises_through_speech_gesture_and_fusion() {
 #[test]
 fn a_missing_recording_in_a_script_is_bad_input() {
     let dir = tempfile::tempdir().unwrap();
-    let script = dir.path().join("s.toml");
-    std::fs::write(&script, "[[do]]\nadvise = { gesture = \"nowhere.csv\" }\n").unwrap();
-    apprentice()
-        .arg("script")
-        .arg(&script)
-        .arg("--out")
-        .arg(dir.path())
-        .assert()
-        .code(2)
-        .stderr(predicate::str::contains("nowhere.csv"));
+    run_script_text(
+        dir.path(),
+        "[[do]]\nadvise = { gesture = \"nowhere.csv\" }\n",
+    )
+    .code(2)
+    .stderr(predicate::str::contains("nowhere.csv"));
 }
 
 #[test]
 fn a_bad_recogniser_name_in_a_script_fails_at_load_with_its_line() {
     let dir = tempfile::tempdir().unwrap();
-    let script = dir.path().join("s.toml");
-    std::fs::write(
-        &script,
+    run_script_text(
+        dir.path(),
         "[[do]]\nstep = 1\n[[do]]\nadvise = { wav = \"a.wav\", asr = \"sphinx\" }\n",
     )
-    .unwrap();
-    apprentice()
-        .arg("script")
-        .arg(&script)
-        .arg("--out")
-        .arg(dir.path())
-        .assert()
-        .code(2)
-        .stderr(predicate::str::contains(
-            "s.toml:4: unknown variant `sphinx`",
-        ));
+    .code(2)
+    .stderr(predicate::str::contains(
+        "s.toml:4: unknown variant `sphinx`",
+    ));
     // Nothing ran: a script with a bad name writes no journal.
     assert!(!dir.path().join("s.journal.jsonl").exists());
 }
