@@ -25,7 +25,7 @@ pub struct DemoArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Probability that the simulated trainer advises a step
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = OracleTrainer::default().p)]
     pub advice: f64,
     /// Where the session journal goes
     #[arg(long, default_value = "sessions/demo.jsonl")]

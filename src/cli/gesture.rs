@@ -59,10 +59,10 @@ pub struct GestureTrainArgs {
     #[arg(long, default_value = DEFAULT_MODEL)]
     pub out: PathBuf,
     /// Training epochs of each layer (Table I: 100)
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = TrainOptions::default().layer1.epochs)]
     pub epochs: usize,
     /// Seed of the initial neurons and the presentation order
-    #[arg(long, default_value_t = 2016)]
+    #[arg(long, default_value_t = TrainOptions::default().seed)]
     pub seed: u64,
 }
 

@@ -117,10 +117,10 @@ pub struct ListenArgs {
     #[arg(long)]
     pub push_to_talk: bool,
     /// Longest utterance, in seconds.
-    #[arg(long, default_value_t = 8.0)]
+    #[arg(long, default_value_t = mic::CaptureOptions::default().max_seconds)]
     pub max_seconds: f64,
     /// Silence that ends the utterance once speech began, in seconds.
-    #[arg(long, default_value_t = 0.8)]
+    #[arg(long, default_value_t = mic::CaptureOptions::default().silence_seconds)]
     pub silence_seconds: f64,
     /// Where to save the captured utterance (16 kHz mono WAV).
     #[arg(long, default_value = "utterance.wav")]

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use super::recorded;
-use super::trainer::{Autonomous, NoisyTrainer, OracleTrainer, Trainer};
+use super::trainer::{Autonomous, NoisyTrainer, OracleTrainer, Trainer, DEFAULT_ADVICE_RATE};
 use crate::fusion::Method;
 
 /// The paper's conditions, run when none are given: autonomous SARSA, speech-only and
@@ -129,18 +129,19 @@ impl Condition {
         };
         let trainer: Arc<dyn Trainer> = match kind {
             "autonomous" => Arc::new(Autonomous),
-            "oracle" => Arc::new(OracleTrainer { p: take("p", 0.3)? }),
+            "oracle" => Arc::new(OracleTrainer { p: take("p", DEFAULT_ADVICE_RATE)? }),
             "noisy" => {
-                let p = take("p", 0.3)?;
-                let q = take("q", 0.3)?;
-                let right = range(&mut opts, "conf", (0.5, 1.0)).map_err(&err)?;
-                let wrong = range(&mut opts, "wrong", (0.0, 0.5)).map_err(&err)?;
+                let p = take("p", DEFAULT_ADVICE_RATE)?;
+                let d = NoisyTrainer::default();
+                let q = take("q", d.q)?;
+                let right = range(&mut opts, "conf", d.right).map_err(&err)?;
+                let wrong = range(&mut opts, "wrong", d.wrong).map_err(&err)?;
                 Arc::new(NoisyTrainer { p, q, right, wrong })
             }
-            "speech" => Arc::new(recorded::speech_trainer(take("p", 0.3)?).map_err(|e| err(e.to_string()))?),
-            "gesture" => Arc::new(recorded::gesture_trainer(take("p", 0.3)?).map_err(|e| err(e.to_string()))?),
+            "speech" => Arc::new(recorded::speech_trainer(take("p", DEFAULT_ADVICE_RATE)?).map_err(|e| err(e.to_string()))?),
+            "gesture" => Arc::new(recorded::gesture_trainer(take("p", DEFAULT_ADVICE_RATE)?).map_err(|e| err(e.to_string()))?),
             "multimodal" => {
-                let p = take("p", 0.3)?;
+                let p = take("p", DEFAULT_ADVICE_RATE)?;
                 let method = match opts.remove("method") {
                     None => Method::Model,
                     Some(m) => m.parse::<Method>().map_err(|e| err(e.to_string()))?,

@@ -7,7 +7,10 @@ pub mod report;
 mod trainer;
 
 pub use condition::{parse_conditions, Condition, ConditionError, DEFAULT_CONDITIONS, PRESETS};
-pub use trainer::{FuseFn, NoisyTrainer, OracleTrainer, RecognitionPool, RecordedTrainer, Trainer};
+pub use trainer::{
+    FuseFn, NoisyTrainer, OracleTrainer, RecognitionPool, RecordedTrainer, Trainer,
+    DEFAULT_ADVICE_RATE,
+};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -22,9 +22,20 @@ impl Trainer for Autonomous {
     }
 }
 
+/// How often a simulated trainer advises a step when a condition does not say (`p=`).
+pub const DEFAULT_ADVICE_RATE: f64 = 0.3;
+
 /// With probability `p`, the shortest-path action with confidence 1.
 pub struct OracleTrainer {
     pub p: f64,
+}
+
+impl Default for OracleTrainer {
+    fn default() -> Self {
+        OracleTrainer {
+            p: DEFAULT_ADVICE_RATE,
+        }
+    }
 }
 
 impl Trainer for OracleTrainer {
@@ -48,6 +59,17 @@ pub struct NoisyTrainer {
     pub q: f64,
     pub right: (f64, f64),
     pub wrong: (f64, f64),
+}
+
+impl Default for NoisyTrainer {
+    fn default() -> Self {
+        NoisyTrainer {
+            p: DEFAULT_ADVICE_RATE,
+            q: 0.3,
+            right: (0.5, 1.0),
+            wrong: (0.0, 0.5),
+        }
+    }
 }
 
 fn draw(rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)) -> Confidence {

@@ -144,7 +144,9 @@ fn advice(frame: &mut Frame, app: &App, area: Rect) {
     let theta = app
         .snapshot
         .as_ref()
-        .map_or(0.25, |s| s.params.learn.theta_min);
+        .map_or(crate::learn::LearnParams::default().theta_min, |s| {
+            s.params.learn.theta_min
+        });
     let mut lines = vec![
         channel_line("speech", &app.speech),
         channel_line("gesture", &app.gesture),
