@@ -181,6 +181,22 @@ mod tests {
     }
 
     #[test]
+    fn the_old_theta_spelling_runs_the_same_agents() {
+        let s = settings(2, 20);
+        let new = run(
+            &parse_conditions("noisy:theta_min=0.5").unwrap(),
+            &s,
+            &|| {},
+        )
+        .unwrap();
+        let old = run(&parse_conditions("noisy:theta=0.5").unwrap(), &s, &|| {}).unwrap();
+        assert_eq!(new[0].agents, old[0].agents);
+        assert_eq!(new[0].theta_min, 0.5);
+        let other = run(&parse_conditions("noisy:theta_min=0").unwrap(), &s, &|| {}).unwrap();
+        assert_ne!(new[0].agents, other[0].agents);
+    }
+
+    #[test]
     fn a_condition_does_not_depend_on_its_place_in_the_list() {
         let s = settings(3, 20);
         let a = run(&parse_conditions("oracle,autonomous").unwrap(), &s, &|| {}).unwrap();
