@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use super::params::{ChannelArgs, ParamArgs};
-use apprentice::tui::TrainOptions;
+use apprentice::tui::ScreenOptions;
 
 /// Teach the robot interactively in the terminal.
 #[derive(Debug, clap::Args)]
@@ -27,7 +27,7 @@ pub struct TrainArgs {
 }
 
 pub fn train(args: TrainArgs) -> anyhow::Result<()> {
-    apprentice::tui::train(TrainOptions {
+    apprentice::tui::train(ScreenOptions {
         seed: args.seed,
         params: args.params.params()?,
         journal: args.journal,

@@ -45,7 +45,7 @@ fn bundled_inputs() -> (Vec<PathBuf>, Vec<PathBuf>) {
 
 /// What the trainer screen runs: the session, its channels and the recordings it replays.
 #[derive(Debug, Clone, Default)]
-pub struct TrainOptions {
+pub struct ScreenOptions {
     /// Seed of the session.
     pub seed: u64,
     /// Learning and world parameters (validated by the caller).
@@ -74,7 +74,7 @@ fn input_thread() -> Receiver<TermEvent> {
     rx
 }
 
-pub fn train(args: TrainOptions) -> anyhow::Result<()> {
+pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
     if !std::io::stdout().is_terminal() {
         anyhow::bail!("the trainer screen needs a terminal; for headless runs use `apprentice script` or `apprentice demo`");
     }
