@@ -4,7 +4,9 @@ use std::path::PathBuf;
 
 use apprentice::advice::{Confidence, Label};
 use apprentice::fusion::model::Case;
-use apprentice::fusion::neuron::{Encoding, FusionNeuron, Training, MAX_HARMONICS};
+use apprentice::fusion::neuron::{
+    Encoding, FusionNeuron, Training, DEFAULT_RATE_TIMES_N2, MAX_HARMONICS,
+};
 use apprentice::fusion::{plot, Fuser, Method, DEFAULT_NEURON_PATH};
 
 /// Fuse a speech and a gesture result (`apprentice fuse go_left 0.8 go_left 0.6`), or train
@@ -67,7 +69,7 @@ pub struct NeuronTrainArgs {
     #[arg(long, default_value_t = Training::default().epochs)]
     pub epochs: usize,
     /// α·n², the learning rate of eq. 7 times n² (α falls linearly to 1% of it)
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = DEFAULT_RATE_TIMES_N2)]
     pub rate: f64,
     /// Seed of the initial weights and of the presentation order
     #[arg(long, default_value_t = Training::default().seed)]

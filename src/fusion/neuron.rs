@@ -207,6 +207,9 @@ pub struct Training {
     pub init_scale: f64,
 }
 
+/// α·n², the default learning rate of eq. 7 times n² (so it holds for any number of harmonics).
+pub const DEFAULT_RATE_TIMES_N2: f64 = 0.5;
+
 impl Default for Training {
     fn default() -> Self {
         let encoding = Encoding {
@@ -217,7 +220,7 @@ impl Default for Training {
         Training {
             encoding,
             delta: 100.0,
-            learning_rate: 0.5 / (n * n),
+            learning_rate: DEFAULT_RATE_TIMES_N2 / (n * n),
             final_rate_fraction: 0.01,
             epochs: 3000,
             grid: 20,
