@@ -236,11 +236,15 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
             Ok(())
         }
         (Some(m), false) => anyhow::bail!(
-            "{}:{}: replay differs: journal has {}, replay gives {}",
+            "{}:{}: replay differs first in {}: journal has {}, replay gives {}",
             args.journal.display(),
             m.line,
-            describe(m.expected.as_ref()),
-            describe(m.replayed.as_ref())
+            match m.episode == m.last_episode {
+                true => format!("episode {}", m.episode),
+                false => format!("episodes {} to {}", m.episode, m.last_episode),
+            },
+            m.expected,
+            m.replayed
         ),
         (None, false) => anyhow::bail!(
             "{}: replay ends with Q-table {}, the journal with {}",
@@ -249,10 +253,4 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
             report.journal_q_hash.unwrap_or_default()
         ),
     }
-}
-
-fn describe(r: Option<&Record>) -> String {
-    r.map_or("nothing".into(), |r| {
-        serde_json::to_string(r).unwrap_or_else(|_| format!("{r:?}"))
-    })
 }

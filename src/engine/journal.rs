@@ -1,9 +1,18 @@
-//! The session journal: append-only JSONL, a header then one line per event and per record,
-//! each written and flushed as it happens (SPEC §8), and its replay.
+//! The session journal: append-only JSONL (SPEC §8) and its replay.
+//!
+//! A journal keeps what re-executes the session and what verifies it, not every step: a header,
+//! every event but steps (advice with its evidence, runs, pauses, parameter changes, saves) with
+//! its records, steps as counts (`{"steps":N}`), and `check` lines holding one digest per
+//! episode of every record the engine produced. Step and episode records are written too while
+//! step records are on (`--journal-steps`, or the screen while it steps slowly). A last line
+//! holds the final Q-table hash. Lines are flushed as written; the file is synced at an episode
+//! end at most once a second, and at the end, so its size and its syncs follow what the trainer
+//! did, not how fast the learner runs.
 
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
@@ -11,7 +20,17 @@ use super::{Engine, Event, Params, Record};
 use crate::error::InputError;
 
 pub const FORMAT: &str = "apprentice-journal";
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
+
+/// Digests per check line at most: a longer stretch of episodes gives each digest to a group of
+/// episodes (2, 4, 8, …) so that a line stays small however fast the learner runs.
+pub const DIGESTS_PER_CHECK: usize = 256;
+
+/// The file is synced at episode ends no more often than this.
+pub const SYNC_EVERY: Duration = Duration::from_secs(1);
+
+/// A journal line longer than this is malformed (no line the writer makes comes close).
+const MAX_LINE: u64 = 16 << 20;
 
 /// The first line of a journal.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -21,6 +40,9 @@ pub struct Header {
     pub program: String,
     pub seed: u64,
     pub params: Params,
+    /// Whether step and episode records are written from the start (see [`Line::StepRecords`]).
+    #[serde(default)]
+    pub step_records: bool,
 }
 
 impl Header {
@@ -31,7 +53,26 @@ impl Header {
             program: format!("apprentice {}", env!("CARGO_PKG_VERSION")),
             seed,
             params,
+            step_records: false,
         }
+    }
+}
+
+/// Digests of the records of consecutive episodes, `first` to `first + count - 1`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Check {
+    pub first: u32,
+    pub count: u32,
+    /// Episodes per digest: 1, unless more than [`DIGESTS_PER_CHECK`] episodes ended since the
+    /// last check line.
+    pub group: u32,
+    /// 16 hex digits each.
+    pub digests: Vec<String>,
+}
+
+impl Check {
+    fn last(&self) -> u32 {
+        self.first + self.count.saturating_sub(1)
     }
 }
 
@@ -40,6 +81,9 @@ impl Header {
 pub struct End {
     pub episodes: u32,
     pub q_hash: String,
+    /// The digest of the records after the last episode end.
+    #[serde(default)]
+    pub tail: String,
 }
 
 /// One line after the header.
@@ -47,27 +91,228 @@ pub struct End {
 #[serde(rename_all = "snake_case")]
 pub enum Line {
     Event(Event),
+    /// This many step events in a row.
+    Steps(u64),
     Record(Record),
+    /// Whether step and episode-end records are written from here on (other records always are).
+    StepRecords(bool),
+    Check(Check),
     End(End),
 }
 
-/// Writes a journal line by line, flushing each.
+/// A 64-bit digest that is the same on every machine: FNV-1a's prime over 64-bit words, with a
+/// final avalanche so that nearby inputs give unrelated digests.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Fold(u64);
+
+impl Fold {
+    const START: Fold = Fold(0xcbf2_9ce4_8422_2325);
+
+    fn word(&mut self, w: u64) {
+        self.0 = (self.0 ^ w).wrapping_mul(0x0000_0100_0000_01b3);
+        self.0 ^= self.0 >> 29;
+    }
+
+    fn bytes(&mut self, b: &[u8]) {
+        self.word(b.len() as u64);
+        for c in b.chunks(8) {
+            let mut w = [0u8; 8];
+            w[..c.len()].copy_from_slice(c);
+            self.word(u64::from_le_bytes(w));
+        }
+    }
+
+    /// Steps and episode ends word by word (they are most of what a session does); the rare
+    /// other records as their JSON.
+    fn record(&mut self, r: &Record) {
+        match r {
+            Record::Step {
+                episode,
+                step,
+                state,
+                proposed,
+                action,
+                advised,
+                refused,
+                reward,
+                next_state,
+                next_action,
+            } => {
+                self.word(1);
+                self.word(u64::from(*episode) << 32 | u64::from(*step));
+                self.word(
+                    u64::from(state.id().0)
+                        | (u64::from(next_state.id().0) << 16)
+                        | (proposed.index() as u64) << 32
+                        | (action.index() as u64) << 40
+                        | (next_action.index() as u64) << 48
+                        | u64::from(*advised) << 56
+                        | u64::from(*refused) << 57,
+                );
+                self.word(reward.to_bits());
+            }
+            Record::EpisodeEnd {
+                episode,
+                reward,
+                steps,
+                outcome,
+            } => {
+                self.word(2);
+                self.word(u64::from(*episode) << 32 | u64::from(*steps));
+                self.word(reward.to_bits());
+                self.word(*outcome as u64);
+            }
+            other => {
+                self.word(3);
+                let json = serde_json::to_vec(other).expect("a record always serialises");
+                self.bytes(&json);
+            }
+        }
+    }
+
+    fn finish(self) -> u64 {
+        let mut h = self.0;
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+        h ^ (h >> 33)
+    }
+
+    fn pair(a: u64, b: u64) -> u64 {
+        let mut f = Fold::START;
+        f.word(a);
+        f.word(b);
+        f.finish()
+    }
+}
+
+fn hex(d: u64) -> String {
+    format!("{d:016x}")
+}
+
+/// The digests of the records the engine produced, per episode, since the last check line. The
+/// writer and the replay share it, so they group episodes the same way.
+#[derive(Clone, Debug)]
+struct Digests {
+    episode: Fold,
+    first: Option<u32>,
+    count: u32,
+    group: u32,
+    digests: Vec<u64>,
+    /// The group being filled and how many episodes it holds.
+    open: Option<(u64, u32)>,
+}
+
+impl Default for Digests {
+    fn default() -> Self {
+        Digests {
+            episode: Fold::START,
+            first: None,
+            count: 0,
+            group: 1,
+            digests: Vec::new(),
+            open: None,
+        }
+    }
+}
+
+impl Digests {
+    /// Feeds one record; returns the episode it ended, if it did.
+    fn record(&mut self, r: &Record) -> Option<u32> {
+        self.episode.record(r);
+        let Record::EpisodeEnd { episode, .. } = r else {
+            return None;
+        };
+        let d = std::mem::replace(&mut self.episode, Fold::START).finish();
+        self.first.get_or_insert(*episode);
+        self.count += 1;
+        let (acc, n) = match self.open.take() {
+            None => (d, 1),
+            Some((acc, n)) => (Fold::pair(acc, d), n + 1),
+        };
+        if n == self.group {
+            self.digests.push(acc);
+            if self.digests.len() == DIGESTS_PER_CHECK {
+                self.digests = self
+                    .digests
+                    .chunks(2)
+                    .map(|p| Fold::pair(p[0], p[1]))
+                    .collect();
+                self.group *= 2;
+            }
+        } else {
+            self.open = Some((acc, n));
+        }
+        Some(*episode)
+    }
+
+    /// The check line for the episodes since the last one, if any ended; starts a new stretch.
+    fn take_check(&mut self) -> Option<Check> {
+        let first = self.first?;
+        let mut digests: Vec<String> = self.digests.iter().map(|&d| hex(d)).collect();
+        digests.extend(self.open.map(|(d, _)| hex(d)));
+        let check = Check {
+            first,
+            count: self.count,
+            group: self.group,
+            digests,
+        };
+        *self = Digests {
+            episode: self.episode,
+            ..Digests::default()
+        };
+        Some(check)
+    }
+
+    fn tail(&self) -> String {
+        hex(self.episode.finish())
+    }
+}
+
+fn is_step_record(r: &Record) -> bool {
+    matches!(r, Record::Step { .. } | Record::EpisodeEnd { .. })
+}
+
+/// Writes a journal as the session goes.
 pub struct JournalWriter {
     path: PathBuf,
     out: BufWriter<File>,
+    step_records: bool,
+    /// Step events not written yet (they go out as one `steps` line).
+    pending_steps: u64,
+    digests: Digests,
+    last_sync: Instant,
+    /// Steps since the clock was last read (it is read every 4096 steps and at episode ends).
+    since_clock: u32,
 }
 
 impl JournalWriter {
-    /// Creates (or truncates) the journal at `path` and writes its header.
-    pub fn create(path: &Path, header: &Header) -> std::io::Result<JournalWriter> {
+    /// Creates the journal at `path` and writes its header. An existing file is an error
+    /// (`AlreadyExists`) unless `overwrite`.
+    pub fn create(path: &Path, header: &Header, overwrite: bool) -> std::io::Result<JournalWriter> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)?;
         }
+        let mut open = std::fs::OpenOptions::new();
+        open.write(true);
+        if overwrite {
+            open.create(true).truncate(true);
+        } else {
+            open.create_new(true);
+        }
         let mut w = JournalWriter {
             path: path.to_path_buf(),
-            out: BufWriter::new(File::create(path)?),
+            out: BufWriter::new(open.open(path)?),
+            step_records: header.step_records,
+            pending_steps: 0,
+            digests: Digests::default(),
+            last_sync: Instant::now(),
+            since_clock: 0,
         };
-        w.write_json(header)?;
+        serde_json::to_writer(&mut w.out, header)?;
+        w.out.write_all(b"\n")?;
+        w.out.flush()?;
         Ok(w)
     }
 
@@ -75,18 +320,244 @@ impl JournalWriter {
         &self.path
     }
 
-    pub fn write(&mut self, line: &Line) -> std::io::Result<()> {
-        self.write_json(line)
+    pub fn step_records(&self) -> bool {
+        self.step_records
     }
 
-    fn write_json<T: Serialize>(&mut self, value: &T) -> std::io::Result<()> {
+    /// Turns step records on or off from the next event on.
+    pub fn set_step_records(&mut self, on: bool) -> std::io::Result<()> {
+        if on == self.step_records {
+            return Ok(());
+        }
+        self.flush_steps()?;
+        self.step_records = on;
+        self.tagged("step_records", &on)
+    }
+
+    /// Journals an event before the engine carries it out.
+    pub fn event(&mut self, event: &Event) -> std::io::Result<()> {
+        if matches!(event, Event::Step) && !self.step_records {
+            self.pending_steps += 1;
+            return Ok(());
+        }
+        self.flush_steps()?;
+        self.tagged("event", event)
+    }
+
+    /// Journals a record the engine produced for the last event.
+    pub fn record(&mut self, r: &Record) -> std::io::Result<()> {
+        let ended = self.digests.record(r);
+        if self.step_records || !is_step_record(r) {
+            self.tagged("record", r)?;
+        }
+        self.since_clock += 1;
+        if ended.is_none() && self.since_clock < 4096 {
+            return Ok(());
+        }
+        self.since_clock = 0;
+        if self.last_sync.elapsed() < SYNC_EVERY {
+            return Ok(());
+        }
+        self.flush_steps()?;
+        if ended.is_some() {
+            if let Some(check) = self.digests.take_check() {
+                self.tagged("check", &check)?;
+            }
+        }
+        self.sync()
+    }
+
+    /// Writes what is pending, the end line, and syncs.
+    pub fn finish(&mut self, episodes: u32, q_hash: String) -> std::io::Result<()> {
+        self.flush_steps()?;
+        if let Some(check) = self.digests.take_check() {
+            self.tagged("check", &check)?;
+        }
+        let end = End {
+            episodes,
+            q_hash,
+            tail: self.digests.tail(),
+        };
+        self.tagged("end", &end)?;
+        self.sync()
+    }
+
+    fn sync(&mut self) -> std::io::Result<()> {
+        self.out.flush()?;
+        self.out.get_ref().sync_data()?;
+        self.last_sync = Instant::now();
+        Ok(())
+    }
+
+    fn flush_steps(&mut self) -> std::io::Result<()> {
+        if self.pending_steps == 0 {
+            return Ok(());
+        }
+        let n = std::mem::take(&mut self.pending_steps);
+        self.tagged("steps", &n)
+    }
+
+    /// `{"tag":value}` and a newline, flushed.
+    fn tagged<T: Serialize + ?Sized>(&mut self, tag: &str, value: &T) -> std::io::Result<()> {
+        write!(self.out, "{{\"{tag}\":")?;
         serde_json::to_writer(&mut self.out, value)?;
-        self.out.write_all(b"\n")?;
+        self.out.write_all(b"}\n")?;
         self.out.flush()
     }
 }
 
-/// A journal read back: its header, its whole lines, and where it was cut off, if it was.
+/// Reads a journal line by line, never holding more than one line and the one after it.
+pub struct JournalReader {
+    path: PathBuf,
+    input: BufReader<File>,
+    /// The number of the last line read from the file.
+    line_no: usize,
+    peeked: Option<(usize, Line)>,
+    /// The line number of a last line cut off by a crash.
+    pub truncated_at: Option<usize>,
+    pub header: Header,
+}
+
+impl JournalReader {
+    /// Opens a journal and reads its header.
+    pub fn open(path: &Path) -> Result<JournalReader, InputError> {
+        let file = File::open(path).map_err(|e| InputError::io(path, &e))?;
+        let mut r = JournalReader {
+            path: path.to_path_buf(),
+            input: BufReader::new(file),
+            line_no: 0,
+            peeked: None,
+            truncated_at: None,
+            header: Header::new(0, Params::default()),
+        };
+        let first = loop {
+            match r.raw_line()? {
+                None => {
+                    return Err(InputError::new(
+                        path,
+                        "empty file: expected a journal header",
+                    ))
+                }
+                Some(bytes) if bytes.iter().all(u8::is_ascii_whitespace) => continue,
+                Some(bytes) => break bytes,
+            }
+        };
+        let n = r.line_no;
+        let header: Header = serde_json::from_slice(&first)
+            .map_err(|e| InputError::at_line(path, n, format!("not a journal header ({e})")))?;
+        if header.journal != FORMAT {
+            return Err(InputError::at_line(
+                path,
+                n,
+                format!(
+                    "journal format is {:?}, expected {FORMAT:?}",
+                    header.journal
+                ),
+            ));
+        }
+        if header.version != VERSION {
+            return Err(InputError::at_line(
+                path,
+                n,
+                format!(
+                    "journal version {} is not supported (expected {VERSION})",
+                    header.version
+                ),
+            ));
+        }
+        r.header = header;
+        Ok(r)
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The next line's bytes without its newline, or `None` at the end of the file.
+    fn raw_line(&mut self) -> Result<Option<Vec<u8>>, InputError> {
+        let mut buf = Vec::new();
+        let n = (&mut self.input)
+            .take(MAX_LINE + 1)
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| {
+                InputError::at_line(&self.path, self.line_no + 1, format!("cannot read: {e}"))
+            })?;
+        if n == 0 {
+            return Ok(None);
+        }
+        self.line_no += 1;
+        if buf.len() as u64 > MAX_LINE {
+            return Err(InputError::at_line(
+                &self.path,
+                self.line_no,
+                format!("line longer than {MAX_LINE} bytes: not a journal line"),
+            ));
+        }
+        if buf.last() == Some(&b'\n') {
+            buf.pop();
+        }
+        Ok(Some(buf))
+    }
+
+    /// Whether nothing but blank lines follows.
+    fn at_end(&mut self) -> Result<bool, InputError> {
+        loop {
+            match self.raw_line()? {
+                None => return Ok(true),
+                Some(b) if b.iter().all(u8::is_ascii_whitespace) => continue,
+                Some(_) => return Ok(false),
+            }
+        }
+    }
+
+    fn read_line(&mut self) -> Result<Option<(usize, Line)>, InputError> {
+        loop {
+            let Some(bytes) = self.raw_line()? else {
+                return Ok(None);
+            };
+            if bytes.iter().all(u8::is_ascii_whitespace) {
+                continue;
+            }
+            let n = self.line_no;
+            // A line cut inside a multi-byte character is not UTF-8: the same as any cut line.
+            let parsed = std::str::from_utf8(&bytes)
+                .map_err(|e| e.to_string())
+                .and_then(|text| serde_json::from_str::<Line>(text).map_err(|e| e.to_string()));
+            match parsed {
+                Ok(line) => return Ok(Some((n, line))),
+                Err(e) => {
+                    if self.at_end()? {
+                        self.truncated_at = Some(n);
+                        return Ok(None);
+                    }
+                    return Err(InputError::at_line(
+                        &self.path,
+                        n,
+                        format!("not a journal line ({e}); expected {{\"event\":…}}, {{\"steps\":…}}, {{\"record\":…}}, {{\"check\":…}} or {{\"end\":…}}"),
+                    ));
+                }
+            }
+        }
+    }
+
+    /// The next line with its 1-based number.
+    pub fn next_line(&mut self) -> Result<Option<(usize, Line)>, InputError> {
+        match self.peeked.take() {
+            Some(l) => Ok(Some(l)),
+            None => self.read_line(),
+        }
+    }
+
+    /// The next line, left to be read again.
+    pub fn peek(&mut self) -> Result<Option<&(usize, Line)>, InputError> {
+        if self.peeked.is_none() {
+            self.peeked = self.read_line()?;
+        }
+        Ok(self.peeked.as_ref())
+    }
+}
+
+/// A journal read back whole (for small journals and tests; replay streams instead).
 #[derive(Debug)]
 pub struct Journal {
     pub header: Header,
@@ -100,68 +571,15 @@ impl Journal {
     /// Reads a journal. A malformed last line is taken as cut off by a crash (see
     /// `truncated_at`); a malformed line anywhere else is an error naming it.
     pub fn read(path: &Path) -> Result<Journal, InputError> {
-        let file = File::open(path).map_err(|e| InputError::io(path, &e))?;
-        let mut raw = Vec::new();
-        for (i, line) in BufReader::new(file).lines().enumerate() {
-            let line =
-                line.map_err(|e| InputError::at_line(path, i + 1, format!("cannot read: {e}")))?;
-            raw.push(line);
-        }
-        while raw.last().is_some_and(|l| l.trim().is_empty()) {
-            raw.pop();
-        }
-        let Some(first) = raw.first() else {
-            return Err(InputError::new(
-                path,
-                "empty file: expected a journal header",
-            ));
-        };
-        let header: Header = serde_json::from_str(first)
-            .map_err(|e| InputError::at_line(path, 1, format!("not a journal header ({e})")))?;
-        if header.journal != FORMAT {
-            return Err(InputError::at_line(
-                path,
-                1,
-                format!(
-                    "journal format is {:?}, expected {FORMAT:?}",
-                    header.journal
-                ),
-            ));
-        }
-        if header.version != VERSION {
-            return Err(InputError::at_line(
-                path,
-                1,
-                format!(
-                    "journal version {} is not supported (expected {VERSION})",
-                    header.version
-                ),
-            ));
-        }
+        let mut r = JournalReader::open(path)?;
         let mut lines = Vec::new();
-        let mut truncated_at = None;
-        let last = raw.len();
-        for (i, text) in raw.iter().enumerate().skip(1) {
-            let n = i + 1;
-            if text.trim().is_empty() {
-                continue;
-            }
-            match serde_json::from_str::<Line>(text) {
-                Ok(line) => lines.push((n, line)),
-                Err(_) if n == last => truncated_at = Some(n),
-                Err(e) => {
-                    return Err(InputError::at_line(
-                        path,
-                        n,
-                        format!("not a journal line ({e}); expected {{\"event\":…}}, {{\"record\":…}} or {{\"end\":…}}"),
-                    ))
-                }
-            }
+        while let Some(l) = r.next_line()? {
+            lines.push(l);
         }
         Ok(Journal {
-            header,
+            header: r.header.clone(),
             lines,
-            truncated_at,
+            truncated_at: r.truncated_at,
         })
     }
 }
@@ -170,16 +588,25 @@ impl Journal {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Mismatch {
     pub line: usize,
-    pub expected: Option<Record>,
-    pub replayed: Option<Record>,
+    /// The first episode that may differ (numbered from 0, as in the records)…
+    pub episode: u32,
+    /// …and the last, when the journal's digest covers a group of episodes.
+    pub last_episode: u32,
+    /// What the journal has and what the replay gives, in words.
+    pub expected: String,
+    pub replayed: String,
 }
 
 /// What replaying a journal showed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReplayReport {
     pub events: usize,
+    /// Record lines compared.
     pub records: usize,
-    pub steps: usize,
+    /// Episode digests compared.
+    pub digests: usize,
+    /// Steps re-executed.
+    pub steps: u64,
     pub episodes: u32,
     pub q_hash: String,
     /// The hash the journal ends with, if it was closed normally.
@@ -199,73 +626,280 @@ impl ReplayReport {
     }
 }
 
-/// Re-executes a journal's events on a fresh engine and compares every record. Saves are not
-/// written again; their records carry the hash the replayed table has.
-pub fn replay(path: &Path) -> Result<ReplayReport, InputError> {
-    let journal = Journal::read(path)?;
-    let mut engine = Engine::new(journal.header.seed, journal.header.params)
-        .map_err(|e| InputError::at_line(path, 1, format!("field params: {e}")))?;
-    let mut report = ReplayReport {
-        events: 0,
-        records: 0,
-        steps: 0,
-        episodes: 0,
-        q_hash: String::new(),
-        journal_q_hash: None,
-        mismatch: None,
-        truncated_at: journal.truncated_at,
-    };
-    let mut produced: std::collections::VecDeque<Record> = Default::default();
-    let mut last_line = 1;
-    for (n, line) in journal.lines {
-        last_line = n;
-        match line {
-            Line::Event(event) => {
-                if let Some(r) = produced.pop_front() {
-                    report.mismatch.get_or_insert(Mismatch {
-                        line: n,
-                        expected: None,
-                        replayed: Some(r),
-                    });
+fn describe(r: Option<&Record>) -> String {
+    r.map_or("nothing".into(), |r| {
+        serde_json::to_string(r).unwrap_or_else(|_| format!("{r:?}"))
+    })
+}
+
+/// The replay's side: the journal being read and what has been compared so far.
+struct Replayer {
+    reader: JournalReader,
+    digests: Digests,
+    step_records: bool,
+    report: ReplayReport,
+    /// The episode the engine is in (for naming where a record differs).
+    episode: u32,
+    error: Option<InputError>,
+}
+
+impl Replayer {
+    fn differ(&mut self, line: usize, first: u32, last: u32, expected: String, replayed: String) {
+        self.report.mismatch.get_or_insert(Mismatch {
+            line,
+            episode: first,
+            last_episode: last,
+            expected,
+            replayed,
+        });
+    }
+
+    fn peek(&mut self) -> Option<(usize, Line)> {
+        match self.reader.peek() {
+            Ok(l) => l.cloned(),
+            Err(e) => {
+                self.error.get_or_insert(e);
+                None
+            }
+        }
+    }
+
+    fn skip(&mut self) {
+        let _ = self.reader.next_line();
+    }
+
+    /// One record the replayed engine produced, compared with the journal's.
+    fn on_record(&mut self, r: Record) {
+        if matches!(r, Record::Step { .. }) {
+            self.report.steps += 1;
+        }
+        if self.report.mismatch.is_some() || self.error.is_some() {
+            return;
+        }
+        let episode = self.episode;
+        if self.step_records || !is_step_record(&r) {
+            match self.peek() {
+                Some((n, Line::Record(expected))) => {
+                    self.skip();
+                    self.report.records += 1;
+                    if expected != r {
+                        self.differ(
+                            n,
+                            episode,
+                            episode,
+                            describe(Some(&expected)),
+                            describe(Some(&r)),
+                        );
+                    }
                 }
-                produced.clear();
-                report.events += 1;
-                match event {
-                    Event::Save { path } => produced.push_back(Record::Saved {
+                Some((n, other)) => {
+                    let had = match other {
+                        Line::Event(_) | Line::Steps(_) => "the next event".to_string(),
+                        other => format!("{other:?}"),
+                    };
+                    self.differ(n, episode, episode, had, describe(Some(&r)));
+                }
+                None => {} // the journal ends here (cut off): nothing more to compare
+            }
+        }
+        if let Some(ended) = self.digests.record(&r) {
+            self.episode = ended + 1;
+            if let Some((n, Line::Check(c))) = self.peek() {
+                if c.last() == ended {
+                    self.skip();
+                    self.compare(n, &c);
+                }
+            }
+        }
+    }
+
+    /// Compares a check line with the digests of the replayed episodes since the last one.
+    fn compare(&mut self, line: usize, expected: &Check) {
+        let got = self.digests.take_check();
+        if self.report.mismatch.is_some() {
+            return;
+        }
+        self.report.digests += expected.digests.len();
+        let Some(got) = got else {
+            self.differ(
+                line,
+                expected.first,
+                expected.last(),
+                format!("episodes {} to {} ended", expected.first, expected.last()),
+                "no episode ended".into(),
+            );
+            return;
+        };
+        if got == *expected {
+            return;
+        }
+        let differing = (0..expected.digests.len().max(got.digests.len()))
+            .find(|&i| expected.digests.get(i) != got.digests.get(i));
+        let (first, last) = match differing {
+            Some(i) if expected.group == got.group && expected.first == got.first => {
+                let first = expected.first + i as u32 * expected.group;
+                (first, (first + expected.group - 1).min(expected.last()))
+            }
+            _ => (
+                expected.first.min(got.first),
+                expected.last().max(got.last()),
+            ),
+        };
+        let what = |c: &Check| match first == last {
+            true => format!("episode {first} with digest {}", c_digest(c, first)),
+            false => format!(
+                "episodes {}–{} ({} digests of {} episodes)",
+                c.first,
+                c.last(),
+                c.digests.len(),
+                c.group
+            ),
+        };
+        self.differ(line, first, last, what(expected), what(&got));
+    }
+}
+
+fn c_digest(c: &Check, episode: u32) -> String {
+    episode
+        .checked_sub(c.first)
+        .and_then(|i| c.digests.get((i / c.group.max(1)) as usize))
+        .cloned()
+        .unwrap_or_else(|| "none".into())
+}
+
+/// Re-executes a journal's events on a fresh engine, reading it line by line, and compares
+/// every record it keeps and every episode digest. Saves are not written again: a save
+/// replays the outcome the journal recorded (its hash is the replayed table's).
+pub fn replay(path: &Path) -> Result<ReplayReport, InputError> {
+    let reader = JournalReader::open(path)?;
+    let mut engine = Engine::new(reader.header.seed, reader.header.params)
+        .map_err(|e| InputError::at_line(path, 1, format!("field params: {e}")))?;
+    let mut rep = Replayer {
+        step_records: reader.header.step_records,
+        reader,
+        digests: Digests::default(),
+        report: ReplayReport {
+            events: 0,
+            records: 0,
+            digests: 0,
+            steps: 0,
+            episodes: 0,
+            q_hash: String::new(),
+            journal_q_hash: None,
+            mismatch: None,
+            truncated_at: None,
+        },
+        episode: 0,
+        error: None,
+    };
+    while let Some((n, line)) = rep.reader.next_line()? {
+        match line {
+            Line::Event(Event::Save { path }) => {
+                rep.report.events += 1;
+                let recorded = match rep.peek() {
+                    Some((_, Line::Record(r @ Record::Rejected { .. }))) => r,
+                    _ => Record::Saved {
                         path,
                         q_hash: engine.learner().q.hash(),
-                    }),
-                    event => engine.handle(event, &mut |r| produced.push_back(r)),
+                    },
+                };
+                rep.on_record(recorded);
+            }
+            Line::Event(event) => {
+                rep.report.events += 1;
+                engine.handle(event, &mut |r| rep.on_record(r));
+            }
+            Line::Steps(count) => {
+                rep.report.events += 1;
+                for _ in 0..count {
+                    engine.handle(Event::Step, &mut |r| rep.on_record(r));
                 }
             }
+            Line::StepRecords(on) => rep.step_records = on,
             Line::Record(expected) => {
-                report.records += 1;
-                if matches!(expected, Record::Step { .. }) {
-                    report.steps += 1;
-                }
-                let got = produced.pop_front();
-                if got.as_ref() != Some(&expected) && report.mismatch.is_none() {
-                    report.mismatch = Some(Mismatch {
-                        line: n,
-                        expected: Some(expected),
-                        replayed: got,
-                    });
-                }
+                rep.report.records += 1;
+                let e = engine.episodes();
+                rep.differ(n, e, e, describe(Some(&expected)), "nothing".into());
             }
-            Line::End(end) => report.journal_q_hash = Some(end.q_hash),
+            Line::Check(c) => rep.compare(n, &c),
+            Line::End(end) => {
+                let tail = rep.digests.tail();
+                if rep.report.mismatch.is_none() && !end.tail.is_empty() && end.tail != tail {
+                    let e = engine.episodes();
+                    rep.differ(
+                        n,
+                        e,
+                        e,
+                        format!("records after the last episode with digest {}", end.tail),
+                        format!("digest {tail}"),
+                    );
+                }
+                rep.report.journal_q_hash = Some(end.q_hash);
+            }
+        }
+        if let Some(e) = rep.error.take() {
+            return Err(e);
         }
     }
-    // Records the last event produced that a crash kept out of the journal are not a mismatch.
-    if journal.truncated_at.is_none() && report.journal_q_hash.is_some() {
-        if let Some(r) = produced.pop_front() {
-            report.mismatch.get_or_insert(Mismatch {
-                line: last_line,
-                expected: None,
-                replayed: Some(r),
-            });
+    rep.report.truncated_at = rep.reader.truncated_at;
+    rep.report.episodes = engine.episodes();
+    rep.report.q_hash = engine.learner().q.hash();
+    Ok(rep.report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn end(episode: u32) -> Record {
+        Record::EpisodeEnd {
+            episode,
+            reward: -1.0,
+            steps: 3,
+            outcome: crate::world::Outcome::Failure,
         }
     }
-    report.episodes = engine.episodes();
-    report.q_hash = engine.learner().q.hash();
-    Ok(report)
+
+    #[test]
+    fn digests_group_episodes_so_a_check_line_stays_small() {
+        let mut d = Digests::default();
+        for e in 0..(DIGESTS_PER_CHECK as u32 * 4 + 3) {
+            d.record(&Record::Paused);
+            d.record(&end(e));
+        }
+        let c = d.take_check().unwrap();
+        // 1,024 episodes fill 256 digests of 4: they become 128 of 8.
+        assert_eq!((c.first, c.count, c.group), (0, 1027, 8));
+        assert_eq!(c.digests.len(), 129, "128 full groups and the open one");
+        let mut again = Digests::default();
+        for e in 0..1027 {
+            again.record(&Record::Paused);
+            again.record(&end(e));
+        }
+        assert_eq!(
+            again.take_check().unwrap(),
+            c,
+            "the same records, the same digests"
+        );
+        assert!(d.take_check().is_none());
+    }
+
+    #[test]
+    fn one_changed_record_changes_that_episodes_digest_only() {
+        let run = |changed: u32| {
+            let mut d = Digests::default();
+            for e in 0..10 {
+                d.record(if e == changed {
+                    &Record::Resumed
+                } else {
+                    &Record::Paused
+                });
+                d.record(&end(e));
+            }
+            d.take_check().unwrap().digests
+        };
+        let (a, b) = (run(99), run(6));
+        let differing: Vec<usize> = (0..10).filter(|&i| a[i] != b[i]).collect();
+        assert_eq!(differing, vec![6]);
+    }
 }

@@ -7,7 +7,7 @@ pub mod journal;
 pub mod script;
 mod session;
 
-pub use session::{Session, SessionError};
+pub use session::{JournalOptions, Session, SessionError};
 
 use std::path::PathBuf;
 

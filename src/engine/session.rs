@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use super::journal::{End, Header, JournalWriter, Line};
+use super::journal::{Header, JournalWriter};
 use super::{Engine, Event, Params, Record};
 use crate::learn::InvalidParam;
 
@@ -11,11 +11,24 @@ use crate::learn::InvalidParam;
 pub enum SessionError {
     #[error("invalid parameters: {0}")]
     Params(#[from] InvalidParam),
+    #[error(
+        "{path}: the journal exists already; choose another name or pass --force to replace it"
+    )]
+    Exists { path: String },
     #[error("{path}: cannot write the journal: {source}")]
     Journal {
         path: String,
         source: std::io::Error,
     },
+}
+
+/// How a session journals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct JournalOptions {
+    /// Replace an existing journal instead of refusing it.
+    pub overwrite: bool,
+    /// Write every step and episode record, not only their digests (`--journal-steps`).
+    pub step_records: bool,
 }
 
 /// The engine plus an optional journal that receives every event and record as it happens.
@@ -25,16 +38,35 @@ pub struct Session {
 }
 
 impl Session {
-    /// A new session; with `journal`, the header is written at once.
+    /// A new session; with `journal`, a new file (an existing one is refused) whose header is
+    /// written at once.
     pub fn new(seed: u64, params: Params, journal: Option<&Path>) -> Result<Session, SessionError> {
+        Session::with_options(seed, params, journal, JournalOptions::default())
+    }
+
+    pub fn with_options(
+        seed: u64,
+        params: Params,
+        journal: Option<&Path>,
+        options: JournalOptions,
+    ) -> Result<Session, SessionError> {
         let engine = Engine::new(seed, params)?;
+        let header = Header {
+            step_records: options.step_records,
+            ..Header::new(seed, params)
+        };
         let journal = journal
             .map(|p| {
-                JournalWriter::create(p, &Header::new(seed, params)).map_err(|source| {
-                    SessionError::Journal {
+                JournalWriter::create(p, &header, options.overwrite).map_err(|source| match source
+                    .kind()
+                {
+                    std::io::ErrorKind::AlreadyExists => SessionError::Exists {
+                        path: p.display().to_string(),
+                    },
+                    _ => SessionError::Journal {
                         path: p.display().to_string(),
                         source,
-                    }
+                    },
                 })
             })
             .transpose()?;
@@ -45,34 +77,61 @@ impl Session {
         &self.engine
     }
 
+    /// Whether step and episode records are journalled; the screen turns them on while it
+    /// steps slowly, where each step is worth reading, and off at full speed.
+    pub fn journal_steps(&mut self, on: bool) -> Result<(), SessionError> {
+        match &mut self.journal {
+            Some(j) => j.set_step_records(on).map_err(|e| write_error(j, e)),
+            None => Ok(()),
+        }
+    }
+
     /// Carries out `event`, journals it and its records, and returns the records.
     pub fn handle(&mut self, event: Event) -> Result<Vec<Record>, SessionError> {
-        self.write(&Line::Event(event.clone()))?;
-        let records = self.engine.apply(event);
-        for r in &records {
-            self.write(&Line::Record(r.clone()))?;
-        }
+        let mut records = Vec::new();
+        self.handle_with(event, &mut |r| records.push(r.clone()))?;
         Ok(records)
     }
 
-    /// Closes the journal with the final Q-table hash.
-    pub fn finish(mut self) -> Result<Engine, SessionError> {
-        let end = Line::End(End {
-            episodes: self.engine.episodes(),
-            q_hash: self.engine.learner().q.hash(),
+    /// Carries out `event`, journals it, and passes each record to `sink` as it is produced,
+    /// so that a long run keeps no record in memory.
+    pub fn handle_with(
+        &mut self,
+        event: Event,
+        sink: &mut dyn FnMut(&Record),
+    ) -> Result<(), SessionError> {
+        let Some(journal) = &mut self.journal else {
+            self.engine.handle(event, &mut |r| sink(&r));
+            return Ok(());
+        };
+        journal.event(&event).map_err(|e| write_error(journal, e))?;
+        let mut error = None;
+        self.engine.handle(event, &mut |r| {
+            if error.is_none() {
+                error = journal.record(&r).err();
+            }
+            sink(&r);
         });
-        self.write(&end)?;
-        Ok(self.engine)
-    }
-
-    fn write(&mut self, line: &Line) -> Result<(), SessionError> {
-        match &mut self.journal {
-            Some(j) => j.write(line).map_err(|source| SessionError::Journal {
-                path: j.path().display().to_string(),
-                source,
-            }),
+        match error {
+            Some(e) => Err(write_error(journal, e)),
             None => Ok(()),
         }
+    }
+
+    /// Closes the journal with the final Q-table hash, synced.
+    pub fn finish(mut self) -> Result<Engine, SessionError> {
+        if let Some(j) = &mut self.journal {
+            j.finish(self.engine.episodes(), self.engine.learner().q.hash())
+                .map_err(|e| write_error(j, e))?;
+        }
+        Ok(self.engine)
+    }
+}
+
+fn write_error(j: &JournalWriter, source: std::io::Error) -> SessionError {
+    SessionError::Journal {
+        path: j.path().display().to_string(),
+        source,
     }
 }
 
@@ -80,10 +139,10 @@ impl Session {
 mod tests {
     use super::*;
     use crate::advice::{Advice, Label};
-    use crate::engine::journal::{replay, Journal};
+    use crate::engine::journal::{replay, Journal, Line};
 
-    fn sample_session(path: &Path) -> Engine {
-        let mut s = Session::new(42, Params::default(), Some(path)).unwrap();
+    fn sample_session_with(path: &Path, options: JournalOptions) -> Engine {
+        let mut s = Session::with_options(42, Params::default(), Some(path), options).unwrap();
         s.handle(Event::Advise {
             advice: Advice::keystroke(Label::Get),
             input: Some(serde_json::json!({"key": "g"})),
@@ -93,27 +152,115 @@ mod tests {
             s.handle(Event::Step).unwrap();
         }
         s.handle(Event::RunEpisodes { count: 5 }).unwrap();
+        for _ in 0..20 {
+            s.handle(Event::Step).unwrap();
+        }
         s.finish().unwrap()
     }
 
+    const WITH_STEPS: JournalOptions = JournalOptions {
+        step_records: true,
+        overwrite: false,
+    };
+
+    fn sample_session(path: &Path) -> Engine {
+        sample_session_with(path, JournalOptions::default())
+    }
+
+    fn count(j: &Journal, f: impl Fn(&Line) -> bool) -> usize {
+        j.lines.iter().filter(|(_, l)| f(l)).count()
+    }
+
     #[test]
-    fn journal_round_trip_keeps_every_event_and_record() {
+    fn steps_are_journalled_as_counts_with_one_digest_per_episode() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.jsonl");
         let engine = sample_session(&path);
         let j = Journal::read(&path).unwrap();
         assert_eq!(j.header.seed, 42);
         assert_eq!(j.truncated_at, None);
-        let events = j
+        // The advice, the run; the steps as two counts (before the run, at the end).
+        assert_eq!(count(&j, |l| matches!(l, Line::Event(_))), 2);
+        let steps: Vec<u64> = j
             .lines
             .iter()
-            .filter(|(_, l)| matches!(l, Line::Event(_)))
-            .count();
-        assert_eq!(events, 32);
+            .filter_map(|(_, l)| match l {
+                Line::Steps(n) => Some(*n),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(steps, vec![30, 20]);
+        // No step records, but the advice's record is kept.
+        assert_eq!(
+            count(&j, |l| matches!(l, Line::Record(Record::Step { .. }))),
+            0
+        );
+        assert_eq!(
+            count(&j, |l| matches!(l, Line::Record(Record::Advice { .. }))),
+            1
+        );
+        let digests: u32 = j
+            .lines
+            .iter()
+            .filter_map(|(_, l)| match l {
+                Line::Check(c) => Some(c.count),
+                _ => None,
+            })
+            .sum();
+        assert_eq!(digests, engine.episodes(), "one digest per episode");
         let Some((_, Line::End(end))) = j.lines.last() else {
             panic!("journal ends with its end line")
         };
         assert_eq!(end.q_hash, engine.learner().q.hash());
+    }
+
+    #[test]
+    fn step_records_are_written_when_asked_and_replay_compares_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        sample_session_with(&path, WITH_STEPS);
+        let j = Journal::read(&path).unwrap();
+        assert_eq!(count(&j, |l| matches!(l, Line::Event(Event::Step))), 50);
+        let report = replay(&path).unwrap();
+        assert!(report.reproduced(), "{report:?}");
+        assert!(report.records > 50, "{report:?}");
+        // A changed step record is found at its line.
+        let text = std::fs::read_to_string(&path).unwrap();
+        let (n, _) = text
+            .lines()
+            .enumerate()
+            .find(|(_, l)| l.contains("\"kind\":\"step\",\"episode\""))
+            .unwrap();
+        let tampered: Vec<String> = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| match i == n {
+                true => l.replacen("\"reward\":-0.01", "\"reward\":-0.02", 1),
+                false => l.to_string(),
+            })
+            .collect();
+        std::fs::write(&path, tampered.join("\n")).unwrap();
+        let m = replay(&path).unwrap().mismatch.expect("a difference");
+        assert_eq!((m.line, m.episode), (n + 1, 0));
+    }
+
+    #[test]
+    fn step_records_can_be_switched_during_a_session() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        let mut s = Session::new(8, Params::default(), Some(&path)).unwrap();
+        for i in 0..300 {
+            s.journal_steps((100..200).contains(&i)).unwrap();
+            s.handle(Event::Step).unwrap();
+        }
+        s.finish().unwrap();
+        let j = Journal::read(&path).unwrap();
+        assert_eq!(count(&j, |l| matches!(l, Line::StepRecords(_))), 2);
+        assert_eq!(
+            count(&j, |l| matches!(l, Line::Record(Record::Step { .. }))),
+            100
+        );
+        assert!(replay(&path).unwrap().reproduced());
     }
 
     #[test]
@@ -125,29 +272,68 @@ mod tests {
         assert!(report.reproduced(), "{report:?}");
         assert_eq!(report.q_hash, engine.learner().q.hash());
         assert_eq!(report.episodes, engine.episodes());
-        assert!(report.steps > 30);
+        assert_eq!(report.digests as u32, engine.episodes());
+        assert!(report.steps > 50);
+    }
+
+    /// Changes the digest of one episode in the journal's check lines.
+    fn tamper_digest(path: &Path, episode: u32) {
+        let j = Journal::read(path).unwrap();
+        let (n, c) = j
+            .lines
+            .iter()
+            .find_map(|(n, l)| match l {
+                Line::Check(c) if (c.first..c.first + c.count).contains(&episode) => {
+                    Some((*n, c.clone()))
+                }
+                _ => None,
+            })
+            .expect("a check line covers the episode");
+        let d = &c.digests[((episode - c.first) / c.group) as usize];
+        let text = std::fs::read_to_string(path).unwrap();
+        let lines: Vec<String> = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| match i + 1 == n {
+                true => l.replace(d.as_str(), "0123456789abcdef"),
+                false => l.to_string(),
+            })
+            .collect();
+        std::fs::write(path, lines.join("\n")).unwrap();
     }
 
     #[test]
-    fn a_tampered_journal_does_not_replay() {
+    fn a_tampered_journal_does_not_replay_and_names_the_episode() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        sample_session(&path);
+        tamper_digest(&path, 3);
+        let report = replay(&path).unwrap();
+        assert!(!report.reproduced());
+        let m = report.mismatch.expect("a difference");
+        assert_eq!((m.episode, m.last_episode), (3, 3), "{m:?}");
+    }
+
+    #[test]
+    fn a_changed_event_is_found_in_the_first_episode_it_changes() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.jsonl");
         sample_session(&path);
         let text = std::fs::read_to_string(&path).unwrap();
-        // Change the first recorded reward.
-        let tampered = text.replacen("\"reward\":-0.01", "\"reward\":-0.02", 1);
+        // Other advice at the start: the first episode goes differently.
+        let tampered = text.replace("\"label\":\"get\"", "\"label\":\"abort\"");
         assert_ne!(tampered, text);
         std::fs::write(&path, tampered).unwrap();
         let report = replay(&path).unwrap();
         assert!(!report.reproduced());
-        assert!(report.mismatch.is_some());
+        assert_eq!(report.mismatch.expect("a difference").episode, 0);
     }
 
     #[test]
     fn a_journal_cut_mid_line_replays_up_to_its_last_whole_record() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.jsonl");
-        sample_session(&path);
+        sample_session_with(&path, WITH_STEPS);
         let text = std::fs::read_to_string(&path).unwrap();
         let whole: Vec<&str> = text.lines().collect();
         // Cut in the middle of the 40th line, as a crash during a write would.
@@ -163,15 +349,76 @@ mod tests {
     }
 
     #[test]
+    fn a_last_line_cut_inside_a_multibyte_character_is_a_cut_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        let mut s = Session::new(1, Params::default(), Some(&path)).unwrap();
+        s.handle(Event::Advise {
+            advice: Advice::keystroke(Label::Get),
+            input: Some(serde_json::json!({"said": "café ünïcödé"})),
+        })
+        .unwrap();
+        drop(s);
+        let bytes = std::fs::read(&path).unwrap();
+        let at = bytes.windows(2).position(|w| w == "é".as_bytes()).unwrap();
+        std::fs::write(&path, &bytes[..at + 1]).unwrap();
+        let report = replay(&path).unwrap();
+        assert_eq!(report.truncated_at, Some(2));
+        assert!(report.reproduced(), "{report:?}");
+    }
+
+    #[test]
     fn a_malformed_line_in_the_middle_is_an_error_naming_it() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.jsonl");
         sample_session(&path);
         let text = std::fs::read_to_string(&path).unwrap();
         let mut lines: Vec<String> = text.lines().map(String::from).collect();
-        lines[4] = "{not json".to_string();
+        lines[2] = "{not json".to_string();
         std::fs::write(&path, lines.join("\n")).unwrap();
         let err = Journal::read(&path).unwrap_err().to_string();
-        assert!(err.contains("s.jsonl:5:"), "{err}");
+        assert!(err.contains("s.jsonl:3:"), "{err}");
+    }
+
+    #[test]
+    fn an_existing_journal_is_refused_unless_overwriting() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        std::fs::write(&path, "keep me").unwrap();
+        let err = Session::new(1, Params::default(), Some(&path))
+            .err()
+            .expect("refused");
+        assert!(matches!(err, SessionError::Exists { .. }), "{err}");
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "keep me");
+        let options = JournalOptions {
+            overwrite: true,
+            ..JournalOptions::default()
+        };
+        Session::with_options(1, Params::default(), Some(&path), options).unwrap();
+        assert!(std::fs::read_to_string(&path)
+            .unwrap()
+            .starts_with("{\"journal\""));
+    }
+
+    #[test]
+    fn a_failed_save_replays_as_recorded() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        let mut s = Session::new(2, Params::default(), Some(&path)).unwrap();
+        s.handle(Event::RunEpisodes { count: 2 }).unwrap();
+        // A folder cannot be written over: the save fails and is recorded as rejected.
+        let recs = s
+            .handle(Event::Save {
+                path: dir.path().to_path_buf(),
+            })
+            .unwrap();
+        assert!(matches!(recs[0], Record::Rejected { .. }), "{recs:?}");
+        s.handle(Event::Save {
+            path: dir.path().join("q.json"),
+        })
+        .unwrap();
+        s.finish().unwrap();
+        let report = replay(&path).unwrap();
+        assert!(report.reproduced(), "{report:?}");
     }
 }
