@@ -240,3 +240,109 @@ fn a_malformed_q_table_is_bad_input() {
         .code(2)
         .stderr(predicate::str::contains("q.json:1: not a Q-table file"));
 }
+
+#[test]
+fn nothing_is_overwritten_silently() {
+    let dir = tempfile::tempdir().unwrap();
+    // An existing --journal is refused (bad input, exit 2) and kept…
+    let journal = dir.path().join("mine.jsonl");
+    std::fs::write(&journal, "precious").unwrap();
+    apprentice()
+        .args(["demo", "--episodes", "3", "--journal"])
+        .arg(&journal)
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("mine.jsonl: the journal exists already")
+                .and(predicate::str::contains("--force")),
+        );
+    assert_eq!(std::fs::read_to_string(&journal).unwrap(), "precious");
+    // …unless --force.
+    apprentice()
+        .args(["demo", "--episodes", "3", "--force", "--journal"])
+        .arg(&journal)
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(&journal)
+        .unwrap()
+        .starts_with("{\"journal\""));
+    // Default names are fresh: a second demo in the same folder gets demo-2.jsonl.
+    for _ in 0..2 {
+        apprentice()
+            .current_dir(dir.path())
+            .args(["demo", "--episodes", "3"])
+            .assert()
+            .success();
+    }
+    assert!(dir.path().join("sessions/demo.jsonl").is_file());
+    assert!(dir.path().join("sessions/demo-2.jsonl").is_file());
+    // A script run twice keeps both journals and transcripts, paired by name.
+    let script = dir.path().join("s.toml");
+    std::fs::write(&script, "seed = 1\n[[do]]\nepisodes = 2\n").unwrap();
+    for _ in 0..2 {
+        apprentice()
+            .arg("script")
+            .arg(&script)
+            .arg("--out")
+            .arg(dir.path().join("out"))
+            .assert()
+            .success();
+    }
+    for name in ["s", "s-2"] {
+        let out = dir.path().join("out");
+        assert!(
+            out.join(format!("{name}.journal.jsonl")).is_file(),
+            "{name}"
+        );
+        let t: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("{name}.transcript.json"))).unwrap(),
+        )
+        .unwrap();
+        assert!(t["journal"]
+            .as_str()
+            .unwrap()
+            .ends_with(&format!("{name}.journal.jsonl")));
+    }
+}
+
+#[test]
+fn journal_steps_keeps_every_step_and_replay_names_the_differing_episode() {
+    let dir = tempfile::tempdir().unwrap();
+    let journal = dir.path().join("d.jsonl");
+    apprentice()
+        .args(["demo", "--episodes", "5", "--journal-steps", "--journal"])
+        .arg(&journal)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&journal).unwrap();
+    assert!(text.contains("{\"event\":{\"kind\":\"step\"}}"));
+    assert!(text.contains("{\"record\":{\"kind\":\"step\""));
+    // The same demo without it keeps no step record.
+    let small = dir.path().join("s.jsonl");
+    apprentice()
+        .args(["demo", "--episodes", "5", "--journal"])
+        .arg(&small)
+        .assert()
+        .success();
+    let small_text = std::fs::read_to_string(&small).unwrap();
+    assert!(!small_text.contains("{\"record\":{\"kind\":\"step\""));
+    // Change the reward recorded for episode 2's end: replay names it.
+    let tampered: Vec<String> = text
+        .lines()
+        .map(
+            |l| match l.contains("\"kind\":\"episode_end\",\"episode\":2,") {
+                true => l.replacen("\"steps\":", "\"steps\":9", 1),
+                false => l.to_string(),
+            },
+        )
+        .collect();
+    std::fs::write(&journal, tampered.join("\n")).unwrap();
+    apprentice()
+        .arg("replay")
+        .arg(&journal)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains(
+            "replay differs first in episode 2",
+        ));
+}

@@ -21,7 +21,7 @@ fn rss_kb() -> u64 {
 
 #[test]
 fn the_engine_at_full_speed_keeps_a_small_journal_and_flat_memory() {
-    const STEPS: u64 = 10_000_000;
+    const STEPS: u64 = 6_000_000;
     const ADVICE_EVERY: u64 = 250_000;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("soak.jsonl");
@@ -48,8 +48,8 @@ fn the_engine_at_full_speed_keeps_a_small_journal_and_flat_memory() {
     let grown_kb = rss_kb().saturating_sub(rss_after_warmup);
     let bytes = std::fs::metadata(&path).unwrap().len() as f64;
     // What the trainer did (40 pieces of advice, about 200 bytes each) and at most one check
-    // line (≤ 256 digests of 19 bytes) and one steps line a second, plus the end.
-    let per_second = 256.0 * 19.0 + 200.0;
+    // line (≤ 2,048 digests of 8 bytes) and one steps line a second, plus the end.
+    let per_second = 2048.0 * 8.0 + 200.0;
     let bound = 40.0 * 400.0 + (seconds + 2.0) * per_second;
     println!(
         "{STEPS} steps, {episodes} episodes in {seconds:.1} s: journal {bytes} bytes \

@@ -8,8 +8,9 @@ use rand::SeedableRng;
 use super::params::{ChannelArgs, ParamArgs};
 use apprentice::channels::RecordingChannels;
 use apprentice::engine::journal::replay as replay_journal;
+use apprentice::engine::journal::Existing;
 use apprentice::engine::script::{AdviceChannels, Script};
-use apprentice::engine::{Event, Record, Session};
+use apprentice::engine::{Event, JournalOptions, Record, Session};
 use apprentice::error::InputError;
 use apprentice::experiment::{OracleTrainer, Trainer};
 use apprentice::learn::{greedy_rollout, QTable};
@@ -27,9 +28,11 @@ pub struct DemoArgs {
     /// Probability that the simulated trainer advises a step
     #[arg(long, default_value_t = OracleTrainer::default().p)]
     pub advice: f64,
-    /// Where the session journal goes
-    #[arg(long, default_value = "sessions/demo.jsonl")]
-    pub journal: PathBuf,
+    /// Where the session journal goes (default: sessions/demo.jsonl, or demo-2.jsonl, … if taken)
+    #[arg(long)]
+    pub journal: Option<PathBuf>,
+    #[command(flatten)]
+    pub journal_options: JournalArgs,
     /// Save the learned Q-table here at the end
     #[arg(long)]
     pub save_q: Option<PathBuf>,
@@ -42,7 +45,15 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         return Err(InputError::new("command line", "--advice must be in [0, 1]").into());
     }
     let params = args.params.params()?;
-    let mut session = Session::new(args.seed, params, Some(&args.journal))?;
+    let (journal, options) = match &args.journal {
+        Some(j) => (j.clone(), args.journal_options.options(Existing::Refuse)),
+        None => (
+            PathBuf::from("sessions/demo.jsonl"),
+            args.journal_options.options(Existing::NextFree),
+        ),
+    };
+    let mut session = Session::with_options(args.seed, params, Some(&journal), options)?;
+    let journal = session.journal_path().unwrap_or(&journal).to_path_buf();
     let trainer = OracleTrainer { p: args.advice };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed ^ 0x7EAC_4E55);
     println!(
@@ -96,8 +107,32 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         "{}",
         describe_rollout(&engine.learner().q, params.world, Side::Left)
     );
-    println!("journal: {}", args.journal.display());
+    println!("journal: {}", journal.display());
     Ok(())
+}
+
+/// How a session journals, for the subcommands that write one.
+#[derive(Debug, Clone, clap::Args)]
+pub struct JournalArgs {
+    /// Replace an existing journal (without it, an existing file is refused)
+    #[arg(long)]
+    pub force: bool,
+    /// Journal every step and episode record too, not only the events and a digest per episode
+    #[arg(long)]
+    pub journal_steps: bool,
+}
+
+impl JournalArgs {
+    /// The options, with `existing` unless `--force`.
+    pub fn options(&self, existing: Existing) -> JournalOptions {
+        JournalOptions {
+            existing: match self.force {
+                true => Existing::Overwrite,
+                false => existing,
+            },
+            step_records: self.journal_steps,
+        }
+    }
 }
 
 /// The greedy policy of a Q-table from a start, as one line.
@@ -145,6 +180,8 @@ pub struct ScriptArgs {
     #[arg(long, default_value = "sessions")]
     pub out: PathBuf,
     #[command(flatten)]
+    pub journal_options: JournalArgs,
+    #[command(flatten)]
     pub channels: ChannelArgs,
 }
 
@@ -161,12 +198,28 @@ pub fn run_script(args: ScriptArgs, channels: &mut dyn AdviceChannels) -> anyhow
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "script".into());
+    // Fresh names: NAME.journal.jsonl, else NAME-2.journal.jsonl, …; the transcript takes the
+    // journal's name. With --force both are replaced.
     let journal = args.out.join(format!("{stem}.journal.jsonl"));
-    let transcript_path = args.out.join(format!("{stem}.transcript.json"));
-    let transcript = script.run(&journal, channels)?;
+    let options = args.journal_options.options(Existing::NextFree);
+    let transcript = script.run_with(&journal, options, channels)?;
+    let journal = transcript.journal.clone();
+    let name = journal
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned());
+    let transcript_path = journal.with_file_name(
+        name.as_deref()
+            .and_then(|n| n.strip_suffix(".journal.jsonl"))
+            .map_or(format!("{stem}.transcript.json"), |s| {
+                format!("{s}.transcript.json")
+            }),
+    );
     let json = serde_json::to_string_pretty(&transcript).context("serialising the transcript")?;
-    apprentice::io::write_atomic(&transcript_path, json.as_bytes())
-        .with_context(|| format!("{}: cannot write", transcript_path.display()))?;
+    match args.journal_options.force {
+        true => apprentice::io::write_atomic(&transcript_path, json.as_bytes()),
+        false => apprentice::io::write_new(&transcript_path, json.as_bytes()),
+    }
+    .with_context(|| format!("{}: cannot write", transcript_path.display()))?;
     let checks: usize = transcript.entries.iter().map(|e| e.checks.len()).sum();
     println!(
         "{}: {} commands, {} expectations, {} failed; {} episodes; Q-table {}",

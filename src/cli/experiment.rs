@@ -59,10 +59,14 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
         seed: args.seed,
         params: args.params.params()?,
     };
-    let out = args.out.clone().unwrap_or_else(|| {
-        apprentice::io::first_free(|n| format!("experiments/run-{}-{n}", args.seed))
-    });
-    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let out = match args.out.clone() {
+        Some(out) => std::fs::create_dir_all(&out).map(|()| out),
+        // A new folder, taken atomically: two runs of the same seed never share one.
+        None => apprentice::io::create_dir_fresh(|n| {
+            format!("experiments/run-{}-{n}", args.seed).into()
+        }),
+    }
+    .context("cannot create the output folder")?;
 
     let total = (conditions.len() * args.agents) as u64;
     let bar = if std::io::stderr().is_terminal() {

@@ -14,6 +14,9 @@ pub struct TrainArgs {
     /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file)
     #[arg(long)]
     pub journal: Option<PathBuf>,
+    /// Replace an existing journal (without it, an existing file is refused)
+    #[arg(long)]
+    pub force: bool,
     #[command(flatten)]
     pub channels: ChannelArgs,
     /// Gesture files replayed with f, in turn (default: the bundled continuous session and test repetitions)
@@ -31,6 +34,7 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         seed: args.seed,
         params: args.params.params()?,
         journal: args.journal,
+        force: args.force,
         channels: args.channels.options(),
         gestures: args.gestures,
         wavs: args.wavs,

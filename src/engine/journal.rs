@@ -22,9 +22,10 @@ use crate::error::InputError;
 pub const FORMAT: &str = "apprentice-journal";
 pub const VERSION: u32 = 2;
 
-/// Digests per check line at most: a longer stretch of episodes gives each digest to a group of
-/// episodes (2, 4, 8, …) so that a line stays small however fast the learner runs.
-pub const DIGESTS_PER_CHECK: usize = 256;
+/// Digests per check line at most: a longer stretch of episodes (more than a second's worth at
+/// full speed) gives each digest to a group of episodes (2, 4, 8, …), so that a line stays
+/// under 17 kB however fast the learner runs.
+pub const DIGESTS_PER_CHECK: usize = 2048;
 
 /// The file is synced at episode ends no more often than this.
 pub const SYNC_EVERY: Duration = Duration::from_secs(1);
@@ -66,13 +67,23 @@ pub struct Check {
     /// Episodes per digest: 1, unless more than [`DIGESTS_PER_CHECK`] episodes ended since the
     /// last check line.
     pub group: u32,
-    /// 16 hex digits each.
-    pub digests: Vec<String>,
+    /// 8 hex digits a digest (32 bits: enough to find the first differing episode; the final
+    /// Q-table hash verifies the whole), one after the other.
+    pub digests: String,
 }
 
 impl Check {
     fn last(&self) -> u32 {
         self.first + self.count.saturating_sub(1)
+    }
+
+    /// The `i`th digest.
+    fn digest(&self, i: usize) -> Option<&str> {
+        self.digests.get(i * 8..i * 8 + 8)
+    }
+
+    fn len(&self) -> usize {
+        self.digests.len() / 8
     }
 }
 
@@ -191,6 +202,10 @@ fn hex(d: u64) -> String {
     format!("{d:016x}")
 }
 
+fn hex32(d: u64) -> String {
+    format!("{:08x}", (d ^ (d >> 32)) as u32)
+}
+
 /// The digests of the records the engine produced, per episode, since the last check line. The
 /// writer and the replay share it, so they group episodes the same way.
 #[derive(Clone, Debug)]
@@ -250,8 +265,12 @@ impl Digests {
     /// The check line for the episodes since the last one, if any ended; starts a new stretch.
     fn take_check(&mut self) -> Option<Check> {
         let first = self.first?;
-        let mut digests: Vec<String> = self.digests.iter().map(|&d| hex(d)).collect();
-        digests.extend(self.open.map(|(d, _)| hex(d)));
+        let digests: String = self
+            .digests
+            .iter()
+            .chain(self.open.as_ref().map(|(d, _)| d))
+            .map(|&d| hex32(d))
+            .collect();
         let check = Check {
             first,
             count: self.count,
@@ -274,6 +293,18 @@ fn is_step_record(r: &Record) -> bool {
     matches!(r, Record::Step { .. } | Record::EpisodeEnd { .. })
 }
 
+/// What to do when the journal's file exists already.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Existing {
+    /// Refuse (the default: nothing is overwritten silently).
+    #[default]
+    Refuse,
+    /// Replace it (`--force`).
+    Overwrite,
+    /// Take the next free name: `demo.jsonl`, `demo-2.jsonl`, … (for default names).
+    NextFree,
+}
+
 /// Writes a journal as the session goes.
 pub struct JournalWriter {
     path: PathBuf,
@@ -288,22 +319,31 @@ pub struct JournalWriter {
 }
 
 impl JournalWriter {
-    /// Creates the journal at `path` and writes its header. An existing file is an error
-    /// (`AlreadyExists`) unless `overwrite`.
-    pub fn create(path: &Path, header: &Header, overwrite: bool) -> std::io::Result<JournalWriter> {
+    /// Creates the journal at `path` (or, with [`Existing::NextFree`], the first free name
+    /// `path`, `name-2…`) and writes its header. An existing file is an `AlreadyExists` error
+    /// unless `existing` says otherwise.
+    pub fn create(
+        path: &Path,
+        header: &Header,
+        existing: Existing,
+    ) -> std::io::Result<JournalWriter> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)?;
         }
-        let mut open = std::fs::OpenOptions::new();
-        open.write(true);
-        if overwrite {
-            open.create(true).truncate(true);
-        } else {
-            open.create_new(true);
-        }
+        let (path, file) = match existing {
+            Existing::Refuse => (
+                path.to_path_buf(),
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(path)?,
+            ),
+            Existing::Overwrite => (path.to_path_buf(), File::create(path)?),
+            Existing::NextFree => crate::io::create_fresh(|n| crate::io::numbered(path, n))?,
+        };
         let mut w = JournalWriter {
-            path: path.to_path_buf(),
-            out: BufWriter::new(open.open(path)?),
+            path,
+            out: BufWriter::new(file),
             step_records: header.step_records,
             pending_steps: 0,
             digests: Digests::default(),
@@ -719,7 +759,7 @@ impl Replayer {
         if self.report.mismatch.is_some() {
             return;
         }
-        self.report.digests += expected.digests.len();
+        self.report.digests += expected.len();
         let Some(got) = got else {
             self.differ(
                 line,
@@ -733,8 +773,8 @@ impl Replayer {
         if got == *expected {
             return;
         }
-        let differing = (0..expected.digests.len().max(got.digests.len()))
-            .find(|&i| expected.digests.get(i) != got.digests.get(i));
+        let differing =
+            (0..expected.len().max(got.len())).find(|&i| expected.digest(i) != got.digest(i));
         let (first, last) = match differing {
             Some(i) if expected.group == got.group && expected.first == got.first => {
                 let first = expected.first + i as u32 * expected.group;
@@ -751,7 +791,7 @@ impl Replayer {
                 "episodes {}–{} ({} digests of {} episodes)",
                 c.first,
                 c.last(),
-                c.digests.len(),
+                c.len(),
                 c.group
             ),
         };
@@ -762,9 +802,9 @@ impl Replayer {
 fn c_digest(c: &Check, episode: u32) -> String {
     episode
         .checked_sub(c.first)
-        .and_then(|i| c.digests.get((i / c.group.max(1)) as usize))
-        .cloned()
-        .unwrap_or_else(|| "none".into())
+        .and_then(|i| c.digest((i / c.group.max(1)) as usize))
+        .unwrap_or("none")
+        .to_string()
 }
 
 /// Re-executes a journal's events on a fresh engine, reading it line by line, and compares
@@ -868,11 +908,11 @@ mod tests {
             d.record(&end(e));
         }
         let c = d.take_check().unwrap();
-        // 1,024 episodes fill 256 digests of 4: they become 128 of 8.
-        assert_eq!((c.first, c.count, c.group), (0, 1027, 8));
-        assert_eq!(c.digests.len(), 129, "128 full groups and the open one");
+        // 8,192 episodes fill 2,048 digests of 4: they become 1,024 of 8.
+        assert_eq!((c.first, c.count, c.group), (0, 8195, 8));
+        assert_eq!(c.len(), 1025, "1,024 full groups and the open one");
         let mut again = Digests::default();
-        for e in 0..1027 {
+        for e in 0..8195 {
             again.record(&Record::Paused);
             again.record(&end(e));
         }
@@ -896,10 +936,10 @@ mod tests {
                 });
                 d.record(&end(e));
             }
-            d.take_check().unwrap().digests
+            d.take_check().unwrap()
         };
         let (a, b) = (run(99), run(6));
-        let differing: Vec<usize> = (0..10).filter(|&i| a[i] != b[i]).collect();
+        let differing: Vec<usize> = (0..10).filter(|&i| a.digest(i) != b.digest(i)).collect();
         assert_eq!(differing, vec![6]);
     }
 }

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use super::journal::{Header, JournalWriter};
+use super::journal::{Existing, Header, JournalWriter};
 use super::{Engine, Event, Params, Record};
 use crate::learn::InvalidParam;
 
@@ -11,10 +11,9 @@ use crate::learn::InvalidParam;
 pub enum SessionError {
     #[error("invalid parameters: {0}")]
     Params(#[from] InvalidParam),
-    #[error(
-        "{path}: the journal exists already; choose another name or pass --force to replace it"
-    )]
-    Exists { path: String },
+    /// The journal's file exists and may not be replaced (bad input: exit status 2).
+    #[error("cannot start the session")]
+    Exists(#[source] crate::error::InputError),
     #[error("{path}: cannot write the journal: {source}")]
     Journal {
         path: String,
@@ -25,8 +24,8 @@ pub enum SessionError {
 /// How a session journals.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct JournalOptions {
-    /// Replace an existing journal instead of refusing it.
-    pub overwrite: bool,
+    /// What to do if the journal's file exists.
+    pub existing: Existing,
     /// Write every step and episode record, not only their digests (`--journal-steps`).
     pub step_records: bool,
 }
@@ -57,16 +56,19 @@ impl Session {
         };
         let journal = journal
             .map(|p| {
-                JournalWriter::create(p, &header, options.overwrite).map_err(|source| match source
-                    .kind()
-                {
-                    std::io::ErrorKind::AlreadyExists => SessionError::Exists {
-                        path: p.display().to_string(),
-                    },
-                    _ => SessionError::Journal {
-                        path: p.display().to_string(),
-                        source,
-                    },
+                JournalWriter::create(p, &header, options.existing).map_err(|source| {
+                    match source.kind() {
+                        std::io::ErrorKind::AlreadyExists => {
+                            SessionError::Exists(crate::error::InputError::new(
+                                p,
+                                "the journal exists already; choose another name or pass --force to replace it",
+                            ))
+                        }
+                        _ => SessionError::Journal {
+                            path: p.display().to_string(),
+                            source,
+                        },
+                    }
                 })
             })
             .transpose()?;
@@ -75,6 +77,11 @@ impl Session {
 
     pub fn engine(&self) -> &Engine {
         &self.engine
+    }
+
+    /// The journal's file, as created (a fresh name may differ from the one asked for).
+    pub fn journal_path(&self) -> Option<&Path> {
+        self.journal.as_ref().map(|j| j.path())
     }
 
     /// Whether step and episode records are journalled; the screen turns them on while it
@@ -160,7 +167,7 @@ mod tests {
 
     const WITH_STEPS: JournalOptions = JournalOptions {
         step_records: true,
-        overwrite: false,
+        existing: Existing::Refuse,
     };
 
     fn sample_session(path: &Path) -> Engine {
@@ -289,13 +296,14 @@ mod tests {
                 _ => None,
             })
             .expect("a check line covers the episode");
-        let d = &c.digests[((episode - c.first) / c.group) as usize];
+        let i = ((episode - c.first) / c.group) as usize * 8;
+        let d = &c.digests[i..i + 8];
         let text = std::fs::read_to_string(path).unwrap();
         let lines: Vec<String> = text
             .lines()
             .enumerate()
             .map(|(i, l)| match i + 1 == n {
-                true => l.replace(d.as_str(), "0123456789abcdef"),
+                true => l.replacen(d, "01234567", 1),
                 false => l.to_string(),
             })
             .collect();
@@ -388,10 +396,10 @@ mod tests {
         let err = Session::new(1, Params::default(), Some(&path))
             .err()
             .expect("refused");
-        assert!(matches!(err, SessionError::Exists { .. }), "{err}");
+        assert!(matches!(err, SessionError::Exists(_)), "{err}");
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "keep me");
         let options = JournalOptions {
-            overwrite: true,
+            existing: Existing::Overwrite,
             ..JournalOptions::default()
         };
         Session::with_options(1, Params::default(), Some(&path), options).unwrap();

@@ -52,6 +52,8 @@ pub struct ScreenOptions {
     pub params: Params,
     /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file).
     pub journal: Option<PathBuf>,
+    /// Replace an existing `journal` (else it is refused).
+    pub force: bool,
     pub channels: ChannelOptions,
     /// Gesture files replayed with f, in turn (empty: the bundled ones).
     pub gestures: Vec<PathBuf>,
@@ -82,6 +84,10 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
     let journal = args.journal.clone().unwrap_or_else(|| {
         crate::io::first_free(|n| format!("sessions/session-{}-{n}.jsonl", args.seed))
     });
+    if args.force && journal.is_file() {
+        std::fs::remove_file(&journal)
+            .with_context(|| format!("{}: cannot replace", journal.display()))?;
+    }
     let save_path = journal.with_extension("qtable.json");
     let (updates_tx, updates) = crossbeam_channel::unbounded();
     let updates_tx_for_channels = updates_tx.clone();

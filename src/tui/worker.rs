@@ -87,6 +87,9 @@ pub fn spawn(
     Ok((tx, handle))
 }
 
+/// Steps this slow or slower (and single steps while paused) are journalled record by record.
+const STEP_RECORDS_FROM: Duration = Duration::from_millis(50);
+
 fn run(mut session: Session, rx: Receiver<Command>, updates: Sender<Update>) {
     let mut delay = Duration::from_millis(200);
     loop {
@@ -105,7 +108,10 @@ fn run(mut session: Session, rx: Receiver<Command>, updates: Sender<Update>) {
             Ok(Command::Quit) | Err(RecvTimeoutError::Disconnected) => break,
             Err(RecvTimeoutError::Timeout) => Event::Step,
         };
-        match session.handle(event) {
+        match session
+            .journal_steps(paused || delay >= STEP_RECORDS_FROM)
+            .and_then(|()| session.handle(event))
+        {
             Ok(records) => {
                 let _ = updates.send(Update::Records(records));
                 let _ = updates.send(Update::Snapshot(snapshot(&session)));

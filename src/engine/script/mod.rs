@@ -34,7 +34,7 @@ mod expect;
 
 pub use expect::{Check, Expect};
 
-use super::{Event, ParamChange, Params, Record, Session};
+use super::{Event, JournalOptions, ParamChange, Params, Record, Session};
 use crate::advice::{Advice, Confidence, Label, Modality};
 use crate::error::InputError;
 use crate::fusion::Method;
@@ -260,14 +260,75 @@ impl AdviceChannels for KeysOnly {
     }
 }
 
+/// Records an entry keeps in the transcript at most (its last ones)…
+pub const ENTRY_RECORDS: usize = 4;
+/// …and the whole transcript: past this, entries keep only their count, so a long script's
+/// transcript grows with its entries, not with the steps they ran.
+pub const TRANSCRIPT_RECORDS: usize = 1_000;
+
 /// One command of the script as it ran.
 #[derive(Debug, Clone, Serialize)]
 pub struct Entry {
     pub index: usize,
     pub line: usize,
     pub command: Do,
+    /// How many records the command produced…
+    pub record_count: u64,
+    /// …and the last of them (see [`ENTRY_RECORDS`]).
     pub records: Vec<Record>,
     pub checks: Vec<Check>,
+}
+
+/// What a command's records leave behind as they stream past: the last few, the last of each
+/// kind the expectations read, and how many there were.
+struct Kept {
+    tail: std::collections::VecDeque<Record>,
+    room: usize,
+    last_step: Option<Record>,
+    last_end: Option<Record>,
+    last_advice: Option<Record>,
+    count: u64,
+}
+
+impl Kept {
+    fn new(room: usize) -> Kept {
+        Kept {
+            tail: Default::default(),
+            room: room.min(ENTRY_RECORDS),
+            last_step: None,
+            last_end: None,
+            last_advice: None,
+            count: 0,
+        }
+    }
+
+    fn push(&mut self, r: &Record) {
+        self.count += 1;
+        let slot = match r {
+            Record::Step { .. } => Some(&mut self.last_step),
+            Record::EpisodeEnd { .. } => Some(&mut self.last_end),
+            Record::Advice { .. } => Some(&mut self.last_advice),
+            _ => None,
+        };
+        if let Some(slot) = slot {
+            *slot = Some(r.clone());
+        }
+        if self.room > 0 {
+            if self.tail.len() == self.room {
+                self.tail.pop_front();
+            }
+            self.tail.push_back(r.clone());
+        }
+    }
+
+    /// The records expectations are checked against (the last of each kind).
+    fn for_check(&self) -> Vec<Record> {
+        [&self.last_advice, &self.last_step, &self.last_end]
+            .into_iter()
+            .flatten()
+            .cloned()
+            .collect()
+    }
 }
 
 /// The JSON transcript of a scripted run.
@@ -334,6 +395,12 @@ impl Script {
             }
             commands.push((line, c));
         }
+        if commands.is_empty() {
+            return Err(InputError::new(
+                path,
+                "no [[do]] entries: a script needs at least one [[do]] table (advise, step, episodes, set, save, pause or resume)",
+            ));
+        }
         Ok(Script {
             path: path.to_path_buf(),
             seed: file.seed,
@@ -342,26 +409,49 @@ impl Script {
         })
     }
 
-    /// Runs the script, journalling to `journal`. Expectation failures are collected in the
-    /// transcript; an input that cannot be used (a missing recording) is an error.
+    /// Runs the script, journalling to `journal` (a new file). Expectation failures are
+    /// collected in the transcript; an input that cannot be used (a missing recording) is an
+    /// error.
     pub fn run(
         &self,
         journal: &Path,
         channels: &mut dyn AdviceChannels,
     ) -> anyhow::Result<Transcript> {
-        let mut session = Session::new(self.seed, self.params, Some(journal))?;
+        self.run_with(journal, JournalOptions::default(), channels)
+    }
+
+    /// [`Script::run`] with journal options. Steps run one at a time and records stream to
+    /// the journal, so `step = 4000000000` takes time but no memory.
+    pub fn run_with(
+        &self,
+        journal: &Path,
+        options: JournalOptions,
+        channels: &mut dyn AdviceChannels,
+    ) -> anyhow::Result<Transcript> {
+        let mut session = Session::with_options(self.seed, self.params, Some(journal), options)?;
+        let journal = session
+            .journal_path()
+            .expect("the session has a journal")
+            .to_path_buf();
         let base = self.path.parent().unwrap_or(Path::new("."));
         let mut entries = Vec::new();
         let mut failures = Vec::new();
+        let mut room = TRANSCRIPT_RECORDS;
         for (index, (line, command)) in self.commands.iter().enumerate() {
-            let mut records = Vec::new();
+            let mut kept = Kept::new(room);
+            let mut sink = |r: &Record| kept.push(r);
+            if let Some(n) = command.step {
+                for _ in 0..n {
+                    session.handle_with(Event::Step, &mut sink)?;
+                }
+            }
             for event in self.events(command, base, channels, *line)? {
-                records.extend(session.handle(event)?);
+                session.handle_with(event, &mut sink)?;
             }
             let checks = command
                 .expect
                 .as_ref()
-                .map(|e| e.check(&records, session.engine()))
+                .map(|e| e.check(&kept.for_check(), session.engine()))
                 .unwrap_or_default();
             for c in checks.iter().filter(|c| !c.ok) {
                 failures.push(format!(
@@ -374,18 +464,20 @@ impl Script {
                     c.actual
                 ));
             }
+            room -= kept.tail.len();
             entries.push(Entry {
                 index: index + 1,
                 line: *line,
                 command: command.clone(),
-                records,
+                record_count: kept.count,
+                records: kept.tail.into(),
                 checks,
             });
         }
         let engine = session.finish()?;
         Ok(Transcript {
             script: self.path.clone(),
-            journal: journal.to_path_buf(),
+            journal,
             seed: self.seed,
             params: self.params,
             entries,
@@ -432,8 +524,6 @@ impl Script {
                 }
             };
             vec![Event::Advise { advice, input }]
-        } else if let Some(n) = c.step {
-            vec![Event::Step; n as usize]
         } else if let Some(count) = c.episodes {
             vec![Event::RunEpisodes { count }]
         } else if let Some(set) = &c.set {
@@ -539,5 +629,126 @@ expect = { action = "abort", outcome = "failure", episodes = 1 }
             let err = Script::parse(p, text).err().expect(text).to_string();
             assert!(err.contains(want), "{text:?} gave {err}");
         }
+    }
+
+    #[test]
+    fn every_table_rejects_unknown_keys_with_the_line_and_the_expected_keys() {
+        let p = Path::new("typo.toml");
+        let cases = [
+            ("sede = 1\n[[do]]\nstep = 1\n", "typo.toml:1:", "`seed`"),
+            (
+                "[[do]]\nstep = 1\nexpekt = {}\n",
+                "typo.toml:3:",
+                "`expect`",
+            ),
+            (
+                "[[do]]\nadvise = { gestur = \"g.csv\" }\n",
+                "typo.toml:2:",
+                "`gesture`",
+            ),
+            (
+                "[[do]]\nadvise = { label = \"get\", confidence = 0.5, modalty = \"speech\" }\n",
+                "typo.toml:2:",
+                "`modality`",
+            ),
+            (
+                "[[do]]\nset = { thetamin = 0.5 }\n",
+                "typo.toml:2:",
+                "`theta_min`",
+            ),
+            (
+                "[[do]]\nstep = 1\nexpect = { acton = \"get\" }\n",
+                "typo.toml:3:",
+                "`action`",
+            ),
+            (
+                "[params]\nlern = {}\n[[do]]\nstep = 1\n",
+                "typo.toml:2:",
+                "`learn`",
+            ),
+            (
+                "[params.learn]\nalfa = 0.1\n[[do]]\nstep = 1\n",
+                "typo.toml:2:",
+                "`alpha`",
+            ),
+            (
+                "[params.world]\nmax_step = 3\n[[do]]\nstep = 1\n",
+                "typo.toml:2:",
+                "`max_steps`",
+            ),
+        ];
+        for (text, at, expected) in cases {
+            let err = Script::parse(p, text).err().expect(text).to_string();
+            assert!(err.contains(at), "{text:?} gave {err}");
+            assert!(err.contains(expected), "{text:?} gave {err}");
+        }
+    }
+
+    #[test]
+    fn a_script_without_entries_is_an_error() {
+        for text in [
+            "",
+            "seed = 4\n",
+            "seed = 4\n[params.world]\nstrict = true\n",
+        ] {
+            let err = Script::parse(Path::new("e.toml"), text)
+                .err()
+                .expect(text)
+                .to_string();
+            assert!(err.starts_with("e.toml: no [[do]] entries"), "{err}");
+        }
+    }
+
+    #[test]
+    fn a_long_step_count_runs_as_a_loop_and_the_transcript_keeps_a_few_records() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = "seed = 1\n[[do]]\nstep = 300000\nexpect = { outcome = \"success\" }\n";
+        let script = Script::parse(&dir.path().join("s.toml"), text).unwrap();
+        let journal = dir.path().join("s.jsonl");
+        let t = script.run(&journal, &mut KeysOnly).unwrap();
+        let e = &t.entries[0];
+        assert!(e.record_count > 300_000, "{}", e.record_count);
+        assert!(e.records.len() <= ENTRY_RECORDS);
+        // The expectation reads the last episode end, which the kept records may not hold.
+        assert_eq!(e.checks.len(), 1);
+        assert!(
+            ["success", "failure", "truncated"].contains(&e.checks[0].actual.as_str()),
+            "{:?}",
+            e.checks[0]
+        );
+        // Was one line a step (about 90 MB); now a few check lines.
+        assert!(std::fs::metadata(&journal).unwrap().len() < 100_000);
+        assert!(crate::engine::journal::replay(&journal)
+            .unwrap()
+            .reproduced());
+    }
+
+    #[test]
+    fn a_2000_episode_script_keeps_its_journal_and_transcript_under_a_megabyte() {
+        let mut text = String::from("seed = 5\n");
+        // 100 times: advice, a step, 10 episodes; then 1,000 episodes at once.
+        for _ in 0..100 {
+            text.push_str(
+                "[[do]]\nadvise = \"get\"\n[[do]]\nstep = 1\nexpect = { advised = true }\n",
+            );
+            text.push_str("[[do]]\nepisodes = 10\n");
+        }
+        text.push_str("[[do]]\nepisodes = 1000\nexpect = { episodes = 2000 }\n");
+        let dir = tempfile::tempdir().unwrap();
+        let script = Script::parse(&dir.path().join("long.toml"), &text).unwrap();
+        let journal = dir.path().join("long.jsonl");
+        let t = script.run(&journal, &mut KeysOnly).unwrap();
+        assert!(t.passed(), "{:?}", t.failures);
+        assert_eq!(t.episodes, 2000);
+        let journal_bytes = std::fs::metadata(&journal).unwrap().len();
+        let transcript_bytes = serde_json::to_string_pretty(&t).unwrap().len();
+        assert!(journal_bytes <= 1_000_000, "journal {journal_bytes} bytes");
+        assert!(
+            transcript_bytes <= 1_000_000,
+            "transcript {transcript_bytes} bytes"
+        );
+        let report = crate::engine::journal::replay(&journal).unwrap();
+        assert!(report.reproduced(), "{report:?}");
+        assert_eq!(report.digests, 2000, "one digest per episode");
     }
 }
