@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
+use predicates::prelude::*;
 use serde_json::Value;
 
 use apprentice::advice::Label;
@@ -290,4 +291,55 @@ fn the_decoder_log_goes_to_a_file_when_asked_and_nowhere_else() {
     );
     let text = std::fs::read_to_string(&log).unwrap();
     assert!(text.contains("INFO"), "the library's log is in the file");
+}
+
+/// A copy of the installed model (its acoustic model copied, the rest linked), then `damage`.
+fn damaged_model(dir: &Path, damage: impl Fn(&Path)) -> PathBuf {
+    let from = Path::new(pocketsphinx::DEFAULT_MODEL);
+    let model = dir.join("model");
+    std::fs::create_dir_all(model.join("en-us")).unwrap();
+    for rel in ["en-us.lm.bin", "cmudict-en-us.dict"] {
+        std::os::unix::fs::symlink(from.join(rel), model.join(rel)).unwrap();
+    }
+    for entry in std::fs::read_dir(from.join("en-us")).unwrap() {
+        let p = entry.unwrap().path();
+        std::fs::copy(&p, model.join("en-us").join(p.file_name().unwrap())).unwrap();
+    }
+    damage(&model);
+    model
+}
+
+#[test]
+fn a_damaged_model_is_an_error_quoting_the_decoder_not_an_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let wav = recording("espeak-en-us/abort-1.wav");
+    // Truncated acoustic model: found by the check, before the library.
+    let cut = damaged_model(&dir.path().join("cut"), |m| {
+        let p = m.join("en-us/means");
+        let b = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &b[..b.len() - 1000]).unwrap();
+    });
+    apprentice()
+        .env("APPRENTICE_POCKETSPHINX_MODEL", &cut)
+        .arg("recognize")
+        .arg(&wav)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("en-us/means: truncated"));
+    // A language model that is not one: the library refuses it; its log is quoted.
+    let junk = damaged_model(&dir.path().join("junk"), |m| {
+        let p = m.join("en-us.lm.bin");
+        std::fs::remove_file(&p).unwrap();
+        std::fs::write(&p, vec![7u8; 4096]).unwrap();
+    });
+    apprentice()
+        .env("APPRENTICE_POCKETSPHINX_MODEL", &junk)
+        .arg("recognize")
+        .arg(&wav)
+        .assert()
+        .failure()
+        .stderr(
+            predicate::str::contains("could not load its model; decoder log: ERROR")
+                .and(predicate::str::contains("en-us.lm.bin")),
+        );
 }

@@ -80,6 +80,11 @@ mod ffi {
         pub fn err_set_logfp(stream: *mut c_void);
         pub fn err_set_logfile(path: *const c_char) -> c_int;
     }
+
+    // stdio.h: the library's log is a buffered FILE.
+    extern "C" {
+        pub fn fflush(stream: *mut c_void) -> c_int;
+    }
 }
 
 /// Which search the shared decoder runs for an utterance.
@@ -150,21 +155,152 @@ fn silence_log(log: Option<&Path>) -> Result<(), SpeechError> {
     Ok(())
 }
 
+const REINSTALL: &str = "reinstall the Debian package pocketsphinx-en-us (scripts/setup) or set \
+                         APPRENTICE_POCKETSPHINX_MODEL";
+
+/// How a binary "s3" model file lays out its dimensions before the count of its values.
+#[derive(Clone, Copy)]
+enum S3 {
+    /// `means`, `variances`: n_mgau, n_feat, n_density, n_feat vector lengths.
+    Gaussians,
+    /// `transition_matrices`, `mixture_weights`: three dimensions.
+    ThreeDims,
+}
+
+/// Checks that an s3 file is as long as its header says: a truncated one makes the library
+/// exit the process instead of returning an error.
+fn check_s3(path: &Path, layout: S3) -> Result<(), SpeechError> {
+    let bad = |m: String| setup_err(format!("{}: {m}; {REINSTALL}", path.display()));
+    let bytes = std::fs::read(path).map_err(|e| bad(format!("cannot read ({e})")))?;
+    let Some(end) = bytes.windows(7).take(4096).position(|w| w == b"endhdr\n") else {
+        return Err(bad("not a PocketSphinx model file (no s3 header)".into()));
+    };
+    let header = String::from_utf8_lossy(&bytes[..end]);
+    let checksum = header.lines().any(|l| l.trim() == "chksum0 yes");
+    let mut pos = end + 7;
+    let word = |at: usize, big: bool| -> Option<u32> {
+        let b: [u8; 4] = bytes.get(at..at + 4)?.try_into().ok()?;
+        Some(if big {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        })
+    };
+    let truncated = || bad(format!("truncated ({} bytes)", bytes.len()));
+    let big = match word(pos, false).ok_or_else(truncated)? {
+        0x1122_3344 => false,
+        0x4433_2211 => true,
+        _ => {
+            return Err(bad(
+                "not a PocketSphinx model file (no byte-order mark)".into()
+            ))
+        }
+    };
+    pos += 4;
+    let dims = match layout {
+        S3::Gaussians => 3 + word(pos + 4, big).ok_or_else(truncated)? as usize,
+        S3::ThreeDims => 3,
+    };
+    if dims > 64 {
+        return Err(bad("damaged header (too many dimensions)".into()));
+    }
+    pos += 4 * dims;
+    let n = word(pos, big).ok_or_else(truncated)? as u64;
+    let expected = pos as u64 + 4 + 4 * n + if checksum { 4 } else { 0 };
+    if bytes.len() as u64 != expected {
+        return Err(bad(format!(
+            "truncated or damaged: {} bytes where its header says {expected}",
+            bytes.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Checks every file of a model folder before the library sees it: the library calls `exit()`
+/// on a missing or truncated acoustic-model file.
+pub fn check_model(model: &Path) -> Result<(), SpeechError> {
+    let hmm = model.join("en-us");
+    let file = |p: PathBuf| -> Result<PathBuf, SpeechError> {
+        match std::fs::metadata(&p) {
+            Ok(m) if m.is_file() && m.len() > 0 => Ok(p),
+            Ok(m) if m.is_file() => Err(setup_err(format!(
+                "{}: empty PocketSphinx model file; {REINSTALL}",
+                p.display()
+            ))),
+            _ => Err(setup_err(format!(
+                "{}: PocketSphinx model file missing; {REINSTALL}",
+                p.display()
+            ))),
+        }
+    };
+    file(model.join("en-us.lm.bin"))?;
+    file(model.join("cmudict-en-us.dict"))?;
+    for name in ["mdef", "noisedict"] {
+        file(hmm.join(name))?;
+    }
+    for (name, layout) in [
+        ("means", S3::Gaussians),
+        ("variances", S3::Gaussians),
+        ("transition_matrices", S3::ThreeDims),
+    ] {
+        check_s3(&file(hmm.join(name))?, layout)?;
+    }
+    // The mixture weights come whole or quantised (sendump).
+    match file(hmm.join("mixture_weights")) {
+        Ok(p) => check_s3(&p, S3::ThreeDims),
+        Err(_) => file(hmm.join("sendump")).map(|_| ()),
+    }
+}
+
+/// What the decoder's log says went wrong (its errors, else its last lines), for a message.
+fn log_tail(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut lines: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("ERROR") || l.starts_with("FATAL"))
+        .collect();
+    if lines.is_empty() {
+        lines = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    }
+    let tail = lines[lines.len().saturating_sub(3)..].join(" | ");
+    match tail.is_empty() {
+        true => String::new(),
+        false => format!("; decoder log: {tail}"),
+    }
+}
+
 impl Decoder {
     fn load(model: &Path, log: Option<&Path>, extra: &[String]) -> Result<Decoder, SpeechError> {
+        check_model(model)?;
+        // The log of the load goes to a file of our own, quoted in the error if it fails; then
+        // to where it was asked to go (or nowhere).
+        let capture = crate::io::create_fresh(|n| {
+            std::env::temp_dir().join(format!(
+                "apprentice-pocketsphinx-{}-{n}.log",
+                std::process::id()
+            ))
+        })
+        .map_err(|e| setup_err(format!("cannot create a temporary log file: {e}")))?
+        .0;
+        silence_log(Some(&capture))?;
+        let loaded = Self::load_logged(model, extra);
+        // SAFETY: fflush(NULL) flushes every open output stream, the log's among them.
+        unsafe { ffi::fflush(std::ptr::null_mut()) };
+        let restored = silence_log(log);
+        let loaded = loaded.map_err(|e| match e {
+            SpeechError::Setup(m) => SpeechError::Setup(format!("{m}{}", log_tail(&capture))),
+            other => other,
+        });
+        let _ = std::fs::remove_file(&capture);
+        let decoder = loaded?;
+        restored?;
+        Ok(decoder)
+    }
+
+    fn load_logged(model: &Path, extra: &[String]) -> Result<Decoder, SpeechError> {
         let hmm = model.join("en-us");
         let lm = model.join("en-us.lm.bin");
         let dict = model.join("cmudict-en-us.dict");
-        for p in [&hmm, &lm, &dict] {
-            if !p.exists() {
-                return Err(setup_err(format!(
-                    "{}: PocketSphinx model file missing; install the Debian package \
-                     pocketsphinx-en-us (scripts/setup) or set APPRENTICE_POCKETSPHINX_MODEL",
-                    p.display()
-                )));
-            }
-        }
-        silence_log(log)?;
         let args = [
             "apprentice",
             "-hmm",
@@ -433,6 +569,80 @@ mod tests {
         assert_eq!(n[0], Hypothesis::new("go left", Some(-90.0)));
         assert_eq!(n[1].text, "go lift");
         assert!(n.windows(2).all(|w| w[0].score >= w[1].score));
+    }
+
+    /// A copy of the installed model with `damage` done to it (links for the untouched files).
+    fn damaged_model(dir: &Path, damage: &dyn Fn(&Path)) -> PathBuf {
+        let model = dir.join("model");
+        std::fs::create_dir_all(model.join("en-us")).unwrap();
+        let from = Path::new(DEFAULT_MODEL);
+        for rel in ["en-us.lm.bin", "cmudict-en-us.dict"] {
+            std::os::unix::fs::symlink(from.join(rel), model.join(rel)).unwrap();
+        }
+        for entry in std::fs::read_dir(from.join("en-us")).unwrap() {
+            let p = entry.unwrap().path();
+            std::fs::copy(&p, model.join("en-us").join(p.file_name().unwrap())).unwrap();
+        }
+        damage(&model.join("en-us"));
+        model
+    }
+
+    #[test]
+    fn the_installed_model_passes_its_check() {
+        check_model(Path::new(DEFAULT_MODEL)).unwrap();
+    }
+
+    #[test]
+    fn truncated_or_missing_model_files_are_named_before_the_library_sees_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let cut = |name: &'static str| {
+            move |hmm: &Path| {
+                let p = hmm.join(name);
+                let b = std::fs::read(&p).unwrap();
+                std::fs::write(&p, &b[..b.len() / 2]).unwrap();
+            }
+        };
+        for (i, (damage, file, what)) in [
+            (
+                Box::new(cut("means")) as Box<dyn Fn(&Path)>,
+                "means",
+                "truncated",
+            ),
+            (
+                Box::new(cut("transition_matrices")),
+                "transition_matrices",
+                "truncated",
+            ),
+            (
+                Box::new(|hmm: &Path| std::fs::remove_file(hmm.join("mdef")).unwrap()),
+                "mdef",
+                "missing",
+            ),
+            (
+                Box::new(|hmm: &Path| std::fs::write(hmm.join("variances"), b"").unwrap()),
+                "variances",
+                "empty",
+            ),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let model = damaged_model(&dir.path().join(i.to_string()), &*damage);
+            let e = check_model(&model).unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("en-us/{file}: ")) && e.contains(what),
+                "{e}"
+            );
+            // The recogniser refuses it the same way, without the library ever exiting.
+            let config = BackendConfig {
+                pocketsphinx_model: Some(model),
+                ..BackendConfig::default()
+            };
+            let e = PocketSphinx::open_vocabulary(&config)
+                .err()
+                .expect("refused");
+            assert!(e.to_string().contains(file), "{e}");
+        }
     }
 
     #[test]

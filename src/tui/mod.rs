@@ -23,6 +23,7 @@ use worker::{Command, Update};
 use crate::channels::ChannelOptions;
 use crate::engine::Params;
 use crate::fusion::Fuser;
+use crate::speech::Backend;
 
 /// The bundled recordings a trainer without a microphone or camera can replay.
 fn bundled_inputs() -> (Vec<PathBuf>, Vec<PathBuf>) {
@@ -125,6 +126,11 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
         next_gesture: 0,
     };
 
+    // PocketSphinx loads its model now, before the screen takes the terminal: the library
+    // writes to the terminal or exits on a bad model. A failure shows in the speech panel.
+    if matches!(args.channels.asr, Backend::Pocketsphinx | Backend::Grammar) {
+        let _ = crate::speech::SpeechChannel::new(args.channels.asr);
+    }
     let mut terminal = ratatui::init();
     let result = event_loop(
         &mut terminal,
