@@ -12,6 +12,13 @@ use crate::error::InputError;
 /// The sample rate of the recognisers' audio.
 pub const SAMPLE_RATE: u32 = 16_000;
 
+/// Sample rates accepted in WAV files and from microphones (the resampler sizes its tables by
+/// the rate, so an absurd one would exhaust memory).
+pub const RATES: std::ops::RangeInclusive<u32> = 4_000..=384_000;
+
+/// The longest recording accepted: an utterance of advice lasts seconds.
+pub const MAX_SECONDS: u32 = 300;
+
 /// One utterance: 16 kHz mono 16-bit samples.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Audio {
@@ -71,10 +78,18 @@ pub fn read_wav(path: &Path) -> Result<Audio, InputError> {
         other => bad(format!("not a readable WAV file ({other})")),
     })?;
     let spec = reader.spec();
-    if spec.channels == 0 || spec.sample_rate == 0 {
-        return Err(bad(
-            "WAV header with 0 channels or a sample rate of 0".into()
-        ));
+    if spec.channels == 0 || spec.channels > 64 {
+        return Err(bad(format!(
+            "WAV header with {} channels; expected 1 to 64",
+            spec.channels
+        )));
+    }
+    check_rate(spec.sample_rate).map_err(bad)?;
+    let seconds = reader.duration() as u64 / spec.sample_rate as u64;
+    if seconds > MAX_SECONDS as u64 {
+        return Err(bad(format!(
+            "{seconds} s of audio; recordings of advice are at most {MAX_SECONDS} s"
+        )));
     }
     let interleaved: Vec<f32> = match spec.sample_format {
         hound::SampleFormat::Float => reader
@@ -111,8 +126,22 @@ pub fn read_wav(path: &Path) -> Result<Audio, InputError> {
     Audio::from_mono_f32(&mono, spec.sample_rate).map_err(bad)
 }
 
-/// Resamples mono audio from `rate` to 16 kHz, keeping the duration (delay removed).
+/// Whether a sample rate is in [`RATES`].
+pub fn check_rate(rate: u32) -> Result<(), String> {
+    match RATES.contains(&rate) {
+        true => Ok(()),
+        false => Err(format!(
+            "sample rate {rate} Hz; expected {} to {} Hz",
+            RATES.start(),
+            RATES.end()
+        )),
+    }
+}
+
+/// Resamples mono audio from `rate` (in [`RATES`]) to 16 kHz, keeping the duration (delay
+/// removed).
 pub fn resample(input: &[f32], rate: u32) -> Result<Vec<f32>, String> {
+    check_rate(rate)?;
     if rate == SAMPLE_RATE || input.is_empty() {
         return Ok(input.to_vec());
     }
@@ -219,5 +248,58 @@ mod tests {
             .unwrap_err()
             .message
             .contains("cannot read"));
+    }
+
+    /// A WAV header with any rate, channel count and frame count, and no samples after it.
+    fn header_only(path: &Path, rate: u32, channels: u16, frames: u32) {
+        let block = 2 * channels as u32;
+        let data = frames.saturating_mul(block);
+        let mut b = Vec::new();
+        b.extend_from_slice(b"RIFF");
+        b.extend_from_slice(&(36u32.saturating_add(data)).to_le_bytes());
+        b.extend_from_slice(b"WAVEfmt ");
+        b.extend_from_slice(&16u32.to_le_bytes());
+        b.extend_from_slice(&1u16.to_le_bytes());
+        b.extend_from_slice(&channels.to_le_bytes());
+        b.extend_from_slice(&rate.to_le_bytes());
+        b.extend_from_slice(&rate.wrapping_mul(block).to_le_bytes());
+        b.extend_from_slice(&(block as u16).to_le_bytes());
+        b.extend_from_slice(&16u16.to_le_bytes());
+        b.extend_from_slice(b"data");
+        b.extend_from_slice(&data.to_le_bytes());
+        b.extend_from_slice(&[0u8; 64]);
+        std::fs::write(path, b).unwrap();
+    }
+
+    #[test]
+    fn absurd_rates_and_durations_are_refused_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("odd.wav");
+        for (rate, channels, frames, want) in [
+            (
+                2_147_483_647,
+                1,
+                16,
+                "sample rate 2147483647 Hz; expected 4000 to 384000 Hz",
+            ),
+            (1_000, 1, 16, "sample rate 1000 Hz"),
+            (16_000, 1, 16_000 * 301, "301 s of audio"),
+        ] {
+            header_only(&p, rate, channels, frames);
+            let e = read_wav(&p).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("{}: ", p.display())), "{e}");
+            assert!(e.contains(want), "{e}");
+        }
+        // The edges of the range are accepted.
+        for rate in [4_000, 384_000] {
+            write(&p, rate, 1, rate as usize / 10);
+            let a = read_wav(&p).unwrap();
+            assert!(
+                (a.samples.len() as i64 - 1600).abs() <= 2,
+                "{rate}: {}",
+                a.samples.len()
+            );
+        }
+        assert!(resample(&[0.0; 8], 0).is_err());
     }
 }

@@ -23,17 +23,25 @@ pub struct Google {
 
 impl Google {
     pub fn new(config: &BackendConfig) -> Result<Google, SpeechError> {
-        let key = config.google_api_key.clone().ok_or_else(|| {
-            SpeechError::Setup(
-                "google: no API key; set APPRENTICE_GOOGLE_API_KEY (or GOOGLE_API_KEY)".into(),
-            )
-        })?;
+        let endpoint = config
+            .google_endpoint
+            .clone()
+            .unwrap_or_else(|| DEFAULT_ENDPOINT.to_string());
+        // A generic GOOGLE_API_KEY may belong to anything of the user's: it goes to Google only.
+        let official = endpoint.starts_with("https://speech.googleapis.com/");
+        let key = config
+            .google_api_key
+            .clone()
+            .or_else(|| config.google_generic_key.clone().filter(|_| official))
+            .ok_or_else(|| {
+                SpeechError::Setup(format!(
+                    "google: no API key for {endpoint}; set APPRENTICE_GOOGLE_API_KEY \
+                     (GOOGLE_API_KEY is sent to Google's own endpoint only)"
+                ))
+            })?;
         Ok(Google {
             agent: http::agent(config.timeout()),
-            endpoint: config
-                .google_endpoint
-                .clone()
-                .unwrap_or_else(|| DEFAULT_ENDPOINT.to_string()),
+            endpoint,
             key,
             language: config.language().to_string(),
         })
@@ -246,9 +254,8 @@ mod tests {
             .to_string();
         assert!(e.starts_with("google: http://127.0.0.1:"), "{e}");
         let (url, _rx) = start(vec![Reply {
-            status: 200,
-            body: "{}".into(),
             delay_ms: 4000,
+            ..Reply::new(200, "{}")
         }]);
         let e = google(&url).recognize(&audio()).unwrap_err().to_string();
         assert!(e.contains("timed out"), "{e}");

@@ -6,13 +6,30 @@ use std::time::Duration;
 use super::SpeechError;
 
 /// A blocking HTTP client whose every request gives up after `timeout`; HTTP error statuses
-/// are returned as responses, so their bodies can be read.
+/// are returned as responses, so their bodies can be read. Redirects are never followed: the
+/// requests carry a key, which must not travel to another server.
 pub fn agent(timeout: Duration) -> ureq::Agent {
     ureq::Agent::config_builder()
         .timeout_global(Some(timeout))
         .http_status_as_error(false)
+        .max_redirects(0)
         .build()
         .into()
+}
+
+/// A server's text made fit for one line of the screen or of stderr: control characters
+/// (newlines, escapes) become spaces, runs of spaces one, and it is cut at `max` characters.
+pub fn one_line(text: &str, max: usize) -> String {
+    let clean: String = text
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    let mut out = clean.split_whitespace().collect::<Vec<_>>().join(" ");
+    if let Some((i, _)) = out.char_indices().nth(max) {
+        out.truncate(i);
+        out.push('…');
+    }
+    out
 }
 
 /// Replaces every occurrence of a secret in a message.
@@ -40,7 +57,10 @@ pub fn transport_error(
         ureq::Error::Io(e) if e.kind() == std::io::ErrorKind::TimedOut => "timed out".to_string(),
         other => other.to_string(),
     };
-    SpeechError::backend(backend, scrub(&format!("{url}: {what}"), secret))
+    SpeechError::backend(
+        backend,
+        one_line(&scrub(&format!("{url}: {what}"), secret), 300),
+    )
 }
 
 /// The body of a cloud recogniser's reply: no reply at all, a body that cannot be read, or a
@@ -75,6 +95,7 @@ pub fn status_error(
         401 | 403 => "the API key was rejected",
         404 => "no such endpoint",
         429 => "rate limited or out of quota; try again later",
+        300..=399 => "a redirect, not followed (the request carries the API key)",
         500..=599 => "server error",
         _ => "unexpected status",
     };
@@ -86,7 +107,10 @@ pub fn status_error(
         .unwrap_or_default();
     SpeechError::backend(
         backend,
-        scrub(&format!("HTTP {status}, {meaning}{detail}"), secret),
+        one_line(
+            &scrub(&format!("HTTP {status}, {meaning}{detail}"), secret),
+            300,
+        ),
     )
 }
 
@@ -132,6 +156,8 @@ pub mod test_server {
         pub status: u16,
         pub body: String,
         pub delay_ms: u64,
+        /// Extra header lines, each ending in CRLF.
+        pub headers: String,
     }
 
     impl Reply {
@@ -140,6 +166,7 @@ pub mod test_server {
                 status,
                 body: body.to_string(),
                 delay_ms: 0,
+                headers: String::new(),
             }
         }
     }
@@ -174,8 +201,9 @@ pub mod test_server {
                 let mut stream = reader.into_inner();
                 let _ = write!(
                     stream,
-                    "HTTP/1.1 {} X\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{}",
+                    "HTTP/1.1 {} X\r\nContent-Type: application/json\r\n{}Content-Length: {}\r\nConnection: close\r\n\r\n{}",
                     reply.status,
+                    reply.headers,
                     reply.body.len(),
                     reply.body
                 );

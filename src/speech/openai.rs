@@ -11,6 +11,9 @@ use super::SpeechError;
 /// Where a local whisper.cpp server listens by default.
 pub const DEFAULT_BASE_URL: &str = "http://127.0.0.1:8080";
 
+/// OpenAI's own API: the only place a generic `OPENAI_API_KEY` is sent.
+pub const OFFICIAL_BASE_URL: &str = "https://api.openai.com";
+
 pub struct OpenAi {
     agent: ureq::Agent,
     url: String,
@@ -27,10 +30,14 @@ impl OpenAi {
             .unwrap_or_else(|| DEFAULT_BASE_URL.to_string());
         let base = base.trim_end_matches('/');
         let base = base.strip_suffix("/v1").unwrap_or(base);
+        let official = base == OFFICIAL_BASE_URL;
         Ok(OpenAi {
             agent: http::agent(config.timeout()),
             url: format!("{base}/v1/audio/transcriptions"),
-            key: config.openai_api_key.clone(),
+            key: config
+                .openai_api_key
+                .clone()
+                .or_else(|| config.openai_generic_key.clone().filter(|_| official)),
             model: config
                 .openai_model
                 .clone()
@@ -189,5 +196,86 @@ mod tests {
             })
             .unwrap_err();
         assert!(e.to_string().contains("/v1/audio/transcriptions"), "{e}");
+    }
+
+    fn key_sent(config: BackendConfig) -> Option<String> {
+        let (url, rx) = start(vec![Reply::new(200, r#"{"text": "go left"}"#)]);
+        let config = BackendConfig {
+            openai_base_url: config.openai_base_url.or(Some(url)),
+            timeout: Some(Duration::from_millis(1500)),
+            ..config
+        };
+        OpenAi::new(&config)
+            .unwrap()
+            .recognize(&Audio {
+                samples: vec![0; 16],
+            })
+            .unwrap();
+        let head = rx.recv().unwrap().head.to_ascii_lowercase();
+        head.lines()
+            .find_map(|l| l.strip_prefix("authorization: bearer "))
+            .map(|k| k.trim().to_string())
+    }
+
+    #[test]
+    fn a_generic_openai_key_goes_to_openai_only() {
+        // OPENAI_API_KEY is not sent to a local (or any other) server…
+        let generic = BackendConfig {
+            openai_generic_key: Some(KEY.into()),
+            ..BackendConfig::default()
+        };
+        assert_eq!(key_sent(generic.clone()), None);
+        // …but the project's own variable is, wherever it is configured.
+        let own = BackendConfig {
+            openai_api_key: Some("sk-own".into()),
+            ..generic.clone()
+        };
+        assert_eq!(key_sent(own).as_deref(), Some("sk-own"));
+        // Only OpenAI's own endpoint gets the generic key.
+        let official = OpenAi::new(&BackendConfig {
+            openai_base_url: Some(format!("{OFFICIAL_BASE_URL}/v1")),
+            ..generic.clone()
+        })
+        .unwrap();
+        assert_eq!(official.key.as_deref(), Some(KEY));
+        assert_eq!(
+            OpenAi::new(&generic).unwrap().key,
+            None,
+            "the default local URL"
+        );
+    }
+
+    #[test]
+    fn redirects_are_not_followed_and_server_text_is_one_clean_line() {
+        let (elsewhere, seen) = start(vec![Reply::new(200, r#"{"text": "go left"}"#)]);
+        let (url, _rx) = start(vec![Reply {
+            headers: format!("Location: {elsewhere}/v1/audio/transcriptions\r\n"),
+            ..Reply::new(307, "")
+        }]);
+        let e = client(&url)
+            .recognize(&Audio {
+                samples: vec![0; 16],
+            })
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("HTTP 307, a redirect, not followed"), "{e}");
+        assert!(
+            seen.recv_timeout(Duration::from_millis(300)).is_err(),
+            "the other server got nothing"
+        );
+        let nasty = format!(
+            r#"{{"error": {{"message": "line one\nline two\u001b[2J\u0007 {}"}}}}"#,
+            "x".repeat(5000)
+        );
+        let (url, _rx) = start(vec![Reply::new(500, &nasty)]);
+        let e = client(&url)
+            .recognize(&Audio {
+                samples: vec![0; 16],
+            })
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line one line two [2J x"), "{e}");
+        assert!(!e.chars().any(char::is_control), "{e:?}");
+        assert!(e.chars().count() < 400, "{}", e.len());
     }
 }

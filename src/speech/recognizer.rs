@@ -85,9 +85,14 @@ pub struct BackendConfig {
     /// Google `speech:recognize` URL (default: Google's v1 endpoint).
     pub google_endpoint: Option<String>,
     pub google_api_key: Option<String>,
+    /// A key from the generic `GOOGLE_API_KEY`: sent only to Google's own endpoint.
+    pub google_generic_key: Option<String>,
     /// Base URL of the OpenAI-compatible server (the path `/v1/audio/transcriptions` is added).
     pub openai_base_url: Option<String>,
     pub openai_api_key: Option<String>,
+    /// A key from the generic `OPENAI_API_KEY`: sent only to OpenAI's own endpoint, never to
+    /// the default local server or another URL.
+    pub openai_generic_key: Option<String>,
     /// Model name sent to the OpenAI-compatible server (default `whisper-1`).
     pub openai_model: Option<String>,
     /// BCP-47 language code (default `en-US`).
@@ -108,8 +113,10 @@ impl std::fmt::Debug for BackendConfig {
         f.debug_struct("BackendConfig")
             .field("google_endpoint", &self.google_endpoint)
             .field("google_api_key", &hidden(&self.google_api_key))
+            .field("google_generic_key", &hidden(&self.google_generic_key))
             .field("openai_base_url", &self.openai_base_url)
             .field("openai_api_key", &hidden(&self.openai_api_key))
+            .field("openai_generic_key", &hidden(&self.openai_generic_key))
             .field("openai_model", &self.openai_model)
             .field("language", &self.language)
             .field("timeout", &self.timeout)
@@ -117,6 +124,37 @@ impl std::fmt::Debug for BackendConfig {
             .field("pocketsphinx_log", &self.pocketsphinx_log)
             .field("pocketsphinx_args", &self.pocketsphinx_args)
             .finish()
+    }
+}
+
+/// How long one request to a recogniser may take, unless configured…
+pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(15);
+/// …and the range a configured value is clamped to.
+pub const TIMEOUTS: std::ops::RangeInclusive<Duration> =
+    Duration::from_millis(100)..=Duration::from_secs(600);
+
+/// A timeout in seconds from the environment, and what was done with it if it was not usable
+/// as given: not a number (or not above 0) gives the default, a value out of [`TIMEOUTS`]
+/// (`inf`, `1e20`) is clamped.
+pub fn timeout_from(text: &str) -> (Duration, Option<String>) {
+    let (lo, hi) = (*TIMEOUTS.start(), *TIMEOUTS.end());
+    match text.trim().parse::<f64>() {
+        Ok(s) if s > 0.0 && s.is_finite() || s == f64::INFINITY => {
+            if s > hi.as_secs_f64() {
+                (hi, Some(format!("clamped to {} s", hi.as_secs())))
+            } else if s < lo.as_secs_f64() {
+                (lo, Some(format!("clamped to {} s", lo.as_secs_f64())))
+            } else {
+                (Duration::from_secs_f64(s), None)
+            }
+        }
+        _ => (
+            DEFAULT_TIMEOUT,
+            Some(format!(
+                "not a number of seconds above 0; using {} s",
+                DEFAULT_TIMEOUT.as_secs()
+            )),
+        ),
     }
 }
 
@@ -135,15 +173,20 @@ impl BackendConfig {
         };
         BackendConfig {
             google_endpoint: var(&["APPRENTICE_GOOGLE_ENDPOINT"]),
-            google_api_key: var(&["APPRENTICE_GOOGLE_API_KEY", "GOOGLE_API_KEY"]),
+            google_api_key: var(&["APPRENTICE_GOOGLE_API_KEY"]),
+            google_generic_key: var(&["GOOGLE_API_KEY"]),
             openai_base_url: var(&["APPRENTICE_OPENAI_BASE_URL"]),
-            openai_api_key: var(&["APPRENTICE_OPENAI_API_KEY", "OPENAI_API_KEY"]),
+            openai_api_key: var(&["APPRENTICE_OPENAI_API_KEY"]),
+            openai_generic_key: var(&["OPENAI_API_KEY"]),
             openai_model: var(&["APPRENTICE_OPENAI_MODEL"]),
             language: var(&["APPRENTICE_SPEECH_LANGUAGE"]),
-            timeout: var(&["APPRENTICE_SPEECH_TIMEOUT"])
-                .and_then(|s| s.parse::<f64>().ok())
-                .filter(|s| *s > 0.0)
-                .map(Duration::from_secs_f64),
+            timeout: var(&["APPRENTICE_SPEECH_TIMEOUT"]).map(|v| {
+                let (timeout, note) = timeout_from(&v);
+                if let Some(note) = note {
+                    eprintln!("apprentice: APPRENTICE_SPEECH_TIMEOUT={v}: {note}");
+                }
+                timeout
+            }),
             pocketsphinx_model: var(&["APPRENTICE_POCKETSPHINX_MODEL"]).map(Into::into),
             pocketsphinx_log: var(&["APPRENTICE_POCKETSPHINX_LOG"]).map(Into::into),
             pocketsphinx_args: var(&["APPRENTICE_POCKETSPHINX_ARGS"])
@@ -153,10 +196,42 @@ impl BackendConfig {
     }
 
     pub fn timeout(&self) -> Duration {
-        self.timeout.unwrap_or(Duration::from_secs(15))
+        self.timeout.unwrap_or(DEFAULT_TIMEOUT)
     }
 
     pub fn language(&self) -> &str {
         self.language.as_deref().unwrap_or("en-US")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timeouts_from_the_environment_are_validated_and_clamped() {
+        let s = |x: f64| Duration::from_secs_f64(x);
+        for (text, want, said) in [
+            ("2.5", s(2.5), None),
+            (" 30 ", s(30.0), None),
+            ("inf", s(600.0), Some("clamped to 600 s")),
+            ("1e20", s(600.0), Some("clamped to 600 s")),
+            ("0.001", s(0.1), Some("clamped to 0.1 s")),
+            ("-3", DEFAULT_TIMEOUT, Some("not a number")),
+            ("0", DEFAULT_TIMEOUT, Some("not a number")),
+            ("NaN", DEFAULT_TIMEOUT, Some("not a number")),
+            ("-inf", DEFAULT_TIMEOUT, Some("not a number")),
+            ("soon", DEFAULT_TIMEOUT, Some("not a number")),
+        ] {
+            let (got, note) = timeout_from(text);
+            assert_eq!(got, want, "{text}");
+            match said {
+                Some(w) => assert!(
+                    note.as_deref().unwrap_or("").contains(w),
+                    "{text}: {note:?}"
+                ),
+                None => assert_eq!(note, None, "{text}"),
+            }
+        }
     }
 }
