@@ -70,6 +70,10 @@ pub struct Gap {
 /// linear interpolation; longer ones are reported as [`Gap`]s.
 pub const MAX_INTERPOLATED_GAP: f64 = 0.3;
 
+/// The longest time between two frames a recording may have: a longer one is most likely
+/// milliseconds written as seconds, and would stall a real-time playback.
+pub const MAX_FRAME_GAP: f64 = 5.0;
+
 /// A skeleton recording as read from a file, short gaps already interpolated.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Recording {
@@ -92,18 +96,23 @@ impl Recording {
                 "empty file: expected skeleton frames",
             ));
         }
-        for i in 1..frames.len() {
-            if frames[i].t <= frames[i - 1].t {
-                let line = lines.get(i).copied().unwrap_or(i + 1);
-                return Err(InputError::at_line(
-                    path,
-                    line,
-                    format!(
-                        "time {} is not after the previous frame's {}: expected increasing time",
-                        frames[i].t,
-                        frames[i - 1].t
-                    ),
-                ));
+        for i in 0..frames.len() {
+            let line = lines.get(i).copied().unwrap_or(i + 1);
+            let (t, prev) = (frames[i].t, i.checked_sub(1).map(|p| frames[p].t));
+            let problem = match prev {
+                _ if !t.is_finite() => Some(format!("time {t} is not a finite number of seconds")),
+                Some(p) if t <= p => Some(format!(
+                    "time {t} is not after the previous frame's {p}: expected increasing time"
+                )),
+                Some(p) if t - p > MAX_FRAME_GAP => Some(format!(
+                    "time {t} is {:.1} s after the previous frame's {p}: frames more than \
+                     {MAX_FRAME_GAP} s apart are refused (times in milliseconds? t is in seconds)",
+                    t - p
+                )),
+                _ => None,
+            };
+            if let Some(m) = problem {
+                return Err(InputError::at_line(path, line, m));
             }
         }
         for j in Joint::ALL {
@@ -420,5 +429,16 @@ mod tests {
         assert!(err.to_string().contains("empty"), "{err}");
         let err = parse_native(p(), "t,head_x\n0,1\n").unwrap_err();
         assert!(err.to_string().contains("head_y"), "{err}");
+    }
+
+    #[test]
+    fn milliseconds_for_seconds_are_refused_at_their_line() {
+        let mut text = native_header(false);
+        for t in [0.0, 33.0, 66.0] {
+            text.push_str(&format!("\n{t},0,1,0,0.2,0.5,0,-0.2,0.5,0"));
+        }
+        let e = parse_native(p(), &text).unwrap_err().to_string();
+        assert!(e.contains(":3: time 33 is 33.0 s after"), "{e}");
+        assert!(e.contains("milliseconds"), "{e}");
     }
 }
