@@ -288,3 +288,61 @@ fn cli_trains_and_evaluates_a_neuron() {
     let svg = std::fs::read_to_string(out.join("fig6.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("neuron, different labels"));
 }
+
+#[test]
+fn fuse_train_validates_its_options_and_never_replaces_a_neuron_by_default() {
+    let dir = tempfile::tempdir().unwrap();
+    for (flag, value, said) in [
+        ("--delta", "0", "--delta 0"),
+        ("--delta", "NaN", "--delta NaN"),
+        ("--rate", "-1", "--rate -1"),
+        ("--rate", "inf", "--rate inf"),
+        ("--harmonics", "0", "--harmonics 0"),
+        ("--harmonics", "1000", "--harmonics 1000"),
+    ] {
+        apprentice()
+            .current_dir(dir.path())
+            .args(["fuse", "train", "--epochs", "1", &format!("{flag}={value}")])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(said));
+    }
+    // Without --out: a new file under out/, each time.
+    for _ in 0..2 {
+        apprentice()
+            .current_dir(dir.path())
+            .args(["fuse", "train", "--epochs", "1", "--harmonics", "1"])
+            .assert()
+            .success();
+    }
+    assert!(dir.path().join("out/fusion-neuron.json").is_file());
+    assert!(dir.path().join("out/fusion-neuron-2.json").is_file());
+    // An existing --out (the committed neuron, say) only with --force.
+    let committed = dir.path().join("models/fusion-neuron.json");
+    std::fs::create_dir_all(committed.parent().unwrap()).unwrap();
+    std::fs::write(&committed, "committed").unwrap();
+    let train = |force: bool| {
+        let mut c = apprentice();
+        c.current_dir(dir.path())
+            .args([
+                "fuse",
+                "train",
+                "--epochs",
+                "1",
+                "--harmonics",
+                "1",
+                "--out",
+            ])
+            .arg(&committed);
+        if force {
+            c.arg("--force");
+        }
+        c.assert()
+    };
+    train(false)
+        .code(2)
+        .stderr(predicate::str::contains("exists already"));
+    assert_eq!(std::fs::read_to_string(&committed).unwrap(), "committed");
+    train(true).success();
+    assert!(FusionNeuron::load(&committed).is_ok());
+}

@@ -1,13 +1,15 @@
 //! `apprentice fuse`: fuse one pair, train the neuron, evaluate it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
+use anyhow::Context;
 use apprentice::advice::{Confidence, Label};
+use apprentice::error::InputError;
 use apprentice::fusion::model::Case;
 use apprentice::fusion::neuron::{
     Encoding, FusionNeuron, Training, DEFAULT_RATE_TIMES_N2, MAX_HARMONICS,
 };
-use apprentice::fusion::{plot, Fuser, Method, DEFAULT_NEURON_PATH};
+use apprentice::fusion::{plot, Fuser, Method};
 
 /// Fuse a speech and a gesture result (`apprentice fuse go_left 0.8 go_left 0.6`), or train
 /// and evaluate the fusion neuron (`apprentice fuse train`, `apprentice fuse eval`).
@@ -53,9 +55,13 @@ pub struct PairArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct NeuronTrainArgs {
-    /// Where to save the trained neuron
-    #[arg(long, default_value = DEFAULT_NEURON_PATH)]
-    pub out: PathBuf,
+    /// Where to save the trained neuron [default: out/fusion-neuron.json, or -2, -3, … if
+    /// taken]; the committed models/fusion-neuron.json is replaced only with --force
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace an existing --out file
+    #[arg(long)]
+    pub force: bool,
     /// K, harmonics of each confidence in the input X (n = 4K + 1)
     #[arg(long, default_value_t = Training::default().encoding.harmonics)]
     pub harmonics: usize,
@@ -130,14 +136,61 @@ fn pair(args: PairArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Checks the training options from the command line (bad values are exit status 2).
+fn check_training(args: &NeuronTrainArgs) -> Result<(), InputError> {
+    let bad = |m: String| Err(InputError::new("command line", m));
+    if !(1..=MAX_HARMONICS).contains(&args.harmonics) {
+        return bad(format!(
+            "--harmonics {}: expected 1 to {MAX_HARMONICS}",
+            args.harmonics
+        ));
+    }
+    if !(args.delta.is_finite() && (1.0..=1e6).contains(&args.delta)) {
+        return bad(format!(
+            "--delta {}: expected a number from 1 to 1e6 (grid lines 1/δ apart)",
+            args.delta
+        ));
+    }
+    if !(args.rate.is_finite() && args.rate > 0.0 && args.rate <= 100.0) {
+        return bad(format!(
+            "--rate {}: expected a number above 0 and at most 100",
+            args.rate
+        ));
+    }
+    if !args.phase.is_finite() {
+        return bad(format!("--phase {}: expected a finite number", args.phase));
+    }
+    if args.epochs == 0 {
+        return bad("--epochs 0: expected at least 1".into());
+    }
+    Ok(())
+}
+
 fn train(args: NeuronTrainArgs) -> anyhow::Result<()> {
+    check_training(&args)?;
     let encoding = Encoding {
         harmonics: args.harmonics,
         phase: args.phase,
     };
-    if !(1..=MAX_HARMONICS).contains(&args.harmonics) {
-        anyhow::bail!("--harmonics must be in 1..={}", MAX_HARMONICS);
-    }
+    // A new file unless --out names one (and an existing one only with --force): the
+    // committed neuron is never replaced by accident.
+    let out = match &args.out {
+        Some(p) if p.exists() && !args.force => {
+            return Err(InputError::new(
+                p,
+                "exists already; pass --force to replace it, or choose another --out",
+            )
+            .into())
+        }
+        Some(p) => p.clone(),
+        None => {
+            let base = Path::new("out/fusion-neuron.json");
+            std::fs::create_dir_all("out").context("cannot create out/")?;
+            apprentice::io::create_fresh(|n| apprentice::io::numbered(base, n))
+                .context("cannot create a file in out/")?
+                .0
+        }
+    };
     let n = encoding.len() as f64;
     let training = Training {
         encoding,
@@ -148,8 +201,8 @@ fn train(args: NeuronTrainArgs) -> anyhow::Result<()> {
         ..Training::default()
     };
     let neuron = FusionNeuron::train(&training);
-    neuron.save(&args.out)?;
-    println!("saved {}", args.out.display());
+    neuron.save(&out)?;
+    println!("saved {}", out.display());
     print_errors(&neuron);
     Ok(())
 }
