@@ -16,8 +16,10 @@ pub const SAMPLE_RATE: u32 = 16_000;
 /// the rate, so an absurd one would exhaust memory).
 pub const RATES: std::ops::RangeInclusive<u32> = 4_000..=384_000;
 
-/// The longest recording accepted: an utterance of advice lasts seconds.
-pub const MAX_SECONDS: u32 = 300;
+/// The longest recording accepted: an utterance of advice lasts seconds…
+pub const MAX_SECONDS: u32 = 120;
+/// …and at most this many samples over all channels (64 MB as 32-bit floats).
+pub const MAX_SAMPLES: u64 = 1 << 24;
 
 /// One utterance: 16 kHz mono 16-bit samples.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -89,6 +91,13 @@ pub fn read_wav(path: &Path) -> Result<Audio, InputError> {
     if seconds > MAX_SECONDS as u64 {
         return Err(bad(format!(
             "{seconds} s of audio; recordings of advice are at most {MAX_SECONDS} s"
+        )));
+    }
+    let samples = reader.duration() as u64 * spec.channels as u64;
+    if samples > MAX_SAMPLES {
+        return Err(bad(format!(
+            "{samples} samples ({} channels at {} Hz); at most {MAX_SAMPLES} are read",
+            spec.channels, spec.sample_rate
         )));
     }
     let interleaved: Vec<f32> = match spec.sample_format {
@@ -283,7 +292,13 @@ mod tests {
                 "sample rate 2147483647 Hz; expected 4000 to 384000 Hz",
             ),
             (1_000, 1, 16, "sample rate 1000 Hz"),
-            (16_000, 1, 16_000 * 301, "301 s of audio"),
+            (16_000, 1, 16_000 * 121, "121 s of audio"),
+            (
+                384_000,
+                64,
+                384_000,
+                "24576000 samples (64 channels at 384000 Hz)",
+            ),
         ] {
             header_only(&p, rate, channels, frames);
             let e = read_wav(&p).unwrap_err().to_string();
