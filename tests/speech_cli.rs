@@ -343,3 +343,25 @@ fn a_damaged_model_is_an_error_quoting_the_decoder_not_an_exit() {
                 .and(predicate::str::contains("en-us.lm.bin")),
         );
 }
+
+#[test]
+fn decoder_options_from_the_environment_replace_built_in_ones_or_are_refused_clearly() {
+    let wav = recording("espeak-en-us/abort-1.wav");
+    // A built-in option given again replaces it (the library would refuse a duplicate).
+    apprentice()
+        .env("APPRENTICE_POCKETSPHINX_ARGS", "-maxhmmpf 3000")
+        .arg("recognize")
+        .arg(&wav)
+        .assert()
+        .success();
+    apprentice()
+        .env("APPRENTICE_POCKETSPHINX_ARGS", "-bogus 1")
+        .arg("recognize")
+        .arg(&wav)
+        .assert()
+        .failure()
+        .stderr(
+            predicate::str::contains("rejected its configuration; decoder log: ERROR")
+                .and(predicate::str::contains("-bogus")),
+        );
+}

@@ -324,12 +324,20 @@ impl Decoder {
             // the labels are as accurate (docs/speech.md).
             "-maxhmmpf",
             "4000",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .chain(extra.iter().cloned())
-        .map(|s| cstring(&s))
-        .collect::<Result<Vec<_>, _>>()?;
+        ];
+        // The library refuses an option given twice: an extra option replaces the built-in one.
+        let (program, pairs) = args.split_first().expect("the program name is first");
+        let args = std::iter::once(program.to_string())
+            .chain(
+                pairs
+                    .chunks(2)
+                    .filter(|kv| !extra.iter().any(|e| e == kv[0]))
+                    .flatten()
+                    .map(|s| s.to_string()),
+            )
+            .chain(extra.iter().cloned())
+            .map(|s| cstring(&s))
+            .collect::<Result<Vec<_>, _>>()?;
         let mut argv: Vec<*mut c_char> = args.iter().map(|s| s.as_ptr() as *mut c_char).collect();
         // SAFETY: argv holds argc valid C strings that outlive the configuration (kept in
         // `_argv`); ps_args() is the library's static argument table.
