@@ -18,6 +18,7 @@ use apprentice::gesture::skeleton::parse_native;
 use apprentice::gesture::GestureModel;
 use apprentice::learn::QTable;
 use apprentice::speech::audio::read_wav;
+use apprentice::speech::eval::read_manifest;
 use apprentice::speech::lexicon::{parse_commands, parse_dictionary};
 use apprentice::speech::replay::read_sidecar;
 
@@ -304,6 +305,31 @@ fn lexicon_files() {
     fuzz("dictionary", dict, 256, |b| {
         let _ = parse_dictionary(&text(b), Path::new("d.dict"));
     });
+}
+
+#[test]
+fn speech_manifests_and_recogniser_replies() {
+    let dir = tempfile::tempdir().unwrap();
+    fuzz(
+        "manifest",
+        head("recordings/speech/manifest.tsv", 30),
+        128,
+        |b| {
+            let _ = read_manifest(&file(dir.path(), "m.tsv", b));
+        },
+    );
+    let google = br#"{"results": [{"alternatives": [{"transcript": "go left", "confidence": 0.9}, {"transcript": "go lift"}]}, {"alternatives": [{"transcript": "now"}]}]}"#;
+    fuzz("google reply", google.to_vec(), 256, |b| {
+        let _ = apprentice::speech::google::parse_response(&text(b));
+    });
+    fuzz(
+        "openai reply",
+        br#"{"text": " Pick it up. "}"#.to_vec(),
+        256,
+        |b| {
+            let _ = apprentice::speech::openai::parse_response(&text(b));
+        },
+    );
 }
 
 #[test]
