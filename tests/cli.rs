@@ -346,3 +346,27 @@ fn journal_steps_keeps_every_step_and_replay_names_the_differing_episode() {
             "replay differs first in episode 2",
         ));
 }
+
+#[test]
+fn the_screen_refuses_an_existing_journal_before_it_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let journal = dir.path().join("mine.jsonl");
+    std::fs::write(&journal, "precious").unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("apprentice");
+    // `script` gives the program a real terminal (util-linux, on every Debian system).
+    let out = std::process::Command::new("script")
+        .args(["-qec"])
+        .arg(format!(
+            "{} train --asr replay --journal {}",
+            bin.display(),
+            journal.display()
+        ))
+        .arg("/dev/null")
+        .output()
+        .expect("script runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(text.contains("the journal exists already"), "{text}");
+    assert!(text.contains("--force"), "{text}");
+    assert_eq!(std::fs::read_to_string(&journal).unwrap(), "precious");
+}
