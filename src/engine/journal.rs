@@ -2,9 +2,10 @@
 //!
 //! A journal keeps what re-executes the session and what verifies it, not every step: a header,
 //! every event but steps (advice with its evidence, runs, pauses, parameter changes, saves) with
-//! its records, steps as counts (`{"steps":N}`), and `check` lines holding one digest per
-//! episode of every record the engine produced. Step and episode records are written too while
-//! step records are on (`--journal-steps`, or the screen while it steps slowly). A last line
+//! the records of all but advice, steps as counts (`{"steps":N}`), and `check` lines holding one
+//! digest per episode of every record the engine produced. Step, episode and advice records are
+//! written too while step records are on (`--journal-steps`, or the screen while it steps
+//! slowly). A last line
 //! holds the final Q-table hash. Lines are flushed as written; the file is synced at an episode
 //! end at most once a second, and at the end, so its size and its syncs follow what the trainer
 //! did, not how fast the learner runs.
@@ -289,8 +290,13 @@ impl Digests {
     }
 }
 
+/// Records written only while step records are on: steps, episode ends, and advice (its event,
+/// just before, already holds the advice and its evidence).
 fn is_step_record(r: &Record) -> bool {
-    matches!(r, Record::Step { .. } | Record::EpisodeEnd { .. })
+    matches!(
+        r,
+        Record::Step { .. } | Record::EpisodeEnd { .. } | Record::Advice { .. }
+    )
 }
 
 /// What to do when the journal's file exists already.

@@ -197,15 +197,8 @@ mod tests {
             })
             .collect();
         assert_eq!(steps, vec![30, 20]);
-        // No step records, but the advice's record is kept.
-        assert_eq!(
-            count(&j, |l| matches!(l, Line::Record(Record::Step { .. }))),
-            0
-        );
-        assert_eq!(
-            count(&j, |l| matches!(l, Line::Record(Record::Advice { .. }))),
-            1
-        );
+        // No step records, and the advice only as its event.
+        assert_eq!(count(&j, |l| matches!(l, Line::Record(_))), 0);
         let digests: u32 = j
             .lines
             .iter()
