@@ -9,7 +9,7 @@ use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, FileFailurePersistence, RngAlgorithm, TestRng, TestRunner};
 
-use apprentice::engine::journal::Journal;
+use apprentice::engine::journal::{Journal, Line};
 use apprentice::engine::script::Script;
 use apprentice::engine::{Event, Params, Session};
 use apprentice::fusion::neuron::FusionNeuron;
@@ -241,6 +241,25 @@ fn journals() {
     fuzz("journal", valid.clone(), 256, |b| {
         let p = file(dir.path(), "j.jsonl", b);
         let _ = Journal::read(&p);
+    });
+    // Edited journals that stay short to run (at most 2,000 steps and episodes asked for)
+    // replay to a result or an error.
+    fuzz("journal replay", valid.clone(), 128, |b| {
+        let p = file(dir.path(), "r.jsonl", b);
+        let Ok(j) = Journal::read(&p) else { return };
+        let work: u64 = j
+            .lines
+            .iter()
+            .map(|(_, l)| match l {
+                Line::Steps(n) => *n,
+                Line::Event(Event::RunEpisodes { count }) => *count as u64 * 200,
+                Line::Event(Event::Set { .. }) => 1_000_000,
+                _ => 1,
+            })
+            .sum();
+        if work <= 2_000 + j.lines.len() as u64 && j.header.params.world.max_steps <= 1_000 {
+            let _ = apprentice::engine::journal::replay(&p);
+        }
     });
     // Cut anywhere (a crash), a journal replays or is an error; never a panic.
     for cut in (0..valid.len()).step_by(7) {

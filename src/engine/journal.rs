@@ -75,7 +75,7 @@ pub struct Check {
 
 impl Check {
     fn last(&self) -> u32 {
-        self.first + self.count.saturating_sub(1)
+        self.first.saturating_add(self.count.saturating_sub(1))
     }
 
     /// The `i`th digest.
@@ -783,8 +783,12 @@ impl Replayer {
             (0..expected.len().max(got.len())).find(|&i| expected.digest(i) != got.digest(i));
         let (first, last) = match differing {
             Some(i) if expected.group == got.group && expected.first == got.first => {
-                let first = expected.first + i as u32 * expected.group;
-                (first, (first + expected.group - 1).min(expected.last()))
+                // Saturating: a damaged check line may hold any numbers.
+                let first = expected
+                    .first
+                    .saturating_add((i as u32).saturating_mul(expected.group));
+                let last = first.saturating_add(expected.group.saturating_sub(1));
+                (first, last.min(expected.last()))
             }
             _ => (
                 expected.first.min(got.first),
