@@ -2,7 +2,9 @@
 
 use std::path::PathBuf;
 
+use super::engine::JournalArgs;
 use super::params::{ChannelArgs, ParamArgs};
+use apprentice::engine::journal::Existing;
 use apprentice::tui::ScreenOptions;
 
 /// Teach the robot interactively in the terminal.
@@ -14,9 +16,8 @@ pub struct TrainArgs {
     /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file)
     #[arg(long)]
     pub journal: Option<PathBuf>,
-    /// Replace an existing journal (without it, an existing file is refused)
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub journal_options: JournalArgs,
     #[command(flatten)]
     pub channels: ChannelArgs,
     /// Gesture files replayed with f, in turn (default: the bundled continuous session and test repetitions)
@@ -34,7 +35,7 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         seed: args.seed,
         params: args.params.params()?,
         journal: args.journal,
-        force: args.force,
+        journal_options: args.journal_options.options(Existing::Refuse),
         channels: args.channels.options(),
         gestures: args.gestures,
         wavs: args.wavs,

@@ -34,6 +34,9 @@ pub struct JournalOptions {
 pub struct Session {
     engine: Engine,
     journal: Option<JournalWriter>,
+    /// Step records asked for when the session was made: [`Session::journal_steps`] cannot
+    /// turn them off.
+    steps_always: bool,
 }
 
 impl Session {
@@ -72,7 +75,11 @@ impl Session {
                 })
             })
             .transpose()?;
-        Ok(Session { engine, journal })
+        Ok(Session {
+            engine,
+            journal,
+            steps_always: options.step_records,
+        })
     }
 
     pub fn engine(&self) -> &Engine {
@@ -85,8 +92,10 @@ impl Session {
     }
 
     /// Whether step and episode records are journalled; the screen turns them on while it
-    /// steps slowly, where each step is worth reading, and off at full speed.
+    /// steps slowly, where each step is worth reading, and off at full speed (unless they were
+    /// asked for with the session's [`JournalOptions`]).
     pub fn journal_steps(&mut self, on: bool) -> Result<(), SessionError> {
+        let on = on || self.steps_always;
         match &mut self.journal {
             Some(j) => j.set_step_records(on).map_err(|e| write_error(j, e)),
             None => Ok(()),
@@ -261,6 +270,23 @@ mod tests {
             100
         );
         assert!(replay(&path).unwrap().reproduced());
+    }
+
+    #[test]
+    fn step_records_asked_for_at_the_start_stay_on() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        let mut s = Session::with_options(8, Params::default(), Some(&path), WITH_STEPS).unwrap();
+        for _ in 0..10 {
+            s.journal_steps(false).unwrap();
+            s.handle(Event::Step).unwrap();
+        }
+        s.finish().unwrap();
+        let j = Journal::read(&path).unwrap();
+        assert_eq!(
+            count(&j, |l| matches!(l, Line::Record(Record::Step { .. }))),
+            10
+        );
     }
 
     #[test]

@@ -21,7 +21,7 @@ use app::{App, ChannelStatus, Request};
 use worker::{Command, Update};
 
 use crate::channels::ChannelOptions;
-use crate::engine::Params;
+use crate::engine::{JournalOptions, Params};
 use crate::fusion::Fuser;
 use crate::speech::Backend;
 
@@ -53,8 +53,8 @@ pub struct ScreenOptions {
     pub params: Params,
     /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file).
     pub journal: Option<PathBuf>,
-    /// Replace an existing `journal` (else it is refused).
-    pub force: bool,
+    /// Replace an existing `journal` (else it is refused), and journal every step.
+    pub journal_options: JournalOptions,
     pub channels: ChannelOptions,
     /// Gesture files replayed with f, in turn (empty: the bundled ones).
     pub gestures: Vec<PathBuf>,
@@ -85,15 +85,17 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
     let journal = args.journal.clone().unwrap_or_else(|| {
         crate::io::first_free(|n| format!("sessions/session-{}-{n}.jsonl", args.seed))
     });
-    if args.force && journal.is_file() {
-        std::fs::remove_file(&journal)
-            .with_context(|| format!("{}: cannot replace", journal.display()))?;
-    }
     let save_path = journal.with_extension("qtable.json");
     let (updates_tx, updates) = crossbeam_channel::unbounded();
     let updates_tx_for_channels = updates_tx.clone();
-    let (learner, handle) = worker::spawn(args.seed, params, Some(journal.clone()), updates_tx)
-        .with_context(|| format!("starting the session {}", journal.display()))?;
+    let (learner, handle) = worker::spawn(
+        args.seed,
+        params,
+        Some(journal.clone()),
+        args.journal_options,
+        updates_tx,
+    )
+    .with_context(|| format!("starting the session {}", journal.display()))?;
     let mut app = App::new(Some(journal.display().to_string()));
     app.fuser = Fuser::new(args.channels.fusion);
     let (mut wavs, mut gestures) = (args.wavs.clone(), args.gestures.clone());

@@ -8,7 +8,7 @@ use std::time::Duration;
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 
 use crate::advice::Advice;
-use crate::engine::{Event, Params, Record, Session};
+use crate::engine::{Event, JournalOptions, Params, Record, Session};
 use crate::world::{Action, State};
 
 /// What the screen asks of the learner.
@@ -69,9 +69,10 @@ pub fn spawn(
     seed: u64,
     params: Params,
     journal: Option<PathBuf>,
+    options: JournalOptions,
     updates: Sender<Update>,
 ) -> Result<(Sender<Command>, JoinHandle<()>), crate::engine::SessionError> {
-    let mut session = Session::new(seed, params, journal.as_deref())?;
+    let mut session = Session::with_options(seed, params, journal.as_deref(), options)?;
     let (tx, rx) = crossbeam_channel::unbounded();
     let handle = std::thread::Builder::new()
         .name("learner".into())
