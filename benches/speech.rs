@@ -1,5 +1,7 @@
-//! Speed targets of the speech channel (issue: DOCKS on a 10-best list ≤ 50 µs; offline
-//! decode plus DOCKS of a 1-second command ≤ 0.5 s once the model is loaded).
+//! Speed targets of the speech channel: DOCKS over the expanded templates for a 10-best list
+//! ≤ 100 µs; loading the templates ≤ 50 ms; offline decode plus DOCKS of a 1-second command
+//! ≤ 0.5 s once the model is loaded; the result ≤ 250 ms after the end of speech when the
+//! decoder was fed while the trainer spoke.
 
 use std::path::Path;
 
@@ -53,5 +55,49 @@ fn decode(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, docks, decode);
+/// What is left once the trainer stops speaking: the audio was fed to the decoder while it
+/// was spoken (not timed), then the decoder's last pass, the N-best list and DOCKS (timed).
+fn live(c: &mut Criterion) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let audio =
+        read_wav(&root.join("recordings/speech/festival-kal/get-1.wav")).expect("recording");
+    // The end-pointer's 0.8 s of silence after speech is part of what the decoder hears.
+    let mut samples: Vec<f32> = audio.samples.iter().map(|&s| s as f32 / 32768.0).collect();
+    samples.extend(std::iter::repeat_n(0.0, 8_000));
+    let mut channel = SpeechChannel::new(Backend::Pocketsphinx).expect("PocketSphinx loads");
+    let mut group = c.benchmark_group("live");
+    group.sample_size(10);
+    group.bench_function("finish_after_speech_1s", |b| {
+        b.iter_custom(|iters| {
+            let mut total = std::time::Duration::ZERO;
+            for _ in 0..iters {
+                let mut live = channel.live(16_000).expect("live utterance");
+                for chunk in samples.chunks(1_600) {
+                    live.push(chunk).expect("fed");
+                }
+                let t = std::time::Instant::now();
+                black_box(live.finish().expect("recognised"));
+                total += t.elapsed();
+            }
+            total
+        })
+    });
+    group.finish();
+}
+
+/// Loading the bundled sentence templates: parsing, expansion, phonemes (≤ 50 ms).
+fn load(c: &mut Criterion) {
+    use apprentice::speech::lexicon::{parse_commands, BUNDLED_COMMANDS};
+    Lexicon::bundled(); // the dictionary is parsed once per process, before
+    c.bench_function("templates_load", |b| {
+        b.iter(|| {
+            let commands = parse_commands(black_box(BUNDLED_COMMANDS), Path::new("s.txt"))
+                .expect("bundled templates");
+            let lex = Lexicon::with_commands(commands, Path::new("s.txt"));
+            Docks::new(black_box(&lex)).len()
+        })
+    });
+}
+
+criterion_group!(benches, docks, load, decode, live);
 criterion_main!(benches);

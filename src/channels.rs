@@ -91,6 +91,9 @@ pub fn speech_evidence(r: &SpeechResult) -> serde_json::Value {
         "distance": r.distance,
         "label": r.label,
         "confidence": r.confidence,
+        "accepted": r.accepted,
+        "paper_label": r.paper_label,
+        "paper_confidence": r.paper_confidence,
     })
 }
 
@@ -136,7 +139,10 @@ impl AdviceChannels for RecordingChannels {
         asr: Option<Backend>,
     ) -> anyhow::Result<(Advice, serde_json::Value)> {
         let r = self.recognize(wav, asr)?;
-        Ok((r.advice(), speech_evidence(&r)))
+        Ok((
+            as_advice(&r.recognition(), Modality::Speech),
+            speech_evidence(&r),
+        ))
     }
 
     fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, serde_json::Value)> {

@@ -151,10 +151,7 @@ fn speech_eval_prints_the_confusion_matrix_and_rejection() {
     for speaker in ["festival-kal", "festival-ked", "espeak-en-us"] {
         assert!(text.contains(speaker), "{text}");
     }
-    assert!(
-        text.contains("out-of-domain rejected (confidence < 0.5)"),
-        "{text}"
-    );
+    assert!(text.contains("out-of-domain rejected: "), "{text}");
 }
 
 #[test]

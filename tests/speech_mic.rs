@@ -8,7 +8,9 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use apprentice::advice::Label;
-use apprentice::speech::mic::{capture_push_to_talk, capture_utterance, CaptureOptions};
+use apprentice::speech::mic::{
+    capture_push_to_talk, capture_utterance, listen_live, CaptureOptions,
+};
 use apprentice::speech::{Backend, SpeechChannel};
 
 /// One virtual microphone for the whole test binary: its tests take turns.
@@ -96,4 +98,50 @@ fn push_to_talk_records_until_the_stop_signal() {
     );
     let r = channel.recognize_audio(&audio).expect("recognised");
     assert_eq!(r.label, Label::Drop, "{:?}", r.nbest);
+}
+
+#[test]
+fn live_recognition_shows_partial_hypotheses_and_is_ready_as_speech_ends() {
+    let _turn = MIC.lock().unwrap_or_else(|e| e.into_inner());
+    let root = start_virtual_mic();
+    let mut channel = SpeechChannel::new(Backend::Pocketsphinx).expect("PocketSphinx loads");
+    // Warm the microphone's decoder (loaded on first use) before the recording plays.
+    let (stop_tx, stop_rx) = crossbeam_channel::bounded(1);
+    stop_tx.send(()).unwrap();
+    let _ = listen_live(
+        &CaptureOptions::default(),
+        &mut channel,
+        Some(&stop_rx),
+        |_| {},
+    );
+    let player = play_later(
+        root.join("recordings/speech/festival-kal/go_left-2.wav"),
+        1000,
+    );
+    let options = CaptureOptions {
+        max_seconds: 10.0,
+        ..CaptureOptions::default()
+    };
+    let mut partials = Vec::new();
+    let outcome = listen_live(&options, &mut channel, None, |p| {
+        partials.push(p.to_string())
+    })
+    .expect("live recognition from the virtual microphone");
+    assert!(player.join().unwrap());
+    let r = &outcome.result;
+    assert_eq!(r.label, Label::GoLeft, "{:?}", r.nbest);
+    assert!(r.accepted, "{r:?}");
+    // The decoder heard the words while they were spoken, not only at the end.
+    assert!(!partials.is_empty(), "no partial hypothesis");
+    assert!(
+        outcome.audio.seconds() > 0.8 && outcome.audio.seconds() < 6.0,
+        "{} s",
+        outcome.audio.seconds()
+    );
+    // The target is 250 ms (measured by `cargo bench --bench speech`, live/finish); the bound
+    // here is generous so that a loaded machine does not fail the test, and still far below
+    // the ≈ 0.4 s that decoding the whole utterance after the stop takes.
+    let ms = outcome.latency.as_secs_f64() * 1000.0;
+    assert!(ms < 1000.0, "result {ms:.0} ms after the end of speech");
+    eprintln!("live: result {ms:.0} ms after the end of speech; partials {partials:?}");
 }

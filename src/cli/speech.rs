@@ -4,18 +4,26 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use apprentice::speech::eval::{evaluate, read_manifest, DEFAULT_MANIFEST};
+use apprentice::speech::eval::{evaluate, read_manifest, DEFAULT_MANIFEST, REJECT_BELOW};
 use apprentice::speech::lexicon::Lexicon;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
-use apprentice::speech::{mic, Backend, BackendConfig, SpeechChannel, SpeechResult};
+use apprentice::speech::roc::{self, Which};
+use apprentice::speech::{
+    mic, Backend, BackendConfig, ConfidenceRule, NbestParams, SpeechChannel, SpeechResult,
+};
 
-fn channel(asr: Backend, commands: Option<&Path>) -> anyhow::Result<SpeechChannel> {
-    let lexicon = match commands {
+fn channel(
+    asr: Backend,
+    sentences: Option<&Path>,
+    rule: ConfidenceRule,
+) -> anyhow::Result<SpeechChannel> {
+    let lexicon = match sentences {
         Some(p) => Lexicon::from_commands_file(p)?,
         None => Lexicon::bundled().clone(),
     };
-    SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon)
-        .with_context(|| format!("cannot start the {asr} recogniser"))
+    let ch = SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon)
+        .with_context(|| format!("cannot start the {asr} recogniser"))?;
+    Ok(ch.with_rule(rule))
 }
 
 /// Recognise WAV files: N-best, matched sentence, label and confidence.
@@ -33,9 +41,13 @@ pub struct RecognizeArgs {
     /// Also write each file's N-best list next to it as NAME.nbest.json (for `--asr replay`).
     #[arg(long)]
     pub save_nbest: bool,
-    /// Command sentences (`label: sentence` a line) instead of the bundled lexicon/commands.txt.
-    #[arg(long)]
-    pub commands: Option<PathBuf>,
+    /// Sentence templates (`label: template` a line, lexicon/README.md) instead of the bundled
+    /// lexicon/sentences.txt.
+    #[arg(long, visible_alias = "commands")]
+    pub sentences: Option<PathBuf>,
+    /// Confidence: the N-best one (rejects unrelated speech) or the paper's γA.
+    #[arg(long, value_enum, default_value_t = ConfidenceRule::Nbest)]
+    pub confidence: ConfidenceRule,
 }
 
 fn print_result(r: &SpeechResult, json: bool) -> anyhow::Result<()> {
@@ -52,9 +64,15 @@ fn print_result(r: &SpeechResult, json: bool) -> anyhow::Result<()> {
         println!("  {mark}{:>2}. {}{score}", i + 1, h.text);
     }
     println!(
-        "  matched {:?} (distance {}) -> {} confidence {}",
-        r.sentence, r.distance, r.label, r.confidence
+        "  matched {:?} (distance {}): paper {} γA {}",
+        r.sentence, r.distance, r.paper_label, r.paper_confidence
     );
+    let verdict = if r.accepted {
+        ""
+    } else {
+        ", rejected: no advice"
+    };
+    println!("  -> {} confidence {}{verdict}", r.label, r.confidence);
     Ok(())
 }
 
@@ -62,7 +80,7 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     if args.save_nbest && args.asr == Backend::Replay {
         anyhow::bail!("--save-nbest with --asr replay would only copy each sidecar onto itself");
     }
-    let mut ch = channel(args.asr, args.commands.as_deref())?;
+    let mut ch = channel(args.asr, args.sentences.as_deref(), args.confidence)?;
     let mut failed = Vec::new();
     for file in &args.files {
         let outcome = (|| -> anyhow::Result<()> {
@@ -128,33 +146,43 @@ pub struct ListenArgs {
     /// Print the result as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Confidence: the N-best one (rejects unrelated speech) or the paper's γA.
+    #[arg(long, value_enum, default_value_t = ConfidenceRule::Nbest)]
+    pub confidence: ConfidenceRule,
 }
 
 pub fn listen(args: ListenArgs) -> anyhow::Result<()> {
     if args.asr == Backend::Replay {
         anyhow::bail!("--asr replay works on recordings with sidecars; use `apprentice recognize`");
     }
-    let mut ch = channel(args.asr, None)?;
+    let mut ch = channel(args.asr, None, args.confidence)?;
     let options = mic::CaptureOptions {
         max_seconds: args.max_seconds,
         silence_seconds: args.silence_seconds,
         ..mic::CaptureOptions::default()
     };
-    let audio = if args.push_to_talk {
+    let partial = |p: &str| eprintln!("  … {p}");
+    let outcome = if args.push_to_talk {
         eprintln!("press Enter to start speaking, Enter again to stop");
         let mut line = String::new();
         std::io::stdin().read_line(&mut line)?;
         eprintln!("recording… press Enter to stop");
-        mic::capture_push_to_talk(&options, &mic::enter_pressed())?
+        mic::listen_live(&options, &mut ch, Some(&mic::enter_pressed()), partial)
     } else {
         eprintln!("listening… speak now; silence ends the utterance");
-        mic::capture_utterance(&options)?
-    };
+        mic::listen_live(&options, &mut ch, None, partial)
+    }?;
+    let audio = &outcome.audio;
     audio
         .save_wav(&args.save)
         .with_context(|| format!("cannot save {}", args.save.display()))?;
-    eprintln!("saved {:.1} s to {}", audio.seconds(), args.save.display());
-    let mut r = ch.recognize_audio(&audio)?;
+    eprintln!(
+        "saved {:.1} s to {}; result {:.0} ms after the end of speech",
+        audio.seconds(),
+        args.save.display(),
+        outcome.latency.as_secs_f64() * 1000.0
+    );
+    let mut r = outcome.result;
     r.file = Some(args.save.clone());
     print_result(&r, args.json)
 }
@@ -174,6 +202,24 @@ pub struct SpeechEvalArgs {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Sentence templates instead of the bundled lexicon/sentences.txt.
+    #[arg(long, visible_alias = "commands")]
+    pub sentences: Option<PathBuf>,
+    /// The confidence of the confusion matrix and the counts (both are on the curve).
+    #[arg(long, value_enum, default_value_t = ConfidenceRule::Nbest)]
+    pub confidence: ConfidenceRule,
+    /// Look only at the first hypothesis of every N-best list (a 1-best recogniser's view).
+    #[arg(long)]
+    pub one_best: bool,
+    /// The N-best confidence's acceptance threshold.
+    #[arg(long, default_value_t = NbestParams::default().accept)]
+    pub accept: f64,
+    /// The N-best confidence's temperature T (recogniser score units).
+    #[arg(long, default_value_t = NbestParams::default().temperature)]
+    pub temperature: f64,
+    /// Also draw accuracy against rejection over the threshold, both confidences, as a PNG.
+    #[arg(long)]
+    pub roc: Option<PathBuf>,
 }
 
 pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
@@ -181,12 +227,65 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     if let Some(s) = &args.speaker {
         items.retain(|i| i.speaker.contains(s.as_str()));
     }
-    let mut ch = channel(args.asr, None)?;
+    let params = NbestParams {
+        accept: args.accept,
+        temperature: args.temperature,
+        ..NbestParams::default()
+    };
+    let mut ch = channel(args.asr, args.sentences.as_deref(), args.confidence)?.with_params(params);
+    if args.one_best {
+        ch = ch.with_nbest_limit(1);
+    }
     let report = evaluate(&mut ch, &items);
+    let curves = [Which::Paper, Which::Product].map(|w| (w, roc::curve(&report, w)));
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print!("{report}");
+        for (w, c) in &curves {
+            let operating = if *w == Which::Paper {
+                REJECT_BELOW
+            } else {
+                params.accept
+            };
+            let p = roc::at(c, operating);
+            let best = c
+                .iter()
+                .max_by(|a, b| (a.right + a.rejected).total_cmp(&(b.right + b.rejected)))
+                .copied()
+                .unwrap_or(p);
+            println!(
+                "{:<18} at θ = {:.2}: right and accepted {:.1}%, out-of-domain rejected {:.1}% \
+                 (best sum at θ = {:.2}: {:.1}%, {:.1}%)",
+                w.name(),
+                operating,
+                100.0 * p.right,
+                100.0 * p.rejected,
+                best.threshold,
+                100.0 * best.right,
+                100.0 * best.rejected
+            );
+        }
+    }
+    if let Some(png) = &args.roc {
+        let title = format!(
+            "{}{}",
+            args.manifest.display(),
+            if args.one_best { " (1-best)" } else { "" }
+        );
+        let lines: Vec<_> = curves
+            .iter()
+            .map(|(w, c)| {
+                let op = if *w == Which::Paper {
+                    REJECT_BELOW
+                } else {
+                    params.accept
+                };
+                (w.name().to_string(), c.clone(), op)
+            })
+            .collect();
+        roc::plot(png, &title, &lines).map_err(anyhow::Error::msg)?;
+        eprintln!("wrote {}", png.display());
     }
     Ok(())
 }

@@ -12,7 +12,7 @@ use crate::bundled::{gesture_test_dir, speech_manifest};
 use crate::error::InputError;
 use crate::fusion::{Fuser, Method};
 use crate::gesture::GestureModel;
-use crate::speech::{eval::read_manifest, Backend, SpeechChannel, SpeechError};
+use crate::speech::{eval::read_manifest, Backend, ConfidenceRule, SpeechChannel, SpeechError};
 
 use super::trainer::{RecognitionPool, RecordedTrainer};
 
@@ -43,7 +43,9 @@ impl From<SpeechError> for RecordedError {
 /// Every in-domain speech recording recognised from its sidecar N-best list, by spoken class.
 pub fn speech_pool(manifest: &Path) -> Result<RecognitionPool, RecordedError> {
     let items = read_manifest(manifest)?;
-    let mut channel = SpeechChannel::new(Backend::Replay)?;
+    // The paper's experiments use the paper's confidence γA (the product rejects with its
+    // N-best confidence instead).
+    let mut channel = SpeechChannel::new(Backend::Replay)?.with_rule(ConfidenceRule::Paper);
     let mut pool = Vec::new();
     for item in items {
         let Some(label) = item.label else { continue };

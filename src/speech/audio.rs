@@ -184,6 +184,108 @@ pub fn resample(input: &[f32], rate: u32) -> Result<Vec<f32>, String> {
     Ok(out[delay.min(end)..end].to_vec())
 }
 
+/// Resampling to 16 kHz chunk by chunk, for audio that arrives while it is spoken. The
+/// output is the batch [`resample`]'s up to the filter's rounding: the delay is dropped at
+/// the start and flushed out at the end.
+pub struct StreamResampler {
+    inner: Option<FftFixedIn<f32>>,
+    pending: Vec<f32>,
+    skip: usize,
+    seen: usize,
+    written: usize,
+    rate: u32,
+}
+
+impl StreamResampler {
+    pub fn new(rate: u32) -> Result<StreamResampler, String> {
+        let inner = (rate != SAMPLE_RATE)
+            .then(|| FftFixedIn::<f32>::new(rate as usize, SAMPLE_RATE as usize, 1024, 2, 1))
+            .transpose()
+            .map_err(|e| format!("cannot resample from {rate} Hz: {e}"))?;
+        let skip = inner.as_ref().map_or(0, |r| r.output_delay());
+        Ok(StreamResampler {
+            inner,
+            pending: Vec::new(),
+            skip,
+            seen: 0,
+            written: 0,
+            rate,
+        })
+    }
+
+    fn emit(&mut self, mut out: &[f32], sink: &mut Vec<f32>) {
+        let drop = self.skip.min(out.len());
+        self.skip -= drop;
+        out = &out[drop..];
+        self.written += out.len();
+        sink.extend_from_slice(out);
+    }
+
+    /// Takes samples at the input rate; returns the 16 kHz samples ready so far.
+    pub fn push(&mut self, input: &[f32]) -> Result<Vec<f32>, String> {
+        self.seen += input.len();
+        let Some(r) = self.inner.as_mut() else {
+            return Ok(input.to_vec());
+        };
+        self.pending.extend_from_slice(input);
+        let mut chunks = Vec::new();
+        let mut pos = 0;
+        while pos + r.input_frames_next() <= self.pending.len() {
+            let n = r.input_frames_next();
+            let o = r
+                .process(&[&self.pending[pos..pos + n]], None)
+                .map_err(|e| format!("resampling failed: {e}"))?;
+            chunks.push(o.into_iter().next().unwrap_or_default());
+            pos += n;
+        }
+        self.pending.drain(..pos);
+        let mut out = Vec::new();
+        for c in chunks {
+            self.emit(&c, &mut out);
+        }
+        Ok(out)
+    }
+
+    /// The rest, once the input has ended: as many samples in all as the duration holds.
+    pub fn flush(&mut self) -> Result<Vec<f32>, String> {
+        let expected = (self.seen as u64 * SAMPLE_RATE as u64 / self.rate as u64) as usize;
+        let Some(r) = self.inner.as_mut() else {
+            return Ok(Vec::new());
+        };
+        let err = |e: rubato::ResampleError| format!("resampling failed: {e}");
+        let mut chunks = Vec::new();
+        let pending = std::mem::take(&mut self.pending);
+        if !pending.is_empty() {
+            chunks.push(
+                r.process_partial(Some(&[&pending[..]]), None)
+                    .map_err(err)?,
+            );
+        }
+        let mut produced: usize = chunks.iter().map(|c| c[0].len()).sum();
+        while self.written + produced < expected + self.skip {
+            let o = r.process_partial::<&[f32]>(None, None).map_err(err)?;
+            if o[0].is_empty() {
+                break;
+            }
+            produced += o[0].len();
+            chunks.push(o);
+        }
+        let mut out = Vec::new();
+        for c in chunks {
+            self.emit(&c[0], &mut out);
+        }
+        let excess = self.written.saturating_sub(expected);
+        out.truncate(out.len().saturating_sub(excess));
+        self.written -= excess.min(self.written);
+        Ok(out)
+    }
+}
+
+/// A 16 kHz sample in [-1, 1] as a 16-bit one.
+pub fn sample_i16(x: f32) -> i16 {
+    to_i16(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,6 +306,31 @@ mod tests {
             }
         }
         w.finalize().unwrap();
+    }
+
+    #[test]
+    fn streaming_resampling_matches_the_batch_one() {
+        let rate = 48_000;
+        let input: Vec<f32> = (0..rate + 777)
+            .map(|i| 0.5 * (i as f32 * 2.0 * std::f32::consts::PI * 300.0 / rate as f32).sin())
+            .collect();
+        let batch = resample(&input, rate).unwrap();
+        let mut r = StreamResampler::new(rate).unwrap();
+        let mut streamed = Vec::new();
+        for chunk in input.chunks(480) {
+            streamed.extend(r.push(chunk).unwrap());
+        }
+        streamed.extend(r.flush().unwrap());
+        assert_eq!(streamed.len(), batch.len());
+        let worst = streamed
+            .iter()
+            .zip(&batch)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        assert!(worst < 1e-3, "{worst}");
+        let mut same = StreamResampler::new(SAMPLE_RATE).unwrap();
+        assert_eq!(same.push(&input[..10]).unwrap(), &input[..10]);
+        assert!(same.flush().unwrap().is_empty());
     }
 
     #[test]

@@ -77,10 +77,12 @@ fn bit_parallel_levenshtein(peq: &[u64], m: usize, text: &[Phone]) -> usize {
     score
 }
 
-/// The command sentences, turned into phonemes once.
+/// The command sentences, turned into phonemes once, and for each advice class the indices
+/// of its sentences sorted by length (what lets a search skip sentences that cannot win).
 #[derive(Clone, Debug)]
 pub struct Docks {
     sentences: Vec<Sentence>,
+    by_length: Vec<Vec<usize>>,
 }
 
 /// What DOCKS made of an N-best list: the winning (hypothesis, sentence) pair and, for every
@@ -125,38 +127,106 @@ pub fn confidence(distance: usize, sentence_length: usize) -> Confidence {
 impl Docks {
     /// DOCKS over the lexicon's command sentences.
     pub fn new(lexicon: &Lexicon) -> Docks {
-        let sentences = lexicon
+        let sentences: Vec<Sentence> = lexicon
             .commands
             .iter()
             .map(|c| Sentence::new(c.label, c.text.clone(), lexicon.phonemes(&c.text)))
             .collect();
-        Docks { sentences }
+        let mut by_length = vec![Vec::new(); 8];
+        for (i, s) in sentences.iter().enumerate() {
+            by_length[s.label.index()].push(i);
+        }
+        for v in &mut by_length {
+            v.sort_by_key(|&i| sentences[i].phones.len()); // stable: file order among equals
+        }
+        Docks {
+            sentences,
+            by_length,
+        }
     }
 
     /// Matches hypotheses (already in phonemes, in N-best order) against every sentence.
     /// Ties in distance go to the higher confidence (the longer sentence), then to the
     /// earlier hypothesis and sentence. `None` for an empty list.
     pub fn best_match(&self, texts: &[&str], phones: &[Vec<Phone>]) -> Option<DocksMatch> {
-        let mut scores = [0.0f64; 8];
-        let mut best: Option<(usize, usize, usize, Confidence)> = None;
+        self.analyse(texts, phones).map(|(m, _)| m)
+    }
+
+    /// [`Docks::best_match`], and for every hypothesis the best γ of each class (indexed by
+    /// [`Label::index`]): what the N-best confidence weighs (`super::confidence`).
+    ///
+    /// The result is that of comparing every pair, but a sentence is skipped when it can
+    /// neither beat the smallest distance found so far nor the best γ of its class for this
+    /// hypothesis: with hypothesis length m and sentence length n, L ≥ |m − n|, so
+    /// γ ≤ 1 − |m − n|/n. Each class's sentences are visited outwards from length m, where
+    /// both bounds only grow worse, so a visit stops at the first sentence that fails both.
+    pub fn analyse(
+        &self,
+        texts: &[&str],
+        phones: &[Vec<Phone>],
+    ) -> Option<(DocksMatch, Vec<[f64; 8]>)> {
+        let mut overall = [0.0f64; 8];
+        let mut each = Vec::with_capacity(phones.len());
+        // (distance, γ reversed, hypothesis, sentence) of the best pair so far.
+        let mut best: Option<(usize, std::cmp::Reverse<Confidence>, usize, usize)> = None;
         for (h, hp) in phones.iter().enumerate() {
-            for (s, sentence) in self.sentences.iter().enumerate() {
-                let distance = sentence.distance(hp);
-                let gamma = confidence(distance, sentence.phones.len()); // γA
-                let slot = &mut scores[sentence.label.index()];
-                *slot = slot.max(gamma.value());
-                let better = match best {
-                    None => true,
-                    Some((_, _, d, g)) => distance < d || (distance == d && gamma > g),
+            let m = hp.len();
+            let mut scores = [0.0f64; 8];
+            for (label, order) in self.by_length.iter().enumerate() {
+                let split = order.partition_point(|&i| self.sentences[i].phones.len() < m);
+                let (shorter, longer) = order.split_at(split);
+                let mut visit = |s: usize| -> bool {
+                    let sentence = &self.sentences[s];
+                    let n = sentence.phones.len();
+                    let bound = m.abs_diff(n);
+                    if best.is_some_and(|(d, ..)| bound > d)
+                        && confidence(bound, n).value() < scores[label]
+                    {
+                        return false;
+                    }
+                    let distance = sentence.distance(hp);
+                    let gamma = confidence(distance, n); // γA
+                    scores[label] = scores[label].max(gamma.value());
+                    let key = (distance, std::cmp::Reverse(gamma), h, s);
+                    if best.is_none_or(|b| key < b) {
+                        best = Some(key);
+                    }
+                    true
                 };
-                if better {
-                    best = Some((h, s, distance, gamma));
+                for &s in longer {
+                    if !visit(s) {
+                        break;
+                    }
+                }
+                for &s in shorter.iter().rev() {
+                    if !visit(s) {
+                        break;
+                    }
                 }
             }
+            for (o, s) in overall.iter_mut().zip(scores) {
+                *o = o.max(s);
+            }
+            each.push(scores);
         }
-        let (h, s, distance, confidence) = best?;
+        let (distance, std::cmp::Reverse(confidence), h, s) = best?;
+        Some((
+            self.build_match(texts, h, s, distance, confidence, overall),
+            each,
+        ))
+    }
+
+    fn build_match(
+        &self,
+        texts: &[&str],
+        h: usize,
+        s: usize,
+        distance: usize,
+        confidence: Confidence,
+        scores: [f64; 8],
+    ) -> DocksMatch {
         let sentence = &self.sentences[s];
-        Some(DocksMatch {
+        DocksMatch {
             hypothesis_index: h,
             hypothesis: texts.get(h).map(|t| t.to_string()).unwrap_or_default(),
             sentence: sentence.text.clone(),
@@ -165,7 +235,31 @@ impl Docks {
             label: sentence.label,
             confidence,
             scores,
-        })
+        }
+    }
+
+    /// The same result as [`Docks::best_match`], comparing every pair (a reference for tests).
+    pub fn best_match_exhaustive(
+        &self,
+        texts: &[&str],
+        phones: &[Vec<Phone>],
+    ) -> Option<DocksMatch> {
+        let mut scores = [0.0f64; 8];
+        let mut best: Option<(usize, std::cmp::Reverse<Confidence>, usize, usize)> = None;
+        for (h, hp) in phones.iter().enumerate() {
+            for (s, sentence) in self.sentences.iter().enumerate() {
+                let distance = sentence.distance(hp);
+                let gamma = confidence(distance, sentence.phones.len());
+                let slot = &mut scores[sentence.label.index()];
+                *slot = slot.max(gamma.value());
+                let key = (distance, std::cmp::Reverse(gamma), h, s);
+                if best.is_none_or(|b| key < b) {
+                    best = Some(key);
+                }
+            }
+        }
+        let (distance, std::cmp::Reverse(confidence), h, s) = best?;
+        Some(self.build_match(texts, h, s, distance, confidence, scores))
     }
 
     /// Matches hypothesis texts: phonemes from the lexicon, then [`Docks::best_match`].
@@ -213,6 +307,57 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+        #[test]
+        fn skipping_sentences_that_cannot_win_changes_nothing(
+            hyps in proptest::collection::vec(
+                proptest::collection::vec(proptest::sample::select(vec![
+                    "go", "left", "right", "the", "it", "pick", "up", "to", "home", "stop",
+                    "clean", "table", "what", "time", "please", "can", "you", "a", "drop",
+                ]), 1..8),
+                1..10,
+            ),
+        ) {
+            let (lex, d) = docks();
+            let texts: Vec<String> = hyps.iter().map(|h| h.join(" ")).collect();
+            let texts: Vec<&str> = texts.iter().map(String::as_str).collect();
+            let phones: Vec<Vec<Phone>> = texts.iter().map(|t| lex.phonemes(t)).collect();
+            let pruned = d.best_match(&texts, &phones);
+            proptest::prop_assert_eq!(&pruned, &d.best_match_exhaustive(&texts, &phones));
+            // Each hypothesis's class scores are the exhaustive ones of it alone.
+            let (_, each) = d.analyse(&texts, &phones).unwrap();
+            for (i, scores) in each.iter().enumerate() {
+                let alone = d.best_match_exhaustive(&texts[i..=i], &phones[i..=i]).unwrap();
+                proptest::prop_assert_eq!(*scores, alone.scores);
+            }
+        }
+    }
+
+    #[test]
+    fn the_templates_expand_to_every_class_and_keep_the_paper_forms() {
+        let (lex, d) = docks();
+        assert!(d.len() > 500, "{} sentences", d.len());
+        for s in [
+            "go left", "get", "drop", "clean", "abort", "go home", "go right",
+        ] {
+            let m = d.match_texts(lex, &[s]).unwrap();
+            assert_eq!((m.sentence.as_str(), m.distance), (s, 0));
+        }
+        for (s, l) in [
+            ("can you pick the cup up please", Label::Get),
+            ("grab it", Label::Get),
+            ("set the sponge down", Label::Drop),
+            ("wipe the table now", Label::Clean),
+            ("please head to the right", Label::GoRight),
+            ("go back home", Label::GoHome),
+            ("never mind", Label::Abort),
+        ] {
+            let m = d.match_texts(lex, &[s]).unwrap();
+            assert_eq!((m.label, m.distance), (l, 0), "{s}");
+        }
+    }
+
     #[test]
     fn an_exact_sentence_matches_with_confidence_one() {
         let (lex, d) = docks();
@@ -231,10 +376,10 @@ mod tests {
         let m = d.match_texts(lex, &["go write"]).unwrap();
         assert_eq!(m.label, Label::GoRight);
         assert_eq!(m.distance, 0);
-        // "grab this punch" is two substitutions from "grab the sponge" and beyond.
+        // "grab this punch" is no sentence, but closest to one of grabbing.
         let m = d.match_texts(lex, &["grab this punch"]).unwrap();
         assert_eq!(m.label, Label::Get);
-        assert_eq!(m.sentence, "grab the sponge");
+        assert!(m.sentence.starts_with("grab "), "{}", m.sentence);
         assert!(m.distance > 0 && m.confidence.value() < 1.0);
     }
 

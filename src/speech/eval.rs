@@ -117,6 +117,18 @@ impl SpeakerScore {
     pub fn accuracy(&self) -> f64 {
         ratio(self.correct, self.total)
     }
+
+    fn write_row(&self, f: &mut fmt::Formatter<'_>, name: &str, width: usize) -> fmt::Result {
+        writeln!(
+            f,
+            "  {name:<width$} {:>3}/{:<3} {:>6.1}%   out-of-domain rejected: {}/{}",
+            self.correct,
+            self.total,
+            100.0 * self.accuracy(),
+            self.ood_rejected,
+            self.ood_total
+        )
+    }
 }
 
 fn ratio(a: usize, b: usize) -> f64 {
@@ -131,6 +143,8 @@ fn ratio(a: usize, b: usize) -> f64 {
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
     pub backend: String,
+    /// How many sentences the templates expanded to.
+    pub sentences: usize,
     /// `matrix[actual][predicted]` over the advice classes, in [`Label::ADVICE`] order.
     pub matrix: [[Cell; 7]; 7],
     pub speakers: BTreeMap<String, SpeakerScore>,
@@ -160,16 +174,36 @@ impl Report {
         (r, t)
     }
 
-    /// In-domain utterances whose confidence is at least [`REJECT_BELOW`].
+    /// In-domain utterances that were not rejected.
     pub fn accepted_in_domain(&self) -> usize {
         self.results
             .iter()
-            .filter(|(_, l, r)| {
-                l.is_some()
-                    && r.as_ref()
-                        .is_some_and(|r| r.confidence.value() >= REJECT_BELOW)
-            })
+            .filter(|(_, l, r)| l.is_some() && r.as_ref().is_some_and(|r| !rejected(r)))
             .count()
+    }
+
+    /// Scores by recording condition (the last part of a file name: `clean`, `white10`,
+    /// `hall`, …; `original` for the first recordings).
+    pub fn conditions(&self) -> BTreeMap<String, SpeakerScore> {
+        let mut out: BTreeMap<String, SpeakerScore> = BTreeMap::new();
+        for (file, actual, r) in &self.results {
+            let s = out.entry(condition(file).to_string()).or_default();
+            match actual {
+                Some(a) => {
+                    s.total += 1;
+                    if r.as_ref().is_some_and(|r| r.label == *a && !rejected(r)) {
+                        s.correct += 1;
+                    }
+                }
+                None => {
+                    s.ood_total += 1;
+                    if r.as_ref().is_none_or(rejected) {
+                        s.ood_rejected += 1;
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// Accuracy over the speakers whose name starts with `prefix` (e.g. `festival`).
@@ -183,10 +217,31 @@ impl Report {
     }
 }
 
+/// Whether an utterance gives no advice: rejected by the N-best rule, or under the paper's
+/// rule a γA below [`REJECT_BELOW`].
+pub fn rejected(r: &SpeechResult) -> bool {
+    !r.accepted || r.confidence.value() < REJECT_BELOW
+}
+
+/// The recording condition named by the last part of a file name (`get-2-white10.wav`), or
+/// `original` for the first recordings (`get-2.wav`).
+pub fn condition(file: &Path) -> &str {
+    const KNOWN: [&str; 10] = [
+        "clean", "white20", "white10", "white5", "room", "pink20", "pink10", "pink5", "hall",
+        "live",
+    ];
+    file.file_stem()
+        .and_then(|s| s.to_str())
+        .and_then(|s| s.rsplit('-').next())
+        .filter(|c| KNOWN.contains(c))
+        .unwrap_or("original")
+}
+
 /// Runs the channel over every item.
 pub fn evaluate(channel: &mut SpeechChannel, items: &[Item]) -> Report {
     let mut report = Report {
         backend: channel.backend_name().to_string(),
+        sentences: channel.sentence_count(),
         matrix: [[Cell::default(); 7]; 7],
         speakers: BTreeMap::new(),
         failures: Vec::new(),
@@ -207,7 +262,7 @@ pub fn evaluate(channel: &mut SpeechChannel, items: &[Item]) -> Report {
             }
             (Ok(r), None) => {
                 speaker.ood_total += 1;
-                if r.confidence.value() < REJECT_BELOW {
+                if rejected(r) {
                     speaker.ood_rejected += 1;
                 }
             }
@@ -230,7 +285,11 @@ pub fn evaluate(channel: &mut SpeechChannel, items: &[Item]) -> Report {
 
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "speech channel, backend {}", self.backend)?;
+        writeln!(
+            f,
+            "speech channel, backend {}, {} sentences",
+            self.backend, self.sentences
+        )?;
         writeln!(
             f,
             "confusion matrix: rows = spoken class, columns = recognised class, \
@@ -255,21 +314,13 @@ impl fmt::Display for Report {
         }
         writeln!(f, "accuracy per speaker:")?;
         for (name, s) in &self.speakers {
-            writeln!(
-                f,
-                "  {name:<28} {:>3}/{:<3} {:>6.1}%   out-of-domain below {REJECT_BELOW}: {}/{}",
-                s.correct,
-                s.total,
-                100.0 * s.accuracy(),
-                s.ood_rejected,
-                s.ood_total
-            )?;
+            s.write_row(f, name, 28)?;
         }
         let (r, t) = self.ood_rejection();
         writeln!(
             f,
-            "overall: {}/{} correct ({:.1}%); out-of-domain rejected (confidence < {REJECT_BELOW}): \
-             {r}/{t} ({:.1}%); in-domain accepted (confidence >= {REJECT_BELOW}): {}/{}",
+            "overall: {}/{} correct ({:.1}%); out-of-domain rejected: {r}/{t} ({:.1}%); \
+             in-domain accepted: {}/{}",
             self.correct(),
             self.total(),
             100.0 * self.accuracy(),
@@ -277,6 +328,13 @@ impl fmt::Display for Report {
             self.accepted_in_domain(),
             self.total()
         )?;
+        writeln!(
+            f,
+            "by condition (right and accepted; out-of-domain rejected):"
+        )?;
+        for (name, s) in self.conditions() {
+            s.write_row(f, &name, 10)?;
+        }
         for (file, e) in &self.failures {
             writeln!(f, "failed: {}: {e}", file.display())?;
         }

@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 use crate::advice::Label;
 use crate::error::InputError;
 
-use super::{lts, numbers};
+use super::{lts, numbers, templates};
 
 /// The CMU phone set of the PocketSphinx US-English model (39 phonemes, no stress marks).
 pub const PHONES: [&str; 39] = [
@@ -69,41 +69,41 @@ pub struct CommandSentence {
     pub text: String,
 }
 
-/// The bundled command sentences (`lexicon/commands.txt`).
-pub const BUNDLED_COMMANDS: &str = include_str!("../../lexicon/commands.txt");
+/// The bundled sentence templates (`lexicon/sentences.txt`).
+pub const BUNDLED_COMMANDS: &str = include_str!("../../lexicon/sentences.txt");
 const BUNDLED_DICT: &str = include_str!("../../lexicon/cmudict-en-us.dict");
 
-/// Reads command sentences: `label: sentence` a line, `#` comments and blank lines skipped.
-/// Every advice class needs at least one sentence; `still` is not a spoken command.
+/// Reads command sentence templates (see [`super::templates`]; a plain `label: sentence` line
+/// is one too) and expands them: every sentence normalized, duplicates removed. Every advice
+/// class needs at least one sentence; `still` is not a spoken command; a sentence given to
+/// two classes is an error.
 pub fn parse_commands(text: &str, path: &Path) -> Result<Vec<CommandSentence>, InputError> {
-    let mut commands = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
+    let mut commands: Vec<CommandSentence> = Vec::new();
+    let mut seen: HashMap<String, (Label, usize)> = HashMap::new();
+    for line in templates::parse(text, path)? {
+        for words in &line.sentences {
+            let text = normalize(&words.join(" ")).join(" ");
+            if text.is_empty() {
+                return Err(InputError::at_line(path, line.line, "empty sentence"));
+            }
+            match seen.get(&text) {
+                Some((l, _)) if *l == line.label => continue,
+                Some((l, n)) => {
+                    return Err(InputError::at_line(
+                        path,
+                        line.line,
+                        format!("{text:?} is also a sentence of {l} (line {n})"),
+                    ))
+                }
+                None => {
+                    seen.insert(text.clone(), (line.label, line.line));
+                }
+            }
+            commands.push(CommandSentence {
+                label: line.label,
+                text,
+            });
         }
-        let (label, sentence) = line.split_once(':').ok_or_else(|| {
-            InputError::at_line(
-                path,
-                n + 1,
-                "expected `label: sentence`, e.g. `go_left: go left`",
-            )
-        })?;
-        let label: Label = label
-            .parse()
-            .map_err(|e| InputError::at_line(path, n + 1, format!("{e}")))?;
-        if !label.is_advice() {
-            return Err(InputError::at_line(
-                path,
-                n + 1,
-                "`still` is not a spoken command",
-            ));
-        }
-        let text = normalize(sentence).join(" ");
-        if text.is_empty() {
-            return Err(InputError::at_line(path, n + 1, "empty sentence"));
-        }
-        commands.push(CommandSentence { label, text });
     }
     if let Some(l) = Label::ADVICE
         .into_iter()
@@ -193,14 +193,14 @@ pub struct Lexicon {
 }
 
 impl Lexicon {
-    /// The bundled lexicon (`lexicon/commands.txt` and the CMU dictionary), parsed once per
+    /// The bundled lexicon (`lexicon/sentences.txt` expanded, and the CMU dictionary), parsed once per
     /// process.
     pub fn bundled() -> &'static Lexicon {
         static LEXICON: OnceLock<Lexicon> = OnceLock::new();
         LEXICON.get_or_init(|| {
-            let commands = parse_commands(BUNDLED_COMMANDS, Path::new("lexicon/commands.txt"))
+            let commands = parse_commands(BUNDLED_COMMANDS, Path::new("lexicon/sentences.txt"))
                 .expect("the bundled command sentences are valid (tested)");
-            Lexicon::with_commands(commands, Path::new("lexicon/commands.txt"))
+            Lexicon::with_commands(commands, Path::new("lexicon/sentences.txt"))
         })
     }
 
@@ -331,7 +331,7 @@ mod tests {
         let e = parse_commands("go_left: go left\nwalk about\n", p).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "cmds.txt:2: expected `label: sentence`, e.g. `go_left: go left`"
+            "cmds.txt:2: expected `label: sentence template`, e.g. `go_left: (go | move) [to the] left`"
         );
         let e = parse_commands("jump: jump\n", p).unwrap_err();
         assert_eq!(e.line, Some(1));

@@ -11,7 +11,7 @@ use cpal::traits::{DeviceTrait, HostTrait, StreamTrait};
 use crossbeam_channel::{Receiver, RecvTimeoutError};
 
 use super::audio::Audio;
-use super::SpeechError;
+use super::{SpeechChannel, SpeechError, SpeechResult};
 
 /// How to capture one utterance.
 #[derive(Clone, Debug, PartialEq)]
@@ -294,6 +294,91 @@ pub fn capture_push_to_talk(
         return Err(no_audio(&input));
     }
     Audio::from_mono_f32(&samples, input.rate).map_err(SpeechError::Capture)
+}
+
+/// What one live utterance gave: the result, the audio (16 kHz), and the time from the end
+/// of speech (the stop signal, or the end-pointer's decision) to the result.
+#[derive(Debug)]
+pub struct LiveOutcome {
+    pub result: SpeechResult,
+    pub audio: Audio,
+    pub latency: Duration,
+}
+
+/// One utterance from the default input device, recognised while it is spoken: each chunk
+/// goes to the decoder as it arrives, `on_partial` hears the partial hypothesis whenever it
+/// changes, and once speech ends only the decoder's last pass and DOCKS remain. With `stop`,
+/// push-to-talk (the utterance ends on a message or at `max_seconds`); without, energy
+/// end-pointing (speech, then `silence_seconds` of silence).
+pub fn listen_live(
+    options: &CaptureOptions,
+    channel: &mut SpeechChannel,
+    stop: Option<&Receiver<()>>,
+    mut on_partial: impl FnMut(&str),
+) -> Result<LiveOutcome, SpeechError> {
+    let input = open_input()?;
+    let mut live = channel.live(input.rate)?;
+    let mut ep = Endpointer::new(options.clone(), input.rate);
+    let mut fed = 0; // samples of the end-pointer's utterance already fed
+    let mut last_partial = String::new();
+    let mut push = |live: &mut super::Live, chunk: &[f32]| -> Result<(), SpeechError> {
+        live.push(chunk)?;
+        if let Some(p) = live.partial().filter(|p| *p != last_partial) {
+            on_partial(&p);
+            last_partial = p;
+        }
+        Ok(())
+    };
+    let start = Instant::now();
+    let max = Duration::from_secs_f64(options.max_seconds);
+    let no_stop = crossbeam_channel::never();
+    let stop = stop.unwrap_or(&no_stop);
+    let push_to_talk = !std::ptr::eq(stop, &no_stop);
+    loop {
+        crossbeam_channel::select! {
+            recv(input.chunks) -> chunk => {
+                let chunk = chunk.map_err(|_| no_audio(&input))?;
+                if push_to_talk {
+                    push(&mut live, &chunk)?;
+                } else {
+                    let done = ep.push(&chunk);
+                    if ep.heard_speech() {
+                        let u = ep.utterance();
+                        push(&mut live, &u[fed.min(u.len())..])?;
+                        fed = u.len();
+                    }
+                    if done {
+                        break;
+                    }
+                }
+            },
+            recv(stop) -> _ => break,
+            default(Duration::from_secs(2)) => return Err(no_audio(&input)),
+        }
+        if push_to_talk && start.elapsed() >= max {
+            break;
+        }
+    }
+    let ended = Instant::now();
+    if push_to_talk {
+        while let Ok(c) = input.chunks.try_recv() {
+            live.push(&c)?;
+        }
+    } else if !ep.heard_speech() {
+        return Err(SpeechError::Capture(format!(
+            "microphone: no speech heard within {} s",
+            options.max_seconds
+        )));
+    }
+    if live.seconds() == 0.0 {
+        return Err(no_audio(&input));
+    }
+    let (result, audio) = live.finish()?;
+    Ok(LiveOutcome {
+        result,
+        audio,
+        latency: ended.elapsed(),
+    })
 }
 
 /// A stop signal sent when the next line arrives on standard input (Enter).

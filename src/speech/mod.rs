@@ -6,6 +6,7 @@
 //! audio into a [`SpeechResult`] that keeps the evidence (N-best, matched sentence, distance).
 
 pub mod audio;
+pub mod confidence;
 pub mod docks;
 pub mod eval;
 pub mod google;
@@ -20,6 +21,8 @@ pub mod openai;
 pub mod pocketsphinx;
 pub mod recognizer;
 pub mod replay;
+pub mod roc;
+pub mod templates;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -30,9 +33,10 @@ use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 use crate::error::InputError;
 
 pub use audio::Audio;
+pub use confidence::{ConfidenceRule, NbestParams};
 pub use docks::{Docks, DocksMatch};
 pub use lexicon::Lexicon;
-pub use recognizer::{Backend, BackendConfig, Hypothesis, Recognizer};
+pub use recognizer::{Backend, BackendConfig, Hypothesis, Recognizer, Utterance};
 
 /// The most hypotheses DOCKS looks at (the paper's 10-best).
 pub const NBEST: usize = 10;
@@ -105,18 +109,36 @@ pub struct SpeechResult {
     pub sentence: String,
     /// Levenshtein distance in phonemes between the two.
     pub distance: usize,
-    /// λA: the label of the matched sentence.
+    /// The label: λA under the paper's rule, argmax c(l) under the N-best rule.
     pub label: Label,
-    /// γA = max(0, 1 − L/|s|).
+    /// The confidence of the rule: γA = max(0, 1 − L/|s|), or the N-best c(λ).
     pub confidence: Confidence,
-    /// For each advice class, the best confidence of any (hypothesis, sentence) pair.
+    /// For each advice class, the rule's score: the best γ of any (hypothesis, sentence)
+    /// pair (paper), or c(l) (N-best).
     pub scores: BTreeMap<Label, f64>,
+    /// The rule behind `label`, `confidence` and `scores`.
+    #[serde(default)]
+    pub rule: ConfidenceRule,
+    /// The paper's λA and γA (the closest pair), whatever the rule.
+    pub paper_label: Label,
+    pub paper_confidence: Confidence,
+    /// False when the N-best confidence is below the acceptance threshold: the utterance
+    /// gives no advice. Always true under the paper's rule.
+    pub accepted: bool,
 }
 
 impl SpeechResult {
     /// The result as the shared [`Recognition`] type (scores indexed by [`Label::index`]).
+    /// A rejected utterance is `still` with no scores: it gives no advice and no evidence.
     pub fn recognition(&self) -> Recognition {
         let mut scores = [0.0; 8];
+        if !self.accepted {
+            return Recognition {
+                label: Label::Still,
+                confidence: self.confidence,
+                scores,
+            };
+        }
         for (l, s) in &self.scores {
             scores[l.index()] = *s;
         }
@@ -127,9 +149,9 @@ impl SpeechResult {
         }
     }
 
-    /// The advice this utterance gives (modality speech).
-    pub fn advice(&self) -> Advice {
-        Advice::new(self.label, self.confidence, Modality::Speech)
+    /// The advice this utterance gives (modality speech); `None` when it was rejected.
+    pub fn advice(&self) -> Option<Advice> {
+        self.recognition().advice(Modality::Speech)
     }
 }
 
@@ -150,6 +172,10 @@ pub struct SpeechChannel {
     recognizer: Box<dyn Recognizer>,
     lexicon: Lexicon,
     docks: Docks,
+    rule: ConfidenceRule,
+    params: NbestParams,
+    /// How many hypotheses of a list DOCKS looks at (1: a 1-best recogniser's view).
+    limit: usize,
 }
 
 impl SpeechChannel {
@@ -180,7 +206,37 @@ impl SpeechChannel {
             recognizer,
             lexicon,
             docks,
+            rule: ConfidenceRule::default(),
+            params: NbestParams::default(),
+            limit: NBEST,
         }
+    }
+
+    /// The same channel looking only at the first `k` hypotheses of every list.
+    pub fn with_nbest_limit(mut self, k: usize) -> SpeechChannel {
+        self.limit = k.clamp(1, NBEST);
+        self
+    }
+
+    /// The same channel reporting `rule`'s label and confidence.
+    pub fn with_rule(mut self, rule: ConfidenceRule) -> SpeechChannel {
+        self.rule = rule;
+        self
+    }
+
+    /// The same channel with other N-best confidence parameters.
+    pub fn with_params(mut self, params: NbestParams) -> SpeechChannel {
+        self.params = params;
+        self
+    }
+
+    pub fn rule(&self) -> ConfidenceRule {
+        self.rule
+    }
+
+    /// How many sentences DOCKS matches against (the templates' expansion).
+    pub fn sentence_count(&self) -> usize {
+        self.docks.len()
     }
 
     /// The recogniser's name (`pocketsphinx`, `replay`, …).
@@ -206,36 +262,123 @@ impl SpeechChannel {
         self.match_hypotheses(nbest)
     }
 
+    /// Starts an utterance that is recognised while it is spoken: feed it audio as it comes
+    /// ([`Live::push`]), read the partial hypothesis, and [`Live::finish`] it when speech
+    /// ends. Recognisers that cannot decode incrementally get the whole audio at the end.
+    pub fn live(&mut self, rate: u32) -> Result<Live<'_>, SpeechError> {
+        let resampler = audio::StreamResampler::new(rate).map_err(SpeechError::Capture)?;
+        let stream = self.recognizer.start_utterance()?;
+        Ok(Live {
+            channel: self,
+            stream,
+            samples: Vec::new(),
+            resampler,
+        })
+    }
+
     /// Only the recogniser's N-best (deduplicated), without DOCKS: what a sidecar stores.
     pub fn nbest_wav(&mut self, path: &Path) -> Result<Vec<Hypothesis>, SpeechError> {
         Ok(dedup_nbest(self.recognizer.recognize_file(path)?))
     }
 
-    /// DOCKS over an N-best list (paper §IV-A). An empty list is an error for the utterance.
+    /// DOCKS over an N-best list (paper §IV-A), then the channel's confidence rule. An empty
+    /// list is an error for the utterance.
     pub fn match_hypotheses(&self, nbest: Vec<Hypothesis>) -> Result<SpeechResult, SpeechError> {
-        let nbest = dedup_nbest(nbest);
+        let mut nbest = dedup_nbest(nbest);
+        nbest.truncate(self.limit);
         let texts: Vec<&str> = nbest.iter().map(|h| h.text.as_str()).collect();
-        let m = self
+        let phones: Vec<_> = texts.iter().map(|t| self.lexicon.phonemes(t)).collect();
+        let (m, each) = self
             .docks
-            .match_texts(&self.lexicon, &texts)
+            .analyse(&texts, &phones)
             .filter(|_| !nbest.is_empty())
             .ok_or_else(|| {
                 SpeechError::backend(self.recognizer.name(), "empty result: no hypotheses")
             })?;
+        let (label, confidence, scores, accepted) = match self.rule {
+            ConfidenceRule::Paper => (m.label, m.confidence, m.scores, true),
+            ConfidenceRule::Nbest => {
+                let c = confidence::pooled(&confidence::weights(&nbest, &self.params), &each);
+                // argmax c(l); ties go to the paper's label, then to the first class.
+                let label = Label::ADVICE.into_iter().fold(m.label, |best, l| {
+                    if c[l.index()] > c[best.index()] {
+                        l
+                    } else {
+                        best
+                    }
+                });
+                let value = Confidence::clamped(c[label.index()]);
+                (label, value, c, value.value() >= self.params.accept)
+            }
+        };
         Ok(SpeechResult {
             file: None,
             backend: self.recognizer.name().to_string(),
             hypothesis: m.hypothesis.clone(),
             sentence: m.sentence.clone(),
             distance: m.distance,
-            label: m.label,
-            confidence: m.confidence,
+            label,
+            confidence,
             scores: Label::ADVICE
                 .into_iter()
-                .map(|l| (l, m.scores[l.index()]))
+                .map(|l| (l, scores[l.index()]))
                 .collect(),
+            rule: self.rule,
+            paper_label: m.label,
+            paper_confidence: m.confidence,
+            accepted,
             nbest,
         })
+    }
+}
+
+/// An utterance being recognised while it is spoken (see [`SpeechChannel::live`]).
+pub struct Live<'a> {
+    channel: &'a mut SpeechChannel,
+    stream: Option<Box<dyn Utterance>>,
+    samples: Vec<i16>,
+    resampler: audio::StreamResampler,
+}
+
+impl Live<'_> {
+    /// Feeds mono samples at the rate given to [`SpeechChannel::live`], in [-1, 1].
+    pub fn push(&mut self, mono: &[f32]) -> Result<(), SpeechError> {
+        let out = self.resampler.push(mono).map_err(SpeechError::Capture)?;
+        self.feed(&out)
+    }
+
+    fn feed(&mut self, out: &[f32]) -> Result<(), SpeechError> {
+        let start = self.samples.len();
+        self.samples
+            .extend(out.iter().map(|&x| audio::sample_i16(x)));
+        match &mut self.stream {
+            Some(s) => s.feed(&self.samples[start..]),
+            None => Ok(()),
+        }
+    }
+
+    /// The recogniser's best hypothesis so far (only for incremental recognisers).
+    pub fn partial(&mut self) -> Option<String> {
+        self.stream.as_mut().and_then(|s| s.partial())
+    }
+
+    /// Seconds of audio fed so far.
+    pub fn seconds(&self) -> f64 {
+        self.samples.len() as f64 / audio::SAMPLE_RATE as f64
+    }
+
+    /// Ends the utterance: the result, and the audio (16 kHz) for saving.
+    pub fn finish(mut self) -> Result<(SpeechResult, Audio), SpeechError> {
+        let rest = self.resampler.flush().map_err(SpeechError::Capture)?;
+        self.feed(&rest)?;
+        let audio = Audio {
+            samples: std::mem::take(&mut self.samples),
+        };
+        let nbest = match self.stream.take() {
+            Some(s) => s.finish()?,
+            None => self.channel.recognizer.recognize(&audio)?,
+        };
+        Ok((self.channel.match_hypotheses(nbest)?, audio))
     }
 }
 
@@ -273,8 +416,26 @@ mod tests {
         );
         let rec = r.recognition();
         assert_eq!(rec.label, Label::GoRight);
-        assert_eq!(rec.scores[Label::GoRight.index()], 1.0);
+        // N-best rule, no scores: rank weights 4/7, 2/7, 1/7 over γ 1, 1 and the lower γ
+        // of "go white", so just below 1.
+        let pooled = rec.scores[Label::GoRight.index()];
+        assert!(pooled > 6.0 / 7.0 && pooled < 1.0, "{pooled}");
         assert_eq!(rec.scores[Label::Still.index()], 0.0);
+        assert_eq!(
+            (r.paper_label, r.paper_confidence),
+            (Label::GoRight, Confidence::ONE)
+        );
+        let mut paper = SpeechChannel::with_recognizer(
+            Box::new(Fixed(vec!["go write", "go right", "go white"])),
+            Lexicon::bundled().clone(),
+        )
+        .with_rule(ConfidenceRule::Paper);
+        let p = paper
+            .recognize_audio(&Audio {
+                samples: vec![0; 160],
+            })
+            .unwrap();
+        assert_eq!(p.recognition().scores[Label::GoRight.index()], 1.0);
         let json = serde_json::to_value(&r).unwrap();
         for key in [
             "file",
@@ -286,6 +447,61 @@ mod tests {
         ] {
             assert!(json.get(key).is_some(), "{key}");
         }
+    }
+
+    struct Scored(Vec<(&'static str, f64)>);
+
+    impl Recognizer for Scored {
+        fn name(&self) -> &'static str {
+            "scored"
+        }
+        fn recognize(&mut self, _audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
+            Ok(self
+                .0
+                .iter()
+                .map(|(t, s)| Hypothesis::new(*t, Some(*s)))
+                .collect())
+        }
+    }
+
+    #[test]
+    fn a_command_word_deep_in_the_list_of_unrelated_speech_is_rejected() {
+        // Lattice scores as PocketSphinx gives them: the recogniser is sure of "what time is
+        // it"; far down the list is "get", an exact sentence. The paper's rule takes it
+        // (γA = 1); the N-best confidence weighs it by its score and rejects the utterance.
+        let heard = vec![
+            ("what time is it", -27_000.0),
+            ("what time is a", -27_040.0),
+            ("what time is", -27_100.0),
+            ("what's time is it", -27_150.0),
+            ("get", -27_900.0),
+        ];
+        let audio = Audio {
+            samples: vec![0; 160],
+        };
+        let lexicon = || Lexicon::bundled().clone();
+        let mut paper = SpeechChannel::with_recognizer(Box::new(Scored(heard.clone())), lexicon())
+            .with_rule(ConfidenceRule::Paper);
+        let p = paper.recognize_audio(&audio).unwrap();
+        assert_eq!((p.label, p.confidence), (Label::Get, Confidence::ONE));
+        assert!(p.accepted && p.advice().is_some());
+        let mut product = SpeechChannel::with_recognizer(Box::new(Scored(heard)), lexicon());
+        let r = product.recognize_audio(&audio).unwrap();
+        assert!(!r.accepted, "{r:?}");
+        assert!(r.confidence.value() < NbestParams::default().accept);
+        assert_eq!(r.advice(), None);
+        assert_eq!(r.recognition().label, Label::Still);
+        assert_eq!(r.recognition().scores, [0.0; 8]);
+        assert_eq!(
+            (r.paper_label, r.paper_confidence),
+            (Label::Get, Confidence::ONE)
+        );
+        // The same list, the command first and sure: accepted by both.
+        let sure = vec![("pick it up", -26_000.0), ("pick it", -26_500.0)];
+        let r = SpeechChannel::with_recognizer(Box::new(Scored(sure)), lexicon())
+            .recognize_audio(&audio)
+            .unwrap();
+        assert!(r.accepted && r.label == Label::Get, "{r:?}");
     }
 
     #[test]

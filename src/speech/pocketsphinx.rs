@@ -4,13 +4,13 @@
 //! The decoder is loaded once per process and shared (behind a mutex) by the open-vocabulary
 //! and the grammar backend, which only switch its search. Its log goes to a file or nowhere.
 
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 
 use super::audio::Audio;
-use super::recognizer::{BackendConfig, Hypothesis, Recognizer};
+use super::recognizer::{BackendConfig, Hypothesis, Recognizer, Utterance};
 use super::{SpeechError, NBEST};
 
 /// Debian's location of the US-English model (package `pocketsphinx-en-us`).
@@ -43,6 +43,7 @@ mod ffi {
         pub fn ps_args() -> *const arg_t;
         pub fn ps_init(config: *mut cmd_ln_t) -> *mut ps_decoder_t;
         pub fn ps_free(ps: *mut ps_decoder_t) -> c_int;
+        pub fn ps_start_stream(ps: *mut ps_decoder_t) -> c_int;
         pub fn ps_start_utt(ps: *mut ps_decoder_t) -> c_int;
         pub fn ps_process_raw(
             ps: *mut ps_decoder_t,
@@ -121,9 +122,12 @@ impl Drop for Decoder {
 }
 
 static DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
+/// The microphone's decoder (running cepstral mean), used while the trainer speaks.
+static LIVE_DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
 static LOADS: AtomicUsize = AtomicUsize::new(0);
 
-/// How many times this process has loaded a PocketSphinx model (once, normally).
+/// How many times this process has loaded a PocketSphinx model for files (once, normally;
+/// the microphone's decoder is loaded once more, on first use).
 pub fn model_loads() -> usize {
     LOADS.load(Ordering::SeqCst)
 }
@@ -270,7 +274,12 @@ fn log_tail(path: &Path) -> String {
 }
 
 impl Decoder {
-    fn load(model: &Path, log: Option<&Path>, extra: &[String]) -> Result<Decoder, SpeechError> {
+    fn load(
+        model: &Path,
+        log: Option<&Path>,
+        extra: &[String],
+        live: bool,
+    ) -> Result<Decoder, SpeechError> {
         check_model(model)?;
         // The log of the load goes to a file of our own, quoted in the error if it fails; then
         // to where it was asked to go (or nowhere).
@@ -283,7 +292,7 @@ impl Decoder {
         .map_err(|e| setup_err(format!("cannot create a temporary log file: {e}")))?
         .0;
         silence_log(Some(&capture))?;
-        let loaded = Self::load_logged(model, extra);
+        let loaded = Self::load_logged(model, extra, live);
         // SAFETY: fflush(NULL) flushes every open output stream, the log's among them.
         unsafe { ffi::fflush(std::ptr::null_mut()) };
         let restored = silence_log(log);
@@ -297,7 +306,7 @@ impl Decoder {
         Ok(decoder)
     }
 
-    fn load_logged(model: &Path, extra: &[String]) -> Result<Decoder, SpeechError> {
+    fn load_logged(model: &Path, extra: &[String], live: bool) -> Result<Decoder, SpeechError> {
         let hmm = model.join("en-us");
         let lm = model.join("en-us.lm.bin");
         let dict = model.join("cmudict-en-us.dict");
@@ -309,14 +318,16 @@ impl Decoder {
             &lm.to_string_lossy(),
             "-dict",
             &dict.to_string_lossy(),
-            // Cepstral mean from the utterance itself, no adaptive noise removal and no voice
-            // activity detection: the library carries their running estimates from one
-            // utterance to the next, so with them a file's result would depend on the files
-            // decoded before it in the same process.
+            // Cepstral mean from the utterance itself (files), or a running mean that the
+            // microphone's decoder carries from utterance to utterance, as PocketSphinx's
+            // continuous mode does: a batch mean is only known once the utterance has ended,
+            // so it would hold all the search back until then. The library's spectral noise removal
+            // (its noise estimate is reset for every utterance by `ps_start_stream`); no
+            // voice activity detection, which cut words short in noise (docs/speech.md).
             "-cmn",
-            "batch",
+            if live { "live" } else { "batch" },
             "-remove_noise",
-            "no",
+            "yes",
             "-remove_silence",
             "no",
             // At most 4000 active HMMs a frame (the library's default is 30000): decoding a
@@ -417,32 +428,59 @@ impl Decoder {
     /// Decodes one utterance: the best hypothesis, then the lattice's N-best, deduplicated and
     /// sorted by score (best first), at most `NBEST`.
     fn decode(&mut self, samples: &[i16]) -> Result<Vec<Hypothesis>, SpeechError> {
-        let fail = |m: &str| SpeechError::backend("pocketsphinx", m);
-        // SAFETY: valid decoder; samples is a live slice of n samples.
-        unsafe {
-            if ffi::ps_start_utt(self.ps) < 0 {
-                return Err(fail("cannot start an utterance"));
-            }
-            if ffi::ps_process_raw(self.ps, samples.as_ptr(), samples.len(), 0, 1) < 0 {
-                ffi::ps_end_utt(self.ps);
-                return Err(fail("cannot process the audio"));
-            }
-            if ffi::ps_end_utt(self.ps) < 0 {
-                return Err(fail("cannot end the utterance"));
-            }
+        self.start()?;
+        if let Err(e) = self.process(samples, true) {
+            // SAFETY: valid decoder with an utterance started.
+            unsafe { ffi::ps_end_utt(self.ps) };
+            return Err(e);
         }
-        let mut hyps: Vec<(String, i32)> = Vec::new();
+        self.end()
+    }
+
+    /// Starts an utterance on a fresh stream: the noise estimate starts afresh, so a file's
+    /// result never depends on what was decoded before.
+    fn start(&mut self) -> Result<(), SpeechError> {
+        // SAFETY: valid decoder.
+        let ok = unsafe { ffi::ps_start_stream(self.ps) >= 0 && ffi::ps_start_utt(self.ps) >= 0 };
+        ok.then_some(())
+            .ok_or_else(|| SpeechError::backend("pocketsphinx", "cannot start an utterance"))
+    }
+
+    /// Feeds samples of the current utterance (`whole`: they are all of it).
+    fn process(&mut self, samples: &[i16], whole: bool) -> Result<(), SpeechError> {
+        // SAFETY: valid decoder; samples is a live slice of n samples.
+        let r = unsafe {
+            ffi::ps_process_raw(self.ps, samples.as_ptr(), samples.len(), 0, whole as c_int)
+        };
+        (r >= 0)
+            .then_some(())
+            .ok_or_else(|| SpeechError::backend("pocketsphinx", "cannot process the audio"))
+    }
+
+    /// The best hypothesis so far (during an utterance: the partial one).
+    fn hypothesis(&mut self) -> Option<(String, i32)> {
         let mut score = 0i32;
         // SAFETY: the hypothesis string is owned by the decoder and copied at once.
         let best = unsafe { ffi::ps_get_hyp(self.ps, &mut score) };
-        if !best.is_null() {
-            hyps.push((
-                unsafe { CStr::from_ptr(best) }
-                    .to_string_lossy()
-                    .into_owned(),
-                score,
+        (!best.is_null()).then(|| {
+            let text = unsafe { CStr::from_ptr(best) }
+                .to_string_lossy()
+                .into_owned();
+            (text, score)
+        })
+    }
+
+    /// Ends the utterance and reads its N-best list.
+    fn end(&mut self) -> Result<Vec<Hypothesis>, SpeechError> {
+        // SAFETY: valid decoder with an utterance started.
+        if unsafe { ffi::ps_end_utt(self.ps) } < 0 {
+            return Err(SpeechError::backend(
+                "pocketsphinx",
+                "cannot end the utterance",
             ));
         }
+        let best = self.hypothesis();
+        let mut hyps: Vec<(String, i32)> = Vec::new();
         // ps_nbest() already stands on the first path: read the current hypothesis before
         // moving on (pocketsphinx_batch -nbest calls next first and drops the top one).
         // SAFETY: the iterator is used per the header: hyp, then next (which frees it at
@@ -464,7 +502,7 @@ impl Decoder {
                 it = ffi::ps_nbest_next(it);
             }
         }
-        Ok(tidy_nbest(hyps))
+        Ok(tidy_nbest(best, hyps))
     }
 }
 
@@ -473,47 +511,114 @@ fn clean(text: &str) -> String {
     super::lexicon::normalize(text).join(" ")
 }
 
-/// Deduplicates (by cleaned text, keeping the best score), sorts by score (best first, stable)
-/// and keeps at most [`NBEST`]. Empty hypotheses (silence) are dropped.
-fn tidy_nbest(hyps: Vec<(String, i32)>) -> Vec<Hypothesis> {
-    let mut best: Vec<(String, i32)> = Vec::new();
-    for (text, score) in hyps {
+/// The decoder's best hypothesis first, then the lattice's paths: deduplicated (by cleaned
+/// text, keeping the best score), sorted by score (best first, stable), at most [`NBEST`];
+/// empty hypotheses (silence) dropped. Every score is a lattice path score, so scores are
+/// comparable within a list: the best hypothesis takes its path's score, or the best path's
+/// when the lattice lacks it (`ps_get_hyp`'s own score is on another scale).
+fn tidy_nbest(best: Option<(String, i32)>, lattice: Vec<(String, i32)>) -> Vec<Hypothesis> {
+    let mut paths: Vec<(String, i32)> = Vec::new();
+    for (text, score) in lattice {
         let text = clean(&text);
         if text.is_empty() {
             continue;
         }
-        match best.iter_mut().find(|(t, _)| *t == text) {
+        match paths.iter_mut().find(|(t, _)| *t == text) {
             Some(entry) => entry.1 = entry.1.max(score),
-            None => best.push((text, score)),
+            None => paths.push((text, score)),
         }
     }
-    best.sort_by_key(|h| std::cmp::Reverse(h.1));
-    best.truncate(NBEST);
-    best.into_iter()
+    paths.sort_by_key(|h| std::cmp::Reverse(h.1));
+    if let Some((text, own)) = best
+        .map(|(t, s)| (clean(&t), s))
+        .filter(|(t, _)| !t.is_empty())
+    {
+        let score = match paths.iter().position(|(t, _)| *t == text) {
+            Some(i) => paths.remove(i).1,
+            None => paths.first().map_or(own, |p| p.1),
+        };
+        paths.insert(0, (text, score));
+    }
+    paths.truncate(NBEST);
+    paths
+        .into_iter()
         .map(|(t, s)| Hypothesis::new(t, Some(s as f64)))
         .collect()
 }
 
-/// Runs `f` on the process's decoder, loading it first if needed.
-fn with_decoder<T>(
+/// The process's decoder of a kind (files, or the microphone's), loaded first if needed.
+fn lock_decoder(
     config: &BackendConfig,
-    f: impl FnOnce(&mut Decoder) -> Result<T, SpeechError>,
-) -> Result<T, SpeechError> {
+    live: bool,
+) -> Result<MutexGuard<'static, Option<Decoder>>, SpeechError> {
     let model = config
         .pocketsphinx_model
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
-    let mut guard = DECODER.lock().unwrap_or_else(|e| e.into_inner());
+    let cell = if live { &LIVE_DECODER } else { &DECODER };
+    let mut guard = cell.lock().unwrap_or_else(|e| e.into_inner());
     if guard.as_ref().is_none_or(|d| d.model != model) {
         // A failed load keeps the decoder already loaded.
         *guard = Some(Decoder::load(
             &model,
             config.pocketsphinx_log.as_deref(),
             &config.pocketsphinx_args,
+            live,
         )?);
-        LOADS.fetch_add(1, Ordering::SeqCst);
+        if !live {
+            LOADS.fetch_add(1, Ordering::SeqCst);
+        }
     }
-    f(guard.as_mut().expect("loaded just above"))
+    Ok(guard)
+}
+
+/// Runs `f` on the process's decoder for files, loading it first if needed.
+fn with_decoder<T>(
+    config: &BackendConfig,
+    f: impl FnOnce(&mut Decoder) -> Result<T, SpeechError>,
+) -> Result<T, SpeechError> {
+    let mut guard = lock_decoder(config, false)?;
+    f(guard.as_mut().expect("loaded by lock_decoder"))
+}
+
+/// An utterance decoded while it is spoken, on the microphone's decoder (held for the whole
+/// utterance). Dropping it unfinished ends the utterance.
+pub struct Stream {
+    guard: MutexGuard<'static, Option<Decoder>>,
+    open: bool,
+}
+
+impl Stream {
+    fn decoder(&mut self) -> &mut Decoder {
+        self.guard.as_mut().expect("loaded by lock_decoder")
+    }
+}
+
+impl Utterance for Stream {
+    fn feed(&mut self, samples: &[i16]) -> Result<(), SpeechError> {
+        self.decoder().process(samples, false)
+    }
+
+    fn partial(&mut self) -> Option<String> {
+        self.decoder()
+            .hypothesis()
+            .map(|(t, _)| clean(&t))
+            .filter(|t| !t.is_empty())
+    }
+
+    fn finish(mut self: Box<Self>) -> Result<Vec<Hypothesis>, SpeechError> {
+        self.open = false;
+        self.decoder().end()
+    }
+}
+
+impl Drop for Stream {
+    fn drop(&mut self) {
+        if self.open {
+            // SAFETY: valid decoder with an utterance started.
+            unsafe { ffi::ps_end_utt(self.decoder().ps) };
+        }
+    }
 }
 
 /// The PocketSphinx recogniser, with the search it runs.
@@ -555,6 +660,14 @@ impl Recognizer for PocketSphinx {
             d.decode(&audio.samples)
         })
     }
+
+    fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
+        let mut guard = lock_decoder(&self.config, true)?;
+        let d = guard.as_mut().expect("loaded by lock_decoder");
+        d.select(&self.search)?;
+        d.start()?;
+        Ok(Some(Box::new(Stream { guard, open: true })))
+    }
 }
 
 #[cfg(test)]
@@ -563,20 +676,26 @@ mod tests {
 
     #[test]
     fn nbest_is_deduplicated_sorted_and_cut_at_ten() {
-        let mut hyps = vec![
-            ("<s> go left </s>".to_string(), -100),
-            ("go left".to_string(), -90),
+        let mut lattice = vec![
+            ("<s> go lift </s>".to_string(), -300),
+            ("go lift".to_string(), -290),
             ("<sil>".to_string(), -10),
-            ("go lift".to_string(), -200),
+            ("go left".to_string(), -250),
         ];
         for i in 0..20 {
-            hyps.push((format!("word{i}"), -300 - i));
+            lattice.push((format!("word{i}"), -400 - i));
         }
-        let n = tidy_nbest(hyps);
+        // The decoder's best comes first with its lattice score, not its own.
+        let n = tidy_nbest(Some(("<s> go left </s>".into(), -6000)), lattice.clone());
         assert_eq!(n.len(), NBEST);
-        assert_eq!(n[0], Hypothesis::new("go left", Some(-90.0)));
-        assert_eq!(n[1].text, "go lift");
-        assert!(n.windows(2).all(|w| w[0].score >= w[1].score));
+        assert_eq!(n[0], Hypothesis::new("go left", Some(-250.0)));
+        assert_eq!(n[1], Hypothesis::new("go lift", Some(-290.0)));
+        assert!(n[1..].windows(2).all(|w| w[0].score >= w[1].score));
+        // A best hypothesis the lattice lacks takes the best path's score.
+        let n = tidy_nbest(Some(("go right".into(), -6000)), lattice);
+        assert_eq!(n[0], Hypothesis::new("go right", Some(-250.0)));
+        assert_eq!(n[1].text, "go left");
+        assert!(tidy_nbest(Some(("<sil>".into(), -1)), vec![]).is_empty());
     }
 
     /// A copy of the installed model with `damage` done to it (links for the untouched files).

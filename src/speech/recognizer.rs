@@ -42,6 +42,21 @@ pub trait Recognizer: Send {
         let audio = read_wav(path)?;
         self.recognize(&audio)
     }
+
+    /// Starts decoding an utterance while it is spoken, for recognisers that can
+    /// (PocketSphinx); `None` for the others, which get the whole utterance at the end.
+    fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
+        Ok(None)
+    }
+}
+
+/// An utterance being decoded while it is spoken (16 kHz mono samples fed as they come).
+pub trait Utterance {
+    fn feed(&mut self, samples: &[i16]) -> Result<(), SpeechError>;
+    /// The best hypothesis so far, if any.
+    fn partial(&mut self) -> Option<String>;
+    /// Ends the utterance: its N-best list, best first.
+    fn finish(self: Box<Self>) -> Result<Vec<Hypothesis>, SpeechError>;
 }
 
 /// The recognisers to choose from.

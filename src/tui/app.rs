@@ -147,6 +147,9 @@ impl App {
     fn channel(&mut self, update: ChannelUpdate, now: Instant) -> Option<Event> {
         match update {
             ChannelUpdate::SpeechBusy(t) => self.speech = ChannelStatus::Busy(t),
+            ChannelUpdate::SpeechPartial(p) => {
+                self.speech = ChannelStatus::Busy(format!("hearing \"{p}\"… t to stop"))
+            }
             ChannelUpdate::SpeechFailed(e) => {
                 self.log(format!("speech: {e}"));
                 self.speech = ChannelStatus::Failed(e);
@@ -373,6 +376,10 @@ mod tests {
             label,
             confidence: Confidence::new(c).unwrap(),
             scores: Default::default(),
+            rule: crate::speech::ConfidenceRule::Nbest,
+            paper_label: label,
+            paper_confidence: Confidence::new(c).unwrap(),
+            accepted: true,
         };
         r.scores.insert(label, c);
         ChannelUpdate::Speech(r)
@@ -426,6 +433,21 @@ mod tests {
         ));
         assert_eq!(c.label, Label::Get);
         assert!((c.confidence.value() - (1.6f64).ln() / 3f64.ln()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_partial_hypothesis_shows_while_the_trainer_speaks() {
+        let mut app = App::new(None);
+        let partial = ChannelUpdate::SpeechPartial("pick it".into());
+        assert!(app.update(Update::Channel(partial)).is_none());
+        assert_eq!(
+            app.speech,
+            ChannelStatus::Busy("hearing \"pick it\"… t to stop".into())
+        );
+        assert!(
+            app.last_speech.is_none(),
+            "a partial hypothesis is no advice"
+        );
     }
 
     #[test]

@@ -16,6 +16,8 @@ use crate::speech::{mic, Backend, SpeechChannel, SpeechResult};
 #[derive(Debug)]
 pub enum ChannelUpdate {
     SpeechBusy(String),
+    /// The recogniser's best hypothesis so far, while the trainer speaks.
+    SpeechPartial(String),
     Speech(SpeechResult),
     SpeechFailed(String),
     GestureBusy(String),
@@ -30,11 +32,11 @@ pub enum ChannelUpdate {
 
 enum SpeechJob {
     Wav(PathBuf),
-    Audio(crate::speech::Audio, PathBuf),
 }
 
 /// Handles to the channel threads.
 pub struct Channels {
+    asr: Backend,
     speech: Sender<SpeechJob>,
     gesture: Sender<PathBuf>,
     updates: Sender<Update>,
@@ -64,6 +66,7 @@ impl Channels {
             .spawn(move || gesture_thread(gesture_model, gesture_rx, u))
             .expect("the gesture thread starts");
         Channels {
+            asr,
             speech: speech_tx,
             gesture: gesture_tx,
             updates,
@@ -92,14 +95,14 @@ impl Channels {
             self.utterance_stem.display(),
             self.utterances
         ));
-        let speech = self.speech.clone();
+        let asr = self.asr;
         let updates = self.updates.clone();
         let _ = updates.send(Update::Channel(ChannelUpdate::SpeechBusy(
             "recording… press t to stop".into(),
         )));
         std::thread::Builder::new()
             .name("microphone".into())
-            .spawn(move || mic_thread(stop_rx, path, speech, updates))
+            .spawn(move || mic_thread(asr, stop_rx, path, updates))
             .expect("the microphone thread starts");
     }
 
@@ -114,30 +117,33 @@ impl Channels {
     }
 }
 
-fn mic_thread(
-    stop: Receiver<()>,
-    path: PathBuf,
-    speech: Sender<SpeechJob>,
-    updates: Sender<Update>,
-) {
+/// Records and recognises at once: the decoder hears the audio as it comes (its partial
+/// hypothesis goes to the screen), so the advice is ready as soon as the trainer stops.
+fn mic_thread(asr: Backend, stop: Receiver<()>, path: PathBuf, updates: Sender<Update>) {
+    let send = |u: ChannelUpdate| {
+        let _ = updates.send(Update::Channel(u));
+    };
     let options = mic::CaptureOptions::default();
-    match mic::capture_push_to_talk(&options, &stop) {
-        Ok(audio) => {
+    let outcome = SpeechChannel::new(asr).and_then(|mut ch| {
+        mic::listen_live(&options, &mut ch, Some(&stop), |p| {
+            send(ChannelUpdate::SpeechPartial(p.to_string()))
+        })
+    });
+    match outcome {
+        Ok(mut outcome) => {
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
                 let _ = std::fs::create_dir_all(dir);
             }
-            if let Err(e) = audio.save_wav(&path) {
-                let _ = updates.send(Update::Channel(ChannelUpdate::SpeechFailed(format!(
+            outcome.result.file = Some(path.clone());
+            send(ChannelUpdate::Speech(outcome.result));
+            if let Err(e) = outcome.audio.save_wav(&path) {
+                send(ChannelUpdate::SpeechFailed(format!(
                     "{}: cannot save: {e}",
                     path.display()
-                ))));
-                return;
+                )));
             }
-            let _ = speech.send(SpeechJob::Audio(audio, path));
         }
-        Err(e) => {
-            let _ = updates.send(Update::Channel(ChannelUpdate::SpeechFailed(e.to_string())));
-        }
+        Err(e) => send(ChannelUpdate::SpeechFailed(e.to_string())),
     }
 }
 
@@ -163,13 +169,6 @@ fn speech_thread(asr: Backend, jobs: Receiver<SpeechJob>, updates: Sender<Update
                     p.display()
                 )));
                 ch.recognize_wav(&p)
-            }
-            SpeechJob::Audio(audio, p) => {
-                send(ChannelUpdate::SpeechBusy("recognising…".into()));
-                ch.recognize_audio(&audio).map(|mut r| {
-                    r.file = Some(p);
-                    r
-                })
             }
         };
         let ok = match result {

@@ -1,0 +1,290 @@
+//! Sentence templates (in the spirit of Rhasspy's `sentences.ini` and Home Assistant's hassil):
+//! a trainer writes the ways to say a command once, with alternatives, optional words and
+//! named lists, and the file is expanded once at load into the sentences DOCKS matches.
+//!
+//! ```text
+//! {object} = it | that | the (cup | sponge | object)
+//! get: [can you] (grab | take | pick up) {object} [please]
+//! ```
+//!
+//! - `(a | b c)`: one of the alternatives; `[a | b]`: one of them or nothing;
+//! - `{name}`: a list defined earlier in the file by `{name} = alternatives`;
+//! - `label: template`: the sentences of an advice class (`go_left` … `abort`);
+//! - `#` starts a comment line. A plain `label: words` line is a template too.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use crate::advice::Label;
+use crate::error::InputError;
+
+/// The most sentences one line may expand to: a guard against a template that would make
+/// DOCKS slow (every expansion is matched against every hypothesis).
+pub const MAX_EXPANSIONS: usize = 2000;
+
+/// One line of a template file, expanded: the advice class and its sentences (word lists).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Expanded {
+    pub label: Label,
+    pub line: usize,
+    pub sentences: Vec<Vec<String>>,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+enum Token {
+    Word(String),
+    List(String),
+    Open(char),
+    Close(char),
+    Bar,
+}
+
+fn tokenize(text: &str) -> Result<Vec<Token>, String> {
+    let mut tokens = Vec::new();
+    let mut chars = text.chars().peekable();
+    while let Some(&c) = chars.peek() {
+        match c {
+            c if c.is_whitespace() => {
+                chars.next();
+            }
+            '(' | '[' => {
+                tokens.push(Token::Open(c));
+                chars.next();
+            }
+            ')' | ']' => {
+                tokens.push(Token::Close(c));
+                chars.next();
+            }
+            '|' => {
+                tokens.push(Token::Bar);
+                chars.next();
+            }
+            '{' => {
+                chars.next();
+                let name: String = chars.by_ref().take_while(|c| *c != '}').collect();
+                let name = name.trim();
+                if name.is_empty() || name.contains(char::is_whitespace) {
+                    return Err(format!("bad list name {{{name}}}"));
+                }
+                tokens.push(Token::List(name.to_string()));
+            }
+            '}' => return Err("`}` without `{`".into()),
+            _ => {
+                let mut word = String::new();
+                while let Some(&c) = chars.peek() {
+                    if c.is_whitespace() || "()[]{}|".contains(c) {
+                        break;
+                    }
+                    word.push(c);
+                    chars.next();
+                }
+                tokens.push(Token::Word(word));
+            }
+        }
+    }
+    Ok(tokens)
+}
+
+/// Expands a token stream (alternatives at the top level) into word sequences.
+struct Expander<'a> {
+    tokens: &'a [Token],
+    pos: usize,
+    lists: &'a HashMap<String, Vec<Vec<String>>>,
+}
+
+impl Expander<'_> {
+    fn too_many() -> String {
+        format!(
+            "expands to more than {MAX_EXPANSIONS} sentences; split it or use fewer optional words"
+        )
+    }
+
+    /// alternatives := sequence ('|' sequence)*
+    fn alternatives(&mut self) -> Result<Vec<Vec<String>>, String> {
+        let mut out = self.sequence()?;
+        while self.tokens.get(self.pos) == Some(&Token::Bar) {
+            self.pos += 1;
+            out.extend(self.sequence()?);
+            if out.len() > MAX_EXPANSIONS {
+                return Err(Self::too_many());
+            }
+        }
+        Ok(out)
+    }
+
+    /// sequence := item*, the cartesian product of its items' expansions.
+    fn sequence(&mut self) -> Result<Vec<Vec<String>>, String> {
+        let mut out: Vec<Vec<String>> = vec![Vec::new()];
+        loop {
+            let item: Vec<Vec<String>> = match self.tokens.get(self.pos) {
+                None | Some(Token::Bar) | Some(Token::Close(_)) => return Ok(out),
+                Some(Token::Word(w)) => {
+                    self.pos += 1;
+                    vec![vec![w.clone()]]
+                }
+                Some(Token::List(name)) => {
+                    self.pos += 1;
+                    self.lists
+                        .get(name)
+                        .ok_or_else(|| {
+                            format!(
+                                "unknown list {{{name}}} (define it above with `{{{name}}} = …`)"
+                            )
+                        })?
+                        .clone()
+                }
+                Some(Token::Open(open)) => {
+                    let open = *open;
+                    self.pos += 1;
+                    let mut inner = self.alternatives()?;
+                    let close = if open == '(' { ')' } else { ']' };
+                    if self.tokens.get(self.pos) != Some(&Token::Close(close)) {
+                        return Err(format!("`{open}` without its `{close}`"));
+                    }
+                    self.pos += 1;
+                    if open == '[' {
+                        inner.push(Vec::new());
+                    }
+                    inner
+                }
+            };
+            if out.len() * item.len() > MAX_EXPANSIONS {
+                return Err(Self::too_many());
+            }
+            out = out
+                .iter()
+                .flat_map(|prefix| {
+                    item.iter().map(move |alt| {
+                        let mut s = prefix.clone();
+                        s.extend(alt.iter().cloned());
+                        s
+                    })
+                })
+                .collect();
+        }
+    }
+}
+
+fn expand(
+    text: &str,
+    lists: &HashMap<String, Vec<Vec<String>>>,
+) -> Result<Vec<Vec<String>>, String> {
+    let tokens = tokenize(text)?;
+    let mut e = Expander {
+        tokens: &tokens,
+        pos: 0,
+        lists,
+    };
+    let out = e.alternatives()?;
+    match tokens.get(e.pos) {
+        None => Ok(out),
+        Some(Token::Close(c)) => Err(format!("`{c}` without its opening bracket")),
+        Some(t) => Err(format!("unexpected {t:?}")),
+    }
+}
+
+/// Parses and expands a template file. Errors name the file and line.
+pub fn parse(text: &str, path: &Path) -> Result<Vec<Expanded>, InputError> {
+    let mut lists: HashMap<String, Vec<Vec<String>>> = HashMap::new();
+    let mut out = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let at = |m: String| InputError::at_line(path, n + 1, m);
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        if line.starts_with('{') {
+            let (name, body) = line
+                .split_once('=')
+                .ok_or_else(|| at("expected `{name} = alternatives`".into()))?;
+            let name = name.trim();
+            let name = name
+                .strip_prefix('{')
+                .and_then(|n| n.strip_suffix('}'))
+                .filter(|n| !n.is_empty() && !n.contains(char::is_whitespace))
+                .ok_or_else(|| at(format!("bad list name {name:?}; expected `{{name}} = …`")))?;
+            let alts = expand(body, &lists).map_err(at)?;
+            lists.insert(name.to_string(), alts);
+            continue;
+        }
+        let (label, template) = line.split_once(':').ok_or_else(|| {
+            at(
+                "expected `label: sentence template`, e.g. `go_left: (go | move) [to the] left`"
+                    .into(),
+            )
+        })?;
+        let label: Label = label.trim().parse().map_err(|e| at(format!("{e}")))?;
+        if !label.is_advice() {
+            return Err(at("`still` is not a spoken command".into()));
+        }
+        let sentences = expand(template, &lists).map_err(at)?;
+        out.push(Expanded {
+            label,
+            line: n + 1,
+            sentences,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sentences(template: &str) -> Vec<String> {
+        let text = format!("{{object}} = it | the (cup | sponge)\nget: {template}\n");
+        parse(&text, Path::new("s.txt")).unwrap()[0]
+            .sentences
+            .iter()
+            .map(|s| s.join(" "))
+            .collect()
+    }
+
+    #[test]
+    fn alternatives_optional_words_and_lists_expand() {
+        assert_eq!(sentences("get"), ["get"]);
+        assert_eq!(sentences("(grab | pick up) it"), ["grab it", "pick up it"]);
+        assert_eq!(sentences("take it [please]"), ["take it please", "take it"]);
+        assert_eq!(
+            sentences("take {object}"),
+            ["take it", "take the cup", "take the sponge"]
+        );
+        assert_eq!(
+            sentences("[can you] (get | take [up]) it"),
+            [
+                "can you get it",
+                "can you take up it",
+                "can you take it",
+                "get it",
+                "take up it",
+                "take it"
+            ]
+        );
+        assert_eq!(sentences("get | fetch it"), ["get", "fetch it"]);
+    }
+
+    #[test]
+    fn malformed_templates_name_the_line_and_the_fault() {
+        let p = Path::new("s.txt");
+        let err = |t: &str| parse(t, p).unwrap_err().to_string();
+        assert_eq!(
+            err("get: (grab | take it\n"),
+            "s.txt:1: `(` without its `)`"
+        );
+        assert_eq!(
+            err("\nget: grab ] it\n"),
+            "s.txt:2: `]` without its opening bracket"
+        );
+        assert!(err("get: take {thing}\n").contains("unknown list {thing}"));
+        assert!(err("{x} cup\n").contains("expected `{name} = alternatives`"));
+        assert!(err("jump: jump\n").starts_with("s.txt:1:"));
+        assert!(err("still: wait\n").contains("not a spoken command"));
+        assert!(err("grab it\n").contains("expected `label: sentence template`"));
+        let huge = "get: [a] [b] [c] [d] [e] [f] [g] [h] [i] [j] [k] [l]\n";
+        assert!(
+            err(huge).contains("more than 2000 sentences"),
+            "{}",
+            err(huge)
+        );
+    }
+}
