@@ -105,18 +105,11 @@ fn live_recognition_shows_partial_hypotheses_and_is_ready_as_speech_ends() {
     let _turn = MIC.lock().unwrap_or_else(|e| e.into_inner());
     let root = start_virtual_mic();
     let mut channel = SpeechChannel::new(Backend::Pocketsphinx).expect("PocketSphinx loads");
-    // Warm the microphone's decoder (loaded on first use) before the recording plays.
-    let (stop_tx, stop_rx) = crossbeam_channel::bounded(1);
-    stop_tx.send(()).unwrap();
-    let _ = listen_live(
-        &CaptureOptions::default(),
-        &mut channel,
-        Some(&stop_rx),
-        |_| {},
-    );
+    // The microphone's own decoder loads on first use, while capture already runs (the
+    // audio waits in the queue), before the recording plays.
     let player = play_later(
         root.join("recordings/speech/festival-kal/go_left-2.wav"),
-        1000,
+        2500,
     );
     let options = CaptureOptions {
         max_seconds: 10.0,

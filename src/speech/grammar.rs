@@ -6,14 +6,59 @@ use super::pocketsphinx::{PocketSphinx, Search};
 use super::recognizer::{BackendConfig, Hypothesis, Recognizer};
 use super::{Audio, SpeechError};
 
-/// A JSGF grammar whose one public rule is any command sentence.
+/// A JSGF grammar whose one public rule is any command sentence. The expanded templates are
+/// written as a word tree (shared beginnings once), so the grammar stays small enough for
+/// the decoder to compile quickly.
 pub fn jsgf(lexicon: &Lexicon) -> String {
-    let mut sentences: Vec<&str> = lexicon.commands.iter().map(|c| c.text.as_str()).collect();
-    sentences.dedup();
+    let mut tree = Node::default();
+    for c in &lexicon.commands {
+        c.text.split(' ').fold(&mut tree, |n, w| n.child(w)).end = true;
+    }
     format!(
         "#JSGF V1.0;\ngrammar commands;\npublic <command> = {};\n",
-        sentences.join(" | ")
+        tree.alternatives()
     )
+}
+
+/// A word tree of the sentences: children in first-seen order, `end` where a sentence stops.
+#[derive(Default)]
+struct Node {
+    children: Vec<(String, Node)>,
+    end: bool,
+}
+
+impl Node {
+    fn child(&mut self, word: &str) -> &mut Node {
+        let i = match self.children.iter().position(|(w, _)| w == word) {
+            Some(i) => i,
+            None => {
+                self.children.push((word.to_string(), Node::default()));
+                self.children.len() - 1
+            }
+        };
+        &mut self.children[i].1
+    }
+
+    /// The sentences below this node as one JSGF expansion.
+    fn alternatives(&self) -> String {
+        let alts: Vec<String> = self
+            .children
+            .iter()
+            .map(|(w, n)| match n.children.len() {
+                0 => w.clone(),
+                _ if n.end => format!("{w} [{}]", n.alternatives()),
+                _ => format!("{w} {}", n.group()),
+            })
+            .collect();
+        alts.join(" | ")
+    }
+
+    fn group(&self) -> String {
+        match self.children.len() {
+            1 => self.alternatives(),
+            _ => format!("({})", self.alternatives()),
+        }
+    }
 }
 
 /// The grammar recogniser.
@@ -71,13 +116,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_grammar_lists_every_command_sentence() {
-        let lex = Lexicon::bundled();
-        let g = jsgf(lex);
-        assert!(g.starts_with("#JSGF V1.0;\ngrammar commands;\npublic <command> = "));
-        for c in &lex.commands {
-            assert!(g.contains(&c.text), "{}", c.text);
-        }
-        assert_eq!(g.matches(" | ").count(), lex.commands.len() - 1);
+    fn the_grammar_is_the_sentences_as_a_word_tree() {
+        let p = std::path::Path::new("t.txt");
+        let text = "go_left: go left | go to the left\ngo_right: go right\ngo_home: go\n\
+                    get: get [it]\ndrop: drop\nclean: clean\nabort: abort\n";
+        let lex =
+            Lexicon::with_commands(crate::speech::lexicon::parse_commands(text, p).unwrap(), p);
+        assert_eq!(
+            jsgf(&lex),
+            "#JSGF V1.0;\ngrammar commands;\npublic <command> = \
+             go [left | to the left | right] | get [it] | drop | clean | abort;\n"
+        );
+        let g = jsgf(Lexicon::bundled());
+        assert!(g.len() < 25_000, "{} bytes", g.len());
     }
 }

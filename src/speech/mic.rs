@@ -361,8 +361,12 @@ pub fn listen_live(
     }
     let ended = Instant::now();
     if push_to_talk {
-        while let Ok(c) = input.chunks.try_recv() {
-            live.push(&c)?;
+        // What was already captured when the trainer stopped (not what keeps arriving).
+        for _ in 0..input.chunks.len() {
+            match input.chunks.try_recv() {
+                Ok(c) => live.push(&c)?,
+                Err(_) => break,
+            }
         }
     } else if !ep.heard_speech() {
         return Err(SpeechError::Capture(format!(
