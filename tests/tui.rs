@@ -147,7 +147,7 @@ fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
     let dir = tempfile::tempdir().unwrap();
     let journal = dir.path().join("s.jsonl");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let wav = root.join("recordings/speech/festival-kal/get-1.wav");
+    let wav = root.join("recordings/speech/festival-kal/get-2.wav");
     let gesture = root.join("recordings/gestures/test/go_right-5.csv");
     let bin = env!("CARGO_BIN_EXE_apprentice");
     let name = format!("apprentice-test-channels-{}", std::process::id());
@@ -163,9 +163,9 @@ fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
     t.wait_for("the screen", |s| s.contains("next action:"));
     t.keys(&["w"]);
     let s = t.wait_for("the recognised utterance", |s| {
-        s.contains("speech   get 1.00")
+        s.contains("speech   get 0.79")
     });
-    assert!(s.contains("fused    get 0.63 from speech"), "{s}");
+    assert!(s.contains("fused    get 0.53 from speech"), "{s}");
     t.keys(&["f"]);
     t.wait_for("live gesture labels", |s| s.contains("live, t ="));
     let s = t.wait_for("the gesture's advice", |s| s.contains("gesture: go_right"));
@@ -177,7 +177,7 @@ fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
     t.wait_until_gone();
     let text = std::fs::read_to_string(&journal).unwrap();
     assert!(
-        text.contains("get-1.wav") && text.contains("go_right-5.csv"),
+        text.contains("get-2.wav") && text.contains("go_right-5.csv"),
         "the journal keeps the inputs"
     );
     let out = Command::new(bin)
