@@ -316,10 +316,15 @@ fn q_tables_models_and_sidecars() {
 
 #[test]
 fn lexicon_files() {
-    let p = Path::new("lexicon/commands.txt");
-    fuzz("commands", read("lexicon/commands.txt"), 256, |b| {
-        let _ = parse_commands(&text(b), p);
-    });
+    let p = Path::new("lexicon/sentences.txt");
+    fuzz(
+        "sentence templates",
+        read("lexicon/sentences.txt"),
+        256,
+        |b| {
+            let _ = parse_commands(&text(b), p);
+        },
+    );
     let dict = head("lexicon/cmudict-en-us.dict", 200);
     fuzz("dictionary", dict, 256, |b| {
         let _ = parse_dictionary(&text(b), Path::new("d.dict"));
