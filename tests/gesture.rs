@@ -4,10 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use apprentice::advice::Label;
+use apprentice::advice::{Advice, Label};
 use apprentice::gesture::eval::{evaluate, skeleton_files};
 use apprentice::gesture::import::read_skeleton;
 use apprentice::gesture::model::{GestureModel, TrainOptions, FORMAT_VERSION};
+use apprentice::gesture::profile::{self, Profiles};
 use apprentice::gesture::skeleton::Frame;
 use apprentice::gesture::synth;
 use assert_cmd::Command;
@@ -112,6 +113,7 @@ fn streaming_frame_by_frame_agrees_with_whole_file_classification() {
                 }
             }
         }
+        advice.extend(s.finish());
         let r = s.result();
         assert_eq!(
             (whole.label, whole.confidence),
@@ -230,7 +232,7 @@ proptest! {
     #[test]
     fn once_the_window_is_full_confidences_are_fifths(frames in frame_strategy()) {
         let model = committed_model();
-        let (outs, result) = model.classify_frames(&frames);
+        let (outs, _, result) = model.classify_frames(&frames);
         for (i, o) in outs.iter().enumerate() {
             let fifths = o.confidence.value() * 5.0;
             prop_assert!((fifths - fifths.round()).abs() < 1e-9);
@@ -446,4 +448,155 @@ fn cli_convert_writes_native_csv_from_a_foreign_file() {
         rec.frames[40].joints[2].unwrap(),
     );
     assert!((0..3).all(|k| (a[k] - b[k]).abs() < 1e-3), "{a:?} vs {b:?}");
+}
+
+fn trainer_dirs() -> Vec<(String, PathBuf)> {
+    let profiles = Profiles::load(&root().join(profile::DEFAULT_PROFILES)).unwrap();
+    profiles
+        .trainers
+        .keys()
+        .map(|name| {
+            let dir = root().join("recordings/gestures/trainers").join(name);
+            (name.clone(), dir)
+        })
+        .collect()
+}
+
+#[test]
+fn synth_trainer_regenerates_the_committed_trainer_recordings_byte_for_byte() {
+    let profiles = Profiles::load(&root().join(profile::DEFAULT_PROFILES)).unwrap();
+    assert!(profiles.trainers.len() >= 5);
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, trainer) in &profiles.trainers {
+        let out = tmp.path().join(name);
+        let written =
+            synth::write_trainer_recordings(&out, name, trainer, synth::DEFAULT_SEED).unwrap();
+        assert_eq!(written.len(), 8 * synth::TRAINER_REPETITIONS + 2);
+        for w in written {
+            let rel = w.strip_prefix(tmp.path()).unwrap();
+            let committed = root().join("recordings/gestures/trainers").join(rel);
+            assert_eq!(
+                std::fs::read(&w).unwrap(),
+                std::fs::read(&committed).unwrap_or_default(),
+                "{} differs from a fresh synthesis (run scripts/make-gesture-recordings)",
+                committed.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn cli_synth_trainer_writes_a_profile_and_names_an_unknown_one() {
+    let dir = tempfile::tempdir().unwrap();
+    apprentice()
+        .args([
+            "gesture",
+            "synth",
+            "--trainer",
+            "child",
+            "--seed",
+            "5",
+            "--out",
+        ])
+        .arg(dir.path())
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("wrote 42 synthetic recordings"));
+    let session = read_skeleton(&dir.path().join("continuous/session-2.csv")).unwrap();
+    let performed: Vec<Label> = apprentice::gesture::eval::strokes(&session)
+        .iter()
+        .map(|s| s.0)
+        .collect();
+    assert_eq!(performed, synth::TRAINER_SESSIONS[1]);
+    apprentice()
+        .args(["gesture", "synth", "--trainer", "nobody", "--out"])
+        .arg(dir.path())
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("trainers.toml").and(predicate::str::contains("child")));
+}
+
+/// The screen, `classify --json`, the script channel and the experiments' pool read gesture
+/// advice from the same rule: the script's advice and the pool's recognition are the most
+/// confident advice `classify --json` lists (still when it lists none).
+#[test]
+fn classify_json_the_script_channel_and_the_experiment_pool_give_the_same_advice() {
+    use apprentice::channels::{ChannelOptions, RecordingChannels};
+    use apprentice::engine::script::AdviceChannels as _;
+    let dirs = [
+        root().join("recordings/gestures/test"),
+        trainer_dirs()[0].1.clone(),
+    ];
+    let model = committed_model();
+    let mut script = RecordingChannels::new(&ChannelOptions::default());
+    for dir in dirs {
+        let files = skeleton_files(&dir).unwrap();
+        let out = apprentice()
+            .args(["gesture", "classify", "--json"])
+            .args(&files)
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        let listed: Vec<serde_json::Value> = String::from_utf8(out)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        let pool = apprentice::experiment::recorded::gesture_pool(&dir).unwrap();
+        let mut drawn = [0usize; 8];
+        for (f, v) in files.iter().zip(&listed) {
+            let advice: Vec<(f64, Advice)> = serde_json::from_value(v["advice"].clone()).unwrap();
+            let best = advice.iter().map(|(_, a)| *a).reduce(|a, b| {
+                if b.confidence > a.confidence {
+                    b
+                } else {
+                    a
+                }
+            });
+            let (said, _) = script.gesture(f).unwrap();
+            match best {
+                Some(a) => assert_eq!(said, a, "{}", f.display()),
+                None => assert_eq!(said.label, Label::Still, "{}", f.display()),
+            }
+            let rec = read_skeleton(f).unwrap();
+            let truth = apprentice::gesture::eval::true_label(f, &rec).unwrap();
+            let whole = model.classify_recording(f, &rec).recognition();
+            assert_eq!(v["label"], serde_json::json!(whole.label));
+            if truth.is_advice() {
+                let i = truth.index();
+                assert_eq!(pool.class(truth)[drawn[i]], whole, "{}", f.display());
+                drawn[i] += 1;
+            }
+        }
+    }
+}
+
+/// Every advice of a session comes within 0.3 s of recording time after its stroke ends.
+#[test]
+fn session_advice_comes_in_order_within_three_tenths_of_a_second_of_the_stroke_end() {
+    let model = committed_model();
+    let mut files = vec![root().join("recordings/gestures/continuous/session-1.csv")];
+    for (_, dir) in trainer_dirs() {
+        files.extend(skeleton_files(&dir.join("continuous")).unwrap());
+    }
+    let mut exact = 0;
+    for f in &files {
+        let s = apprentice::gesture::eval::session(&model, f).unwrap();
+        if s.exact() {
+            exact += 1;
+            assert!(
+                s.latencies.iter().all(|&l| l <= 0.3),
+                "{}: latencies {:?}",
+                f.display(),
+                s.latencies
+            );
+        }
+    }
+    assert!(
+        exact >= files.len() / 2,
+        "{exact}/{} sessions exact",
+        files.len()
+    );
 }

@@ -8,9 +8,10 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 
 use apprentice::channels::load_gesture_model;
-use apprentice::gesture::eval::{evaluate, skeleton_files};
+use apprentice::gesture::eval::{evaluate, session, skeleton_files};
 use apprentice::gesture::import::read_skeleton;
 use apprentice::gesture::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
+use apprentice::gesture::profile::Profiles;
 use apprentice::gesture::skeleton::to_native_csv;
 use apprentice::gesture::synth;
 
@@ -42,12 +43,20 @@ pub enum GestureCommand {
 
 #[derive(Debug, clap::Args)]
 pub struct SynthArgs {
-    /// Folder to write into
-    #[arg(long, default_value = "recordings/gestures")]
-    pub out: PathBuf,
+    /// Folder to write into [default: recordings/gestures, with --trainer
+    /// recordings/gestures/trainers/PROFILE]
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Seed of every variation
     #[arg(long, default_value_t = synth::DEFAULT_SEED)]
     pub seed: u64,
+    /// Write another trainer's recordings: a profile of --profiles (single repetitions and
+    /// continuous sessions), instead of the training and test sets
+    #[arg(long)]
+    pub trainer: Option<String>,
+    /// Trainer profiles file [default: the committed recordings/gestures/trainers.toml]
+    #[arg(long)]
+    pub profiles: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -107,11 +116,29 @@ fn load_model(path: Option<PathBuf>) -> anyhow::Result<Arc<GestureModel>> {
 }
 
 fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
-    let files = synth::write_recordings(&a.out, a.seed)?;
+    let (files, out) = match &a.trainer {
+        Some(name) => {
+            let path = a.profiles.clone().unwrap_or_else(Profiles::default_path);
+            let profiles = Profiles::load(&path)?;
+            let trainer = profiles.get(name)?;
+            let out = a
+                .out
+                .unwrap_or_else(|| PathBuf::from("recordings/gestures/trainers").join(name));
+            let files = synth::write_trainer_recordings(&out, name, trainer, a.seed);
+            (files, out)
+        }
+        None => {
+            let out = a
+                .out
+                .unwrap_or_else(|| PathBuf::from("recordings/gestures"));
+            (synth::write_recordings(&out, a.seed), out)
+        }
+    };
+    let files = files?;
     outln!(
         "wrote {} synthetic recordings under {} (seed {})",
         files.len(),
-        a.out.display(),
+        out.display(),
         a.seed
     );
     Ok(())
@@ -225,8 +252,8 @@ fn convert_cmd(a: ConvertArgs) -> anyhow::Result<()> {
 /// Evaluate the gesture channel over the test recordings.
 #[derive(Debug, clap::Args)]
 pub struct GestureEvalArgs {
-    /// Folder of labelled test recordings
-    #[arg(default_value = "recordings/gestures/test")]
+    /// Folder of labelled single repetitions; its `continuous/` sessions are scored too
+    #[arg(long, default_value = "recordings/gestures/test")]
     pub dir: PathBuf,
     /// Trained model [default: the committed models/gesture.json]
     #[arg(long)]
@@ -240,12 +267,41 @@ pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
     let model = load_model(args.model)?;
     let files = skeleton_files(&args.dir)?;
     let (m, results) = evaluate(&model, &files)?;
+    let continuous = args.dir.join("continuous");
+    let sessions = if continuous.is_dir() {
+        skeleton_files(&continuous)?
+            .iter()
+            .map(|f| session(&model, f))
+            .collect::<Result<Vec<_>, _>>()?
+    } else {
+        Vec::new()
+    };
+    // Stroke end → advice, over the single repetitions answered right and the sessions.
+    let mut latencies: Vec<f64> = sessions.iter().flat_map(|s| s.latencies.clone()).collect();
+    for f in &files {
+        let s = session(&model, f)?;
+        if s.exact() {
+            latencies.extend(s.latencies);
+        }
+    }
+    let right: Vec<f64> = results
+        .iter()
+        .filter(|(t, r)| *t == r.label && t.is_advice())
+        .map(|(_, r)| r.confidence.value())
+        .collect();
+    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    let max = latencies.iter().copied().reduce(f64::max);
     if args.json {
         let files: Vec<_> = results
             .iter()
-            .map(|(t, r)| serde_json::json!({"file": r.file, "truth": t, "label": r.label, "confidence": r.confidence}))
+            .map(|(t, r)| serde_json::json!({"file": r.file, "truth": t, "label": r.label, "confidence": r.confidence, "advice": r.advice}))
             .collect();
-        let v = serde_json::json!({"accuracy": m.accuracy(), "confusion": m, "files": files});
+        let v = serde_json::json!({
+            "accuracy": m.accuracy(), "confusion": m, "files": files,
+            "mean_confidence_right": mean(&right), "sessions": sessions,
+            "sessions_exact": sessions.iter().filter(|s| s.exact()).count(),
+            "latency_mean": mean(&latencies), "latency_max": max,
+        });
         outln!("{v}");
     } else {
         outln!(
@@ -254,6 +310,41 @@ pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
             args.dir.display()
         );
         write!(std::io::stdout(), "{}", m.render())?;
+        if let Some(c) = mean(&right) {
+            outln!("mean confidence of right gesture answers {c:.2}");
+        }
+        for s in &sessions {
+            let names = |v: &[apprentice::advice::Label]| {
+                v.iter().map(|l| l.as_str()).collect::<Vec<_>>().join(" ")
+            };
+            if s.exact() {
+                outln!(
+                    "session {}: exact ({} gestures)",
+                    s.file.display(),
+                    s.performed.len()
+                );
+            } else {
+                outln!(
+                    "session {}: WRONG: performed {} | advised {}",
+                    s.file.display(),
+                    names(&s.performed),
+                    names(&s.advised)
+                );
+            }
+        }
+        if !sessions.is_empty() {
+            outln!(
+                "sessions exact {}/{}",
+                sessions.iter().filter(|s| s.exact()).count(),
+                sessions.len()
+            );
+        }
+        if let (Some(mean), Some(max)) = (mean(&latencies), max) {
+            outln!(
+                "stroke end → advice: mean {mean:+.2} s, max {max:+.2} s over {} gestures",
+                latencies.len()
+            );
+        }
     }
     Ok(())
 }

@@ -111,6 +111,64 @@ pub fn evaluate(
     Ok((m, results))
 }
 
+/// The ground truth of a recording as performed gestures: each run of frames labelled with
+/// the same non-still label, as (label, stroke start, stroke end) in seconds.
+pub fn strokes(rec: &super::skeleton::Recording) -> Vec<(Label, f64, f64)> {
+    let mut out: Vec<(Label, f64, f64)> = Vec::new();
+    let mut prev: Option<Label> = None;
+    for f in &rec.frames {
+        match f.label {
+            Some(l) if l.is_advice() => match out.last_mut() {
+                Some(last) if prev == Some(l) => last.2 = f.t,
+                _ => out.push((l, f.t, f.t)),
+            },
+            _ => {}
+        }
+        prev = f.label;
+    }
+    out
+}
+
+/// A continuous session: the gestures performed and the advice given, with the latency of
+/// each advice after the end of its stroke when the sequences line up.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Session {
+    pub file: PathBuf,
+    pub performed: Vec<Label>,
+    pub advised: Vec<Label>,
+    /// Advice time − stroke end, seconds, when the advice has as many items as the gestures.
+    pub latencies: Vec<f64>,
+}
+
+impl Session {
+    /// The advice sequence is exactly the performed one.
+    pub fn exact(&self) -> bool {
+        self.performed == self.advised
+    }
+}
+
+/// Classifies a recording and lines its advice up with its strokes.
+pub fn session(model: &GestureModel, file: &Path) -> Result<Session, InputError> {
+    let rec = read_skeleton(file)?;
+    let truth = strokes(&rec);
+    let r = model.classify_recording(file, &rec);
+    let latencies = if truth.len() == r.advice.len() {
+        truth
+            .iter()
+            .zip(&r.advice)
+            .map(|((_, _, end), (t, _))| t - end)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    Ok(Session {
+        file: file.to_path_buf(),
+        performed: truth.iter().map(|s| s.0).collect(),
+        advised: r.advice.iter().map(|(_, a)| a.label).collect(),
+        latencies,
+    })
+}
+
 /// The skeleton files of a folder (`.csv`, `.jsonl`, `.txt`), sorted by name.
 pub fn skeleton_files(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
     let entries = std::fs::read_dir(dir).map_err(|e| InputError::io(dir, &e))?;

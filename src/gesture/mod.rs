@@ -8,12 +8,14 @@
 //! - [`model`]: saving, loading, classifying files; [`synth`]: the gesture synthesiser;
 //! - [`eval`]: the confusion matrix (Fig. 7b).
 
+pub mod emission;
 pub mod eval;
 pub mod features;
 pub mod gwr;
 pub mod hierarchy;
 pub mod import;
 pub mod model;
+pub mod profile;
 pub mod skeleton;
 pub mod synth;
 pub mod window;

@@ -204,14 +204,24 @@ impl GestureModel {
         StreamClassifier::new(Arc::clone(self))
     }
 
-    /// Classifies frames as a stream, returning every window output and the final result.
-    pub fn classify_frames(&self, frames: &[Frame]) -> (Vec<WindowOutput>, Recognition) {
+    /// Classifies frames as a stream: every window output, every advice given (with its time,
+    /// including a gesture under way when the frames end) and the whole-recording result.
+    /// This is the one path from frames to gesture advice (see [`super::emission`]).
+    pub fn classify_frames(
+        &self,
+        frames: &[Frame],
+    ) -> (Vec<WindowOutput>, Vec<(f64, Advice)>, Recognition) {
         let mut s = StreamState::new();
         let outs: Vec<WindowOutput> = frames
             .iter()
             .filter_map(|f| s.push(&self.normalisation, &self.hierarchy, f))
             .collect();
-        (outs, s.result())
+        let mut advice: Vec<(f64, Advice)> = outs
+            .iter()
+            .filter_map(|o| o.advice.map(|a| (o.time, a)))
+            .collect();
+        advice.extend(s.finish());
+        (outs, advice, s.result())
     }
 
     /// Classifies a whole gesture file.
@@ -222,16 +232,13 @@ impl GestureModel {
 
     /// Classifies a recording read already.
     pub fn classify_recording(&self, path: &Path, rec: &Recording) -> GestureResult {
-        let (outs, r) = self.classify_frames(&rec.frames);
+        let (outs, advice, r) = self.classify_frames(&rec.frames);
         GestureResult {
             file: path.to_path_buf(),
             label: r.label,
             confidence: r.confidence,
             scores: r.scores,
-            advice: outs
-                .iter()
-                .filter_map(|o| o.advice.map(|a| (o.time, a)))
-                .collect(),
+            advice,
             windows: outs.len(),
             gaps: rec.gaps.clone(),
         }
@@ -268,6 +275,11 @@ impl StreamClassifier {
     /// How many window outputs so far.
     pub fn outputs(&self) -> usize {
         self.state.outputs()
+    }
+
+    /// The recording has ended (see [`StreamState::finish`]).
+    pub fn finish(&mut self) -> Option<(f64, Advice)> {
+        self.state.finish()
     }
 
     /// The whole-recording result so far (see [`StreamState::result`]).

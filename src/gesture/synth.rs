@@ -11,18 +11,13 @@ use rand::Rng;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::profile::Trainer;
 use super::skeleton::{to_native_csv, Frame, Point};
 use super::GestureError;
 use crate::advice::Label;
 
 /// Sensor frame rate.
 pub const FPS: f64 = 30.0;
-/// Standard deviation of the per-coordinate tracking noise, metres.
-pub const NOISE: f64 = 0.006;
-/// Probability that a frame is dropped altogether.
-pub const DROP_PROBABILITY: f64 = 0.02;
-/// Probability per frame and hand that tracking of the hand is lost for 1–4 frames.
-pub const LOSS_PROBABILITY: f64 = 0.008;
 /// Repetitions per class in the training and the test set (as in the paper).
 pub const REPETITIONS: usize = 4;
 /// Default seed of `apprentice gesture synth`.
@@ -62,10 +57,11 @@ struct Body {
 }
 
 impl Body {
-    fn random(rng: &mut ChaCha8Rng) -> Body {
-        let s = rng.random_range(0.92..1.08);
-        let bx = rng.random_range(-0.15..0.15);
-        let bz = rng.random_range(1.85..2.15);
+    /// A body drawn around the trainer's size, distance and position.
+    fn random(rng: &mut ChaCha8Rng, trainer: &Trainer) -> Body {
+        let s = rng.random_range(0.92..1.08) * trainer.size;
+        let bx = rng.random_range(-0.15..0.15) + trainer.offset;
+        let bz = rng.random_range(1.85..2.15) + (trainer.distance - Trainer::DISTANCE);
         let hy = 1.62 * s;
         Body {
             head: [bx, hy, bz],
@@ -218,13 +214,19 @@ pub enum Hand {
 }
 
 /// The kinematics of each class (SPEC §4, issue: the 8 gestures). `hand` fixes the hand of a
-/// one-hand gesture; `None` draws it (right 70 %).
-fn perform(label: Label, body: &Body, hand: Option<Hand>, rng: &mut ChaCha8Rng) -> Performance {
-    let k = rng.random_range(0.8..1.25); // speed
-    let a = rng.random_range(0.85..1.15); // amplitude
+/// one-hand gesture; `None` draws it (right with the trainer's `right_handed` probability).
+fn perform(
+    label: Label,
+    body: &Body,
+    hand: Option<Hand>,
+    trainer: &Trainer,
+    rng: &mut ChaCha8Rng,
+) -> Performance {
+    let k = rng.random_range(0.8..1.25) * trainer.speed;
+    let a = rng.random_range(0.85..1.15) * trainer.amplitude;
     let d = |base: f64| base / k;
-    // The active hand for one-hand gestures: mostly the right hand (index 1, at −x).
-    let drawn = if rng.random_bool(0.7) {
+    // The active hand for one-hand gestures: right (index 1, at −x) or left.
+    let drawn = if rng.random_bool(trainer.right_handed) {
         Hand::Right
     } else {
         Hand::Left
@@ -361,7 +363,13 @@ fn perform(label: Label, body: &Body, hand: Option<Hand>, rng: &mut ChaCha8Rng) 
 }
 
 /// A timeline of performances separated by still, turned into noisy frames.
-fn render(body: &Body, parts: &[(f64, Performance)], end: f64, rng: &mut ChaCha8Rng) -> Vec<Frame> {
+fn render(
+    body: &Body,
+    parts: &[(f64, Performance)],
+    end: f64,
+    trainer: &Trainer,
+    rng: &mut ChaCha8Rng,
+) -> Vec<Frame> {
     let n = (end * FPS).ceil() as usize;
     let mut frames = Vec::with_capacity(n);
     let mut lost = [0usize; 2];
@@ -379,18 +387,18 @@ fn render(body: &Body, parts: &[(f64, Performance)], end: f64, rng: &mut ChaCha8
         let noisy = |p: Point, rng: &mut ChaCha8Rng| -> Point {
             let q = add(p, sway);
             [
-                q[0] + NOISE * gauss(rng),
-                q[1] + NOISE * gauss(rng),
-                q[2] + NOISE * gauss(rng),
+                q[0] + trainer.noise * gauss(rng),
+                q[1] + trainer.noise * gauss(rng),
+                q[2] + trainer.noise * gauss(rng),
             ]
         };
         let head = noisy(body.head, rng);
         let l = noisy(hands[0], rng);
         let r = noisy(hands[1], rng);
-        let dropped = i > 0 && i + 1 < n && rng.random_bool(DROP_PROBABILITY);
+        let dropped = i > 0 && i + 1 < n && rng.random_bool(trainer.dropouts);
         let mut joints = [Some(head), Some(l), Some(r)];
         for h in 0..2 {
-            if lost[h] == 0 && i > 0 && rng.random_bool(LOSS_PROBABILITY) {
+            if lost[h] == 0 && i > 0 && rng.random_bool(trainer.losses) {
                 lost[h] = rng.random_range(1..=4);
             }
             if lost[h] > 0 && i + 1 < n {
@@ -417,28 +425,43 @@ pub fn repetition_seed(seed: u64, label: Label, rep: usize) -> u64 {
 /// One repetition of a gesture, with still before and after, labelled per frame; `hand` fixes
 /// the hand of a one-hand gesture (`None`: drawn from the seed).
 pub fn repetition(label: Label, seed: u64, hand: Option<Hand>) -> Vec<Frame> {
+    trainer_repetition(&Trainer::default(), label, seed, hand)
+}
+
+/// One repetition performed by `trainer`.
+pub fn trainer_repetition(
+    trainer: &Trainer,
+    label: Label,
+    seed: u64,
+    hand: Option<Hand>,
+) -> Vec<Frame> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let body = Body::random(&mut rng);
+    let body = Body::random(&mut rng, trainer);
     let pre = rng.random_range(0.4..0.8);
     let post = rng.random_range(0.4..0.8);
-    let p = perform(label, &body, hand, &mut rng);
+    let p = perform(label, &body, hand, trainer, &mut rng);
     let end = pre + p.duration() + post;
-    render(&body, &[(pre, p)], end, &mut rng)
+    render(&body, &[(pre, p)], end, trainer, &mut rng)
 }
 
 /// A continuous recording: `labels` in turn, each followed by 1–1.5 s of still.
 pub fn continuous(labels: &[Label], seed: u64) -> Vec<Frame> {
+    trainer_continuous(&Trainer::default(), labels, seed)
+}
+
+/// A continuous recording performed by `trainer`.
+pub fn trainer_continuous(trainer: &Trainer, labels: &[Label], seed: u64) -> Vec<Frame> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let body = Body::random(&mut rng);
+    let body = Body::random(&mut rng, trainer);
     let mut t = 1.0;
     let mut parts = Vec::new();
     for &l in labels {
-        let p = perform(l, &body, None, &mut rng);
+        let p = perform(l, &body, None, trainer, &mut rng);
         let d = p.duration();
         parts.push((t, p));
         t += d + rng.random_range(1.0..1.5);
     }
-    render(&body, &parts, t, &mut rng)
+    render(&body, &parts, t, trainer, &mut rng)
 }
 
 /// The gestures of the committed continuous recording, in order.
@@ -460,13 +483,7 @@ pub const SESSION: [Label; 8] = [
 pub fn write_recordings(dir: &Path, seed: u64) -> Result<Vec<PathBuf>, GestureError> {
     let mut written = Vec::new();
     let mut write = |path: PathBuf, frames: &[Frame]| -> Result<(), GestureError> {
-        crate::io::write_atomic(&path, to_native_csv(frames).as_bytes()).map_err(|source| {
-            GestureError::Write {
-                path: path.clone(),
-                source,
-            }
-        })?;
-        written.push(path);
+        written.push(write_frames(path, frames)?);
         Ok(())
     };
     for (set, reps) in [
@@ -488,6 +505,73 @@ pub fn write_recordings(dir: &Path, seed: u64) -> Result<Vec<PathBuf>, GestureEr
     let frames = continuous(&SESSION, seed.wrapping_add(1));
     write(dir.join("continuous").join("session-1.csv"), &frames)?;
     Ok(written)
+}
+
+/// Single repetitions per class of a trainer profile (`<label>-1.csv` …).
+pub const TRAINER_REPETITIONS: usize = 5;
+
+/// The continuous sessions of a trainer profile: every advice gesture once, in two orders
+/// (the first is [`SESSION`] without its second *get*).
+pub const TRAINER_SESSIONS: [&[Label]; 2] = [
+    SESSION.split_at(7).0,
+    &[
+        Label::GoLeft,
+        Label::Drop,
+        Label::Abort,
+        Label::Get,
+        Label::GoHome,
+        Label::GoRight,
+        Label::Clean,
+    ],
+];
+
+/// A seed for a trainer's files: the base seed mixed with the trainer's name (FNV-1a), so
+/// two trainers never share a random stream.
+pub fn trainer_seed(seed: u64, name: &str) -> u64 {
+    let h = name.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    seed ^ h
+}
+
+/// Writes a trainer's recordings under `dir`: [`TRAINER_REPETITIONS`] of each class and the
+/// [`TRAINER_SESSIONS`] as `continuous/session-N.csv`; returns the files written.
+pub fn write_trainer_recordings(
+    dir: &Path,
+    name: &str,
+    trainer: &Trainer,
+    seed: u64,
+) -> Result<Vec<PathBuf>, GestureError> {
+    let seed = trainer_seed(seed, name);
+    let mut written = Vec::new();
+    for label in Label::GESTURE {
+        for rep in 1..=TRAINER_REPETITIONS {
+            let frames =
+                trainer_repetition(trainer, label, repetition_seed(seed, label, rep), None);
+            written.push(write_frames(
+                dir.join(format!("{label}-{rep}.csv")),
+                &frames,
+            )?);
+        }
+    }
+    for (i, session) in TRAINER_SESSIONS.iter().enumerate() {
+        let frames = trainer_continuous(trainer, session, seed.wrapping_add(1 + i as u64));
+        let path = dir
+            .join("continuous")
+            .join(format!("session-{}.csv", i + 1));
+        written.push(write_frames(path, &frames)?);
+    }
+    Ok(written)
+}
+
+fn write_frames(path: PathBuf, frames: &[Frame]) -> Result<PathBuf, GestureError> {
+    crate::io::write_atomic(&path, to_native_csv(frames).as_bytes()).map_err(|source| {
+        GestureError::Write {
+            path: path.clone(),
+            source,
+        }
+    })?;
+    Ok(path)
 }
 
 #[cfg(test)]

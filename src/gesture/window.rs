@@ -6,6 +6,7 @@ use std::collections::VecDeque;
 
 use serde::Serialize;
 
+use super::emission::{EmissionRule, Emitter};
 use super::features::{FeatureExtractor, Normalisation};
 use super::hierarchy::{Hierarchy, TRAJECTORY};
 use super::skeleton::Frame;
@@ -68,7 +69,8 @@ pub struct WindowOutput {
     pub counts: [u8; 8],
     /// Whether the window was full.
     pub full: bool,
-    /// Advice emitted at this moment: the mode has just become a non-still label.
+    /// Advice emitted at this moment, by the [`EmissionRule`](super::emission::EmissionRule):
+    /// the label and confidence of the gesture as a whole.
     pub advice: Option<Advice>,
 }
 
@@ -83,25 +85,21 @@ impl WindowOutput {
     }
 }
 
-/// Per label: how often the window reported it, its highest confidence and the window then.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct LabelTally {
-    reports: usize,
-    best: Option<WindowOutput>,
-}
-
 /// The state of a stream being classified, for a model passed to each call: features every 3
-/// frames, a layer-2 prediction once 3 layer-1 best matches are known, then the window. It
-/// emits an [`Advice`] when the window's mode becomes a non-still label, once per gesture; it
-/// re-arms when the window is entirely still again (5 still predictions: half a second without
-/// gesture). [`StreamClassifier`](super::StreamClassifier) bundles it with its model.
+/// frames, a layer-2 prediction once 3 layer-1 best matches are known, then the window, then
+/// the [`Emitter`] that gives one advice per gesture. [`StreamClassifier`](super::StreamClassifier) bundles it with its
+/// model.
 #[derive(Clone, Debug)]
 pub struct StreamState {
     extractor: FeatureExtractor,
     bmus: VecDeque<usize>,
     window: SlidingWindow,
-    armed: bool,
-    tally: [LabelTally; 8],
+    emitter: Emitter,
+    /// Every gesture so far, with the time its advice was given.
+    gestures: Vec<(f64, Recognition)>,
+    /// The most confident still window, for a recording without gesture.
+    still: Option<Recognition>,
+    last_time: f64,
     outputs: usize,
 }
 
@@ -111,8 +109,10 @@ impl Default for StreamState {
             extractor: FeatureExtractor::new(),
             bmus: VecDeque::with_capacity(TRAJECTORY),
             window: SlidingWindow::new(),
-            armed: true,
-            tally: [LabelTally::default(); 8],
+            emitter: Emitter::new(EmissionRule::default()),
+            gestures: Vec::new(),
+            still: None,
+            last_time: 0.0,
             outputs: 0,
         }
     }
@@ -143,32 +143,38 @@ impl StreamState {
         }
         let prediction = hierarchy.predict([self.bmus[0], self.bmus[1], self.bmus[2]]);
         let (label, confidence, counts) = self.window.push(prediction);
-        let mut advice = None;
-        if label.is_advice() {
-            if self.armed {
-                advice = Some(Advice::new(label, confidence, Modality::Gesture));
-                self.armed = false;
-            }
-        } else if usize::from(counts[Label::Still.index()]) == WINDOW {
-            // Re-arm only once the window is entirely still: a still prediction or two during
-            // a gesture's hold phase must not split one gesture into two pieces of advice.
-            self.armed = true;
-        }
-        let out = WindowOutput {
+        let mut out = WindowOutput {
             time: sample.t,
             label,
             confidence,
             counts,
             full: self.window.is_full(),
-            advice,
+            advice: None,
         };
-        let tally = &mut self.tally[label.index()];
-        tally.reports += 1;
-        if tally.best.is_none_or(|b| confidence > b.confidence) {
-            tally.best = Some(out);
+        let window = out.recognition();
+        if !label.is_advice() && self.still.is_none_or(|s| confidence > s.confidence) {
+            self.still = Some(window);
         }
+        out.advice = self
+            .emitter
+            .observe(prediction, &window, &counts)
+            .map(|g| self.give(out.time, g));
+        self.last_time = out.time;
         self.outputs += 1;
         Some(out)
+    }
+
+    fn give(&mut self, time: f64, gesture: Recognition) -> Advice {
+        self.gestures.push((time, gesture));
+        Advice::new(gesture.label, gesture.confidence, Modality::Gesture)
+    }
+
+    /// The recording has ended: the advice of a gesture still under way, if it is confident
+    /// enough, with the time of the last window.
+    pub fn finish(&mut self) -> Option<(f64, Advice)> {
+        let g = self.emitter.close()?;
+        let t = self.last_time;
+        Some((t, self.give(t, g)))
     }
 
     /// How many window outputs so far.
@@ -176,31 +182,27 @@ impl StreamState {
         self.outputs
     }
 
-    /// The whole-recording result so far: the non-still label the window reported most often,
-    /// with its highest window confidence (the window at that moment gives the scores); still,
-    /// with its highest confidence, if the window never reported anything else.
+    /// Every gesture so far: the time its advice was given and what it was.
+    pub fn gestures(&self) -> &[(f64, Recognition)] {
+        &self.gestures
+    }
+
+    /// The whole-recording result so far, for a recording of one gesture: the most confident
+    /// gesture advice given (the first of equals), with the window's scores at that
+    /// confidence; `still`, with its highest window confidence, if none was given.
     pub fn result(&self) -> Recognition {
-        let best_advice = Label::ADVICE
-            .into_iter()
-            .filter(|l| self.tally[l.index()].reports > 0)
-            .max_by(|a, b| {
-                let (ta, tb) = (&self.tally[a.index()], &self.tally[b.index()]);
-                let ca = ta.best.map_or(0.0, |o| o.confidence.value());
-                let cb = tb.best.map_or(0.0, |o| o.confidence.value());
-                ta.reports
-                    .cmp(&tb.reports)
-                    .then(ca.total_cmp(&cb))
-                    .then(b.index().cmp(&a.index()))
-            });
-        let label = best_advice.unwrap_or(Label::Still);
-        match self.tally[label.index()].best {
-            Some(out) => out.recognition(),
-            None => Recognition {
-                label: Label::Still,
-                confidence: Confidence::ZERO,
-                scores: [0.0; 8],
-            },
-        }
+        let best = self.gestures.iter().map(|(_, g)| *g).reduce(|a, b| {
+            if b.confidence > a.confidence {
+                b
+            } else {
+                a
+            }
+        });
+        best.or(self.still).unwrap_or(Recognition {
+            label: Label::Still,
+            confidence: Confidence::ZERO,
+            scores: [0.0; 8],
+        })
     }
 }
 

@@ -1,0 +1,210 @@
+//! When the gesture channel gives advice, and with what confidence: the one rule the screen,
+//! scripts, `gesture classify` and the experiments all go through.
+//!
+//! The window (paper §IV-B) reports λV and γV every 3 frames. A *gesture* is a run of window
+//! reports whose mode is not `still`. Its advice carries the confidence of the gesture as a
+//! whole, as the paper's Fig. 7b does: the label the window reported most often during the
+//! run, with the highest γV it reached. It is emitted
+//! - as soon as the window is unanimous (γV = 1: the confidence cannot rise any further), or
+//! - when the run ends: at the first `still` prediction (from then on the window needs 5 more
+//!   predictions to become unanimous, so the confidence reached so far is the gesture's), or
+//!   when the window's mode is `still` again; if that confidence is at least
+//!   [`EmissionRule::min_confidence`]. A shorter blip gives no advice.
+//!
+//! Ending the run at the first still prediction rather than when the mode turns still keeps
+//! the advice within 0.3 s of recording time after the stroke ends (`gesture-eval` measures
+//! it); a still prediction inside a gesture may then end its run early, which is harmless:
+//! the gesture still gives one advice, with the label and confidence of its run so far.
+//!
+//! One gesture gives one advice: after advice the rule waits until the window is entirely
+//! still (5 still predictions) before it gives another, so a still reading during a gesture's
+//! hold phase does not split it.
+
+use serde::{Deserialize, Serialize};
+
+use super::window::WINDOW;
+use crate::advice::{Label, Recognition};
+
+/// The rule's one parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EmissionRule {
+    /// The lowest whole-gesture confidence γV that gives advice when a run ends.
+    pub min_confidence: f64,
+}
+
+impl Default for EmissionRule {
+    fn default() -> Self {
+        EmissionRule {
+            min_confidence: 0.6,
+        }
+    }
+}
+
+/// A label's share of the current run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Tally {
+    reports: u32,
+    best: Option<Recognition>,
+}
+
+/// Applies the [`EmissionRule`] to the window's reports, one at a time.
+#[derive(Clone, Debug, Default)]
+pub struct Emitter {
+    rule: EmissionRule,
+    /// Per label, during the current run (`None`: no run).
+    run: Option<[Tally; 8]>,
+    /// Advice was given for the current gesture; cleared when the window is entirely still.
+    given: bool,
+}
+
+impl Emitter {
+    pub fn new(rule: EmissionRule) -> Self {
+        Emitter {
+            rule,
+            ..Emitter::default()
+        }
+    }
+
+    /// Takes one window report: the newest prediction, the window's mode and γV, and the label
+    /// counts of the last 5 predictions; returns the gesture this report completes, if any:
+    /// its label and whole-gesture confidence, with the window's scores at that confidence.
+    pub fn observe(
+        &mut self,
+        prediction: Label,
+        window: &Recognition,
+        counts: &[u8; 8],
+    ) -> Option<Recognition> {
+        let label = window.label;
+        if label.is_advice() {
+            let run = self.run.get_or_insert_default();
+            let t = &mut run[label.index()];
+            t.reports += 1;
+            if t.best.is_none_or(|b| window.confidence > b.confidence) {
+                t.best = Some(*window);
+            }
+            if prediction.is_advice() {
+                if !self.given && usize::from(counts[label.index()]) == WINDOW {
+                    self.given = true;
+                    return Some(*window);
+                }
+                return None;
+            }
+        }
+        let advice = self.close();
+        if usize::from(counts[Label::Still.index()]) == WINDOW {
+            self.given = false;
+        }
+        advice
+    }
+
+    /// Ends the current run (the window turned still, or the recording ended); returns its
+    /// gesture if its advice has not been given and it is confident enough.
+    pub fn close(&mut self) -> Option<Recognition> {
+        let run = self.run.take()?;
+        if self.given {
+            return None;
+        }
+        let best = run_result(&run)?;
+        if best.confidence.value() + 1e-9 < self.rule.min_confidence {
+            return None;
+        }
+        self.given = true;
+        Some(best)
+    }
+}
+
+/// A run's gesture: the label reported most often, ties to the higher confidence, then to the
+/// label first in [`Label::ADVICE`]; with the window at its highest confidence.
+fn run_result(run: &[Tally; 8]) -> Option<Recognition> {
+    Label::ADVICE
+        .into_iter()
+        .filter(|l| run[l.index()].reports > 0)
+        .max_by(|a, b| {
+            let (ta, tb) = (&run[a.index()], &run[b.index()]);
+            let conf = |t: &Tally| t.best.map_or(0.0, |r| r.confidence.value());
+            ta.reports
+                .cmp(&tb.reports)
+                .then(conf(ta).total_cmp(&conf(tb)))
+                .then(b.index().cmp(&a.index()))
+        })
+        .and_then(|l| run[l.index()].best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gesture::window::SlidingWindow;
+
+    /// Feeds predictions through the window and the rule; returns (report index, advice).
+    fn run(predictions: &[Label]) -> Vec<(usize, Recognition)> {
+        let mut w = SlidingWindow::new();
+        let mut e = Emitter::default();
+        let mut out = Vec::new();
+        for (i, &p) in predictions.iter().enumerate() {
+            let (label, confidence, counts) = w.push(p);
+            let r = Recognition {
+                label,
+                confidence,
+                scores: counts.map(|c| f64::from(c) / WINDOW as f64),
+            };
+            if let Some(a) = e.observe(p, &r, &counts) {
+                out.push((i, a));
+            }
+        }
+        if let Some(a) = e.close() {
+            out.push((predictions.len(), a));
+        }
+        out
+    }
+
+    use Label::{Drop as D, Get as G, Still as S};
+
+    #[test]
+    fn a_unanimous_window_gives_advice_at_once_with_full_confidence() {
+        let out = run(&[S, S, S, S, S, G, G, G, G, G, G, G, S, S, S, S, S]);
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].0, 9, "emitted at the fifth get");
+        assert_eq!(out[0].1.label, Label::Get);
+        assert_eq!(out[0].1.confidence.value(), 1.0);
+    }
+
+    #[test]
+    fn a_shorter_gesture_gives_advice_when_it_ends_with_its_best_confidence() {
+        // four gets: the window reaches 4/5 and never 5/5
+        let out = run(&[S, S, S, S, S, G, G, G, G, S, S, S, S, S]);
+        assert_eq!(out.len(), 1, "{out:?}");
+        assert_eq!(out[0].1.label, Label::Get);
+        assert!((out[0].1.confidence.value() - 0.8).abs() < 1e-12);
+        // given at the first still prediction
+        assert_eq!(out[0].0, 9);
+    }
+
+    #[test]
+    fn a_blip_gives_no_advice_and_a_mixed_run_gives_its_majority() {
+        assert!(run(&[S, S, S, S, S, G, G, S, S, S, S, S]).is_empty());
+        let out = run(&[S, S, S, S, S, G, G, D, G, D, G, S, S, S, S, S]);
+        assert_eq!(out.len(), 1, "{out:?}");
+        assert_eq!(out[0].1.label, Label::Get);
+    }
+
+    #[test]
+    fn a_still_reading_inside_a_gesture_does_not_split_it_but_full_still_rearms() {
+        let g = [G; 6];
+        let mut seq = vec![S; 5];
+        seq.extend(g);
+        seq.extend([S, S, S]); // the mode turns still for a moment
+        seq.extend(g);
+        seq.extend([S; 5]); // entirely still: re-armed
+        seq.extend(g);
+        seq.extend([S; 5]);
+        let out = run(&seq);
+        assert_eq!(out.len(), 2, "{out:?}");
+    }
+
+    #[test]
+    fn a_recording_that_ends_mid_gesture_gives_its_advice_on_close() {
+        let out = run(&[S, S, S, S, S, G, G, G, G]);
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].0, 9);
+    }
+}
