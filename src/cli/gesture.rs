@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 
 use apprentice::channels::load_gesture_model;
-use apprentice::gesture::eval::{evaluate, session, skeleton_files};
+use apprentice::gesture::eval::{skeleton_files, Report, TRAINER_TABLE_HEADER};
 use apprentice::gesture::import::read_skeleton;
 use apprentice::gesture::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
 use apprentice::gesture::profile::Profiles;
@@ -261,90 +261,41 @@ pub struct GestureEvalArgs {
     /// Print the matrix and the per-file results as one JSON object
     #[arg(long)]
     pub json: bool,
+    /// One table row per trainer profile: ROOT/PROFILE for every profile of --profiles
+    #[arg(long, value_name = "ROOT", conflicts_with = "dir")]
+    pub trainers: Option<PathBuf>,
+    /// Trainer profiles file [default: the committed recordings/gestures/trainers.toml]
+    #[arg(long)]
+    pub profiles: Option<PathBuf>,
 }
 
 pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
     let model = load_model(args.model)?;
-    let files = skeleton_files(&args.dir)?;
-    let (m, results) = evaluate(&model, &files)?;
-    let continuous = args.dir.join("continuous");
-    let sessions = if continuous.is_dir() {
-        skeleton_files(&continuous)?
-            .iter()
-            .map(|f| session(&model, f))
-            .collect::<Result<Vec<_>, _>>()?
-    } else {
-        Vec::new()
-    };
-    // Stroke end → advice, over the single repetitions answered right and the sessions.
-    let mut latencies: Vec<f64> = sessions.iter().flat_map(|s| s.latencies.clone()).collect();
-    for f in &files {
-        let s = session(&model, f)?;
-        if s.exact() {
-            latencies.extend(s.latencies);
-        }
-    }
-    let right: Vec<f64> = results
-        .iter()
-        .filter(|(t, r)| *t == r.label && t.is_advice())
-        .map(|(_, r)| r.confidence.value())
-        .collect();
-    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
-    let max = latencies.iter().copied().reduce(f64::max);
-    if args.json {
-        let files: Vec<_> = results
-            .iter()
-            .map(|(t, r)| serde_json::json!({"file": r.file, "truth": t, "label": r.label, "confidence": r.confidence, "advice": r.advice}))
-            .collect();
-        let v = serde_json::json!({
-            "accuracy": m.accuracy(), "confusion": m, "files": files,
-            "mean_confidence_right": mean(&right), "sessions": sessions,
-            "sessions_exact": sessions.iter().filter(|s| s.exact()).count(),
-            "latency_mean": mean(&latencies), "latency_max": max,
-        });
-        outln!("{v}");
-    } else {
-        outln!(
-            "gesture confusion matrix over {} recordings in {} (count, average confidence):",
-            m.total(),
-            args.dir.display()
-        );
-        write!(std::io::stdout(), "{}", m.render())?;
-        if let Some(c) = mean(&right) {
-            outln!("mean confidence of right gesture answers {c:.2}");
-        }
-        for s in &sessions {
-            let names = |v: &[apprentice::advice::Label]| {
-                v.iter().map(|l| l.as_str()).collect::<Vec<_>>().join(" ")
-            };
-            if s.exact() {
+    if let Some(root) = &args.trainers {
+        let path = args.profiles.clone().unwrap_or_else(Profiles::default_path);
+        let profiles = Profiles::load(&path)?;
+        outln!("{TRAINER_TABLE_HEADER}");
+        for (name, t) in &profiles.trainers {
+            let r = Report::of_dir(&model, &root.join(name))?;
+            if args.json {
                 outln!(
-                    "session {}: exact ({} gestures)",
-                    s.file.display(),
-                    s.performed.len()
+                    "{}",
+                    serde_json::json!({"trainer": name, "held_out": t.held_out, "report": r.to_json()})
                 );
             } else {
                 outln!(
-                    "session {}: WRONG: performed {} | advised {}",
-                    s.file.display(),
-                    names(&s.performed),
-                    names(&s.advised)
+                    "{}",
+                    r.row(name, if t.held_out { "held out" } else { "tuned" })
                 );
             }
         }
-        if !sessions.is_empty() {
-            outln!(
-                "sessions exact {}/{}",
-                sessions.iter().filter(|s| s.exact()).count(),
-                sessions.len()
-            );
-        }
-        if let (Some(mean), Some(max)) = (mean(&latencies), max) {
-            outln!(
-                "stroke end → advice: mean {mean:+.2} s, max {max:+.2} s over {} gestures",
-                latencies.len()
-            );
-        }
+        return Ok(());
+    }
+    let r = Report::of_dir(&model, &args.dir)?;
+    if args.json {
+        outln!("{}", r.to_json());
+    } else {
+        write!(std::io::stdout(), "{}", r.render())?;
     }
     Ok(())
 }

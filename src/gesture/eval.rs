@@ -169,6 +169,164 @@ pub fn session(model: &GestureModel, file: &Path) -> Result<Session, InputError>
     })
 }
 
+/// What `gesture-eval` measures on a folder: single repetitions (Fig. 7b), the sessions of
+/// its `continuous/` subfolder, and how soon advice follows a stroke's end.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub dir: PathBuf,
+    pub confusion: Confusion,
+    pub files: Vec<(Label, GestureResult)>,
+    pub sessions: Vec<Session>,
+    /// Advice time − stroke end (s), over the right single repetitions and exact sessions.
+    pub latencies: Vec<f64>,
+}
+
+fn mean(v: impl IntoIterator<Item = f64>) -> Option<f64> {
+    let (n, sum) = v
+        .into_iter()
+        .fold((0usize, 0.0), |(n, s), x| (n + 1, s + x));
+    (n > 0).then(|| sum / n as f64)
+}
+
+impl Report {
+    /// Evaluates a folder of labelled repetitions and its `continuous/` sessions, if any.
+    pub fn of_dir(model: &GestureModel, dir: &Path) -> Result<Report, InputError> {
+        let files = skeleton_files(dir)?;
+        let (confusion, results) = evaluate(model, &files)?;
+        let continuous = dir.join("continuous");
+        let sessions = if continuous.is_dir() {
+            skeleton_files(&continuous)?
+                .iter()
+                .map(|f| session(model, f))
+                .collect::<Result<Vec<_>, _>>()?
+        } else {
+            Vec::new()
+        };
+        let mut latencies: Vec<f64> = Vec::new();
+        for s in &sessions {
+            latencies.extend(&s.latencies);
+        }
+        for f in &files {
+            let s = session(model, f)?;
+            if s.exact() {
+                latencies.extend(s.latencies);
+            }
+        }
+        Ok(Report {
+            dir: dir.to_path_buf(),
+            confusion,
+            files: results,
+            sessions,
+            latencies,
+        })
+    }
+
+    /// Mean confidence of the gesture repetitions answered right.
+    pub fn mean_confidence_right(&self) -> Option<f64> {
+        mean(
+            self.files
+                .iter()
+                .filter(|(t, r)| *t == r.label && t.is_advice())
+                .map(|(_, r)| r.confidence.value()),
+        )
+    }
+
+    pub fn sessions_exact(&self) -> usize {
+        self.sessions.iter().filter(|s| s.exact()).count()
+    }
+
+    pub fn latency_mean(&self) -> Option<f64> {
+        mean(self.latencies.iter().copied())
+    }
+
+    pub fn latency_max(&self) -> Option<f64> {
+        self.latencies.iter().copied().reduce(f64::max)
+    }
+
+    /// The report as one JSON object.
+    pub fn to_json(&self) -> serde_json::Value {
+        let files: Vec<_> = self
+            .files
+            .iter()
+            .map(|(t, r)| serde_json::json!({"file": r.file, "truth": t, "label": r.label, "confidence": r.confidence, "advice": r.advice}))
+            .collect();
+        serde_json::json!({
+            "dir": self.dir, "accuracy": self.confusion.accuracy(), "confusion": self.confusion,
+            "files": files, "mean_confidence_right": self.mean_confidence_right(),
+            "sessions": self.sessions, "sessions_exact": self.sessions_exact(),
+            "latency_mean": self.latency_mean(), "latency_max": self.latency_max(),
+        })
+    }
+
+    /// The report as text: the matrix, then sessions and latency.
+    pub fn render(&self) -> String {
+        let mut s = format!(
+            "gesture confusion matrix over {} recordings in {} (count, average confidence):\n{}",
+            self.confusion.total(),
+            self.dir.display(),
+            self.confusion.render()
+        );
+        if let Some(c) = self.mean_confidence_right() {
+            let _ = writeln!(s, "mean confidence of right gesture answers {c:.2}");
+        }
+        let names = |v: &[Label]| v.iter().map(|l| l.as_str()).collect::<Vec<_>>().join(" ");
+        for x in &self.sessions {
+            let _ = if x.exact() {
+                writeln!(
+                    s,
+                    "session {}: exact ({} gestures)",
+                    x.file.display(),
+                    x.performed.len()
+                )
+            } else {
+                writeln!(
+                    s,
+                    "session {}: WRONG: performed {} | advised {}",
+                    x.file.display(),
+                    names(&x.performed),
+                    names(&x.advised)
+                )
+            };
+        }
+        if !self.sessions.is_empty() {
+            let _ = writeln!(
+                s,
+                "sessions exact {}/{}",
+                self.sessions_exact(),
+                self.sessions.len()
+            );
+        }
+        if let (Some(mean), Some(max)) = (self.latency_mean(), self.latency_max()) {
+            let _ = writeln!(
+                s,
+                "stroke end → advice: mean {mean:+.2} s, max {max:+.2} s over {} gestures",
+                self.latencies.len()
+            );
+        }
+        s
+    }
+
+    /// One row of the per-trainer table.
+    pub fn row(&self, name: &str, role: &str) -> String {
+        let c = &self.confusion;
+        format!(
+            "| {name} | {role} | {}/{} = {:.1} % | {} | {}/{} | {} |",
+            c.correct(),
+            c.total(),
+            100.0 * c.accuracy(),
+            self.mean_confidence_right()
+                .map_or("–".into(), |x| format!("{x:.2}")),
+            self.sessions_exact(),
+            self.sessions.len(),
+            self.latency_max()
+                .map_or("–".into(), |x| format!("{x:+.2} s")),
+        )
+    }
+}
+
+/// The header of the per-trainer table ([`Report::row`]).
+pub const TRAINER_TABLE_HEADER: &str = "| trainer | role | single repetitions right | mean confidence (right) | sessions exact | latest advice after stroke end |\n|---|---|---|---|---|---|";
+
 /// The skeleton files of a folder (`.csv`, `.jsonl`, `.txt`), sorted by name.
 pub fn skeleton_files(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
     let entries = std::fs::read_dir(dir).map_err(|e| InputError::io(dir, &e))?;
