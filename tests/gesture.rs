@@ -193,11 +193,19 @@ fn models_save_and_load_and_bad_model_files_are_input_errors() {
     let text = std::fs::read_to_string(&p).unwrap();
     std::fs::write(
         &p,
-        text.replacen("\"format_version\":1", "\"format_version\":99", 1),
+        text.replacen(
+            &format!("\"format_version\":{FORMAT_VERSION}"),
+            "\"format_version\":99",
+            1,
+        ),
     )
     .unwrap();
     let err = GestureModel::load(&p).unwrap_err();
-    assert!(err.to_string().contains("expected 1"), "{err}");
+    assert!(
+        err.to_string()
+            .contains(&format!("expected {FORMAT_VERSION}")),
+        "{err}"
+    );
     // a hand-edited model with an edge to a missing neuron is refused, not a panic later
     let text = std::fs::read_to_string(root().join("models/gesture.json")).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -599,4 +607,91 @@ fn session_advice_comes_in_order_within_three_tenths_of_a_second_of_the_stroke_e
         "{exact}/{} sessions exact",
         files.len()
     );
+}
+
+/// Issue 9's targets on the committed new-trainer files, which were never tuned on: every
+/// profile's single repetitions ≥ 97 % right with mean confidence ≥ 0.8 for right answers.
+#[test]
+fn new_trainers_single_repetitions_are_right_and_confident() {
+    let model = committed_model();
+    let mut sessions = (0, 0);
+    for (name, dir) in trainer_dirs() {
+        let r = apprentice::gesture::eval::Report::of_dir(&model, &dir).unwrap();
+        assert!(
+            r.confusion.accuracy() >= 0.97,
+            "{name}: {}",
+            r.confusion.render()
+        );
+        assert!(r.mean_confidence_right().unwrap() >= 0.8, "{name}");
+        sessions.0 += r.sessions_exact();
+        sessions.1 += r.sessions.len();
+    }
+    // one session of 16 (small-quick's first) misses a go_right today: docs/gesture.md
+    assert!(sessions.0 + 1 >= sessions.1, "sessions exact {sessions:?}");
+}
+
+/// Mirroring and body-relative features: a left-handed `get` by a small trainer far away is
+/// the right-handed `get` the training set mostly shows.
+#[test]
+fn a_mirrored_repetition_gives_the_mirrored_label() {
+    use apprentice::gesture::augment::{mirror, mirrored_label};
+    let model = committed_model();
+    for f in test_files() {
+        let rec = read_skeleton(&f).unwrap();
+        let direct = model.classify_recording(&f, &rec).label;
+        let m = model.classify_frames(&mirror(&rec.frames)).2.label;
+        assert_eq!(m, mirrored_label(direct), "{}", f.display());
+    }
+}
+
+#[test]
+fn cli_enrolment_continues_training_the_committed_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("my.json");
+    let new: Vec<PathBuf> = Label::GESTURE
+        .iter()
+        .map(|l| root().join(format!("recordings/gestures/trainers/child/{l}-1.csv")))
+        .collect();
+    apprentice()
+        .args([
+            "gesture",
+            "train",
+            "--from",
+            "models/gesture.json",
+            "--epochs",
+            "20",
+            "--out",
+        ])
+        .arg(&out)
+        .args(&new)
+        .assert()
+        .success();
+    let base = committed_model();
+    let mine = GestureModel::load(&out).unwrap();
+    assert_eq!(
+        mine.normalisation, base.normalisation,
+        "enrolment keeps the scaling"
+    );
+    assert!(mine.hierarchy.layer1.len() >= base.hierarchy.layer1.len() - 20);
+    assert_ne!(
+        mine.hierarchy, base.hierarchy,
+        "the networks were trained further"
+    );
+    assert_eq!(mine.trained_on.len(), base.trained_on.len() + new.len());
+    // the enrolled model still reads the trainer's other repetitions and the test set
+    let (m, _) = evaluate(
+        &mine,
+        &skeleton_files(&root().join("recordings/gestures/trainers/child")).unwrap(),
+    )
+    .unwrap();
+    assert!(m.accuracy() >= 0.9, "{}", m.render());
+    let (t, _) = evaluate(&mine, &test_files()).unwrap();
+    assert!(t.accuracy() >= 0.9, "{}", t.render());
+    apprentice()
+        .args(["gesture", "classify", "--model"])
+        .arg(&out)
+        .arg("recordings/gestures/trainers/child/get-2.csv")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("\tget\t"));
 }

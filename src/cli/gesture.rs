@@ -8,7 +8,9 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 
 use apprentice::channels::load_gesture_model;
+use apprentice::gesture::augment::Augmentation;
 use apprentice::gesture::eval::{skeleton_files, Report, TRAINER_TABLE_HEADER};
+use apprentice::gesture::features::FeatureOptions;
 use apprentice::gesture::import::read_skeleton;
 use apprentice::gesture::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
 use apprentice::gesture::profile::Profiles;
@@ -61,9 +63,21 @@ pub struct SynthArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct GestureTrainArgs {
-    /// Folder of labelled training recordings
+    /// Labelled training recordings: folders of them or files
     #[arg(default_value = "recordings/gestures/train")]
-    pub dir: PathBuf,
+    pub inputs: Vec<PathBuf>,
+    /// Enrolment: continue training this model on the inputs instead of starting over
+    #[arg(long, value_name = "MODEL")]
+    pub from: Option<PathBuf>,
+    /// Do not add mirrored copies (left ↔ right, go_left ↔ go_right) of the recordings
+    #[arg(long)]
+    pub no_mirror: bool,
+    /// Seeded variants (speed, amplitude, position, noise, dropouts) per recording
+    #[arg(long, default_value_t = Augmentation::default().variants)]
+    pub variants: usize,
+    /// Absolute lengths instead of lengths relative to the person's size
+    #[arg(long)]
+    pub absolute: bool,
     /// Where to save the model
     #[arg(long, default_value = DEFAULT_MODEL)]
     pub out: PathBuf,
@@ -145,20 +159,39 @@ fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
 }
 
 fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
-    let files = skeleton_files(&a.dir)?;
-    let mut recordings = Vec::with_capacity(files.len());
-    for f in files {
-        let rec = read_skeleton(&f)?;
-        recordings.push((f, rec));
+    let mut recordings = Vec::new();
+    for input in &a.inputs {
+        let files = if input.is_dir() {
+            skeleton_files(input)?
+        } else {
+            vec![input.clone()]
+        };
+        for f in files {
+            let rec = read_skeleton(&f)?;
+            recordings.push((f, rec));
+        }
     }
-    let mut options = TrainOptions {
-        seed: a.seed,
-        ..TrainOptions::default()
-    };
-    options.layer1.epochs = a.epochs;
-    options.layer2.epochs = a.epochs;
     let start = Instant::now();
-    let model = GestureModel::train(&recordings, options)?;
+    let model = match &a.from {
+        Some(base) => GestureModel::load(base)?.enrol(&recordings, a.epochs, a.seed),
+        None => {
+            let mut options = TrainOptions {
+                seed: a.seed,
+                features: FeatureOptions {
+                    body_relative: !a.absolute,
+                },
+                augmentation: Augmentation {
+                    mirror: !a.no_mirror,
+                    variants: a.variants,
+                    ..Augmentation::default()
+                },
+                ..TrainOptions::default()
+            };
+            options.layer1.epochs = a.epochs;
+            options.layer2.epochs = a.epochs;
+            GestureModel::train(&recordings, options)
+        }
+    }?;
     let elapsed = start.elapsed();
     model.save(&a.out)?;
     outln!(

@@ -68,8 +68,8 @@ pub struct ChannelArgs {
     /// How speech and gesture advice of one moment are fused
     #[arg(long, value_enum, default_value_t = ChannelOptions::default().fusion)]
     pub fusion: Method,
-    /// Gesture model (default: the committed one)
-    #[arg(long)]
+    /// Gesture model, e.g. one enrolled with `gesture train --from` (default: the committed one)
+    #[arg(long, visible_alias = "model")]
     pub gesture_model: Option<PathBuf>,
 }
 

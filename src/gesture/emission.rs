@@ -16,9 +16,9 @@
 //! it); a still prediction inside a gesture may then end its run early, which is harmless:
 //! the gesture still gives one advice, with the label and confidence of its run so far.
 //!
-//! One gesture gives one advice: after advice the rule waits until the window is entirely
-//! still (5 still predictions) before it gives another, so a still reading during a gesture's
-//! hold phase does not split it.
+//! One gesture gives one advice: after advice the rule waits for
+//! [`EmissionRule::rearm_after`] still predictions in a row (0.8 s) before it gives another,
+//! so a slow gesture's hold, which can read as still for half a second, does not split it.
 
 use serde::{Deserialize, Serialize};
 
@@ -30,12 +30,16 @@ use crate::advice::{Label, Recognition};
 pub struct EmissionRule {
     /// The lowest whole-gesture confidence γV that gives advice when a run ends.
     pub min_confidence: f64,
+    /// Still predictions in a row (one every 0.1 s) after which another gesture may give
+    /// advice.
+    pub rearm_after: u32,
 }
 
 impl Default for EmissionRule {
     fn default() -> Self {
         EmissionRule {
             min_confidence: 0.6,
+            rearm_after: 8,
         }
     }
 }
@@ -53,8 +57,10 @@ pub struct Emitter {
     rule: EmissionRule,
     /// Per label, during the current run (`None`: no run).
     run: Option<[Tally; 8]>,
-    /// Advice was given for the current gesture; cleared when the window is entirely still.
+    /// Advice was given for the current gesture; cleared after `rearm_after` still predictions.
     given: bool,
+    /// Still predictions in a row.
+    still: u32,
 }
 
 impl Emitter {
@@ -75,6 +81,11 @@ impl Emitter {
         counts: &[u8; 8],
     ) -> Option<Recognition> {
         let label = window.label;
+        self.still = if prediction.is_advice() {
+            0
+        } else {
+            self.still + 1
+        };
         if label.is_advice() {
             let run = self.run.get_or_insert_default();
             let t = &mut run[label.index()];
@@ -91,7 +102,7 @@ impl Emitter {
             }
         }
         let advice = self.close();
-        if usize::from(counts[Label::Still.index()]) == WINDOW {
+        if self.still >= self.rule.rearm_after {
             self.given = false;
         }
         advice
@@ -188,15 +199,15 @@ mod tests {
     }
 
     #[test]
-    fn a_still_reading_inside_a_gesture_does_not_split_it_but_full_still_rearms() {
+    fn a_still_reading_inside_a_gesture_does_not_split_it_but_a_long_still_rearms() {
         let g = [G; 6];
         let mut seq = vec![S; 5];
         seq.extend(g);
-        seq.extend([S, S, S]); // the mode turns still for a moment
+        seq.extend([S; 5]); // a slow hold: half a second read as still
         seq.extend(g);
-        seq.extend([S; 5]); // entirely still: re-armed
+        seq.extend([S; 8]); // still long enough: re-armed
         seq.extend(g);
-        seq.extend([S; 5]);
+        seq.extend([S; 8]);
         let out = run(&seq);
         assert_eq!(out.len(), 2, "{out:?}");
     }

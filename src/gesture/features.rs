@@ -2,14 +2,19 @@
 //! symmetric), the 3D motion intensity v of the most salient hand, its angle φ to the y axis in
 //! the image plane, and its distance h from the head. Joints are first reduced to their median
 //! over each 3 frames (10 vectors per second at 30 fps), as the paper does against noise.
+//!
+//! So that they do not depend on who performs, every length is taken relative to the head and
+//! divided by the person's size (the depth of a hanging hand below the head, 0.85 m for the
+//! training set's trainer, estimated as the stream goes), and φ is given as (sin φ, cos φ) so a
+//! hand above the head is not a jump from −π to π.
 
 use serde::{Deserialize, Serialize};
 
 use super::skeleton::{Frame, Point};
 use crate::advice::Label;
 
-/// Length of a feature vector: s one-hot (3), v (3), φ, h.
-pub const FEATURE_DIM: usize = 8;
+/// Length of a feature vector: s one-hot (3), v (3), sin φ, cos φ, h.
+pub const FEATURE_DIM: usize = 9;
 /// Frames per median block (paper: "the median value for each joint every 3 frames").
 pub const BLOCK: usize = 3;
 
@@ -19,6 +24,26 @@ const RAISED_BELOW_HEAD: f64 = 0.70;
 const RAISED_IN_FRONT: f64 = 0.25;
 /// Both hands closer than this overlap: a *physical* interaction.
 const PHYSICAL_DISTANCE: f64 = 0.20;
+/// How far a hanging hand is below the head for the training set's trainer (size 1): lengths
+/// above are for that size and scale with the person's.
+pub const HANGING_DEPTH: f64 = 0.85;
+/// The person's size is kept within these bounds (a tracking spike must not make a giant).
+const SIZE_RANGE: (f64, f64) = (0.6, 1.5);
+
+/// How features are computed; saved with the model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FeatureOptions {
+    /// Divide lengths by the person's estimated size (false: the training set's size, 1).
+    pub body_relative: bool,
+}
+
+impl Default for FeatureOptions {
+    fn default() -> Self {
+        FeatureOptions {
+            body_relative: true,
+        }
+    }
+}
 
 /// How the two hands take part (paper Fig. 5d).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -60,16 +85,21 @@ fn median3(mut v: [f64; BLOCK]) -> f64 {
     v[1]
 }
 
-fn is_raised(hand: Point, head: Point) -> bool {
-    hand[1] > head[1] - RAISED_BELOW_HEAD || head[2] - hand[2] > RAISED_IN_FRONT
+fn is_raised(hand: Point, head: Point, size: f64) -> bool {
+    hand[1] > head[1] - RAISED_BELOW_HEAD * size || head[2] - hand[2] > RAISED_IN_FRONT * size
 }
 
-/// The features of a median skeleton, given the previous one (none at the start: no motion).
-pub fn features(prev: Option<&Skeleton>, cur: &Skeleton) -> ([f64; FEATURE_DIM], Interaction) {
+/// The features of a median skeleton, given the previous one (none at the start: no motion),
+/// for a person of `size` (1: the training set's trainer).
+pub fn features(
+    prev: Option<&Skeleton>,
+    cur: &Skeleton,
+    size: f64,
+) -> ([f64; FEATURE_DIM], Interaction) {
     let [head, left, right] = cur.joints;
-    let (lr, rr) = (is_raised(left, head), is_raised(right, head));
+    let (lr, rr) = (is_raised(left, head, size), is_raised(right, head, size));
     let interaction = if lr && rr {
-        if norm(sub(left, right)) < PHYSICAL_DISTANCE {
+        if norm(sub(left, right)) < PHYSICAL_DISTANCE * size {
             Interaction::Physical
         } else {
             Interaction::Symmetric
@@ -81,7 +111,7 @@ pub fn features(prev: Option<&Skeleton>, cur: &Skeleton) -> ([f64; FEATURE_DIM],
         match prev {
             Some(p) if cur.t > p.t => {
                 let d = sub(cur.joints[k], p.joints[k]);
-                let dt = cur.t - p.t;
+                let dt = (cur.t - p.t) * size;
                 [d[0] / dt, d[1] / dt, d[2] / dt]
             }
             _ => [0.0; 3],
@@ -104,27 +134,47 @@ pub fn features(prev: Option<&Skeleton>, cur: &Skeleton) -> ([f64; FEATURE_DIM],
     let v = velocity(salient);
     let d = sub(hand, head);
     let phi = d[0].atan2(-d[1]); // angle to the (downward) y axis in the image plane
-    let h = norm(d);
+    let h = norm(d) / size;
     let s = match interaction {
         Interaction::OneHand => [1.0, 0.0, 0.0],
         Interaction::Physical => [0.0, 1.0, 0.0],
         Interaction::Symmetric => [0.0, 0.0, 1.0],
     };
-    ([s[0], s[1], s[2], v[0], v[1], v[2], phi, h], interaction)
+    let (sin, cos) = phi.sin_cos();
+    (
+        [s[0], s[1], s[2], v[0], v[1], v[2], sin, cos, h],
+        interaction,
+    )
 }
 
 /// Turns frames, one at a time, into feature vectors, one per 3 frames. A joint lost by the
 /// tracker is held at its last position; frames before every joint has been seen are skipped.
+/// The person's size is the deepest a hand has hung below the head so far (hands rest lowest),
+/// over [`HANGING_DEPTH`].
 #[derive(Clone, Debug, Default)]
 pub struct FeatureExtractor {
+    options: FeatureOptions,
     last: [Option<Point>; 3],
     block: Vec<(f64, [Point; 3], Option<Label>)>,
     prev: Option<Skeleton>,
+    depth: f64,
 }
 
 impl FeatureExtractor {
-    pub fn new() -> Self {
-        Self::default()
+    pub fn new(options: FeatureOptions) -> Self {
+        FeatureExtractor {
+            options,
+            ..Self::default()
+        }
+    }
+
+    /// The person's size as estimated so far (1 without body-relative features).
+    pub fn size(&self) -> f64 {
+        if self.options.body_relative && self.depth > 0.0 {
+            (self.depth / HANGING_DEPTH).clamp(SIZE_RANGE.0, SIZE_RANGE.1)
+        } else {
+            1.0
+        }
     }
 
     /// Feeds one frame; returns a feature vector when it completes a block of 3.
@@ -149,7 +199,9 @@ impl FeatureExtractor {
             t: median3([b[0].0, b[1].0, b[2].0]),
             joints,
         };
-        let (features, interaction) = features(self.prev.as_ref(), &cur);
+        let [head, left, right] = cur.joints;
+        self.depth = self.depth.max(head[1] - left[1]).max(head[1] - right[1]);
+        let (features, interaction) = features(self.prev.as_ref(), &cur, self.size());
         self.prev = Some(cur);
         Some(Sample {
             t: cur.t,
@@ -172,8 +224,8 @@ fn block_label(l: [Option<Label>; BLOCK]) -> Option<Label> {
 }
 
 /// All feature vectors of a recording.
-pub fn extract(frames: &[Frame]) -> Vec<Sample> {
-    let mut fx = FeatureExtractor::new();
+pub fn extract(frames: &[Frame], options: FeatureOptions) -> Vec<Sample> {
+    let mut fx = FeatureExtractor::new(options);
     frames.iter().filter_map(|f| fx.push(f)).collect()
 }
 
@@ -233,27 +285,71 @@ mod tests {
     fn interaction_type_follows_the_hands() {
         let head = [0.0, 1.6, 2.0];
         let rest = skel(0.0, head, [0.2, 0.75, 2.0], [-0.2, 0.75, 2.0]);
-        assert_eq!(features(None, &rest).1, Interaction::OneHand);
+        assert_eq!(features(None, &rest, 1.0).1, Interaction::OneHand);
         let one = skel(0.1, head, [0.2, 0.75, 2.0], [-0.1, 1.2, 1.7]);
-        let (f, i) = features(Some(&rest), &one);
+        let (f, i) = features(Some(&rest), &one, 1.0);
         assert_eq!(i, Interaction::OneHand);
         assert_eq!(&f[..3], &[1.0, 0.0, 0.0]);
         // the raised right hand is salient: it moved 0.1 m in x in 0.1 s
         assert!((f[3] - 1.0).abs() < 1e-9);
         let sym = skel(0.1, head, [0.3, 1.2, 1.8], [-0.3, 1.2, 1.8]);
-        assert_eq!(features(None, &sym).1, Interaction::Symmetric);
+        assert_eq!(features(None, &sym, 1.0).1, Interaction::Symmetric);
         let phys = skel(0.1, head, [-0.05, 1.2, 1.75], [0.05, 1.2, 1.8]);
-        assert_eq!(features(None, &phys).1, Interaction::Physical);
+        assert_eq!(features(None, &phys, 1.0).1, Interaction::Physical);
     }
 
     #[test]
     fn angle_and_distance_are_measured_from_the_head() {
         let head = [0.0, 1.6, 2.0];
         let s = skel(0.0, head, [0.2, 0.75, 2.0], [-0.5, 1.6, 2.0]); // right hand level, to −x
-        let (f, _) = features(None, &s);
+        let (f, _) = features(None, &s, 1.0);
         // right hand raised (at head height): φ = −90°, h = 0.5
-        assert!((f[6] + std::f64::consts::FRAC_PI_2).abs() < 1e-9);
-        assert!((f[7] - 0.5).abs() < 1e-9);
+        assert!((f[6] + 1.0).abs() < 1e-9 && f[7].abs() < 1e-9);
+        assert!((f[8] - 0.5).abs() < 1e-9);
+        // the same pose by a person 20 % smaller, closer to the sensor: the same features
+        let small = skel(0.0, [0.3, 1.28, 1.5], [0.46, 0.6, 1.5], [-0.1, 1.28, 1.5]);
+        let (g, _) = features(None, &small, 0.8);
+        assert!(
+            f.iter().zip(&g).all(|(a, b)| (a - b).abs() < 1e-9),
+            "{f:?} {g:?}"
+        );
+    }
+
+    #[test]
+    fn a_hand_above_the_head_is_no_jump_in_the_angle() {
+        let head = [0.0, 1.6, 2.0];
+        let f = |x: f64| features(None, &skel(0.0, head, [0.2, 0.75, 2.0], [x, 2.0, 2.0]), 1.0).0;
+        let (a, b) = (f(-0.001), f(0.001));
+        assert!(
+            a.iter().zip(&b).all(|(p, q)| (p - q).abs() < 0.01),
+            "{a:?} {b:?}"
+        );
+    }
+
+    #[test]
+    fn the_size_is_estimated_from_the_hanging_hands() {
+        let frames: Vec<Frame> = (0..6)
+            .map(|i| {
+                Frame::new(
+                    i as f64 / 30.0,
+                    [0.0, 1.3, 2.0],
+                    [0.2, 0.62, 2.0],
+                    [-0.2, 0.7, 2.0],
+                )
+            })
+            .collect();
+        let mut fx = FeatureExtractor::new(FeatureOptions::default());
+        frames.iter().for_each(|f| {
+            fx.push(f);
+        });
+        assert!((fx.size() - 0.8).abs() < 1e-9, "{}", fx.size());
+        let mut fixed = FeatureExtractor::new(FeatureOptions {
+            body_relative: false,
+        });
+        frames.iter().for_each(|f| {
+            fixed.push(f);
+        });
+        assert_eq!(fixed.size(), 1.0);
     }
 
     #[test]
@@ -269,7 +365,7 @@ mod tests {
             })
             .collect();
         frames[4].joints[2] = Some([-0.2, 1.5, 2.0]); // one-frame tracking spike
-        let s = extract(&frames);
+        let s = extract(&frames, FeatureOptions::default());
         assert_eq!(s.len(), 3);
         assert!(s
             .iter()
@@ -282,7 +378,7 @@ mod tests {
         let rows: Vec<[f64; FEATURE_DIM]> = (0..101)
             .map(|i| {
                 let v = i as f64;
-                [1.0, 0.0, 0.0, v, -v, 2.0 * v, v / 10.0, 5.0]
+                [1.0, 0.0, 0.0, v, -v, 2.0 * v, v / 100.0, v / 10.0, 5.0]
             })
             .collect();
         let n = Normalisation::fit(rows.iter());
@@ -291,7 +387,7 @@ mod tests {
         assert!((lo[3]).abs() < 1e-9 && (hi[3] - 1.0).abs() < 1e-9);
         assert_eq!(lo[0], 1.0, "the one-hot interaction type is not scaled");
         assert!(
-            n.apply(&rows[50])[7].is_finite(),
+            n.apply(&rows[50])[8].is_finite(),
             "a constant column does not divide by 0"
         );
     }

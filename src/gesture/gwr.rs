@@ -109,7 +109,28 @@ pub struct Gwr {
 }
 
 fn dist2(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+    dist2_below(a, b, f64::INFINITY)
+}
+
+/// The squared distance, summed in four lanes (so the compiler can vectorise it); stops early,
+/// returning a value at least `bound`, once the partial sum reaches `bound` (the neuron cannot
+/// be the best match then).
+fn dist2_below(a: &[f64], b: &[f64], bound: f64) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut tail: f64 = ra.iter().zip(rb).map(|(x, y)| (x - y) * (x - y)).sum();
+    for (i, (x, y)) in ca.zip(cb).enumerate() {
+        for k in 0..4 {
+            let d = x[k] - y[k];
+            acc[k] += d * d;
+        }
+        if i % 2 == 1 && tail + acc[0] + acc[1] + acc[2] + acc[3] >= bound {
+            return f64::INFINITY;
+        }
+    }
+    tail += (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    tail
 }
 
 impl Gwr {
@@ -137,13 +158,31 @@ impl Gwr {
         order.shuffle(&mut rng);
         let second = order.get(1).copied().unwrap_or(order[0]);
         let mut net = Gwr::new(params, &data[order[0]], &data[second]);
-        for _ in 0..params.epochs {
-            order.shuffle(&mut rng);
-            for &i in &order {
-                net.step(&data[i]);
+        net.run_epochs(data, params.epochs, &mut order, &mut rng);
+        net
+    }
+
+    /// Continues training a trained network on new `data` for `epochs`: neurons move towards
+    /// it and new ones grow where it is far from every neuron (enrolment of a new trainer).
+    pub fn continue_training(&mut self, data: &[Vec<f64>], epochs: usize, seed: u64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut order: Vec<usize> = (0..data.len()).collect();
+        self.run_epochs(data, epochs, &mut order, &mut rng);
+    }
+
+    fn run_epochs(
+        &mut self,
+        data: &[Vec<f64>],
+        epochs: usize,
+        order: &mut [usize],
+        rng: &mut ChaCha8Rng,
+    ) {
+        for _ in 0..epochs {
+            order.shuffle(rng);
+            for &i in order.iter() {
+                self.step(&data[i]);
             }
         }
-        net
     }
 
     /// Checks a network read from a file: consistent lengths, edges between existing neurons,
@@ -210,7 +249,7 @@ impl Gwr {
     pub fn best_match(&self, x: &[f64]) -> (usize, f64) {
         let mut best = (0, f64::INFINITY);
         for (j, w) in self.weights.chunks_exact(self.dim).enumerate() {
-            let d = dist2(x, w);
+            let d = dist2_below(x, w, best.1);
             if d < best.1 {
                 best = (j, d);
             }
@@ -222,7 +261,7 @@ impl Gwr {
     fn two_best(&self, x: &[f64]) -> (usize, f64, usize) {
         let (mut s, mut ds, mut t, mut dt) = (0, f64::INFINITY, 0, f64::INFINITY);
         for (j, w) in self.weights.chunks_exact(self.dim).enumerate() {
-            let d = dist2(x, w);
+            let d = dist2_below(x, w, dt);
             if d < ds {
                 (t, dt) = (s, ds);
                 (s, ds) = (j, d);
@@ -358,10 +397,29 @@ impl Gwr {
     /// Attaches labels: every labelled input votes for its best-matching neuron.
     pub fn attach_labels<'a>(&mut self, inputs: impl IntoIterator<Item = (&'a [f64], Label)>) {
         self.histograms = vec![[0; 8]; self.len()];
+        self.add_labels(inputs, 1);
+    }
+
+    /// Adds the votes of more labelled inputs, each counting `weight` times, to the
+    /// histograms there are.
+    pub fn add_labels<'a>(
+        &mut self,
+        inputs: impl IntoIterator<Item = (&'a [f64], Label)>,
+        weight: u32,
+    ) {
         for (x, label) in inputs {
             let (b, _) = self.best_match(x);
-            self.histograms[b][label.index()] += 1;
+            self.histograms[b][label.index()] += weight;
         }
+    }
+
+    /// All votes the histograms hold.
+    pub fn votes(&self) -> u64 {
+        self.histograms
+            .iter()
+            .flatten()
+            .map(|&c| u64::from(c))
+            .sum()
     }
 
     /// The label of the best-matching neuron that carries labels (its histogram's mode), with

@@ -52,6 +52,36 @@ impl Hierarchy {
         Hierarchy { layer1, layer2 }
     }
 
+    /// Continues training both layers on new sequences (enrolment): layer 1 on their vectors,
+    /// layer 2 on their trajectories; their labels are added to the votes there are, weighted
+    /// so the new trainer's few recordings count as much as the whole original training set
+    /// (else a neuron the new trainer shares with another class keeps its old label).
+    pub fn continue_training(&mut self, sequences: &Sequences, epochs: usize, seed: u64) {
+        let inputs1: Vec<Vec<f64>> = sequences
+            .iter()
+            .flatten()
+            .map(|(x, _)| x.to_vec())
+            .collect();
+        if inputs1.is_empty() {
+            return;
+        }
+        self.layer1.continue_training(&inputs1, epochs, seed);
+        let (inputs2, labels2) = Self::trajectories(&self.layer1, sequences);
+        if inputs2.is_empty() {
+            return;
+        }
+        self.layer2
+            .continue_training(&inputs2, epochs, seed.wrapping_add(1));
+        let weight = (self.layer2.votes() / inputs2.len() as u64).clamp(1, u64::from(u32::MAX));
+        self.layer2.add_labels(
+            inputs2
+                .iter()
+                .map(Vec::as_slice)
+                .zip(labels2.iter().copied()),
+            weight as u32,
+        );
+    }
+
     /// The layer-2 inputs of labelled sequences, with their labels.
     pub fn trajectories(layer1: &Gwr, sequences: &Sequences) -> (Vec<Vec<f64>>, Vec<Label>) {
         let mut inputs = Vec::new();

@@ -8,6 +8,7 @@
 //! - [`model`]: saving, loading, classifying files; [`synth`]: the gesture synthesiser;
 //! - [`eval`]: the confusion matrix (Fig. 7b).
 
+pub mod augment;
 pub mod emission;
 pub mod eval;
 pub mod features;

@@ -6,7 +6,8 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::features::{extract, Normalisation, FEATURE_DIM};
+use super::augment::Augmentation;
+use super::features::{extract, FeatureOptions, Normalisation, FEATURE_DIM};
 use super::gwr::GwrParams;
 use super::hierarchy::Hierarchy;
 use super::import::read_skeleton;
@@ -17,10 +18,13 @@ use crate::advice::{Advice, Confidence, Label, Recognition};
 use crate::error::InputError;
 
 /// Bumped whenever the saved layout changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Where the committed default model lives, relative to the project root.
 pub const DEFAULT_MODEL: &str = "models/gesture.json";
+
+/// One recording's feature vectors with their labels.
+type LabelledSequence = Vec<([f64; FEATURE_DIM], Label)>;
 
 /// How to train a model.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,6 +32,8 @@ pub struct TrainOptions {
     pub layer1: GwrParams,
     pub layer2: GwrParams,
     pub seed: u64,
+    pub features: FeatureOptions,
+    pub augmentation: Augmentation,
 }
 
 impl Default for TrainOptions {
@@ -36,6 +42,8 @@ impl Default for TrainOptions {
             layer1: GwrParams::layer1(),
             layer2: GwrParams::layer2(),
             seed: 2016,
+            features: FeatureOptions::default(),
+            augmentation: Augmentation::default(),
         }
     }
 }
@@ -76,6 +84,12 @@ impl GestureResult {
             scores: self.scores,
         }
     }
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// A recording's label when it has no label column: its file name up to a final `-N`/`_N`
@@ -154,22 +168,7 @@ impl GestureModel {
         if recordings.is_empty() {
             return Err(GestureError::NoTrainingData);
         }
-        let mut raw = Vec::new();
-        for (path, rec) in recordings {
-            let fallback = label_from_file_name(path);
-            let samples = extract(&rec.frames);
-            let mut seq = Vec::with_capacity(samples.len());
-            for s in samples {
-                let label = s.label.or(fallback).ok_or_else(|| {
-                    InputError::new(
-                        path,
-                        "no label: expected a label column or a file name like go_left-1.csv",
-                    )
-                })?;
-                seq.push((s.features, label));
-            }
-            raw.push(seq);
-        }
+        let raw = Self::labelled_features(recordings, &options)?;
         let normalisation = Normalisation::fit(raw.iter().flatten().map(|(x, _)| x));
         let sequences: Vec<Vec<_>> = raw
             .into_iter()
@@ -186,17 +185,75 @@ impl GestureModel {
         Ok(GestureModel {
             format_version: FORMAT_VERSION,
             options,
-            trained_on: recordings
-                .iter()
-                .map(|(p, _)| {
-                    p.file_name()
-                        .map(|n| n.to_string_lossy().into_owned())
-                        .unwrap_or_default()
-                })
-                .collect(),
+            trained_on: recordings.iter().map(|(p, _)| file_name(p)).collect(),
             normalisation,
             hierarchy,
         })
+    }
+
+    /// The feature sequences of labelled recordings and of their augmentation: a label column,
+    /// else the file name's label, for every frame (so augmentation can mirror it).
+    fn labelled_features(
+        recordings: &[(PathBuf, Recording)],
+        options: &TrainOptions,
+    ) -> Result<Vec<LabelledSequence>, GestureError> {
+        let mut labelled = Vec::with_capacity(recordings.len());
+        for (path, rec) in recordings {
+            let fallback = label_from_file_name(path);
+            let mut frames = rec.frames.clone();
+            for f in &mut frames {
+                f.label = Some(f.label.or(fallback).ok_or_else(|| {
+                    InputError::new(
+                        path,
+                        "no label: expected a label column or a file name like go_left-1.csv",
+                    )
+                })?);
+            }
+            labelled.push(frames);
+        }
+        Ok(options
+            .augmentation
+            .apply(&labelled, options.seed)
+            .iter()
+            .map(|frames| {
+                extract(frames, options.features)
+                    .into_iter()
+                    .filter_map(|s| s.label.map(|l| (s.features, l)))
+                    .collect()
+            })
+            .collect())
+    }
+
+    /// Enrolment: continues training this model's networks on a trainer's own labelled
+    /// recordings (augmented as this model's were) for `epochs`, keeping its normalisation;
+    /// GWR grows neurons where the new trainer differs.
+    pub fn enrol(
+        &self,
+        recordings: &[(PathBuf, Recording)],
+        epochs: usize,
+        seed: u64,
+    ) -> Result<GestureModel, GestureError> {
+        if recordings.is_empty() {
+            return Err(GestureError::NoTrainingData);
+        }
+        let options = TrainOptions {
+            seed,
+            ..self.options
+        };
+        let sequences: Vec<Vec<_>> = Self::labelled_features(recordings, &options)?
+            .into_iter()
+            .map(|seq| {
+                seq.into_iter()
+                    .map(|(x, l)| (self.normalisation.apply(&x), l))
+                    .collect()
+            })
+            .collect();
+        let mut model = self.clone();
+        model.hierarchy.continue_training(&sequences, epochs, seed);
+        model
+            .trained_on
+            .extend(recordings.iter().map(|(p, _)| file_name(p)));
+        Ok(model)
     }
 
     /// A streaming classifier over this model.
@@ -211,7 +268,7 @@ impl GestureModel {
         &self,
         frames: &[Frame],
     ) -> (Vec<WindowOutput>, Vec<(f64, Advice)>, Recognition) {
-        let mut s = StreamState::new();
+        let mut s = StreamState::new(self.options.features);
         let outs: Vec<WindowOutput> = frames
             .iter()
             .filter_map(|f| s.push(&self.normalisation, &self.hierarchy, f))
@@ -256,14 +313,14 @@ pub struct StreamClassifier {
 impl StreamClassifier {
     pub fn new(model: Arc<GestureModel>) -> Self {
         StreamClassifier {
+            state: StreamState::new(model.options.features),
             model,
-            state: StreamState::new(),
         }
     }
 
     /// Forgets everything seen so far (a new recording).
     pub fn reset(&mut self) {
-        self.state = StreamState::new();
+        self.state = StreamState::new(self.model.options.features);
     }
 
     /// Feeds one frame; returns the window's output when this frame completed a prediction.

@@ -630,7 +630,7 @@ mod tests {
             let frames = repetition(label, 11, None);
             let text = to_native_csv(&frames);
             let rec = parse_native(Path::new("s.csv"), &text).unwrap();
-            extract(&rec.frames)
+            extract(&rec.frames, Default::default())
                 .iter()
                 .filter(|s| s.interaction == kind)
                 .count()

@@ -7,7 +7,7 @@ use std::collections::VecDeque;
 use serde::Serialize;
 
 use super::emission::{EmissionRule, Emitter};
-use super::features::{FeatureExtractor, Normalisation};
+use super::features::{FeatureExtractor, FeatureOptions, Normalisation};
 use super::hierarchy::{Hierarchy, TRAJECTORY};
 use super::skeleton::Frame;
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
@@ -87,8 +87,8 @@ impl WindowOutput {
 
 /// The state of a stream being classified, for a model passed to each call: features every 3
 /// frames, a layer-2 prediction once 3 layer-1 best matches are known, then the window, then
-/// the [`Emitter`] that gives one advice per gesture. [`StreamClassifier`](super::StreamClassifier) bundles it with its
-/// model.
+/// the [`Emitter`] that gives one advice per gesture. [`StreamClassifier`](super::StreamClassifier)
+/// bundles it with its model.
 #[derive(Clone, Debug)]
 pub struct StreamState {
     extractor: FeatureExtractor,
@@ -105,8 +105,15 @@ pub struct StreamState {
 
 impl Default for StreamState {
     fn default() -> Self {
+        StreamState::new(FeatureOptions::default())
+    }
+}
+
+impl StreamState {
+    /// A stream whose features are computed with `features` (the model's).
+    pub fn new(features: FeatureOptions) -> Self {
         StreamState {
-            extractor: FeatureExtractor::new(),
+            extractor: FeatureExtractor::new(features),
             bmus: VecDeque::with_capacity(TRAJECTORY),
             window: SlidingWindow::new(),
             emitter: Emitter::new(EmissionRule::default()),
@@ -115,12 +122,6 @@ impl Default for StreamState {
             last_time: 0.0,
             outputs: 0,
         }
-    }
-}
-
-impl StreamState {
-    pub fn new() -> Self {
-        Self::default()
     }
 
     /// Feeds one frame to a trained model (its feature normalisation and its two layers);

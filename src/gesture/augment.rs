@@ -1,0 +1,237 @@
+//! Training-set augmentation: more trainers out of the recordings there are. A mirrored copy
+//! of every recording (left and right swapped, `go_left` ↔ `go_right`) makes one-hand gestures
+//! hand-independent, and seeded variants change speed, amplitude, position, tracking noise and
+//! dropped frames within the ranges a new trainer shows (issue 9: speed ×0.6–1.6, amplitude
+//! ×0.7–1.3, noise up to σ = 15 mm, dropouts up to 5 %).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::skeleton::{Frame, Point};
+use crate::advice::Label;
+
+/// How the training set is augmented; saved with the model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Augmentation {
+    /// Add a mirrored copy of every recording.
+    pub mirror: bool,
+    /// Seeded variants per recording (and per mirrored copy).
+    pub variants: usize,
+    pub speed: (f64, f64),
+    pub amplitude: (f64, f64),
+    /// Added tracking noise, standard deviation in metres, drawn up to this.
+    pub noise: f64,
+    /// Share of frames dropped, drawn up to this.
+    pub dropouts: f64,
+    /// Sideways and depth shift of the whole person, metres, drawn up to ± this.
+    pub shift: f64,
+}
+
+impl Default for Augmentation {
+    fn default() -> Self {
+        Augmentation {
+            mirror: true,
+            // Off by default: on the tuned profiles the variants bought nothing over
+            // mirroring and body-relative features, at 4× the training time (ablation in
+            // docs/gesture.md); `gesture train --variants N` turns them on.
+            variants: 0,
+            speed: (0.6, 1.6),
+            amplitude: (0.7, 1.3),
+            noise: 0.015,
+            dropouts: 0.05,
+            shift: 0.5,
+        }
+    }
+}
+
+impl Augmentation {
+    /// No augmentation: the recordings as they are.
+    pub fn none() -> Self {
+        Augmentation {
+            mirror: false,
+            variants: 0,
+            ..Augmentation::default()
+        }
+    }
+
+    /// The recordings, their mirrored copies and the variants of both, in a fixed order.
+    pub fn apply(&self, recordings: &[Vec<Frame>], seed: u64) -> Vec<Vec<Frame>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xA06_3E47);
+        let mut base: Vec<Vec<Frame>> = recordings.to_vec();
+        if self.mirror {
+            base.extend(recordings.iter().map(|r| mirror(r)));
+        }
+        let mut out = base.clone();
+        for r in &base {
+            for _ in 0..self.variants {
+                out.push(self.vary(r, &mut rng));
+            }
+        }
+        out
+    }
+
+    /// One variant: a random speed, amplitude, shift, noise and dropouts.
+    pub fn vary(&self, frames: &[Frame], rng: &mut ChaCha8Rng) -> Vec<Frame> {
+        let speed = rng.random_range(self.speed.0..=self.speed.1);
+        let amplitude = rng.random_range(self.amplitude.0..=self.amplitude.1);
+        let shift = [
+            rng.random_range(-self.shift..=self.shift),
+            0.0,
+            rng.random_range(-self.shift..=self.shift),
+        ];
+        let noise = rng.random_range(0.0..=self.noise);
+        let dropouts = rng.random_range(0.0..=self.dropouts);
+        let mut out = scale_amplitude(&resample(frames, speed), amplitude);
+        for f in &mut out {
+            for p in f.joints.iter_mut().flatten() {
+                for k in 0..3 {
+                    p[k] += shift[k] + noise * gauss(rng);
+                }
+            }
+        }
+        let last = out.len().saturating_sub(1);
+        let mut i = 0;
+        out.retain(|_| {
+            i += 1;
+            i == 1 || i - 1 == last || !rng.random_bool(dropouts)
+        });
+        out
+    }
+}
+
+/// A standard normal draw (Box–Muller).
+fn gauss(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random_range(f64::EPSILON..1.0);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The label a gesture has when performed mirrored: left and right swap.
+pub fn mirrored_label(label: Label) -> Label {
+    match label {
+        Label::GoLeft => Label::GoRight,
+        Label::GoRight => Label::GoLeft,
+        other => other,
+    }
+}
+
+/// The recording mirrored about the head's vertical plane: each hand takes the other's place
+/// (x' = 2·head_x − x) and `go_left` ↔ `go_right`.
+pub fn mirror(frames: &[Frame]) -> Vec<Frame> {
+    frames
+        .iter()
+        .map(|f| {
+            let cx = f.joints[0].map_or(0.0, |h| h[0]);
+            let m = |p: Option<Point>| p.map(|p| [2.0 * cx - p[0], p[1], p[2]]);
+            Frame {
+                t: f.t,
+                joints: [m(f.joints[0]), m(f.joints[2]), m(f.joints[1])],
+                label: f.label.map(mirrored_label),
+            }
+        })
+        .collect()
+}
+
+/// The recording played `speed` times faster, at the same frame rate (linear interpolation).
+pub fn resample(frames: &[Frame], speed: f64) -> Vec<Frame> {
+    let (Some(first), Some(last)) = (frames.first(), frames.last()) else {
+        return Vec::new();
+    };
+    let step = 1.0 / super::synth::FPS;
+    let n = ((last.t - first.t) / speed / step).floor() as usize + 1;
+    let mut j = 0;
+    (0..n)
+        .map(|i| {
+            let src = first.t + i as f64 * step * speed;
+            while j + 1 < frames.len() && frames[j + 1].t <= src {
+                j += 1;
+            }
+            let (a, b) = (&frames[j], &frames[(j + 1).min(frames.len() - 1)]);
+            let u = if b.t > a.t {
+                ((src - a.t) / (b.t - a.t)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let joints = std::array::from_fn(|k| match (a.joints[k], b.joints[k]) {
+                (Some(p), Some(q)) => Some(std::array::from_fn(|d| p[d] + u * (q[d] - p[d]))),
+                (p, q) => p.or(q),
+            });
+            Frame {
+                t: first.t + i as f64 * step,
+                joints,
+                label: if u < 0.5 { a.label } else { b.label },
+            }
+        })
+        .collect()
+}
+
+/// Each hand's movement away from where it starts (its rest) scaled by `amplitude`.
+pub fn scale_amplitude(frames: &[Frame], amplitude: f64) -> Vec<Frame> {
+    let rest: [Option<Point>; 3] = std::array::from_fn(|k| frames.iter().find_map(|f| f.joints[k]));
+    frames
+        .iter()
+        .map(|f| {
+            let mut g = *f;
+            for (joint, rest) in g.joints.iter_mut().zip(&rest).skip(1) {
+                if let (Some(p), Some(r)) = (joint.as_mut(), rest) {
+                    *p = std::array::from_fn(|d| r[d] + amplitude * (p[d] - r[d]));
+                }
+            }
+            g
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gesture::synth::{repetition, Hand};
+
+    #[test]
+    fn mirroring_swaps_hands_and_go_left_with_go_right() {
+        let frames = repetition(Label::GoLeft, 3, Some(Hand::Right));
+        let m = mirror(&frames);
+        assert_eq!(m.len(), frames.len());
+        assert!(m.iter().any(|f| f.label == Some(Label::GoRight)));
+        assert!(m.iter().all(|f| f.label != Some(Label::GoLeft)));
+        let (f, g) = (&frames[10], &m[10]);
+        let (h, r) = (f.joints[0].unwrap(), f.joints[2].unwrap());
+        let l2 = g.joints[1].unwrap();
+        assert!((l2[0] - (2.0 * h[0] - r[0])).abs() < 1e-12 && l2[1] == r[1]);
+        let twice = mirror(&m);
+        let close = twice.iter().zip(&frames).all(|(a, b)| {
+            a.label == b.label
+                && a.joints.iter().zip(&b.joints).all(|(p, q)| match (p, q) {
+                    (Some(p), Some(q)) => p.iter().zip(q).all(|(x, y)| (x - y).abs() < 1e-9),
+                    (p, q) => p.is_none() && q.is_none(),
+                })
+        });
+        assert!(close, "mirroring twice is the identity");
+    }
+
+    #[test]
+    fn resampling_changes_the_duration_by_the_speed() {
+        let frames = repetition(Label::Get, 4, None);
+        let d = |f: &[Frame]| f.last().unwrap().t - f[0].t;
+        let fast = resample(&frames, 1.5);
+        assert!((d(&fast) - d(&frames) / 1.5).abs() < 0.05);
+        let slow = resample(&frames, 0.6);
+        assert!((d(&slow) - d(&frames) / 0.6).abs() < 0.05);
+        assert!(slow.iter().any(|f| f.label == Some(Label::Get)));
+    }
+
+    #[test]
+    fn variants_are_seeded_and_stay_in_range() {
+        let frames = vec![repetition(Label::Drop, 5, None)];
+        let a = Augmentation::default();
+        let x = a.apply(&frames, 1);
+        assert_eq!(x.len(), 2, "the original and its mirror");
+        let a = Augmentation { variants: 1, ..a };
+        let x = a.apply(&frames, 1);
+        assert_eq!(x.len(), 4, "original, mirror, and one variant of each");
+        assert_eq!(x, a.apply(&frames, 1));
+        assert_ne!(x[2], a.apply(&frames, 2)[2]);
+        assert_eq!(Augmentation::none().apply(&frames, 1), frames);
+    }
+}
