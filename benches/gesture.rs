@@ -1,5 +1,6 @@
-//! Speed targets of the gesture channel (README.gesture.md): training both GWR layers for 100
-//! epochs on the training set (≤ 5 s), streaming classification (≥ 10,000 frames/s), and
+//! Speed targets of the gesture channel (docs/gesture.md): training both GWR layers for 100
+//! epochs on the augmented training set (the 32 recordings and their mirrored copies, as
+//! `TrainOptions::default()` trains; ≤ 2 s), streaming classification (≥ 10,000 frames/s), and
 //! loading the committed model.
 
 use std::path::PathBuf;
