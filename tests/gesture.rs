@@ -4,10 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use apprentice::advice::Label;
+use apprentice::advice::{Advice, Label};
 use apprentice::gesture::eval::{evaluate, skeleton_files};
 use apprentice::gesture::import::read_skeleton;
 use apprentice::gesture::model::{GestureModel, TrainOptions, FORMAT_VERSION};
+use apprentice::gesture::profile::{self, Profiles};
 use apprentice::gesture::skeleton::Frame;
 use apprentice::gesture::synth;
 use assert_cmd::Command;
@@ -112,6 +113,7 @@ fn streaming_frame_by_frame_agrees_with_whole_file_classification() {
                 }
             }
         }
+        advice.extend(s.finish());
         let r = s.result();
         assert_eq!(
             (whole.label, whole.confidence),
@@ -191,11 +193,19 @@ fn models_save_and_load_and_bad_model_files_are_input_errors() {
     let text = std::fs::read_to_string(&p).unwrap();
     std::fs::write(
         &p,
-        text.replacen("\"format_version\":1", "\"format_version\":99", 1),
+        text.replacen(
+            &format!("\"format_version\":{FORMAT_VERSION}"),
+            "\"format_version\":99",
+            1,
+        ),
     )
     .unwrap();
     let err = GestureModel::load(&p).unwrap_err();
-    assert!(err.to_string().contains("expected 1"), "{err}");
+    assert!(
+        err.to_string()
+            .contains(&format!("expected {FORMAT_VERSION}")),
+        "{err}"
+    );
     // a hand-edited model with an edge to a missing neuron is refused, not a panic later
     let text = std::fs::read_to_string(root().join("models/gesture.json")).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -230,7 +240,7 @@ proptest! {
     #[test]
     fn once_the_window_is_full_confidences_are_fifths(frames in frame_strategy()) {
         let model = committed_model();
-        let (outs, result) = model.classify_frames(&frames);
+        let (outs, _, result) = model.classify_frames(&frames);
         for (i, o) in outs.iter().enumerate() {
             let fifths = o.confidence.value() * 5.0;
             prop_assert!((fifths - fifths.round()).abs() < 1e-9);
@@ -446,4 +456,242 @@ fn cli_convert_writes_native_csv_from_a_foreign_file() {
         rec.frames[40].joints[2].unwrap(),
     );
     assert!((0..3).all(|k| (a[k] - b[k]).abs() < 1e-3), "{a:?} vs {b:?}");
+}
+
+fn trainer_dirs() -> Vec<(String, PathBuf)> {
+    let profiles = Profiles::load(&root().join(profile::DEFAULT_PROFILES)).unwrap();
+    profiles
+        .trainers
+        .keys()
+        .map(|name| {
+            let dir = root().join("recordings/gestures/trainers").join(name);
+            (name.clone(), dir)
+        })
+        .collect()
+}
+
+#[test]
+fn synth_trainer_regenerates_the_committed_trainer_recordings_byte_for_byte() {
+    let profiles = Profiles::load(&root().join(profile::DEFAULT_PROFILES)).unwrap();
+    assert!(profiles.trainers.len() >= 5);
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, trainer) in &profiles.trainers {
+        let out = tmp.path().join(name);
+        let written =
+            synth::write_trainer_recordings(&out, name, trainer, synth::DEFAULT_SEED).unwrap();
+        assert_eq!(written.len(), 8 * synth::TRAINER_REPETITIONS + 2);
+        for w in written {
+            let rel = w.strip_prefix(tmp.path()).unwrap();
+            let committed = root().join("recordings/gestures/trainers").join(rel);
+            assert_eq!(
+                std::fs::read(&w).unwrap(),
+                std::fs::read(&committed).unwrap_or_default(),
+                "{} differs from a fresh synthesis (run scripts/make-gesture-recordings)",
+                committed.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn cli_synth_trainer_writes_a_profile_and_names_an_unknown_one() {
+    let dir = tempfile::tempdir().unwrap();
+    apprentice()
+        .args([
+            "gesture",
+            "synth",
+            "--trainer",
+            "child",
+            "--seed",
+            "5",
+            "--out",
+        ])
+        .arg(dir.path())
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("wrote 42 synthetic recordings"));
+    let session = read_skeleton(&dir.path().join("continuous/session-2.csv")).unwrap();
+    let performed: Vec<Label> = apprentice::gesture::eval::strokes(&session)
+        .iter()
+        .map(|s| s.0)
+        .collect();
+    assert_eq!(performed, synth::TRAINER_SESSIONS[1]);
+    apprentice()
+        .args(["gesture", "synth", "--trainer", "nobody", "--out"])
+        .arg(dir.path())
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("trainers.toml").and(predicate::str::contains("child")));
+}
+
+/// The screen, `classify --json`, the script channel and the experiments' pool read gesture
+/// advice from the same rule: the script's advice and the pool's recognition are the most
+/// confident advice `classify --json` lists (still when it lists none).
+#[test]
+fn classify_json_the_script_channel_and_the_experiment_pool_give_the_same_advice() {
+    use apprentice::channels::{ChannelOptions, RecordingChannels};
+    use apprentice::engine::script::AdviceChannels as _;
+    let dirs = [
+        root().join("recordings/gestures/test"),
+        trainer_dirs()[0].1.clone(),
+    ];
+    let model = committed_model();
+    let mut script = RecordingChannels::new(&ChannelOptions::default());
+    for dir in dirs {
+        let files = skeleton_files(&dir).unwrap();
+        let out = apprentice()
+            .args(["gesture", "classify", "--json"])
+            .args(&files)
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        let listed: Vec<serde_json::Value> = String::from_utf8(out)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        let pool = apprentice::experiment::recorded::gesture_pool(&dir).unwrap();
+        let mut drawn = [0usize; 8];
+        for (f, v) in files.iter().zip(&listed) {
+            let advice: Vec<(f64, Advice)> = serde_json::from_value(v["advice"].clone()).unwrap();
+            let best = advice.iter().map(|(_, a)| *a).reduce(|a, b| {
+                if b.confidence > a.confidence {
+                    b
+                } else {
+                    a
+                }
+            });
+            let (said, _) = script.gesture(f).unwrap();
+            match best {
+                Some(a) => assert_eq!(said, a, "{}", f.display()),
+                None => assert_eq!(said.label, Label::Still, "{}", f.display()),
+            }
+            let rec = read_skeleton(f).unwrap();
+            let truth = apprentice::gesture::eval::true_label(f, &rec).unwrap();
+            let whole = model.classify_recording(f, &rec).recognition();
+            assert_eq!(v["label"], serde_json::json!(whole.label));
+            if truth.is_advice() {
+                let i = truth.index();
+                assert_eq!(pool.class(truth)[drawn[i]], whole, "{}", f.display());
+                drawn[i] += 1;
+            }
+        }
+    }
+}
+
+/// Every advice of a session comes within 0.3 s of recording time after its stroke ends.
+#[test]
+fn session_advice_comes_in_order_within_three_tenths_of_a_second_of_the_stroke_end() {
+    let model = committed_model();
+    let mut files = vec![root().join("recordings/gestures/continuous/session-1.csv")];
+    for (_, dir) in trainer_dirs() {
+        files.extend(skeleton_files(&dir.join("continuous")).unwrap());
+    }
+    let mut exact = 0;
+    for f in &files {
+        let s = apprentice::gesture::eval::session(&model, f).unwrap();
+        if s.exact() {
+            exact += 1;
+            assert!(
+                s.latencies.iter().all(|&l| l <= 0.3),
+                "{}: latencies {:?}",
+                f.display(),
+                s.latencies
+            );
+        }
+    }
+    assert!(
+        exact >= files.len() / 2,
+        "{exact}/{} sessions exact",
+        files.len()
+    );
+}
+
+/// Issue 9's targets on the committed new-trainer files, which were never tuned on: every
+/// profile's single repetitions ≥ 97 % right with mean confidence ≥ 0.8 for right answers.
+#[test]
+fn new_trainers_single_repetitions_are_right_and_confident() {
+    let model = committed_model();
+    let mut sessions = (0, 0);
+    for (name, dir) in trainer_dirs() {
+        let r = apprentice::gesture::eval::Report::of_dir(&model, &dir).unwrap();
+        assert!(
+            r.confusion.accuracy() >= 0.97,
+            "{name}: {}",
+            r.confusion.render()
+        );
+        assert!(r.mean_confidence_right().unwrap() >= 0.8, "{name}");
+        sessions.0 += r.sessions_exact();
+        sessions.1 += r.sessions.len();
+    }
+    // one session of 16 (small-quick's first) misses a go_right today: docs/gesture.md
+    assert!(sessions.0 + 1 >= sessions.1, "sessions exact {sessions:?}");
+}
+
+/// Mirroring and body-relative features: a left-handed `get` by a small trainer far away is
+/// the right-handed `get` the training set mostly shows.
+#[test]
+fn a_mirrored_repetition_gives_the_mirrored_label() {
+    use apprentice::gesture::augment::{mirror, mirrored_label};
+    let model = committed_model();
+    for f in test_files() {
+        let rec = read_skeleton(&f).unwrap();
+        let direct = model.classify_recording(&f, &rec).label;
+        let m = model.classify_frames(&mirror(&rec.frames)).2.label;
+        assert_eq!(m, mirrored_label(direct), "{}", f.display());
+    }
+}
+
+#[test]
+fn cli_enrolment_continues_training_the_committed_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("my.json");
+    let new: Vec<PathBuf> = Label::GESTURE
+        .iter()
+        .map(|l| root().join(format!("recordings/gestures/trainers/child/{l}-1.csv")))
+        .collect();
+    apprentice()
+        .args([
+            "gesture",
+            "train",
+            "--from",
+            "models/gesture.json",
+            "--epochs",
+            "20",
+            "--out",
+        ])
+        .arg(&out)
+        .args(&new)
+        .assert()
+        .success();
+    let base = committed_model();
+    let mine = GestureModel::load(&out).unwrap();
+    assert_eq!(
+        mine.normalisation, base.normalisation,
+        "enrolment keeps the scaling"
+    );
+    assert!(mine.hierarchy.layer1.len() >= base.hierarchy.layer1.len() - 20);
+    assert_ne!(
+        mine.hierarchy, base.hierarchy,
+        "the networks were trained further"
+    );
+    assert_eq!(mine.trained_on.len(), base.trained_on.len() + new.len());
+    // the enrolled model still reads the trainer's other repetitions and the test set
+    let (m, _) = evaluate(
+        &mine,
+        &skeleton_files(&root().join("recordings/gestures/trainers/child")).unwrap(),
+    )
+    .unwrap();
+    assert!(m.accuracy() >= 0.9, "{}", m.render());
+    let (t, _) = evaluate(&mine, &test_files()).unwrap();
+    assert!(t.accuracy() >= 0.9, "{}", t.render());
+    apprentice()
+        .args(["gesture", "classify", "--model"])
+        .arg(&out)
+        .arg("recordings/gestures/trainers/child/get-2.csv")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("\tget\t"));
 }

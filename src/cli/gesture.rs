@@ -8,9 +8,12 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 
 use apprentice::channels::load_gesture_model;
-use apprentice::gesture::eval::{evaluate, skeleton_files};
+use apprentice::gesture::augment::Augmentation;
+use apprentice::gesture::eval::{skeleton_files, Report, TRAINER_TABLE_HEADER};
+use apprentice::gesture::features::FeatureOptions;
 use apprentice::gesture::import::read_skeleton;
 use apprentice::gesture::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
+use apprentice::gesture::profile::Profiles;
 use apprentice::gesture::skeleton::to_native_csv;
 use apprentice::gesture::synth;
 
@@ -42,19 +45,39 @@ pub enum GestureCommand {
 
 #[derive(Debug, clap::Args)]
 pub struct SynthArgs {
-    /// Folder to write into
-    #[arg(long, default_value = "recordings/gestures")]
-    pub out: PathBuf,
+    /// Folder to write into [default: recordings/gestures, with --trainer
+    /// recordings/gestures/trainers/PROFILE]
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Seed of every variation
     #[arg(long, default_value_t = synth::DEFAULT_SEED)]
     pub seed: u64,
+    /// Write another trainer's recordings: a profile of --profiles (single repetitions and
+    /// continuous sessions), instead of the training and test sets
+    #[arg(long)]
+    pub trainer: Option<String>,
+    /// Trainer profiles file [default: the committed recordings/gestures/trainers.toml]
+    #[arg(long)]
+    pub profiles: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
 pub struct GestureTrainArgs {
-    /// Folder of labelled training recordings
+    /// Labelled training recordings: folders of them or files
     #[arg(default_value = "recordings/gestures/train")]
-    pub dir: PathBuf,
+    pub inputs: Vec<PathBuf>,
+    /// Enrolment: continue training this model on the inputs instead of starting over
+    #[arg(long, value_name = "MODEL")]
+    pub from: Option<PathBuf>,
+    /// Do not add mirrored copies (left ↔ right, go_left ↔ go_right) of the recordings
+    #[arg(long)]
+    pub no_mirror: bool,
+    /// Seeded variants (speed, amplitude, position, noise, dropouts) per recording
+    #[arg(long, default_value_t = Augmentation::default().variants)]
+    pub variants: usize,
+    /// Absolute lengths instead of lengths relative to the person's size
+    #[arg(long)]
+    pub absolute: bool,
     /// Where to save the model
     #[arg(long, default_value = DEFAULT_MODEL)]
     pub out: PathBuf,
@@ -107,31 +130,68 @@ fn load_model(path: Option<PathBuf>) -> anyhow::Result<Arc<GestureModel>> {
 }
 
 fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
-    let files = synth::write_recordings(&a.out, a.seed)?;
+    let (files, out) = match &a.trainer {
+        Some(name) => {
+            let path = a.profiles.clone().unwrap_or_else(Profiles::default_path);
+            let profiles = Profiles::load(&path)?;
+            let trainer = profiles.get(name)?;
+            let out = a
+                .out
+                .unwrap_or_else(|| PathBuf::from("recordings/gestures/trainers").join(name));
+            let files = synth::write_trainer_recordings(&out, name, trainer, a.seed);
+            (files, out)
+        }
+        None => {
+            let out = a
+                .out
+                .unwrap_or_else(|| PathBuf::from("recordings/gestures"));
+            (synth::write_recordings(&out, a.seed), out)
+        }
+    };
+    let files = files?;
     outln!(
         "wrote {} synthetic recordings under {} (seed {})",
         files.len(),
-        a.out.display(),
+        out.display(),
         a.seed
     );
     Ok(())
 }
 
 fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
-    let files = skeleton_files(&a.dir)?;
-    let mut recordings = Vec::with_capacity(files.len());
-    for f in files {
-        let rec = read_skeleton(&f)?;
-        recordings.push((f, rec));
+    let mut recordings = Vec::new();
+    for input in &a.inputs {
+        let files = if input.is_dir() {
+            skeleton_files(input)?
+        } else {
+            vec![input.clone()]
+        };
+        for f in files {
+            let rec = read_skeleton(&f)?;
+            recordings.push((f, rec));
+        }
     }
-    let mut options = TrainOptions {
-        seed: a.seed,
-        ..TrainOptions::default()
-    };
-    options.layer1.epochs = a.epochs;
-    options.layer2.epochs = a.epochs;
     let start = Instant::now();
-    let model = GestureModel::train(&recordings, options)?;
+    let model = match &a.from {
+        Some(base) => GestureModel::load(base)?.enrol(&recordings, a.epochs, a.seed),
+        None => {
+            let mut options = TrainOptions {
+                seed: a.seed,
+                features: FeatureOptions {
+                    body_relative: !a.absolute,
+                },
+                augmentation: Augmentation {
+                    mirror: !a.no_mirror,
+                    variants: a.variants,
+                    ..Augmentation::default()
+                },
+                ..TrainOptions::default()
+            };
+            options.layer1.epochs = a.epochs;
+            options.layer2.epochs = a.epochs;
+            GestureModel::train(&recordings, options)
+        }
+    }?;
     let elapsed = start.elapsed();
     model.save(&a.out)?;
     outln!(
@@ -225,8 +285,8 @@ fn convert_cmd(a: ConvertArgs) -> anyhow::Result<()> {
 /// Evaluate the gesture channel over the test recordings.
 #[derive(Debug, clap::Args)]
 pub struct GestureEvalArgs {
-    /// Folder of labelled test recordings
-    #[arg(default_value = "recordings/gestures/test")]
+    /// Folder of labelled single repetitions; its `continuous/` sessions are scored too
+    #[arg(long, default_value = "recordings/gestures/test")]
     pub dir: PathBuf,
     /// Trained model [default: the committed models/gesture.json]
     #[arg(long)]
@@ -234,26 +294,41 @@ pub struct GestureEvalArgs {
     /// Print the matrix and the per-file results as one JSON object
     #[arg(long)]
     pub json: bool,
+    /// One table row per trainer profile: ROOT/PROFILE for every profile of --profiles
+    #[arg(long, value_name = "ROOT", conflicts_with = "dir")]
+    pub trainers: Option<PathBuf>,
+    /// Trainer profiles file [default: the committed recordings/gestures/trainers.toml]
+    #[arg(long)]
+    pub profiles: Option<PathBuf>,
 }
 
 pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
     let model = load_model(args.model)?;
-    let files = skeleton_files(&args.dir)?;
-    let (m, results) = evaluate(&model, &files)?;
+    if let Some(root) = &args.trainers {
+        let path = args.profiles.clone().unwrap_or_else(Profiles::default_path);
+        let profiles = Profiles::load(&path)?;
+        outln!("{TRAINER_TABLE_HEADER}");
+        for (name, t) in &profiles.trainers {
+            let r = Report::of_dir(&model, &root.join(name))?;
+            if args.json {
+                outln!(
+                    "{}",
+                    serde_json::json!({"trainer": name, "held_out": t.held_out, "report": r.to_json()})
+                );
+            } else {
+                outln!(
+                    "{}",
+                    r.row(name, if t.held_out { "held out" } else { "tuned" })
+                );
+            }
+        }
+        return Ok(());
+    }
+    let r = Report::of_dir(&model, &args.dir)?;
     if args.json {
-        let files: Vec<_> = results
-            .iter()
-            .map(|(t, r)| serde_json::json!({"file": r.file, "truth": t, "label": r.label, "confidence": r.confidence}))
-            .collect();
-        let v = serde_json::json!({"accuracy": m.accuracy(), "confusion": m, "files": files});
-        outln!("{v}");
+        outln!("{}", r.to_json());
     } else {
-        outln!(
-            "gesture confusion matrix over {} recordings in {} (count, average confidence):",
-            m.total(),
-            args.dir.display()
-        );
-        write!(std::io::stdout(), "{}", m.render())?;
+        write!(std::io::stdout(), "{}", r.render())?;
     }
     Ok(())
 }
