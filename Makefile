@@ -11,7 +11,7 @@ build: setup
 
 ## The main job on bundled defaults.
 run: setup
-	$(CARGO) run --release --quiet -- train
+	$(CARGO) run --release -- train
 
 ## Everything CI checks.
 test: setup

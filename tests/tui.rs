@@ -10,21 +10,28 @@ struct Tmux {
 
 impl Tmux {
     fn start(name: &str, command: &str) -> Tmux {
-        let status = Command::new("tmux")
-            .args([
-                "new-session",
-                "-d",
-                "-s",
-                name,
-                "-x",
-                "110",
-                "-y",
-                "36",
-                command,
-            ])
-            .status()
-            .expect("tmux is installed (scripts/setup installs it)");
-        assert!(status.success());
+        // A tmux server whose last session just ended may still be exiting: try a few times.
+        let started = (0..5).any(|attempt| {
+            if attempt > 0 {
+                std::thread::sleep(Duration::from_millis(200));
+            }
+            Command::new("tmux")
+                .args([
+                    "new-session",
+                    "-d",
+                    "-s",
+                    name,
+                    "-x",
+                    "110",
+                    "-y",
+                    "36",
+                    command,
+                ])
+                .status()
+                .expect("tmux is installed (scripts/setup installs it)")
+                .success()
+        });
+        assert!(started, "tmux new-session {name} failed");
         Tmux {
             name: name.to_string(),
         }
@@ -116,7 +123,7 @@ fn a_trainer_advises_steps_runs_and_quits_and_the_journal_replays() {
     let s = t.wait_for("the advised step", |s| {
         s.contains("ep 1 step 1: get (advised)")
     });
-    assert!(s.contains("1.00 > θmin 0.25: followed"), "{s}");
+    assert!(s.contains("advice   get 1.00 followed (key)"), "{s}");
 
     // Run at the fastest speed until an episode has ended, then pause.
     t.keys(&["+", "+", "+", "+", "+", "+", "Enter"]);
@@ -162,15 +169,17 @@ fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
     );
     t.wait_for("the screen", |s| s.contains("next action:"));
     t.keys(&["w"]);
-    let s = t.wait_for("the recognised utterance", |s| {
-        s.contains("speech   get 0.79")
-    });
-    assert!(s.contains("fused    get 0.53 from speech"), "{s}");
+    let s = t.wait_for("the recognised utterance", |s| s.contains("speech   get "));
+    assert!(s.contains("fused    get ") && s.contains("← speech"), "{s}");
+    assert!(
+        s.contains("\"pick it up\" ≈ \"pick it up\" d 0"),
+        "the N-best:\n{s}"
+    );
     t.keys(&["f"]);
     t.wait_for("live gesture labels", |s| s.contains("live, t ="));
     let s = t.wait_for("the gesture's advice", |s| s.contains("gesture: go_right"));
     assert!(
-        s.contains("from gesture") || s.contains("from speech + gesture"),
+        s.contains("← gesture") || s.contains("← speech + gesture"),
         "{s}"
     );
     t.keys(&["q"]);
@@ -190,4 +199,161 @@ fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
         "{}",
         String::from_utf8_lossy(&out.stdout)
     );
+}
+
+/// Whether the screen shows a drawing in braille (the stick figure, the curve).
+fn braille(s: &str) -> usize {
+    s.chars()
+        .filter(|c| ('\u{2801}'..='\u{28ff}').contains(c))
+        .count()
+}
+
+#[test]
+fn help_theta_method_fast_forward_a_stick_figure_and_the_journal_replayed_in_the_screen() {
+    let dir = tempfile::tempdir().unwrap();
+    let journal = dir.path().join("s.jsonl");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let gesture = root.join("recordings/gestures/continuous/session-1.csv");
+    let bin = env!("CARGO_BIN_EXE_apprentice");
+    let name = format!("apprentice-test-steer-{}", std::process::id());
+    let t = Tmux::start(
+        &name,
+        &format!(
+            "{bin} train --seed 5 --asr replay --gestures {} --journal {}",
+            gesture.display(),
+            journal.display()
+        ),
+    );
+    t.wait_for("the screen", |s| s.contains("[paused]"));
+
+    // The help overlay lists the keys of the table, and closes on Escape without quitting.
+    t.keys(&["?"]);
+    let s = t.wait_for("the help", |s| s.contains("Help: ? or Esc closes"));
+    assert!(
+        s.contains("θmin − 0.05") && s.contains("run 50 episodes, drawn once"),
+        "{s}"
+    );
+    t.keys(&["Escape"]);
+    t.wait_for("the help closed", |s| {
+        !s.contains("Help: ?") && s.contains("[paused]")
+    });
+
+    // θmin down, the next fusion method, 50 episodes at once.
+    t.keys(&["["]);
+    t.wait_for("θmin 0.20", |s| {
+        s.contains("θmin 0.20") && s.contains("set θmin = 0.20")
+    });
+    t.keys(&["m"]);
+    t.wait_for("the neuron", |s| s.contains("fusion neuron"));
+    t.keys(&["F"]);
+    let s = t.wait_for("50 episodes", |s| {
+        s.contains("successes") && s.contains("episode 51 ")
+    });
+    assert!(
+        s.contains("[paused]"),
+        "paused again after the fast-forward:\n{s}"
+    );
+
+    // A gesture file plays as a stick figure with its live label; f again stops it.
+    t.keys(&["f"]);
+    let s = t.wait_for("the stick figure", |s| {
+        s.contains("Gesture session-1.csv") && s.contains("window") && braille(s) > 20
+    });
+    assert!(s.contains("playing"), "{s}");
+    t.keys(&["f"]);
+    t.wait_for("the gesture stopped", |s| {
+        s.contains("session-1.csv stopped")
+    });
+    t.keys(&["q"]);
+    t.wait_until_gone();
+
+    // The journal in the screen: step, seek to the end, the verdict.
+    let name = format!("apprentice-test-replay-{}", std::process::id());
+    let t = Tmux::start(&name, &format!("{bin} replay --tui {}", journal.display()));
+    t.wait_for("the replay", |s| s.contains("[replay 0/"));
+    t.keys(&["Space"]);
+    t.wait_for("one event", |s| s.contains("[replay 1/"));
+    t.keys(&["Space", "Space", "Space"]);
+    let s = t.wait_for("θmin replayed", |s| s.contains("set θmin = 0.20"));
+    assert!(s.contains("θmin 0.20"), "{s}");
+    t.keys(&[">"]);
+    t.wait_for("the next episode", |s| s.contains("episode 51 "));
+    t.keys(&["End"]);
+    let s = t.wait_for("the verdict", |s| s.contains("[replay: reproduced]"));
+    assert!(
+        s.contains("reproduced: same records and the same Q-table"),
+        "{s}"
+    );
+    assert!(s.contains("episode 51 "), "{s}");
+    t.keys(&["q"]);
+    t.wait_until_gone();
+}
+
+/// The level the speech view shows while recording, if it shows one.
+fn level_dbfs(s: &str) -> Option<f64> {
+    let at = s.find(" dBFS")?;
+    let word = s[..at].split_whitespace().last()?;
+    word.trim_start_matches(|c: char| c != '-' && !c.is_ascii_digit())
+        .parse()
+        .ok()
+}
+
+#[test]
+fn push_to_talk_shows_the_level_then_the_n_best_of_the_utterance() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let status = Command::new(root.join("scripts/virtual-mic"))
+        .arg("start")
+        .status()
+        .expect("run scripts/virtual-mic");
+    assert!(status.success(), "scripts/virtual-mic start failed");
+    let dir = tempfile::tempdir().unwrap();
+    let journal = dir.path().join("s.jsonl");
+    let bin = env!("CARGO_BIN_EXE_apprentice");
+    let name = format!("apprentice-test-talk-{}", std::process::id());
+    let t = Tmux::start(
+        &name,
+        &format!("{bin} train --journal {}", journal.display()),
+    );
+    t.wait_for("the screen", |s| s.contains("[paused]"));
+    t.keys(&["t"]);
+    t.wait_for("the level meter", |s| level_dbfs(s).is_some());
+    let played = Command::new("paplay")
+        .args(["-d", "apprentice_mic"])
+        .arg(root.join("recordings/speech/festival-kal/go_right-1.wav"))
+        .spawn()
+        .expect("run paplay");
+    // While the command plays, the meter reads well above the silent monitor's −120 dBFS.
+    let s = t.wait_for("speech on the meter", |s| {
+        level_dbfs(s).is_some_and(|db| db > -60.0)
+    });
+    assert!(s.contains("recording"), "{s}");
+    assert!(played.wait_with_output().unwrap().status.success());
+    // The live decoder's partial hypothesis shows before the trainer stops.
+    t.wait_for("the partial hypothesis", |s| s.contains("hearing \""));
+    t.keys(&["t"]);
+    let s = t.wait_for("the N-best list", |s| s.contains("▶") && s.contains("≈ \""));
+    assert!(s.contains("speech   go_right"), "{s}");
+    assert!(
+        level_dbfs(&s).is_none(),
+        "the meter is gone after recording:\n{s}"
+    );
+    t.keys(&["q"]);
+    t.wait_until_gone();
+}
+
+#[test]
+fn a_missing_or_malformed_start_q_table_is_bad_input_named_before_the_screen_opens() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("q.json");
+    std::fs::write(&bad, "{\"format\": \"apprentice-qtable\"").unwrap();
+    for q in [dir.path().join("none.json"), bad] {
+        let out = Command::new(env!("CARGO_BIN_EXE_apprentice"))
+            .args(["train", "--qtable"])
+            .arg(&q)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(&q.display().to_string()), "{err}");
+    }
 }

@@ -253,9 +253,15 @@ pub struct ReplayArgs {
     /// Print the report as JSON
     #[arg(long)]
     pub json: bool,
+    /// Play the journal in the trainer screen first (pause, step, speed, seek by episode)
+    #[arg(long)]
+    pub tui: bool,
 }
 
 pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
+    if args.tui {
+        apprentice::tui::replay_in_screen(&args.journal)?;
+    }
     let report = replay_journal(&args.journal)?;
     if let Some(line) = report.truncated_at {
         eprintln!(

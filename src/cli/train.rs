@@ -18,6 +18,9 @@ pub struct TrainArgs {
     pub journal: Option<PathBuf>,
     #[command(flatten)]
     pub journal_options: JournalArgs,
+    /// Start from this saved Q-table (o loads it again, s saves to it)
+    #[arg(long)]
+    pub qtable: Option<PathBuf>,
     #[command(flatten)]
     pub channels: ChannelArgs,
     /// Gesture files replayed with f, in turn (default: the bundled continuous session and test repetitions)
@@ -36,6 +39,7 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         params: args.params.params()?,
         journal: args.journal,
         journal_options: args.journal_options.options(Existing::Refuse),
+        qtable: args.qtable,
         channels: args.channels.options(),
         gestures: args.gestures,
         wavs: args.wavs,

@@ -16,6 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::advice::Advice;
+use crate::fusion::Method;
 use crate::learn::{InvalidParam, LearnParams, Sarsa};
 use crate::world::{Action, Outcome, State, World, WorldParams};
 
@@ -52,6 +53,11 @@ pub enum ParamChange {
     ThetaMin(f64),
     MaxSteps(u32),
     Strict(bool),
+    /// How the screen fuses the advice that follows (paper §IV-C); journalled so a replay
+    /// shows it, the learner does not read it.
+    FusionMethod(Method),
+    /// The screen's pause between automatic steps, milliseconds; journalled, not learnt from.
+    StepDelayMs(u64),
 }
 
 /// What a frontend asks of the engine.
@@ -78,6 +84,10 @@ pub enum Event {
     },
     /// Save the Q-table (JSON, written atomically).
     Save {
+        path: PathBuf,
+    },
+    /// Replace the Q-table by one saved before; the record keeps the hash that was loaded.
+    Load {
         path: PathBuf,
     },
 }
@@ -122,6 +132,10 @@ pub enum Record {
         change: ParamChange,
     },
     Saved {
+        path: PathBuf,
+        q_hash: String,
+    },
+    Loaded {
         path: PathBuf,
         q_hash: String,
     },
@@ -269,6 +283,18 @@ impl Engine {
                     reason: e.to_string(),
                 }),
             },
+            Event::Load { path } => match crate::learn::QTable::load(&path) {
+                Ok(q) => {
+                    self.agent.q = q;
+                    sink(Record::Loaded {
+                        path,
+                        q_hash: self.agent.q.hash(),
+                    })
+                }
+                Err(e) => sink(Record::Rejected {
+                    reason: e.to_string(),
+                }),
+            },
         }
     }
 
@@ -288,6 +314,7 @@ impl Engine {
             ParamChange::ThetaMin(v) => p.learn.theta_min = v,
             ParamChange::MaxSteps(v) => p.world.max_steps = v,
             ParamChange::Strict(v) => p.world.strict = v,
+            ParamChange::FusionMethod(_) | ParamChange::StepDelayMs(_) => {}
         }
         p.validate()?;
         self.params = p;
@@ -513,6 +540,58 @@ mod tests {
         });
         assert!(matches!(recs[0], Record::Rejected { .. }));
         assert_eq!(e.params().learn.alpha, 0.3);
+    }
+
+    #[test]
+    fn a_saved_q_table_loads_and_a_missing_one_is_rejected() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("q.json");
+        let mut a = engine(3);
+        a.apply(Event::RunEpisodes { count: 5 });
+        a.apply(Event::Save { path: path.clone() });
+        let mut b = engine(8);
+        let recs = b.apply(Event::Load { path: path.clone() });
+        assert_eq!(
+            recs,
+            vec![Record::Loaded {
+                path,
+                q_hash: a.learner().q.hash()
+            }]
+        );
+        assert_eq!(b.learner().q, a.learner().q);
+        let recs = b.apply(Event::Load {
+            path: dir.path().join("none.json"),
+        });
+        assert!(matches!(&recs[0], Record::Rejected { reason } if reason.contains("none.json")));
+        assert_eq!(
+            b.learner().q,
+            a.learner().q,
+            "a failed load changes nothing"
+        );
+    }
+
+    #[test]
+    fn screen_settings_are_recorded_without_changing_learning() {
+        let mut e = engine(3);
+        let before = e.params();
+        for change in [
+            ParamChange::FusionMethod(Method::Iop),
+            ParamChange::StepDelayMs(20),
+        ] {
+            assert_eq!(
+                e.apply(Event::Set { change }),
+                vec![Record::ParamSet { change }]
+            );
+        }
+        assert_eq!(e.params(), before);
+        let line = serde_json::to_string(&Event::Set {
+            change: ParamChange::FusionMethod(Method::Neuron),
+        })
+        .unwrap();
+        assert_eq!(
+            line,
+            r#"{"kind":"set","change":{"fusion_method":"neuron"}}"#
+        );
     }
 
     #[test]

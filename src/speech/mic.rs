@@ -314,7 +314,19 @@ pub fn listen_live(
     options: &CaptureOptions,
     channel: &mut SpeechChannel,
     stop: Option<&Receiver<()>>,
+    on_partial: impl FnMut(&str),
+) -> Result<LiveOutcome, SpeechError> {
+    listen_live_metered(options, channel, stop, on_partial, &mut |_, _| {})
+}
+
+/// [`listen_live`], calling `meter` with each block's level (dBFS, RMS) and the time since
+/// capture started, for a level meter.
+pub fn listen_live_metered(
+    options: &CaptureOptions,
+    channel: &mut SpeechChannel,
+    stop: Option<&Receiver<()>>,
     mut on_partial: impl FnMut(&str),
+    meter: &mut dyn FnMut(f64, Duration),
 ) -> Result<LiveOutcome, SpeechError> {
     let input = open_input()?;
     let mut live = channel.live(input.rate)?;
@@ -338,6 +350,7 @@ pub fn listen_live(
         crossbeam_channel::select! {
             recv(input.chunks) -> chunk => {
                 let chunk = chunk.map_err(|_| no_audio(&input))?;
+                meter(dbfs(&chunk), start.elapsed());
                 if push_to_talk {
                     push(&mut live, &chunk)?;
                 } else {
@@ -385,6 +398,17 @@ pub fn listen_live(
     })
 }
 
+/// The RMS level of a block relative to full scale, in dB (−120 for silence).
+pub fn dbfs(samples: &[f32]) -> f64 {
+    let n = samples.len().max(1) as f64;
+    let ms = samples
+        .iter()
+        .map(|&s| f64::from(s) * f64::from(s))
+        .sum::<f64>()
+        / n;
+    (10.0 * ms.log10()).max(-120.0)
+}
+
 /// A stop signal sent when the next line arrives on standard input (Enter).
 pub fn enter_pressed() -> Receiver<()> {
     let (tx, rx) = crossbeam_channel::bounded(1);
@@ -404,6 +428,17 @@ mod tests {
         (0..(seconds * rate as f64) as usize)
             .map(|i| amplitude * (i as f32 * 0.3).sin())
             .collect()
+    }
+
+    #[test]
+    fn the_level_meter_reads_a_full_scale_sine_at_minus_3_dbfs() {
+        let sine: Vec<f32> = (0..48_000)
+            .map(|i| (i as f32 * 2.0 * std::f32::consts::PI * 440.0 / 48_000.0).sin())
+            .collect();
+        assert!((dbfs(&sine) + 3.01).abs() < 0.05, "{}", dbfs(&sine));
+        let quiet: Vec<f32> = sine.iter().map(|s| s * 0.01).collect();
+        assert!((dbfs(&quiet) + 43.01).abs() < 0.05);
+        assert_eq!(dbfs(&[0.0; 100]), -120.0);
     }
 
     #[test]

@@ -1,18 +1,32 @@
 //! The screen's state: what the learner and the channels last reported, and what keys mean.
+//! It keeps only what it draws: the latest snapshot, the decimated curve, the last log lines.
 
 use std::collections::VecDeque;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use crossterm::event::KeyEvent;
 
-use super::channels::ChannelUpdate;
-use super::worker::{Snapshot, Update};
+use super::curve::Curve;
+use super::keys::{self, Binding, KeyAction};
+use super::msg::{ChannelUpdate, HypothesisMatch, Snapshot, Update};
 use crate::advice::{Advice, Label, Modality, Recognition};
-use crate::engine::{Event, Record};
-use crate::fusion::Fuser;
+use crate::engine::{Event, ParamChange, Record};
+use crate::fusion::{Fuser, Method};
+use crate::gesture::skeleton::Point;
+use crate::gesture::{Frame, WindowOutput};
 
 /// Speech and gesture advice this close in time are fused as one moment.
 pub const FUSION_WINDOW: Duration = Duration::from_secs(2);
+
+/// Delays between automatic steps, slowest first; `+` and `-` move along it.
+pub const SPEEDS_MS: [u64; 8] = [1000, 500, 200, 100, 50, 20, 5, 0];
+
+/// Episodes `F` runs without drawing each step.
+pub const FAST_FORWARD: u32 = 50;
+
+/// How much `[` `]` change θmin and `e` `E` change ε.
+pub const PARAM_STEP: f64 = 0.05;
 
 /// A modality's last advice: what it recognised, when, and the evidence for the journal.
 #[derive(Clone, Debug)]
@@ -21,20 +35,6 @@ pub struct Heard {
     pub at: Instant,
     pub evidence: serde_json::Value,
 }
-
-/// Delays between automatic steps, slowest first; `+` and `-` move along it.
-pub const SPEEDS_MS: [u64; 8] = [1000, 500, 200, 100, 50, 20, 5, 0];
-
-/// The keys that give advice, with their labels.
-pub const ADVICE_KEYS: [(char, Label); 7] = [
-    ('l', Label::GoLeft),
-    ('r', Label::GoRight),
-    ('h', Label::GoHome),
-    ('g', Label::Get),
-    ('d', Label::Drop),
-    ('c', Label::Clean),
-    ('a', Label::Abort),
-];
 
 /// What a channel panel shows.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,60 +54,169 @@ pub enum ChannelStatus {
     Failed(String),
 }
 
+/// What the speech channel's view shows.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SpeechView {
+    /// While recording: the last level (dBFS) and the time so far.
+    pub level: Option<(f64, Duration)>,
+    /// While recording: the recogniser's best hypothesis so far.
+    pub partial: Option<String>,
+    /// The last utterance's hypotheses, best first, and the one DOCKS chose.
+    pub matches: Vec<HypothesisMatch>,
+    pub chosen: Option<usize>,
+}
+
+/// What the gesture channel's view shows.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GestureView {
+    pub file: Option<PathBuf>,
+    pub frame: Option<Frame>,
+    /// Where each joint was last tracked, to mark a lost joint where it was.
+    pub last_seen: Vec<Option<Point>>,
+    pub output: Option<WindowOutput>,
+    pub playing: bool,
+}
+
+/// The last fused advice: its inputs, where it came from, when.
+#[derive(Clone, Debug)]
+pub struct Fused {
+    pub advice: Advice,
+    pub speech: Option<Recognition>,
+    pub gesture: Option<Recognition>,
+    pub at: Instant,
+}
+
+impl Fused {
+    pub fn from(&self) -> &'static str {
+        match (&self.speech, &self.gesture) {
+            (Some(_), Some(_)) => "speech + gesture",
+            (Some(_), None) => "speech",
+            _ => "gesture",
+        }
+    }
+}
+
+/// Which input view the screen shows when there is room for one only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Focus {
+    Speech,
+    Gesture,
+}
+
 /// What the screen asks for after a key.
 #[derive(Debug, PartialEq)]
 pub enum Request {
-    Engine(Event),
+    /// Events for the learner, in order.
+    Engine(Vec<Event>),
     Delay(Duration),
     Talk,
     SayRecording,
     PlayGesture,
+    StopGesture,
+    /// Replay: seek by this many episodes.
+    Seek(i32),
+    /// Replay: one event.
+    StepReplay,
+    /// Replay: play or pause.
+    PlayPause,
     Quit,
+}
+
+/// Whether the screen trains or replays a journal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    Train,
+    Replay,
+}
+
+/// What the channel panels say before any input arrives.
+#[derive(Clone, Debug, Default)]
+pub struct ChannelHints {
+    pub speech: String,
+    pub gesture: String,
 }
 
 /// Everything the screen draws.
 #[derive(Debug)]
 pub struct App {
-    pub snapshot: Option<Snapshot>,
-    /// Reward of each finished episode.
-    pub rewards: Vec<f64>,
+    pub mode: Mode,
+    pub snapshot: Option<Box<Snapshot>>,
+    pub curve: Curve,
     pub successes: u32,
     pub log: VecDeque<String>,
     pub speech: ChannelStatus,
     pub gesture: ChannelStatus,
+    pub speech_view: SpeechView,
+    pub gesture_view: GestureView,
+    pub focus: Focus,
     /// The last advice the learner received, and whether it passed θmin.
     pub last_advice: Option<(Advice, bool)>,
     pub speed: usize,
     pub journal: Option<String>,
+    /// Why the learner stopped, if it did.
     pub error: Option<String>,
     pub closed: bool,
     pub fuser: Fuser,
     pub last_speech: Option<Heard>,
     pub last_gesture: Option<Heard>,
-    /// The last fused advice and which modalities it came from.
-    pub fused: Option<(Advice, String)>,
+    pub fused: Option<Fused>,
+    pub show_help: bool,
+    pub show_policy: bool,
+    /// Replay: the verdict at the end, and whether it reproduced.
+    pub verdict: Option<(String, bool)>,
+    /// Replay: events done, of how many, and whether it plays.
+    pub replay_at: Option<(usize, usize, bool)>,
+    /// The moment drawn (countdowns); the event loop sets it before each frame.
+    pub now: Instant,
+    /// Where `s` saves and `o` loads the Q-table.
+    pub qtable: PathBuf,
 }
 
 const LOG_LINES: usize = 200;
 
 impl App {
-    pub fn new(journal: Option<String>) -> App {
+    pub fn new(journal: Option<String>, fuser: Fuser, hints: ChannelHints) -> App {
+        let idle = |h: String| {
+            if h.is_empty() {
+                ChannelStatus::Off
+            } else {
+                ChannelStatus::Idle(h)
+            }
+        };
         App {
+            mode: Mode::Train,
             snapshot: None,
-            rewards: Vec::new(),
+            curve: Curve::new(),
             successes: 0,
             log: VecDeque::new(),
-            speech: ChannelStatus::Off,
-            gesture: ChannelStatus::Off,
+            speech: idle(hints.speech),
+            gesture: idle(hints.gesture),
+            speech_view: SpeechView::default(),
+            gesture_view: GestureView::default(),
+            focus: Focus::Speech,
             last_advice: None,
             speed: 2,
             journal,
             error: None,
             closed: false,
-            fuser: Fuser::new(crate::fusion::Method::Model),
+            fuser,
             last_speech: None,
             last_gesture: None,
             fused: None,
+            show_help: false,
+            show_policy: false,
+            verdict: None,
+            replay_at: None,
+            now: Instant::now(),
+            qtable: PathBuf::from("qtable.json"),
+        }
+    }
+
+    /// The key table of this mode.
+    pub fn keys(&self) -> &'static [Binding] {
+        match self.mode {
+            Mode::Train => keys::TRAIN,
+            Mode::Replay => keys::REPLAY,
         }
     }
 
@@ -128,7 +237,19 @@ impl App {
             Update::Channel(c) => return self.channel(c, now),
             Update::Snapshot(s) => self.snapshot = Some(s),
             Update::Records(records) => {
+                // A fast-forward brings thousands of steps: only the last lines can show.
+                let skip = records
+                    .iter()
+                    .filter(|r| matches!(r, Record::Step { .. }))
+                    .count()
+                    .saturating_sub(LOG_LINES);
+                let mut steps = 0;
                 for r in records {
+                    let is_step = matches!(r, Record::Step { .. });
+                    steps += usize::from(is_step);
+                    if is_step && steps <= skip {
+                        continue;
+                    }
                     self.record(r);
                 }
             }
@@ -140,21 +261,55 @@ impl App {
                 self.log(format!("session closed, Q-table {q_hash}"));
                 self.closed = true;
             }
+            Update::ReplayAt {
+                done,
+                events,
+                playing,
+            } => self.replay_at = Some((done, events, playing)),
+            Update::Restart => {
+                self.curve = Curve::new();
+                self.successes = 0;
+                self.last_advice = None;
+                self.fused = None;
+                self.log("replay: back to the start".into());
+            }
+            Update::Verdict { text, reproduced } => {
+                self.log(text.clone());
+                self.verdict = Some((text, reproduced));
+            }
         }
         None
     }
 
     fn channel(&mut self, update: ChannelUpdate, now: Instant) -> Option<Event> {
         match update {
-            ChannelUpdate::SpeechBusy(t) => self.speech = ChannelStatus::Busy(t),
+            ChannelUpdate::SpeechBusy(t) => {
+                self.focus = Focus::Speech;
+                self.speech_view.level = None;
+                self.speech_view.partial = None;
+                self.speech = ChannelStatus::Busy(t);
+            }
             ChannelUpdate::SpeechPartial(p) => {
-                self.speech = ChannelStatus::Busy(format!("hearing \"{p}\"… t to stop"))
+                self.focus = Focus::Speech;
+                self.speech = ChannelStatus::Busy(format!("hearing \"{p}\"… t to stop"));
+                self.speech_view.partial = Some(p);
+            }
+            ChannelUpdate::SpeechLevel { dbfs, elapsed } => {
+                self.focus = Focus::Speech;
+                self.speech_view.level = Some((dbfs, elapsed));
+                self.speech = ChannelStatus::Busy(format!(
+                    "recording {:.1} s… t to stop",
+                    elapsed.as_secs_f64()
+                ));
             }
             ChannelUpdate::SpeechFailed(e) => {
                 self.log(format!("speech: {e}"));
+                self.speech_view.level = None;
+                self.speech_view.partial = None;
                 self.speech = ChannelStatus::Failed(e);
             }
-            ChannelUpdate::Speech(r) => {
+            ChannelUpdate::Speech { result: r, matches } => {
+                self.focus = Focus::Speech;
                 let heard = r.nbest.first().map_or("", |h| h.text.as_str());
                 self.speech = ChannelStatus::Result {
                     label: r.label,
@@ -168,6 +323,12 @@ impl App {
                     r.label,
                     r.confidence.value()
                 ));
+                self.speech_view = SpeechView {
+                    level: None,
+                    partial: None,
+                    chosen: matches.iter().position(|m| m.text == r.hypothesis),
+                    matches,
+                };
                 self.last_speech = Some(Heard {
                     recognition: r.recognition(),
                     at: now,
@@ -175,12 +336,30 @@ impl App {
                 });
                 return self.fuse(now);
             }
-            ChannelUpdate::GestureBusy(t) => self.gesture = ChannelStatus::Busy(t),
+            ChannelUpdate::GestureBusy(t) => {
+                self.focus = Focus::Gesture;
+                self.gesture_view.playing = true;
+                self.gesture = ChannelStatus::Busy(t);
+            }
+            ChannelUpdate::GestureFrame(frame) => {
+                self.focus = Focus::Gesture;
+                let seen = &mut self.gesture_view.last_seen;
+                seen.resize(frame.joints.len(), None);
+                for (s, j) in seen.iter_mut().zip(frame.joints.iter()) {
+                    if j.is_some() {
+                        *s = *j;
+                    }
+                }
+                self.gesture_view.frame = Some(frame);
+            }
             ChannelUpdate::GestureFailed(e) => {
                 self.log(format!("gesture: {e}"));
+                self.gesture_view.playing = false;
                 self.gesture = ChannelStatus::Failed(e);
             }
             ChannelUpdate::GestureLive { file, output } => {
+                self.gesture_view.output = Some(output);
+                self.gesture_view.file = Some(file.clone());
                 self.gesture = ChannelStatus::Result {
                     label: output.label,
                     confidence: output.confidence.value(),
@@ -207,17 +386,23 @@ impl App {
                     return self.fuse(now);
                 }
             }
-            ChannelUpdate::GestureDone(file) => {
-                self.log(format!("gesture: {} finished", file.display()));
-                if let ChannelStatus::Result { detail, .. } = &mut self.gesture {
-                    *detail = "finished".into();
-                }
-            }
+            ChannelUpdate::GestureDone(file) => self.gesture_ended(&file, "finished"),
+            ChannelUpdate::GestureCancelled(file) => self.gesture_ended(&file, "stopped"),
         }
         None
     }
 
-    /// Fuses the modalities' latest advice of this moment into one (paper §IV-C).
+    fn gesture_ended(&mut self, file: &std::path::Path, how: &str) {
+        self.gesture_view.playing = false;
+        self.log(format!("gesture: {} {how}", file.display()));
+        match &mut self.gesture {
+            ChannelStatus::Result { detail, .. } => *detail = how.to_string(),
+            other => *other = ChannelStatus::Idle(format!("{} {how}", file.display())),
+        }
+    }
+
+    /// Fuses the modalities' latest advice of this moment into one (paper §IV-C). A replay
+    /// shows the channels but takes its advice from the journal.
     fn fuse(&mut self, now: Instant) -> Option<Event> {
         let recent = |h: &Option<Heard>| {
             h.as_ref()
@@ -229,13 +414,16 @@ impl App {
             speech.as_ref().map(|h| &h.recognition),
             gesture.as_ref().map(|h| &h.recognition),
         )?;
-        let from = match (&speech, &gesture) {
-            (Some(_), Some(_)) => "speech + gesture",
-            (Some(_), None) => "speech",
-            _ => "gesture",
-        };
-        self.fused = Some((advice, from.to_string()));
         debug_assert_eq!(advice.modality, Modality::Fused);
+        self.fused = Some(Fused {
+            advice,
+            speech: speech.as_ref().map(|h| h.recognition),
+            gesture: gesture.as_ref().map(|h| h.recognition),
+            at: now,
+        });
+        if self.mode == Mode::Replay {
+            return None;
+        }
         Some(Event::Advise {
             advice,
             input: Some(crate::channels::fused_evidence(
@@ -244,6 +432,20 @@ impl App {
                 gesture.map(|h| h.evidence),
             )),
         })
+    }
+
+    /// How long the fusion window stays open for the other modality, if one is waited for.
+    pub fn fusion_countdown(&self) -> Option<(Duration, &'static str)> {
+        let f = self.fused.as_ref()?;
+        let missing = match (&f.speech, &f.gesture) {
+            (Some(_), None) => "gesture",
+            (None, Some(_)) => "speech",
+            _ => return None,
+        };
+        FUSION_WINDOW
+            .checked_sub(self.now.saturating_duration_since(f.at))
+            .filter(|d| !d.is_zero())
+            .map(|d| (d, missing))
     }
 
     fn record(&mut self, r: Record) {
@@ -288,7 +490,7 @@ impl App {
                 steps,
                 outcome,
             } => {
-                self.rewards.push(reward);
+                self.curve.push(reward);
                 if outcome == crate::world::Outcome::Success {
                     self.successes += 1;
                 }
@@ -300,9 +502,19 @@ impl App {
             }
             Record::Paused => self.log("paused".into()),
             Record::Resumed => self.log("running".into()),
-            Record::ParamSet { change } => self.log(format!("set {change:?}")),
+            Record::ParamSet { change } => {
+                if let ParamChange::FusionMethod(m) = change {
+                    if self.fuser.method() != m {
+                        self.fuser = Fuser::new(m);
+                    }
+                }
+                self.log(describe_change(change));
+            }
             Record::Saved { path, q_hash } => {
                 self.log(format!("saved Q-table {q_hash} to {}", path.display()))
+            }
+            Record::Loaded { path, q_hash } => {
+                self.log(format!("loaded Q-table {q_hash} from {}", path.display()))
             }
             Record::Rejected { reason } => self.log(format!("not done: {reason}")),
         }
@@ -316,51 +528,148 @@ impl App {
         Duration::from_millis(SPEEDS_MS[self.speed])
     }
 
-    /// What a key asks for.
-    pub fn key(&mut self, key: KeyEvent, save_path: &std::path::Path) -> Option<Request> {
-        if key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c') {
-            return Some(Request::Quit);
+    fn params(&self) -> crate::engine::Params {
+        self.snapshot
+            .as_ref()
+            .map_or_else(Default::default, |s| s.params)
+    }
+
+    fn set(change: ParamChange) -> Option<Request> {
+        Some(Request::Engine(vec![Event::Set { change }]))
+    }
+
+    /// A new speed: the learner's delay, and a journalled record of it.
+    fn speed_to(&mut self, speed: usize) -> Option<Request> {
+        self.speed = speed;
+        if self.mode == Mode::Replay {
+            return Some(Request::Delay(self.delay()));
         }
-        match key.code {
-            KeyCode::Esc | KeyCode::Char('q') => Some(Request::Quit),
-            KeyCode::Char(' ') => Some(Request::Engine(Event::Step)),
-            KeyCode::Enter | KeyCode::Char('p') => Some(Request::Engine(if self.paused() {
+        Some(Request::Engine(vec![Event::Set {
+            change: ParamChange::StepDelayMs(SPEEDS_MS[speed]),
+        }]))
+    }
+
+    /// What a key asks for, by the mode's key table.
+    pub fn key(&mut self, key: KeyEvent) -> Option<Request> {
+        let action = keys::action(self.keys(), &key)?;
+        if self.show_help {
+            // The overlay takes ? and Esc; any other key closes it and acts.
+            self.show_help = false;
+            if matches!(action, KeyAction::Help | KeyAction::Back) {
+                return None;
+            }
+        }
+        let replay = self.mode == Mode::Replay;
+        let p = self.params();
+        match action {
+            KeyAction::Quit => Some(Request::Quit),
+            KeyAction::Back if self.gesture_view.playing && !replay => Some(Request::StopGesture),
+            KeyAction::Back => Some(Request::Quit),
+            KeyAction::Help => {
+                self.show_help = true;
+                None
+            }
+            KeyAction::TogglePolicy => {
+                self.show_policy = !self.show_policy;
+                None
+            }
+            KeyAction::Step if replay => Some(Request::StepReplay),
+            KeyAction::RunPause if replay => Some(Request::PlayPause),
+            KeyAction::SeekBack => Some(Request::Seek(-1)),
+            KeyAction::SeekForward => Some(Request::Seek(1)),
+            KeyAction::SeekStart => Some(Request::Seek(i32::MIN)),
+            KeyAction::SeekEnd => Some(Request::Seek(i32::MAX)),
+            KeyAction::Faster => self.speed_to((self.speed + 1).min(SPEEDS_MS.len() - 1)),
+            KeyAction::Slower => self.speed_to(self.speed.saturating_sub(1)),
+            _ if replay => None,
+            KeyAction::Step => Some(Request::Engine(vec![Event::Step])),
+            KeyAction::RunPause => Some(Request::Engine(vec![if self.paused() {
                 Event::Resume
             } else {
                 Event::Pause
-            })),
-            KeyCode::Char('+') | KeyCode::Char('=') | KeyCode::Right => {
-                self.speed = (self.speed + 1).min(SPEEDS_MS.len() - 1);
-                Some(Request::Delay(self.delay()))
+            }])),
+            KeyAction::FastForward => {
+                let run = Event::RunEpisodes {
+                    count: FAST_FORWARD,
+                };
+                Some(Request::Engine(if self.paused() {
+                    vec![Event::Resume, run, Event::Pause]
+                } else {
+                    vec![run]
+                }))
             }
-            KeyCode::Char('-') | KeyCode::Left => {
-                self.speed = self.speed.saturating_sub(1);
-                Some(Request::Delay(self.delay()))
+            KeyAction::ThetaDown => Self::set(ParamChange::ThetaMin(round(
+                (p.learn.theta_min - PARAM_STEP).max(0.0),
+            ))),
+            KeyAction::ThetaUp => Self::set(ParamChange::ThetaMin(round(
+                (p.learn.theta_min + PARAM_STEP).min(1.0),
+            ))),
+            KeyAction::EpsilonDown => Self::set(ParamChange::Epsilon(round(
+                (p.learn.epsilon - PARAM_STEP).max(0.0),
+            ))),
+            KeyAction::EpsilonUp => Self::set(ParamChange::Epsilon(round(
+                (p.learn.epsilon + PARAM_STEP).min(1.0),
+            ))),
+            KeyAction::Method => {
+                let next = match self.fuser.method() {
+                    Method::Model => Method::Neuron,
+                    Method::Neuron => Method::Iop,
+                    Method::Iop => Method::Model,
+                };
+                Self::set(ParamChange::FusionMethod(next))
             }
-            KeyCode::Char('s') => Some(Request::Engine(Event::Save {
-                path: save_path.to_path_buf(),
-            })),
-            KeyCode::Char('t') => Some(Request::Talk),
-            KeyCode::Char('w') => Some(Request::SayRecording),
-            KeyCode::Char('f') => Some(Request::PlayGesture),
-            KeyCode::Char(c) => ADVICE_KEYS.iter().find(|(k, _)| *k == c).map(|(_, label)| {
-                Request::Engine(Event::Advise {
-                    advice: Advice::keystroke(*label),
-                    input: Some(serde_json::json!({ "key": c.to_string() })),
-                })
-            }),
-            _ => None,
+            KeyAction::Save => Some(Request::Engine(vec![Event::Save {
+                path: self.qtable.clone(),
+            }])),
+            KeyAction::Load => Some(Request::Engine(vec![Event::Load {
+                path: self.qtable.clone(),
+            }])),
+            KeyAction::Talk => Some(Request::Talk),
+            KeyAction::SayRecording => Some(Request::SayRecording),
+            KeyAction::PlayGesture if self.gesture_view.playing => Some(Request::StopGesture),
+            KeyAction::PlayGesture => Some(Request::PlayGesture),
+            KeyAction::Advise(label) => Some(Request::Engine(vec![Event::Advise {
+                advice: Advice::keystroke(label),
+                input: Some(serde_json::json!({ "key": label_key(label) })),
+            }])),
         }
     }
 }
 
+/// Parameters moved by keys stay on the 0.05 grid despite floating-point sums.
+fn round(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
+
+/// The key that advises `label`, as the journal keeps it.
+fn label_key(label: Label) -> String {
+    keys::TRAIN
+        .iter()
+        .find(|b| b.action == KeyAction::Advise(label))
+        .map_or_else(|| label.to_string(), |b| b.shown.to_string())
+}
+
+fn describe_change(change: ParamChange) -> String {
+    match change {
+        ParamChange::Alpha(v) => format!("set α = {v}"),
+        ParamChange::Gamma(v) => format!("set γ = {v}"),
+        ParamChange::Epsilon(v) => format!("set ε = {v:.2}"),
+        ParamChange::ThetaMin(v) => format!("set θmin = {v:.2}"),
+        ParamChange::MaxSteps(v) => format!("set max steps = {v}"),
+        ParamChange::Strict(v) => format!("set strict = {v}"),
+        ParamChange::FusionMethod(m) => format!("set fusion method = {m}"),
+        ParamChange::StepDelayMs(0) => "set speed = fastest".to_string(),
+        ParamChange::StepDelayMs(ms) => format!("set speed = {ms} ms/step"),
+    }
+}
+
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::advice::{Confidence, Modality};
-    use crate::gesture::WindowOutput;
+    use crossterm::event::{KeyCode, KeyModifiers};
 
-    fn speech(label: Label, c: f64) -> ChannelUpdate {
+    pub(crate) fn speech(label: Label, c: f64) -> ChannelUpdate {
         let lexicon = crate::speech::Lexicon::bundled().clone();
         let docks = crate::speech::Docks::new(&lexicon);
         let m = docks
@@ -382,10 +691,13 @@ mod tests {
             accepted: true,
         };
         r.scores.insert(label, c);
-        ChannelUpdate::Speech(r)
+        ChannelUpdate::Speech {
+            result: r,
+            matches: vec![],
+        }
     }
 
-    fn gesture(label: Label, c: f64) -> ChannelUpdate {
+    pub(crate) fn gesture(label: Label, c: f64) -> ChannelUpdate {
         let mut counts = [0u8; 8];
         counts[label.index()] = (c * 5.0).round() as u8;
         ChannelUpdate::GestureLive {
@@ -405,6 +717,10 @@ mod tests {
         }
     }
 
+    fn app() -> App {
+        App::new(None, Fuser::new(Method::Model), ChannelHints::default())
+    }
+
     fn advised(e: Option<Event>) -> Advice {
         match e {
             Some(Event::Advise { advice, .. }) => advice,
@@ -412,20 +728,28 @@ mod tests {
         }
     }
 
+    fn key(c: KeyCode) -> KeyEvent {
+        KeyEvent::new(c, KeyModifiers::NONE)
+    }
+
     #[test]
     fn speech_and_gesture_of_one_moment_are_fused_and_later_ones_are_not() {
-        let mut app = App::new(None);
+        let mut app = app();
         let t0 = Instant::now();
         let a = advised(app.update_at(Update::Channel(speech(Label::Clean, 0.8)), t0));
         assert_eq!(a.modality, Modality::Fused);
         assert!((a.confidence.value() - (1.8f64).ln() / 3f64.ln()).abs() < 1e-9);
+        app.now = t0 + Duration::from_millis(500);
+        let (left, waiting) = app.fusion_countdown().expect("waits for the gesture");
+        assert_eq!((left, waiting), (Duration::from_millis(1500), "gesture"));
         // Agreeing gesture within the window: both count (eq. 4, φ = γA + γV).
         let b = advised(app.update_at(
             Update::Channel(gesture(Label::Clean, 0.6)),
             t0 + Duration::from_millis(500),
         ));
         assert!((b.confidence.value() - (2.4f64).ln() / 3f64.ln()).abs() < 1e-9);
-        assert_eq!(app.fused.as_ref().unwrap().1, "speech + gesture");
+        assert_eq!(app.fused.as_ref().unwrap().from(), "speech + gesture");
+        assert_eq!(app.fusion_countdown(), None, "both inputs are in");
         // A gesture long after the utterance is fused alone.
         let c = advised(app.update_at(
             Update::Channel(gesture(Label::Get, 0.6)),
@@ -437,7 +761,7 @@ mod tests {
 
     #[test]
     fn the_partial_hypothesis_shows_while_the_trainer_speaks() {
-        let mut app = App::new(None);
+        let mut app = app();
         let partial = ChannelUpdate::SpeechPartial("pick it".into());
         assert!(app.update(Update::Channel(partial)).is_none());
         assert_eq!(
@@ -452,7 +776,7 @@ mod tests {
 
     #[test]
     fn a_failing_channel_shows_in_its_panel_only() {
-        let mut app = App::new(None);
+        let mut app = app();
         assert!(app
             .update(Update::Channel(ChannelUpdate::SpeechFailed(
                 "microphone: no input device".into()
@@ -464,5 +788,76 @@ mod tests {
         );
         assert_eq!(app.gesture, ChannelStatus::Off);
         assert!(app.error.is_none());
+    }
+
+    #[test]
+    fn keys_steer_theta_epsilon_method_and_fast_forward_by_engine_events() {
+        let mut app = app();
+        let set = |r: Option<Request>| match r {
+            Some(Request::Engine(events)) => events,
+            other => panic!("expected engine events, got {other:?}"),
+        };
+        assert_eq!(
+            set(app.key(key(KeyCode::Char(']')))),
+            vec![Event::Set {
+                change: ParamChange::ThetaMin(0.3)
+            }]
+        );
+        assert_eq!(
+            set(app.key(key(KeyCode::Char('e')))),
+            vec![Event::Set {
+                change: ParamChange::Epsilon(0.05)
+            }]
+        );
+        assert_eq!(
+            set(app.key(key(KeyCode::Char('m')))),
+            vec![Event::Set {
+                change: ParamChange::FusionMethod(Method::Neuron)
+            }]
+        );
+        // The method changes when the engine has recorded it, so a replay changes it too.
+        assert_eq!(app.fuser.method(), Method::Model);
+        app.update(Update::Records(vec![Record::ParamSet {
+            change: ParamChange::FusionMethod(Method::Neuron),
+        }]));
+        assert_eq!(app.fuser.method(), Method::Neuron);
+        // Paused: F resumes, runs 50 episodes and pauses again.
+        assert_eq!(
+            set(app.key(key(KeyCode::Char('F')))),
+            vec![
+                Event::Resume,
+                Event::RunEpisodes { count: 50 },
+                Event::Pause
+            ]
+        );
+    }
+
+    #[test]
+    fn help_opens_and_closes_and_esc_stops_a_gesture_before_quitting() {
+        let mut app = app();
+        assert_eq!(app.key(key(KeyCode::Char('?'))), None);
+        assert!(app.show_help);
+        assert_eq!(app.key(key(KeyCode::Esc)), None);
+        assert!(!app.show_help);
+        app.update(Update::Channel(ChannelUpdate::GestureBusy(
+            "playing".into(),
+        )));
+        assert_eq!(app.key(key(KeyCode::Char('f'))), Some(Request::StopGesture));
+        assert_eq!(app.key(key(KeyCode::Esc)), Some(Request::StopGesture));
+        app.update(Update::Channel(ChannelUpdate::GestureCancelled(
+            "g.csv".into(),
+        )));
+        assert_eq!(app.key(key(KeyCode::Esc)), Some(Request::Quit));
+    }
+
+    #[test]
+    fn a_fast_forward_keeps_only_the_lines_it_can_show() {
+        let mut engine = crate::engine::Engine::new(1, Default::default()).unwrap();
+        let records = engine.apply(Event::RunEpisodes { count: 50 });
+        let mut app = app();
+        app.update(Update::Records(records));
+        assert_eq!(app.curve.episodes(), 50);
+        assert_eq!(app.log.len(), LOG_LINES);
+        assert!(app.log.back().unwrap().contains("episode 50 ended"));
     }
 }

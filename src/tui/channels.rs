@@ -1,74 +1,69 @@
 //! The recognition channels of the trainer screen, each on its own thread: the microphone
 //! (push-to-talk), the speech recogniser (model loaded once) and the gesture player (a file
-//! replayed in real time through the streaming classifier). A failure stays in its channel.
+//! replayed in real time through the streaming classifier). A failure, even a panic, stays in
+//! its channel's panel.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, Sender};
 
-use super::worker::Update;
-use crate::gesture::{GestureModel, StreamClassifier, WindowOutput};
-use crate::speech::{mic, Backend, SpeechChannel, SpeechResult};
-
-/// What a channel reports to the screen.
-#[derive(Debug)]
-pub enum ChannelUpdate {
-    SpeechBusy(String),
-    /// The recogniser's best hypothesis so far, while the trainer speaks.
-    SpeechPartial(String),
-    Speech(SpeechResult),
-    SpeechFailed(String),
-    GestureBusy(String),
-    /// A window of the streaming classifier, while a file plays.
-    GestureLive {
-        file: PathBuf,
-        output: WindowOutput,
-    },
-    GestureDone(PathBuf),
-    GestureFailed(String),
-}
+use super::msg::{ChannelUpdate, HypothesisMatch, Update};
+use super::worker::catch;
+use crate::gesture::{GestureModel, StreamClassifier};
+use crate::speech::{mic, Backend, Docks, Lexicon, SpeechChannel, SpeechResult};
 
 enum SpeechJob {
     Wav(PathBuf),
+    /// Push-to-talk: record until `stop`, decoding live, and save the utterance at `path`.
+    Talk {
+        stop: Receiver<()>,
+        path: PathBuf,
+    },
 }
 
-/// Handles to the channel threads.
-pub struct Channels {
-    asr: Backend,
+/// Handles to the channel threads of a live session.
+pub struct LiveChannels {
     speech: Sender<SpeechJob>,
     gesture: Sender<PathBuf>,
+    /// Set to stop the file playing; the player clears it when it starts the next one.
+    stop_gesture: Arc<AtomicBool>,
     updates: Sender<Update>,
     recording: Option<Sender<()>>,
     utterances: u32,
     utterance_stem: PathBuf,
 }
 
-impl Channels {
-    /// Starts the speech and gesture threads. Nothing heavy happens until first use.
+/// Level reports per second while recording.
+const LEVELS_PER_SECOND: f64 = 20.0;
+
+impl LiveChannels {
+    /// Starts the speech and gesture threads. The recogniser is the one `preloaded` (loaded
+    /// before the screen took the terminal) or loads at once; the gesture model on first use.
     pub fn start(
         asr: Backend,
+        preloaded: Option<Result<SpeechChannel, String>>,
         gesture_model: Option<PathBuf>,
         utterance_stem: PathBuf,
         updates: Sender<Update>,
-    ) -> Channels {
+    ) -> LiveChannels {
         let (speech_tx, speech_rx) = crossbeam_channel::unbounded();
-        let u = updates.clone();
-        std::thread::Builder::new()
-            .name("speech".into())
-            .spawn(move || speech_thread(asr, speech_rx, u))
-            .expect("the speech thread starts");
+        spawn("speech", updates.clone(), ChannelUpdate::SpeechFailed, {
+            let u = updates.clone();
+            move || speech_thread(asr, preloaded, speech_rx, u)
+        });
         let (gesture_tx, gesture_rx) = crossbeam_channel::unbounded();
-        let u = updates.clone();
-        std::thread::Builder::new()
-            .name("gesture".into())
-            .spawn(move || gesture_thread(gesture_model, gesture_rx, u))
-            .expect("the gesture thread starts");
-        Channels {
-            asr,
+        let stop_gesture = Arc::new(AtomicBool::new(false));
+        spawn("gesture", updates.clone(), ChannelUpdate::GestureFailed, {
+            let (u, stop) = (updates.clone(), Arc::clone(&stop_gesture));
+            move || gesture_thread(gesture_model, gesture_rx, stop, u)
+        });
+        LiveChannels {
             speech: speech_tx,
             gesture: gesture_tx,
+            stop_gesture,
             updates,
             recording: None,
             utterances: 0,
@@ -95,15 +90,13 @@ impl Channels {
             self.utterance_stem.display(),
             self.utterances
         ));
-        let asr = self.asr;
-        let updates = self.updates.clone();
-        let _ = updates.send(Update::Channel(ChannelUpdate::SpeechBusy(
+        let _ = self.updates.send(Update::Channel(ChannelUpdate::SpeechBusy(
             "recording… press t to stop".into(),
         )));
-        std::thread::Builder::new()
-            .name("microphone".into())
-            .spawn(move || mic_thread(asr, stop_rx, path, updates))
-            .expect("the microphone thread starts");
+        let _ = self.speech.send(SpeechJob::Talk {
+            stop: stop_rx,
+            path,
+        });
     }
 
     /// Whether the microphone is recording.
@@ -115,53 +108,140 @@ impl Channels {
     pub fn play(&self, file: PathBuf) {
         let _ = self.gesture.send(file);
     }
-}
 
-/// Records and recognises at once: the decoder hears the audio as it comes (its partial
-/// hypothesis goes to the screen), so the advice is ready as soon as the trainer stops.
-fn mic_thread(asr: Backend, stop: Receiver<()>, path: PathBuf, updates: Sender<Update>) {
-    let send = |u: ChannelUpdate| {
-        let _ = updates.send(Update::Channel(u));
-    };
-    let options = mic::CaptureOptions::default();
-    let outcome = SpeechChannel::new(asr).and_then(|mut ch| {
-        mic::listen_live(&options, &mut ch, Some(&stop), |p| {
-            send(ChannelUpdate::SpeechPartial(p.to_string()))
-        })
-    });
-    match outcome {
-        Ok(mut outcome) => {
-            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                let _ = std::fs::create_dir_all(dir);
-            }
-            outcome.result.file = Some(path.clone());
-            send(ChannelUpdate::Speech(outcome.result));
-            if let Err(e) = outcome.audio.save_wav(&path) {
-                send(ChannelUpdate::SpeechFailed(format!(
-                    "{}: cannot save: {e}",
-                    path.display()
-                )));
-            }
+    /// Stops the gesture file playing, if one is.
+    pub fn stop_gesture(&self) {
+        self.stop_gesture.store(true, Ordering::SeqCst);
+    }
+
+    /// Stops what would keep a channel busy at quit: the recording and the gesture playing.
+    pub fn stop_all(&mut self) {
+        if let Some(stop) = self.recording.take() {
+            let _ = stop.send(());
         }
-        Err(e) => send(ChannelUpdate::SpeechFailed(e.to_string())),
+        self.stop_gesture();
     }
 }
 
-fn speech_thread(asr: Backend, jobs: Receiver<SpeechJob>, updates: Sender<Update>) {
+/// Starts a channel thread whose panic is reported as that channel's failure.
+fn spawn(
+    name: &str,
+    updates: Sender<Update>,
+    failed: fn(String) -> ChannelUpdate,
+    body: impl FnOnce() + Send + 'static,
+) {
+    let what = format!("the {name} channel");
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(move || {
+            if let Err(e) = catch(&what, body) {
+                let _ = updates.send(Update::Channel(failed(e)));
+            }
+        })
+        .expect("a channel thread starts");
+}
+
+/// Records from the microphone and recognises at once: the decoder hears the audio as it
+/// comes (its partial hypothesis and the level go to the screen), so the advice is ready as
+/// soon as the trainer stops. The utterance is saved at `path`.
+fn live_utterance(
+    ch: &mut SpeechChannel,
+    stop: &Receiver<()>,
+    path: &std::path::Path,
+    updates: &Sender<Update>,
+) -> Result<SpeechResult, crate::speech::SpeechError> {
+    let send = |u: ChannelUpdate| {
+        let _ = updates.send(Update::Channel(u));
+    };
+    let mut last: Option<Duration> = None;
+    let mut meter = |dbfs: f64, elapsed: Duration| {
+        if last.is_none_or(|l| (elapsed - l).as_secs_f64() >= 1.0 / LEVELS_PER_SECOND) {
+            last = Some(elapsed);
+            send(ChannelUpdate::SpeechLevel { dbfs, elapsed });
+        }
+    };
+    let options = mic::CaptureOptions::default();
+    let mut outcome = mic::listen_live_metered(
+        &options,
+        ch,
+        Some(stop),
+        |p| send(ChannelUpdate::SpeechPartial(p.to_string())),
+        &mut meter,
+    )?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        let _ = std::fs::create_dir_all(dir);
+    }
+    if let Err(e) = outcome.audio.save_wav(path) {
+        send(ChannelUpdate::SpeechFailed(format!(
+            "{}: cannot save: {e}",
+            path.display()
+        )));
+    }
+    outcome.result.file = Some(path.to_path_buf());
+    Ok(outcome.result)
+}
+
+/// Each hypothesis of an utterance with the sentence DOCKS matches it to on its own.
+pub fn hypothesis_matches(
+    docks: &Docks,
+    lexicon: &Lexicon,
+    r: &SpeechResult,
+) -> Vec<HypothesisMatch> {
+    r.nbest
+        .iter()
+        .filter_map(|h| {
+            let m = docks.match_texts(lexicon, &[h.text.as_str()])?;
+            Some(HypothesisMatch {
+                text: h.text.clone(),
+                sentence: m.sentence.clone(),
+                distance: m.distance,
+                confidence: m.confidence.value(),
+            })
+        })
+        .collect()
+}
+
+fn speech_thread(
+    asr: Backend,
+    preloaded: Option<Result<SpeechChannel, String>>,
+    jobs: Receiver<SpeechJob>,
+    updates: Sender<Update>,
+) {
     let send = |u: ChannelUpdate| updates.send(Update::Channel(u)).is_ok();
-    let mut channel: Option<SpeechChannel> = None;
+    let mut channel: Option<(SpeechChannel, Docks)> = None;
+    // The recogniser is ready before the first utterance; a failure shows in the panel and
+    // loading is tried again at the next job.
+    let load = |channel: &mut Option<(SpeechChannel, Docks)>| match SpeechChannel::new(asr) {
+        Ok(c) => {
+            let docks = Docks::new(c.lexicon());
+            *channel = Some((c, docks));
+            true
+        }
+        Err(e) => {
+            send(ChannelUpdate::SpeechFailed(e.to_string()));
+            false
+        }
+    };
+    match preloaded {
+        Some(Ok(c)) => {
+            let docks = Docks::new(c.lexicon());
+            channel = Some((c, docks));
+        }
+        Some(Err(e)) => {
+            send(ChannelUpdate::SpeechFailed(e));
+        }
+        None => {
+            load(&mut channel);
+        }
+    }
     for job in jobs {
         if channel.is_none() {
             send(ChannelUpdate::SpeechBusy(format!("loading {asr}…")));
-            match SpeechChannel::new(asr) {
-                Ok(c) => channel = Some(c),
-                Err(e) => {
-                    send(ChannelUpdate::SpeechFailed(e.to_string()));
-                    continue;
-                }
+            if !load(&mut channel) {
+                continue;
             }
         }
-        let ch = channel.as_mut().expect("built above");
+        let (ch, docks) = channel.as_mut().expect("built above");
         let result = match job {
             SpeechJob::Wav(p) => {
                 send(ChannelUpdate::SpeechBusy(format!(
@@ -170,9 +250,13 @@ fn speech_thread(asr: Backend, jobs: Receiver<SpeechJob>, updates: Sender<Update
                 )));
                 ch.recognize_wav(&p)
             }
+            SpeechJob::Talk { stop, path } => live_utterance(ch, &stop, &path, &updates),
         };
         let ok = match result {
-            Ok(r) => send(ChannelUpdate::Speech(r)),
+            Ok(result) => {
+                let matches = hypothesis_matches(docks, ch.lexicon(), &result);
+                send(ChannelUpdate::Speech { result, matches })
+            }
             Err(e) => send(ChannelUpdate::SpeechFailed(e.to_string())),
         };
         if !ok {
@@ -181,10 +265,19 @@ fn speech_thread(asr: Backend, jobs: Receiver<SpeechJob>, updates: Sender<Update
     }
 }
 
-fn gesture_thread(model_path: Option<PathBuf>, files: Receiver<PathBuf>, updates: Sender<Update>) {
+/// How often the player looks at the stop flag while waiting for the next frame.
+const STOP_POLL: Duration = Duration::from_millis(20);
+
+fn gesture_thread(
+    model_path: Option<PathBuf>,
+    files: Receiver<PathBuf>,
+    stop: Arc<AtomicBool>,
+    updates: Sender<Update>,
+) {
     let send = |u: ChannelUpdate| updates.send(Update::Channel(u)).is_ok();
     let mut model: Option<Arc<GestureModel>> = None;
     for file in files {
+        stop.store(false, Ordering::SeqCst);
         if model.is_none() {
             match crate::channels::load_gesture_model(model_path.as_deref()) {
                 Ok(m) => model = Some(Arc::new(m)),
@@ -202,16 +295,24 @@ fn gesture_thread(model_path: Option<PathBuf>, files: Receiver<PathBuf>, updates
             }
         };
         send(ChannelUpdate::GestureBusy(format!(
-            "playing {}",
+            "playing {} (f or Esc stops)",
             file.display()
         )));
         let mut stream = StreamClassifier::new(Arc::clone(model.as_ref().expect("loaded above")));
         let start = Instant::now();
         let t0 = recording.frames.first().map_or(0.0, |f| f.t);
-        for frame in &recording.frames {
+        let mut cancelled = false;
+        'frames: for frame in &recording.frames {
             let due = Duration::from_secs_f64((frame.t - t0).max(0.0));
-            if let Some(wait) = due.checked_sub(start.elapsed()) {
-                std::thread::sleep(wait);
+            while let Some(wait) = due.checked_sub(start.elapsed()) {
+                if stop.load(Ordering::SeqCst) {
+                    cancelled = true;
+                    break 'frames;
+                }
+                std::thread::sleep(wait.min(STOP_POLL));
+            }
+            if !send(ChannelUpdate::GestureFrame(*frame)) {
+                return;
             }
             if let Some(output) = stream.push(frame) {
                 if !send(ChannelUpdate::GestureLive {
@@ -222,6 +323,63 @@ fn gesture_thread(model_path: Option<PathBuf>, files: Receiver<PathBuf>, updates
                 }
             }
         }
-        send(ChannelUpdate::GestureDone(file));
+        send(if cancelled || stop.load(Ordering::SeqCst) {
+            ChannelUpdate::GestureCancelled(file)
+        } else {
+            ChannelUpdate::GestureDone(file)
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panicking_channel_thread_reports_in_its_own_panel() {
+        let (tx, rx) = crossbeam_channel::unbounded();
+        spawn("gesture", tx, ChannelUpdate::GestureFailed, || {
+            panic!("frame 12 has no joints")
+        });
+        match rx.recv_timeout(Duration::from_secs(10)) {
+            Ok(Update::Channel(ChannelUpdate::GestureFailed(e))) => {
+                assert_eq!(e, "the gesture channel panicked: frame 12 has no joints")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_gesture_file_plays_frame_by_frame_and_stops_when_asked() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let file = root.join("recordings/gestures/continuous/session-1.csv");
+        let (tx, rx) = crossbeam_channel::unbounded();
+        let channels = LiveChannels::start(Backend::Replay, None, None, "unused".into(), tx);
+        channels.play(file.clone());
+        let mut frames = 0;
+        loop {
+            match rx
+                .recv_timeout(Duration::from_secs(30))
+                .expect("the player reports")
+            {
+                Update::Channel(ChannelUpdate::GestureFrame(_)) => {
+                    frames += 1;
+                    if frames == 10 {
+                        channels.stop_gesture();
+                    }
+                }
+                Update::Channel(ChannelUpdate::GestureCancelled(f)) => {
+                    assert_eq!(f, file);
+                    break;
+                }
+                Update::Channel(ChannelUpdate::GestureDone(_)) => panic!("played to the end"),
+                Update::Channel(ChannelUpdate::GestureFailed(e)) => panic!("{e}"),
+                _ => {}
+            }
+        }
+        assert!(
+            (10..20).contains(&frames),
+            "{frames} frames before the stop"
+        );
     }
 }

@@ -2,28 +2,36 @@
 //! live label and confidence, the advice and whether it passed θmin, and the learning curve.
 //!
 //! The learner runs on its own thread and reports through a channel; the input reader is
-//! another thread; this loop only drains both, updates [`App`] and draws.
+//! another thread; this loop only drains both, updates [`App`] and draws. Every message type
+//! that crosses a thread boundary is in [`msg`].
 
 pub mod app;
 pub mod channels;
+pub mod curve;
 pub mod draw;
+pub mod keys;
+pub mod msg;
+pub mod replay;
 pub mod worker;
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
-use std::time::Duration;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use crossbeam_channel::{select, Receiver, Sender};
 use crossterm::event::{self, Event as TermEvent, KeyEventKind};
 
-use app::{App, ChannelStatus, Request};
-use worker::{Command, Update};
+use app::{App, ChannelHints, Request};
+use msg::{ToLearner, Update};
 
 use crate::channels::ChannelOptions;
-use crate::engine::{JournalOptions, Params};
+use crate::engine::{Event, JournalOptions, Params};
 use crate::fusion::Fuser;
 use crate::speech::Backend;
+
+/// Quitting waits at most this long for the learner to close the journal.
+const QUIT_WAIT: Duration = Duration::from_secs(2);
 
 /// The bundled recordings a trainer without a microphone or camera can replay.
 fn bundled_inputs() -> (Vec<PathBuf>, Vec<PathBuf>) {
@@ -55,6 +63,9 @@ pub struct ScreenOptions {
     pub journal: Option<PathBuf>,
     /// Replace an existing `journal` (else it is refused), and journal every step.
     pub journal_options: JournalOptions,
+    /// A Q-table to start from (loaded as the session's first event), and where `s` saves and
+    /// `o` loads (default: next to the journal).
+    pub qtable: Option<PathBuf>,
     pub channels: ChannelOptions,
     /// Gesture files replayed with f, in turn (empty: the bundled ones).
     pub gestures: Vec<PathBuf>,
@@ -77,15 +88,47 @@ fn input_thread() -> Receiver<TermEvent> {
     rx
 }
 
-pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
+/// Takes the terminal for the screen. A panic on the main thread restores the terminal
+/// before its message is printed; a panic on another thread is caught where it happens and
+/// shown in its panel (see [`worker::catch`]), so it must neither print nor restore.
+fn take_terminal() -> ratatui::DefaultTerminal {
+    let terminal = ratatui::init();
+    let previous = std::panic::take_hook();
+    // `previous` is ratatui's hook: it restores the terminal, then prints.
+    std::panic::set_hook(Box::new(move |info| {
+        if std::thread::current().name() == Some("main") {
+            previous(info);
+        }
+    }));
+    terminal
+}
+
+fn needs_terminal() -> anyhow::Result<()> {
     if !std::io::stdout().is_terminal() {
         anyhow::bail!("the trainer screen needs a terminal; for headless runs use `apprentice script` or `apprentice demo`");
     }
+    Ok(())
+}
+
+pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
+    // A Q-table to start from is checked before anything starts (bad input: exit 2).
+    if let Some(q) = &args.qtable {
+        crate::learn::QTable::load(q)?;
+    }
+    needs_terminal()?;
     let params = args.params;
     let journal = args.journal.clone().unwrap_or_else(|| {
         crate::io::first_free(|n| format!("sessions/session-{}-{n}.jsonl", args.seed))
     });
-    let save_path = journal.with_extension("qtable.json");
+    let save_path = args
+        .qtable
+        .clone()
+        .unwrap_or_else(|| journal.with_extension("qtable.json"));
+    let first: Vec<Event> = args
+        .qtable
+        .iter()
+        .map(|p| Event::Load { path: p.clone() })
+        .collect();
     let (updates_tx, updates) = crossbeam_channel::unbounded();
     let updates_tx_for_channels = updates_tx.clone();
     let (learner, handle) = worker::spawn(
@@ -93,11 +136,10 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
         params,
         Some(journal.clone()),
         args.journal_options,
+        first,
         updates_tx,
     )
     .with_context(|| format!("starting the session {}", journal.display()))?;
-    let mut app = App::new(Some(journal.display().to_string()));
-    app.fuser = Fuser::new(args.channels.fusion);
     let (mut wavs, mut gestures) = (args.wavs.clone(), args.gestures.clone());
     if wavs.is_empty() || gestures.is_empty() {
         let (w, g) = bundled_inputs();
@@ -108,18 +150,26 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
             gestures = g;
         }
     }
-    app.speech = ChannelStatus::Idle(format!(
-        "{}; t talk, w recording ({})",
-        args.channels.asr,
-        wavs.len()
-    ));
-    app.gesture = ChannelStatus::Idle(format!("f play a file ({})", gestures.len()));
-    let stem = journal.with_extension("");
+    let hints = ChannelHints {
+        speech: format!("{}: t talk, w wav ({})", args.channels.asr, wavs.len()),
+        gesture: format!("f play a file ({})", gestures.len()),
+    };
+    let mut app = App::new(
+        Some(journal.display().to_string()),
+        Fuser::new(args.channels.fusion),
+        hints,
+    );
+    app.qtable = save_path;
+    // PocketSphinx loads its model now, before the screen takes the terminal: the library
+    // writes to the terminal or exits on a bad model. A failure shows in the speech panel.
+    let preloaded = matches!(args.channels.asr, Backend::Pocketsphinx | Backend::Grammar)
+        .then(|| crate::speech::SpeechChannel::new(args.channels.asr).map_err(|e| e.to_string()));
     let mut inputs = Inputs {
-        channels: channels::Channels::start(
+        channels: channels::LiveChannels::start(
             args.channels.asr,
+            preloaded,
             args.channels.gesture_model.clone(),
-            stem,
+            journal.with_extension(""),
             updates_tx_for_channels,
         ),
         wavs,
@@ -128,42 +178,47 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
         next_gesture: 0,
     };
 
-    // PocketSphinx loads its model now, before the screen takes the terminal: the library
-    // writes to the terminal or exits on a bad model. A failure shows in the speech panel.
-    if matches!(args.channels.asr, Backend::Pocketsphinx | Backend::Grammar) {
-        let _ = crate::speech::SpeechChannel::new(args.channels.asr);
-    }
-    let mut terminal = ratatui::init();
-    let result = event_loop(
-        &mut terminal,
-        &mut app,
-        &learner,
-        &updates,
-        &save_path,
-        &mut inputs,
-    );
-    let _ = learner.send(Command::Quit);
-    // Drain until the learner has closed the journal.
-    while let Ok(u) = updates.recv_timeout(Duration::from_secs(5)) {
-        let closed = matches!(u, Update::Closed { .. } | Update::Failed(_));
-        app.update(u);
-        if closed {
+    let mut terminal = take_terminal();
+    let result = event_loop(&mut terminal, &mut app, &learner, &updates, &mut inputs);
+    inputs.channels.stop_all();
+    let _ = learner.send(ToLearner::Quit);
+    // Wait for the learner to close the journal, but never long.
+    let deadline = Instant::now() + QUIT_WAIT;
+    while app.error.is_none() && !app.closed {
+        let Some(left) = deadline.checked_duration_since(Instant::now()) else {
             break;
+        };
+        match updates.recv_timeout(left) {
+            Ok(u) => {
+                app.update(u);
+            }
+            Err(_) => break,
         }
     }
     ratatui::restore();
-    let _ = handle.join();
+    if app.closed {
+        let _ = handle.join();
+    }
     result?;
     println!("journal: {}", journal.display());
     if let Some(e) = app.error {
-        anyhow::bail!("the session stopped early: {e}");
+        anyhow::bail!(
+            "the session stopped early: {e} (the journal {} keeps everything up to then)",
+            journal.display()
+        );
+    }
+    if !app.closed {
+        anyhow::bail!(
+            "the learner did not close the journal within {} s",
+            QUIT_WAIT.as_secs()
+        );
     }
     Ok(())
 }
 
 /// The channels and the recordings they replay in turn.
 struct Inputs {
-    channels: channels::Channels,
+    channels: channels::LiveChannels,
     wavs: Vec<PathBuf>,
     gestures: Vec<PathBuf>,
     next_wav: usize,
@@ -176,54 +231,165 @@ fn next(list: &[PathBuf], i: &mut usize) -> Option<PathBuf> {
     Some(p)
 }
 
+/// Waits for a key press, a report, or half a second (for countdowns).
+enum Wake {
+    Key(crossterm::event::KeyEvent),
+    Updates(Vec<Update>),
+    Tick,
+    Gone,
+}
+
+fn wait(input: &Receiver<TermEvent>, updates: &Receiver<Update>) -> Wake {
+    select! {
+        recv(input) -> ev => match ev {
+            Ok(TermEvent::Key(key)) if key.kind == KeyEventKind::Press => Wake::Key(key),
+            Ok(_) => Wake::Tick,
+            Err(_) => Wake::Gone,
+        },
+        recv(updates) -> u => match u {
+            // Take in everything already waiting before drawing again.
+            Ok(u) => Wake::Updates(std::iter::once(u).chain(updates.try_iter().take(10_000)).collect()),
+            Err(_) => Wake::Gone,
+        },
+        default(Duration::from_millis(250)) => Wake::Tick,
+    }
+}
+
+fn draw(terminal: &mut ratatui::DefaultTerminal, app: &mut App) -> anyhow::Result<()> {
+    app.now = Instant::now();
+    terminal
+        .draw(|f| draw::draw(f, app))
+        .context("drawing the screen")?;
+    Ok(())
+}
+
 fn event_loop(
     terminal: &mut ratatui::DefaultTerminal,
     app: &mut App,
-    learner: &Sender<Command>,
+    learner: &Sender<ToLearner>,
     updates: &Receiver<Update>,
-    save_path: &std::path::Path,
     inputs: &mut Inputs,
 ) -> anyhow::Result<()> {
     let input = input_thread();
-    learner.send(Command::Delay(app.delay())).ok();
+    learner.send(ToLearner::Delay(app.delay())).ok();
     loop {
-        terminal
-            .draw(|f| draw::draw(f, app))
-            .context("drawing the screen")?;
-        select! {
-            recv(input) -> ev => {
-                let Ok(ev) = ev else { return Ok(()) };
-                if let TermEvent::Key(key) = ev {
-                    if key.kind != KeyEventKind::Press {
-                        continue;
-                    }
-                    match app.key(key, save_path) {
-                        Some(Request::Quit) => return Ok(()),
-                        Some(Request::Engine(e)) => { learner.send(Command::Engine(e)).ok(); }
-                        Some(Request::Delay(d)) => { learner.send(Command::Delay(d)).ok(); }
-                        Some(Request::Talk) => inputs.channels.talk(),
-                        Some(Request::SayRecording) => match next(&inputs.wavs, &mut inputs.next_wav) {
-                            Some(w) => inputs.channels.say(w),
-                            None => app.log("speech: no recordings to say (--wavs)".into()),
-                        },
-                        Some(Request::PlayGesture) => match next(&inputs.gestures, &mut inputs.next_gesture) {
-                            Some(g) => inputs.channels.play(g),
-                            None => app.log("gesture: no files to play (--gestures)".into()),
-                        },
-                        None => {}
+        draw(terminal, app)?;
+        match wait(&input, updates) {
+            Wake::Gone => return Ok(()),
+            Wake::Tick => {}
+            Wake::Key(key) => match app.key(key) {
+                Some(Request::Quit) => return Ok(()),
+                Some(Request::Engine(events)) => {
+                    for e in events {
+                        learner.send(ToLearner::Engine(e)).ok();
                     }
                 }
-            }
-            recv(updates) -> u => {
-                let Ok(u) = u else { return Ok(()) };
-                // Take in everything already waiting before drawing again.
-                for u in std::iter::once(u).chain(updates.try_iter().take(10_000)) {
+                Some(Request::Delay(d)) => {
+                    learner.send(ToLearner::Delay(d)).ok();
+                }
+                Some(Request::Talk) => inputs.channels.talk(),
+                Some(Request::SayRecording) => match next(&inputs.wavs, &mut inputs.next_wav) {
+                    Some(w) => inputs.channels.say(w),
+                    None => app.log("speech: no recordings to say (--wavs)".into()),
+                },
+                Some(Request::PlayGesture) => {
+                    match next(&inputs.gestures, &mut inputs.next_gesture) {
+                        Some(g) => inputs.channels.play(g),
+                        None => app.log("gesture: no files to play (--gestures)".into()),
+                    }
+                }
+                Some(Request::StopGesture) => inputs.channels.stop_gesture(),
+                Some(_) | None => {}
+            },
+            Wake::Updates(batch) => {
+                for u in batch {
                     if let Some(advice) = app.update(u) {
-                        learner.send(Command::Engine(advice)).ok();
+                        learner.send(ToLearner::Engine(advice)).ok();
                     }
                 }
+                if app.error.is_some() {
+                    return linger(terminal, app, &input);
+                }
             }
-            default(Duration::from_millis(500)) => {}
         }
+    }
+}
+
+/// How long the screen shows why the learner stopped before it closes.
+const FAILURE_SHOWN: Duration = Duration::from_secs(3);
+
+/// The learner is gone: the screen shows why for a few seconds (a key closes it at once), then
+/// the session ends.
+fn linger(
+    terminal: &mut ratatui::DefaultTerminal,
+    app: &mut App,
+    input: &Receiver<TermEvent>,
+) -> anyhow::Result<()> {
+    let until = Instant::now() + FAILURE_SHOWN;
+    app.log(format!(
+        "the session ends in {} s (any key: now)",
+        FAILURE_SHOWN.as_secs()
+    ));
+    while let Some(left) = until.checked_duration_since(Instant::now()) {
+        draw(terminal, app)?;
+        if let Ok(TermEvent::Key(_)) = input.recv_timeout(left.min(Duration::from_millis(250))) {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// Plays a journal in the screen (`apprentice replay --tui`) until the trainer quits.
+pub fn replay_in_screen(journal: &Path) -> anyhow::Result<()> {
+    needs_terminal()?;
+    let (updates_tx, updates) = crossbeam_channel::unbounded();
+    let replayer = replay::Replayer::start(journal, updates_tx)?;
+    let mut app = App::new(
+        Some(journal.display().to_string()),
+        Fuser::new(crate::fusion::Method::Model),
+        ChannelHints {
+            speech: "from the journal".into(),
+            gesture: "from the journal".into(),
+        },
+    );
+    app.mode = app::Mode::Replay;
+    let mut terminal = take_terminal();
+    let result = replay_loop(&mut terminal, &mut app, &replayer, &updates);
+    let _ = replayer.send(msg::ToReplayer::Quit);
+    ratatui::restore();
+    result
+}
+
+fn replay_loop(
+    terminal: &mut ratatui::DefaultTerminal,
+    app: &mut App,
+    replayer: &Sender<msg::ToReplayer>,
+    updates: &Receiver<Update>,
+) -> anyhow::Result<()> {
+    use msg::ToReplayer as R;
+    let input = input_thread();
+    replayer.send(R::Delay(app.delay())).ok();
+    loop {
+        draw(terminal, app)?;
+        let request = match wait(&input, updates) {
+            Wake::Gone => return Ok(()),
+            Wake::Tick => continue,
+            Wake::Key(key) => app.key(key),
+            Wake::Updates(batch) => {
+                for u in batch {
+                    app.update(u);
+                }
+                continue;
+            }
+        };
+        let message = match request {
+            Some(Request::Quit) => return Ok(()),
+            Some(Request::StepReplay) => R::Step,
+            Some(Request::PlayPause) => R::PlayPause,
+            Some(Request::Seek(n)) => R::Seek(n),
+            Some(Request::Delay(d)) => R::Delay(d),
+            _ => continue,
+        };
+        replayer.send(message).ok();
     }
 }

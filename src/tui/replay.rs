@@ -1,0 +1,510 @@
+//! A journal replayed in the screen: a thread re-executes its events on a fresh engine, one at
+//! a time or playing, and feeds the same panels the live session has (the utterance's N-best,
+//! the gesture at the time of its advice, the fused advice). At the end it reports, by the
+//! same replay as `apprentice replay`, whether the records and the Q-table were reproduced.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
+use serde_json::Value;
+
+use super::channels::hypothesis_matches;
+use super::msg::{ChannelUpdate, Snapshot, ToReplayer, Update};
+use super::worker::catch;
+use crate::advice::{Advice, Confidence, Label, Modality};
+use crate::engine::journal::{self, Journal, Line};
+use crate::engine::{Engine, Event, Params, Record};
+use crate::gesture::WindowOutput;
+use crate::speech::{Docks, Hypothesis, Lexicon, SpeechResult};
+
+/// Handle to the replaying thread.
+pub struct Replayer;
+
+impl Replayer {
+    /// Reads the journal and starts replaying it, paused at its start.
+    pub fn start(path: &Path, updates: Sender<Update>) -> anyhow::Result<Sender<ToReplayer>> {
+        let j = Journal::read(path)?;
+        let events = Events::of(j.lines.into_iter().map(|(_, l)| l));
+        let engine = Engine::new(j.header.seed, j.header.params).map_err(|e| {
+            crate::error::InputError::at_line(path, 1, format!("field params: {e}"))
+        })?;
+        let (tx, rx) = crossbeam_channel::unbounded();
+        let state = Replay {
+            path: path.to_path_buf(),
+            seed: j.header.seed,
+            params: j.header.params,
+            events,
+            next: 0,
+            engine,
+            updates: updates.clone(),
+            lexicon: Lexicon::bundled().clone(),
+            docks: None,
+            verdict_sent: false,
+            delay: Duration::from_millis(200),
+        };
+        std::thread::Builder::new()
+            .name("replay".into())
+            .spawn(move || {
+                if let Err(e) = catch("the replay", move || state.run(rx)) {
+                    let _ = updates.send(Update::Failed(e));
+                }
+            })
+            .expect("the replay thread starts");
+        Ok(tx)
+    }
+}
+
+/// The events of a journal in order, runs of steps kept as counts.
+struct Events {
+    /// (events before this item, the item).
+    items: Vec<(usize, Item)>,
+    len: usize,
+}
+
+enum Item {
+    One(Event),
+    Steps(usize),
+}
+
+impl Events {
+    fn of(lines: impl Iterator<Item = Line>) -> Events {
+        let mut items = Vec::new();
+        let mut len = 0;
+        for line in lines {
+            let item = match line {
+                Line::Event(Event::Step) => Item::Steps(1),
+                Line::Steps(n) => Item::Steps(usize::try_from(n).unwrap_or(usize::MAX)),
+                Line::Event(e) => Item::One(e),
+                _ => continue,
+            };
+            let n = match &item {
+                Item::One(_) => 1,
+                Item::Steps(n) => *n,
+            };
+            match (items.last_mut(), &item) {
+                (Some((_, Item::Steps(run))), Item::Steps(k)) => *run += k,
+                _ => items.push((len, item)),
+            }
+            len += n;
+        }
+        Events { items, len }
+    }
+
+    /// The event at position `i`.
+    fn get(&self, i: usize) -> Option<Event> {
+        if i >= self.len {
+            return None;
+        }
+        let k = self.items.partition_point(|(start, _)| *start <= i) - 1;
+        Some(match &self.items[k].1 {
+            Item::One(e) => e.clone(),
+            Item::Steps(_) => Event::Step,
+        })
+    }
+}
+
+struct Replay {
+    path: PathBuf,
+    seed: u64,
+    params: Params,
+    events: Events,
+    /// Events done so far.
+    next: usize,
+    engine: Engine,
+    updates: Sender<Update>,
+    lexicon: Lexicon,
+    docks: Option<Docks>,
+    verdict_sent: bool,
+    /// The pause between events while playing; slow enough, gestures are shown moving.
+    delay: Duration,
+}
+
+/// At this pause between events or more, the second of skeleton before a gesture's advice is
+/// played at its own pace; faster, only the frame of the advice is shown.
+const GESTURE_PACE_FROM: Duration = Duration::from_millis(100);
+
+/// Records besides episode ends that a seek passes on to the screen (its log's length).
+const SEEK_TAIL: usize = 200;
+
+/// How much skeleton before a gesture's advice the replay shows moving.
+const GESTURE_LEAD_SECONDS: f64 = 1.0;
+
+impl Replay {
+    fn run(mut self, rx: Receiver<ToReplayer>) {
+        let mut playing = false;
+        self.snapshot();
+        loop {
+            let at_end = self.next >= self.events.len;
+            if at_end {
+                playing = false;
+                self.verdict();
+            }
+            let _ = self.updates.send(Update::ReplayAt {
+                done: self.next,
+                events: self.events.len,
+                playing,
+            });
+            let command = if playing {
+                rx.recv_timeout(self.delay)
+            } else {
+                rx.recv().map_err(|_| RecvTimeoutError::Disconnected)
+            };
+            match command {
+                Ok(ToReplayer::Step) | Err(RecvTimeoutError::Timeout) => {
+                    let records = self.step(true);
+                    self.report(records);
+                }
+                Ok(ToReplayer::PlayPause) => playing = !playing && !at_end,
+                Ok(ToReplayer::Delay(d)) => self.delay = d,
+                Ok(ToReplayer::Seek(n)) => self.seek(n),
+                Ok(ToReplayer::Quit) | Err(RecvTimeoutError::Disconnected) => return,
+            }
+        }
+    }
+
+    /// Carries out the next event; with `show`, its evidence goes to the channel panels.
+    fn step(&mut self, show: bool) -> Vec<Record> {
+        let Some(event) = self.events.get(self.next) else {
+            return Vec::new();
+        };
+        self.next += 1;
+        if show {
+            if let Event::Advise {
+                input: Some(input), ..
+            } = &event
+            {
+                self.show_evidence(input);
+            }
+        }
+        match event {
+            // Saves are not written again (as in `apprentice replay`).
+            Event::Save { path } => vec![Record::Saved {
+                path,
+                q_hash: self.engine.learner().q.hash(),
+            }],
+            e => self.engine.apply(e),
+        }
+    }
+
+    fn report(&self, records: Vec<Record>) {
+        let _ = self.updates.send(Update::Records(records));
+        self.snapshot();
+    }
+
+    fn snapshot(&self) {
+        let _ = self
+            .updates
+            .send(Update::Snapshot(Box::new(Snapshot::of(&self.engine))));
+    }
+
+    /// Moves by whole episodes: forward runs the events until `n` more episodes have ended;
+    /// back replays from the start to the beginning of the episode `n` before this one.
+    fn seek(&mut self, n: i32) {
+        let target = if n >= 0 {
+            self.engine.episodes().saturating_add(n as u32)
+        } else {
+            // From inside an episode, back 1 is its own start.
+            let current = self.engine.episodes();
+            let inside = self.engine.steps_in_episode() > 0;
+            current.saturating_sub(n.unsigned_abs() - u32::from(inside))
+        };
+        if n < 0 {
+            self.engine = Engine::new(self.seed, self.params)
+                .expect("the journal's params were valid at start");
+            self.next = 0;
+            let _ = self.updates.send(Update::Restart);
+        }
+        // The screen draws every episode's end (the curve) and the last lines of the log:
+        // that is all a long seek keeps.
+        let mut ends = Vec::new();
+        let mut tail = std::collections::VecDeque::with_capacity(SEEK_TAIL + 1);
+        while self.next < self.events.len && self.engine.episodes() < target {
+            for r in self.step(false) {
+                tail.push_back(r);
+                if tail.len() > SEEK_TAIL {
+                    if let Some(end @ Record::EpisodeEnd { .. }) = tail.pop_front() {
+                        ends.push(end);
+                    }
+                }
+            }
+        }
+        ends.extend(tail);
+        self.report(ends);
+    }
+
+    /// Runs `apprentice replay`'s check once the last event is done.
+    fn verdict(&mut self) {
+        if self.verdict_sent {
+            return;
+        }
+        self.verdict_sent = true;
+        let (text, reproduced) = match journal::replay(&self.path) {
+            Ok(r) if r.reproduced() => (
+                format!(
+                    "reproduced: same records and the same Q-table {} ({} episodes)",
+                    r.q_hash, r.episodes
+                ),
+                true,
+            ),
+            Ok(r) => (
+                match &r.mismatch {
+                    Some(m) => format!("NOT reproduced: first difference at line {}", m.line),
+                    None => format!(
+                        "NOT reproduced: Q-table {} but the journal ends with {}",
+                        r.q_hash,
+                        r.journal_q_hash.unwrap_or_default()
+                    ),
+                },
+                false,
+            ),
+            Err(e) => (format!("NOT reproduced: {e}"), false),
+        };
+        let _ = self.updates.send(Update::Verdict { text, reproduced });
+    }
+
+    /// The evidence an advice was recognised from, sent to the panels as the live channels
+    /// would have sent it.
+    fn show_evidence(&mut self, input: &Value) {
+        let speech = if input.get("nbest").is_some() {
+            Some(input)
+        } else {
+            input.get("speech").filter(|s| s.is_object())
+        };
+        let gesture = if input.get("gesture").is_some_and(Value::is_string) {
+            Some(input)
+        } else {
+            input.get("gesture").filter(|g| g.is_object())
+        };
+        if let Some(s) = speech.and_then(speech_result) {
+            let docks = self.docks.get_or_insert_with(|| Docks::new(&self.lexicon));
+            let matches = hypothesis_matches(docks, &self.lexicon, &s);
+            self.send(ChannelUpdate::Speech { result: s, matches });
+        }
+        if let Some(g) = gesture {
+            self.show_gesture(g);
+        }
+    }
+
+    fn show_gesture(&self, g: &Value) {
+        let Some(file) = g.get("gesture").and_then(Value::as_str).map(PathBuf::from) else {
+            return;
+        };
+        let label = label_of(g).unwrap_or(Label::Still);
+        let confidence = confidence_of(g);
+        let time = g.get("time").and_then(Value::as_f64);
+        // The skeleton at the moment of the advice (the end of the file for a whole-file
+        // classification), when the file is still there.
+        if let Ok(rec) = crate::gesture::import::read_skeleton(&file) {
+            let end = time.unwrap_or_else(|| rec.frames.last().map_or(0.0, |f| f.t));
+            let paced = self.delay >= GESTURE_PACE_FROM;
+            let from = if paced {
+                end - GESTURE_LEAD_SECONDS
+            } else {
+                end
+            };
+            let shown: Vec<_> = rec
+                .frames
+                .iter()
+                .filter(|f| f.t >= from - 1e-9 && f.t <= end + 1e-9)
+                .collect();
+            let shown = if shown.is_empty() {
+                rec.frames.first().into_iter().collect()
+            } else {
+                shown
+            };
+            let mut last_t = shown.first().map_or(0.0, |f| f.t);
+            for f in shown {
+                if paced {
+                    std::thread::sleep(Duration::from_secs_f64((f.t - last_t).clamp(0.0, 0.1)));
+                }
+                last_t = f.t;
+                self.send(ChannelUpdate::GestureFrame(*f));
+            }
+        }
+        let mut counts = [0u8; 8];
+        if let Some(c) = g.get("counts").and_then(Value::as_array) {
+            for (slot, v) in counts.iter_mut().zip(c) {
+                *slot = v.as_u64().unwrap_or(0).min(u64::from(u8::MAX)) as u8;
+            }
+        }
+        let output = WindowOutput {
+            time: time.unwrap_or(0.0),
+            label,
+            confidence,
+            counts,
+            full: true,
+            advice: label
+                .is_advice()
+                .then(|| Advice::new(label, confidence, Modality::Gesture)),
+        };
+        self.send(ChannelUpdate::GestureLive { file, output });
+    }
+
+    fn send(&self, u: ChannelUpdate) {
+        let _ = self.updates.send(Update::Channel(u));
+    }
+}
+
+fn label_of(v: &Value) -> Option<Label> {
+    v.get("label")?.as_str()?.parse().ok()
+}
+
+fn confidence_of(v: &Value) -> Confidence {
+    Confidence::clamped(v.get("confidence").and_then(Value::as_f64).unwrap_or(0.0))
+}
+
+/// An utterance as the journal keeps it (see `channels::speech_evidence`).
+fn speech_result(v: &Value) -> Option<SpeechResult> {
+    let label = label_of(v)?;
+    let confidence = confidence_of(v);
+    let nbest: Vec<Hypothesis> = serde_json::from_value(v.get("nbest")?.clone()).ok()?;
+    let text = |k: &str| v.get(k).and_then(Value::as_str).unwrap_or("").to_string();
+    Some(SpeechResult {
+        file: v.get("wav").and_then(Value::as_str).map(PathBuf::from),
+        backend: text("backend"),
+        nbest,
+        hypothesis: text("hypothesis"),
+        sentence: text("sentence"),
+        distance: v.get("distance").and_then(Value::as_u64).unwrap_or(0) as usize,
+        label,
+        confidence,
+        scores: [(label, confidence.value())].into_iter().collect(),
+        // Journals from before the N-best rule have the paper's label and confidence only.
+        rule: if v.get("paper_label").is_some() {
+            crate::speech::ConfidenceRule::Nbest
+        } else {
+            crate::speech::ConfidenceRule::Paper
+        },
+        paper_label: v
+            .get("paper_label")
+            .and_then(Value::as_str)
+            .and_then(|l| l.parse().ok())
+            .unwrap_or(label),
+        paper_confidence: v
+            .get("paper_confidence")
+            .and_then(Value::as_f64)
+            .map_or(confidence, Confidence::clamped),
+        accepted: v.get("accepted").and_then(Value::as_bool).unwrap_or(true),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::Session;
+
+    fn recv_until(rx: &Receiver<Update>, pred: impl Fn(&Update) -> bool) -> Vec<Update> {
+        let mut got = Vec::new();
+        loop {
+            let u = rx
+                .recv_timeout(Duration::from_secs(20))
+                .expect("the replay reports");
+            let done = pred(&u);
+            got.push(u);
+            if done {
+                return got;
+            }
+        }
+    }
+
+    #[test]
+    fn a_journal_replays_in_the_screen_by_step_and_episode_and_reports_at_the_end() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        let mut s = Session::new(7, Params::default(), Some(&path)).unwrap();
+        let input = serde_json::json!({
+            "method": "model",
+            "speech": {
+                "wav": "get-1.wav", "backend": "replay",
+                "nbest": [{"text": "get"}, {"text": "go left"}],
+                "hypothesis": "get", "sentence": "get", "distance": 0,
+                "label": "get", "confidence": 1.0
+            },
+            "gesture": null
+        });
+        s.handle(Event::Advise {
+            advice: Advice::new(Label::Get, Confidence::new(0.63).unwrap(), Modality::Fused),
+            input: Some(input),
+        })
+        .unwrap();
+        let gesture = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("recordings/gestures/test/go_right-5.csv");
+        s.handle(Event::Advise {
+            advice: Advice::new(
+                Label::GoRight,
+                Confidence::new(0.31).unwrap(),
+                Modality::Fused,
+            ),
+            input: Some(serde_json::json!({
+                "method": "model",
+                "speech": null,
+                "gesture": {"gesture": gesture, "time": 1.1, "label": "go_right",
+                            "confidence": 0.4, "counts": [0, 2, 0, 0, 0, 0, 0, 3]},
+            })),
+        })
+        .unwrap();
+        // Steps one by one, as the screen journals them, until three episodes have ended.
+        while s.engine().episodes() < 3 {
+            s.handle(Event::Step).unwrap();
+        }
+        let engine = s.finish().unwrap();
+
+        let (tx, rx) = crossbeam_channel::unbounded();
+        let r = Replayer::start(&path, tx).unwrap();
+        recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        r.send(ToReplayer::Step).unwrap();
+        let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        let speech = got.iter().find_map(|u| match u {
+            Update::Channel(ChannelUpdate::Speech { result, matches }) => Some((result, matches)),
+            _ => None,
+        });
+        let (result, matches) = speech.expect("the utterance reaches the speech panel");
+        assert_eq!(result.label, Label::Get);
+        assert_eq!(matches.len(), 2);
+        assert_eq!(matches[1].sentence, "go left");
+        // The gesture's advice: the second of skeleton before it, then the window's label.
+        r.send(ToReplayer::Step).unwrap();
+        let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        let frames: Vec<f64> = got
+            .iter()
+            .filter_map(|u| match u {
+                Update::Channel(ChannelUpdate::GestureFrame(f)) => Some(f.t),
+                _ => None,
+            })
+            .collect();
+        assert!(frames.len() >= 25, "{frames:?}");
+        assert!(
+            frames[0] >= 0.09 && *frames.last().unwrap() <= 1.1,
+            "{frames:?}"
+        );
+        assert!(got.iter().any(|u| matches!(u,
+            Update::Channel(ChannelUpdate::GestureLive { output, .. })
+                if output.label == Label::GoRight && output.counts[1] == 2)));
+        // Forward one episode, then to the end: the verdict says reproduced.
+        r.send(ToReplayer::Seek(1)).unwrap();
+        let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        let Some(Update::Snapshot(snap)) = got.last() else {
+            unreachable!()
+        };
+        assert_eq!(snap.episodes, 1);
+        r.send(ToReplayer::Seek(10)).unwrap();
+        let got = recv_until(&rx, |u| matches!(u, Update::Verdict { .. }));
+        match got.last() {
+            Some(Update::Verdict { text, reproduced }) => {
+                assert!(*reproduced, "{text}");
+                assert!(text.contains(&engine.learner().q.hash()), "{text}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // Back one episode from the end restarts and stops at the last episode's start.
+        r.send(ToReplayer::Seek(-1)).unwrap();
+        let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        assert!(got.iter().any(|u| matches!(u, Update::Restart)));
+        let Some(Update::Snapshot(snap)) = got.last() else {
+            unreachable!()
+        };
+        assert_eq!(snap.episodes, engine.episodes() - 1);
+        r.send(ToReplayer::Quit).unwrap();
+    }
+}
