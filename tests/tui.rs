@@ -120,10 +120,9 @@ fn a_trainer_advises_steps_runs_and_quits_and_the_journal_replays() {
         s.contains("pending  get for the next step")
     });
     t.keys(&["Space"]);
-    let s = t.wait_for("the advised step", |s| {
-        s.contains("ep 1 step 1: get (advised)")
+    t.wait_for("the advised step", |s| {
+        s.contains("ep 1 step 1: get (advised)") && s.contains("advice   get 1.00 followed (key)")
     });
-    assert!(s.contains("advice   get 1.00 followed (key)"), "{s}");
 
     // Run at the fastest speed until an episode has ended, then pause.
     t.keys(&["+", "+", "+", "+", "+", "+", "Enter"]);
@@ -169,19 +168,18 @@ fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
     );
     t.wait_for("the screen", |s| s.contains("next action:"));
     t.keys(&["w"]);
-    let s = t.wait_for("the recognised utterance", |s| s.contains("speech   get "));
-    assert!(s.contains("fused    get ") && s.contains("← speech"), "{s}");
-    assert!(
-        s.contains("\"pick it up\" ≈ \"pick it up\" d 0"),
-        "the N-best:\n{s}"
-    );
+    t.wait_for("the utterance, fused, and its N-best", |s| {
+        s.contains("speech   get ")
+            && s.contains("fused    get ")
+            && s.contains("← speech")
+            && s.contains("\"pick it up\" ≈ \"pick it up\" d 0")
+    });
     t.keys(&["f"]);
     t.wait_for("live gesture labels", |s| s.contains("live, t ="));
-    let s = t.wait_for("the gesture's advice", |s| s.contains("gesture: go_right"));
-    assert!(
-        s.contains("← gesture") || s.contains("← speech + gesture"),
-        "{s}"
-    );
+    t.wait_for("the gesture's advice, fused", |s| {
+        s.contains("gesture: go_right")
+            && (s.contains("← gesture") || s.contains("← speech + gesture"))
+    });
     t.keys(&["q"]);
     t.wait_until_gone();
     let text = std::fs::read_to_string(&journal).unwrap();
@@ -228,11 +226,12 @@ fn help_theta_method_fast_forward_a_stick_figure_and_the_journal_replayed_in_the
 
     // The help overlay lists the keys of the table, and closes on Escape without quitting.
     t.keys(&["?"]);
-    let s = t.wait_for("the help", |s| s.contains("Help: ? or Esc closes"));
-    assert!(
-        s.contains("θmin − 0.05") && s.contains("run 50 episodes, drawn once"),
-        "{s}"
-    );
+    // Every check in the predicate: a capture may catch the screen halfway through a frame.
+    t.wait_for("the help", |s| {
+        s.contains("Help: ? or Esc closes")
+            && s.contains("θmin − 0.05")
+            && s.contains("run 50 episodes, drawn once")
+    });
     t.keys(&["Escape"]);
     t.wait_for("the help closed", |s| {
         !s.contains("Help: ?") && s.contains("[paused]")
@@ -246,20 +245,18 @@ fn help_theta_method_fast_forward_a_stick_figure_and_the_journal_replayed_in_the
     t.keys(&["m"]);
     t.wait_for("the neuron", |s| s.contains("fusion neuron"));
     t.keys(&["F"]);
-    let s = t.wait_for("50 episodes", |s| {
-        s.contains("successes") && s.contains("episode 51 ")
+    t.wait_for("50 episodes, paused again", |s| {
+        s.contains("successes") && s.contains("episode 51 ") && s.contains("[paused]")
     });
-    assert!(
-        s.contains("[paused]"),
-        "paused again after the fast-forward:\n{s}"
-    );
 
     // A gesture file plays as a stick figure with its live label; f again stops it.
     t.keys(&["f"]);
-    let s = t.wait_for("the stick figure", |s| {
-        s.contains("Gesture session-1.csv") && s.contains("window") && braille(s) > 20
+    t.wait_for("the stick figure", |s| {
+        s.contains("Gesture session-1.csv")
+            && s.contains("window")
+            && s.contains("playing")
+            && braille(s) > 20
     });
-    assert!(s.contains("playing"), "{s}");
     t.keys(&["f"]);
     t.wait_for("the gesture stopped", |s| {
         s.contains("session-1.csv stopped")
@@ -274,17 +271,17 @@ fn help_theta_method_fast_forward_a_stick_figure_and_the_journal_replayed_in_the
     t.keys(&["Space"]);
     t.wait_for("one event", |s| s.contains("[replay 1/"));
     t.keys(&["Space", "Space", "Space"]);
-    let s = t.wait_for("θmin replayed", |s| s.contains("set θmin = 0.20"));
-    assert!(s.contains("θmin 0.20"), "{s}");
+    t.wait_for("θmin replayed", |s| {
+        s.contains("set θmin = 0.20") && s.contains("θmin 0.20  ε")
+    });
     t.keys(&[">"]);
     t.wait_for("the next episode", |s| s.contains("episode 51 "));
     t.keys(&["End"]);
-    let s = t.wait_for("the verdict", |s| s.contains("[replay: reproduced]"));
-    assert!(
-        s.contains("reproduced: same records and the same Q-table"),
-        "{s}"
-    );
-    assert!(s.contains("episode 51 "), "{s}");
+    t.wait_for("the verdict", |s| {
+        s.contains("[replay: reproduced]")
+            && s.contains("reproduced: same records and the same Q-table")
+            && s.contains("episode 51 ")
+    });
     t.keys(&["q"]);
     t.wait_until_gone();
 }
@@ -323,20 +320,20 @@ fn push_to_talk_shows_the_level_then_the_n_best_of_the_utterance() {
         .spawn()
         .expect("run paplay");
     // While the command plays, the meter reads well above the silent monitor's −120 dBFS.
-    let s = t.wait_for("speech on the meter", |s| {
-        level_dbfs(s).is_some_and(|db| db > -60.0)
+    t.wait_for("speech on the meter", |s| {
+        level_dbfs(s).is_some_and(|db| db > -60.0) && s.contains("recording")
     });
-    assert!(s.contains("recording"), "{s}");
     assert!(played.wait_with_output().unwrap().status.success());
     // The live decoder's partial hypothesis shows before the trainer stops.
     t.wait_for("the partial hypothesis", |s| s.contains("hearing \""));
     t.keys(&["t"]);
-    let s = t.wait_for("the N-best list", |s| s.contains("▶") && s.contains("≈ \""));
-    assert!(s.contains("speech   go_right"), "{s}");
-    assert!(
-        level_dbfs(&s).is_none(),
-        "the meter is gone after recording:\n{s}"
-    );
+    // The N-best list, the command recognised, and the meter gone.
+    t.wait_for("the N-best list", |s| {
+        s.contains("▶")
+            && s.contains("≈ \"")
+            && s.contains("speech   go_right")
+            && level_dbfs(s).is_none()
+    });
     t.keys(&["q"]);
     t.wait_until_gone();
 }
