@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 
 use apprentice::engine::{Engine, Event, Params, Record};
-use apprentice::experiment::{parse_conditions, run, Settings};
+use apprentice::experiment::{parse_conditions, run, Pools, Settings};
 
 /// The eight conditions of the speed target: autonomous, oracle and six noisy settings.
 const EIGHT: &str = "autonomous,oracle,noisy:theta_min=0,noisy:theta_min=0.25,noisy:theta_min=0.5,noisy:theta_min=0.75,noisy:q=0.1,noisy:q=0.5";
@@ -35,12 +35,13 @@ fn steps(c: &mut Criterion) {
 }
 
 fn paper_sized(c: &mut Criterion) {
-    let conditions = parse_conditions(EIGHT).expect("valid conditions");
+    let conditions = parse_conditions(EIGHT, &Pools::bundled()).expect("valid conditions");
     let settings = Settings {
         agents: 100,
         episodes: 500,
         seed: 0,
         params: Params::default(),
+        shard: Default::default(),
     };
     let mut g = c.benchmark_group("experiment");
     g.sample_size(10);

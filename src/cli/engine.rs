@@ -66,7 +66,7 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
     let (mut sum, mut n, mut successes) = (0.0, 0, 0);
     while session.engine().episodes() < args.episodes {
         let state = session.engine().state();
-        if let Some(advice) = trainer.advise(state, &mut rng) {
+        if let Some(advice) = trainer.advise(state, session.engine().episodes(), &mut rng) {
             session.handle(Event::Advise {
                 advice,
                 input: Some(serde_json::json!({"trainer": "oracle"})),

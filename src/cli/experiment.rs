@@ -1,4 +1,5 @@
-//! `apprentice experiment`: many agents per condition, curves, summary and plots.
+//! `apprentice experiment`: many agents per condition, curves, summary, plots and a report;
+//! `--shard K/N` runs a slice and `experiment merge` combines the slices.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -8,11 +9,17 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::params::ParamArgs;
 use apprentice::error::InputError;
-use apprentice::experiment::{parse_conditions, report, run, Settings, DEFAULT_CONDITIONS};
+use apprentice::experiment::output::{self, Meta, Results};
+use apprentice::experiment::{
+    parse_conditions, profile, run, Pools, Settings, Shard, DEFAULT_CONDITIONS,
+};
 
 /// Run N agents × E episodes per condition, in parallel and deterministic under a seed.
 #[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct ExperimentArgs {
+    #[command(subcommand)]
+    pub command: Option<ExperimentCommand>,
     /// Agents per condition
     #[arg(long, default_value_t = 100)]
     pub agents: usize,
@@ -21,9 +28,25 @@ pub struct ExperimentArgs {
     pub episodes: u32,
     /// Comma-separated conditions: autonomous, oracle[:p=P], noisy[:p=P][:q=Q][:conf=LO-HI][:wrong=LO-HI],
     /// speech[:p=P], gesture[:p=P], multimodal[:p=P][:method=model|neuron|iop], each with an optional
-    /// :theta_min=θmin (default --theta-min); or a preset: paper (Figs. 8 and 9), fig8, fig9, simulated
-    #[arg(long, default_value = DEFAULT_CONDITIONS)]
-    pub conditions: String,
+    /// :theta_min=θmin (default --theta-min); or a preset: paper (Figs. 7, 8 and 9), fig8, fig9, simulated
+    /// [default: paper, or none with --profiles]
+    #[arg(long)]
+    pub conditions: Option<String>,
+    /// Trainer profiles (TOML files, or folders of them) run as conditions after --conditions
+    #[arg(long, num_args = 1..)]
+    pub profiles: Vec<PathBuf>,
+    /// Speech recordings of the speech and multimodal conditions: a manifest.tsv whose
+    /// recordings have N-best sidecars [default: the bundled recordings]
+    #[arg(long)]
+    pub speech_manifest: Option<PathBuf>,
+    /// Single-gesture skeleton files of the gesture and multimodal conditions
+    /// [default: the bundled held-out repetitions]
+    #[arg(long)]
+    pub gesture_dir: Option<PathBuf>,
+    /// Run only slice K of N of every condition's agents and write partial-K-of-N.json
+    /// (combine the slices with `experiment merge`)
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<Shard>,
     /// Seed of the whole experiment
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -46,18 +69,78 @@ pub struct ExperimentArgs {
     pub params: ParamArgs,
 }
 
+/// `experiment merge`.
+#[derive(Debug, clap::Subcommand)]
+pub enum ExperimentCommand {
+    /// Combine the partial results of `--shard` runs into the files one whole run writes
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// Partial results: partial-K-of-N.json files, or folders holding them
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Output folder
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `K/N` with 1 ≤ K ≤ N.
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("{s:?}: expected K/N, e.g. 2/8"))?;
+    match (k.trim().parse::<usize>(), n.trim().parse::<usize>()) {
+        (Ok(k), Ok(n)) if 1 <= k && k <= n => Ok(Shard {
+            index: k - 1,
+            count: n,
+        }),
+        _ => Err(format!("{s:?}: expected K/N with 1 <= K <= N")),
+    }
+}
+
 pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
+    if let Some(ExperimentCommand::Merge(m)) = args.command {
+        return merge(m);
+    }
     let bad = |m: String| anyhow::Error::from(InputError::new("command line", m));
-    let conditions =
-        parse_conditions(&args.conditions).map_err(|e| bad(format!("--conditions: {e}")))?;
+    let bundled = Pools::bundled();
+    let pools = Pools::new(
+        args.speech_manifest
+            .clone()
+            .unwrap_or(bundled.speech_manifest),
+        args.gesture_dir.clone().unwrap_or(bundled.gesture_dir),
+    );
+    let list = match (&args.conditions, args.profiles.is_empty()) {
+        (Some(c), _) => Some(c.as_str()),
+        (None, true) => Some(DEFAULT_CONDITIONS),
+        (None, false) => None,
+    };
+    let mut conditions = match list {
+        Some(l) => parse_conditions(l, &pools).map_err(|e| bad(format!("--conditions: {e}")))?,
+        None => Vec::new(),
+    };
+    for f in profile::files(&args.profiles)? {
+        conditions.push(profile::load(&f, &pools)?);
+    }
+    if let Some(dup) = conditions
+        .iter()
+        .enumerate()
+        .find(|(i, c)| conditions[..*i].iter().any(|d| d.name == c.name))
+    {
+        return Err(bad(format!("condition {:?} given twice", dup.1.name)));
+    }
     if args.agents == 0 || args.episodes == 0 {
         return Err(bad("--agents and --episodes must be at least 1".into()));
     }
+    let shard = args.shard.unwrap_or_default();
     let settings = Settings {
         agents: args.agents,
         episodes: args.episodes,
         seed: args.seed,
         params: args.params.params()?,
+        shard,
     };
     let out = match args.out.clone() {
         Some(out) => std::fs::create_dir_all(&out).map(|()| out),
@@ -68,7 +151,7 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
     }
     .context("cannot create the output folder")?;
 
-    let total = (conditions.len() * args.agents) as u64;
+    let total = (conditions.len() * shard.agents(args.agents).count()) as u64;
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(total);
         b.set_style(
@@ -93,45 +176,60 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
     .map_err(|e| bad(e.to_string()))?;
     bar.finish_and_clear();
     let elapsed = started.elapsed();
-
-    let curves: Vec<_> = runs.iter().map(|r| report::curve(r, args.smooth)).collect();
-    let summaries: Vec<_> = runs
-        .iter()
-        .zip(&curves)
-        .map(|(r, c)| report::summary(r, c, args.tail, args.level))
-        .collect();
-    let write = |name: &str, bytes: &[u8]| {
-        let p = out.join(name);
-        apprentice::io::write_atomic(&p, bytes)
-            .with_context(|| format!("{}: cannot write", p.display()))
+    let results = Results {
+        meta: Meta {
+            agents: args.agents,
+            episodes: args.episodes,
+            seed: args.seed,
+            smooth: args.smooth,
+            tail: args.tail,
+            level: args.level,
+            params: settings.params,
+        },
+        runs,
+        figures: output::figures(&pools.loaded()),
     };
-    write("curves.csv", report::curves_csv(&curves).as_bytes())?;
-    let summary = serde_json::json!({
-        "agents": args.agents,
-        "episodes": args.episodes,
-        "seed": args.seed,
-        "smooth": args.smooth,
-        "params": settings.params,
-        "seconds": elapsed.as_secs_f64(),
-        "conditions": summaries,
-    });
-    write(
-        "summary.json",
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
-    let title = format!(
-        "{} agents × {} episodes, seed {}",
-        args.agents, args.episodes, args.seed
-    );
-    report::plots(&out, &curves, &title).map_err(anyhow::Error::msg)?;
-    print!("{}", report::table(&summaries));
+    if args.shard.is_some() {
+        let p = output::write_partial(&out, shard, results)?;
+        println!(
+            "shard {}/{}: {} conditions × {} of {} agents × {} episodes in {:.2} s; wrote {}",
+            shard.index + 1,
+            shard.count,
+            conditions.len(),
+            shard.agents(args.agents).count(),
+            args.agents,
+            args.episodes,
+            elapsed.as_secs_f64(),
+            p.display()
+        );
+        return Ok(());
+    }
+    let written = output::write_all(&out, &results)?;
+    print!("{}\n{}", written.table, written.paired);
     println!(
-        "{} conditions × {} agents × {} episodes in {:.2} s; wrote {}/{{curves.csv,summary.json,rewards.svg,rewards.png}}",
+        "{} conditions × {} agents × {} episodes in {:.2} s; wrote {} files to {}",
         conditions.len(),
         args.agents,
         args.episodes,
         elapsed.as_secs_f64(),
+        written.files.len(),
         out.display()
+    );
+    Ok(())
+}
+
+fn merge(args: MergeArgs) -> anyhow::Result<()> {
+    let results = output::merge(&args.parts)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("{}: cannot create", args.out.display()))?;
+    let written = output::write_all(&args.out, &results)?;
+    print!("{}\n{}", written.table, written.paired);
+    println!(
+        "merged {} conditions × {} agents; wrote {} files to {}",
+        results.runs.len(),
+        results.meta.agents,
+        written.files.len(),
+        args.out.display()
     );
     Ok(())
 }

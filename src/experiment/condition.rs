@@ -4,9 +4,11 @@
 
 use std::sync::Arc;
 
-use super::recorded;
-use super::trainer::{Autonomous, NoisyTrainer, OracleTrainer, Trainer, DEFAULT_ADVICE_RATE};
-use crate::fusion::Method;
+use super::pool::Pools;
+use super::trainer::{
+    Autonomous, NoisyTrainer, OracleTrainer, RecordedTrainer, Trainer, Way, DEFAULT_ADVICE_RATE,
+};
+use crate::fusion::{Fuser, Method};
 
 /// The paper's conditions, run when none are given: autonomous SARSA, speech-only and
 /// gesture-only advice (Fig. 9), and multimodal advice under the four thresholds of Fig. 8.
@@ -16,13 +18,16 @@ pub const DEFAULT_CONDITIONS: &str = "paper";
 pub const PRESETS: [(&str, &str); 4] = [
     (
         "paper",
-        "autonomous,speech,gesture,multimodal:theta_min=0,multimodal:theta_min=0.25,multimodal:theta_min=0.5,multimodal:theta_min=0.75",
+        "autonomous,speech,gesture,multimodal:method=neuron:theta_min=0,multimodal:method=neuron:theta_min=0.25,multimodal:method=neuron:theta_min=0.5,multimodal:method=neuron:theta_min=0.75",
     ),
     (
         "fig8",
-        "autonomous,multimodal:theta_min=0,multimodal:theta_min=0.25,multimodal:theta_min=0.5,multimodal:theta_min=0.75",
+        "autonomous,multimodal:method=neuron:theta_min=0,multimodal:method=neuron:theta_min=0.25,multimodal:method=neuron:theta_min=0.5,multimodal:method=neuron:theta_min=0.75",
     ),
-    ("fig9", "autonomous,speech,gesture,multimodal:theta_min=0.25"),
+    (
+        "fig9",
+        "autonomous,speech,gesture,multimodal:method=neuron:theta_min=0.25",
+    ),
     (
         "simulated",
         "autonomous,oracle,noisy:theta_min=0,noisy:theta_min=0.25,noisy:theta_min=0.5,noisy:theta_min=0.75",
@@ -56,8 +61,8 @@ pub struct ConditionError {
 }
 
 /// Parses a comma-separated list of conditions; a preset name (`paper`, `fig8`, `fig9`,
-/// `simulated`) stands for its list.
-pub fn parse_conditions(list: &str) -> Result<Vec<Condition>, ConditionError> {
+/// `simulated`) stands for its list. Recognition-driven conditions draw from `pools`.
+pub fn parse_conditions(list: &str, pools: &Pools) -> Result<Vec<Condition>, ConditionError> {
     let expanded: Vec<&str> = list
         .split(',')
         .map(str::trim)
@@ -73,7 +78,7 @@ pub fn parse_conditions(list: &str) -> Result<Vec<Condition>, ConditionError> {
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
-        .map(Condition::parse)
+        .map(|c| Condition::parse(c, pools))
         .collect::<Result<_, _>>()?;
     if conditions.is_empty() {
         return Err(ConditionError {
@@ -85,14 +90,7 @@ pub fn parse_conditions(list: &str) -> Result<Vec<Condition>, ConditionError> {
 }
 
 impl Condition {
-    /// What the agents' random streams are drawn from: the name, with `theta_min=` spelt
-    /// `theta=` as before the rename, so either spelling (and the committed figures) give
-    /// the same agents.
-    pub fn seed_name(&self) -> String {
-        self.name.replace(":theta_min=", ":theta=")
-    }
-
-    pub fn parse(name: &str) -> Result<Condition, ConditionError> {
+    pub fn parse(name: &str, pools: &Pools) -> Result<Condition, ConditionError> {
         let err = |problem: String| ConditionError {
             name: name.to_string(),
             problem,
@@ -138,15 +136,28 @@ impl Condition {
                 let wrong = range(&mut opts, "wrong", d.wrong).map_err(&err)?;
                 Arc::new(NoisyTrainer { p, q, right, wrong })
             }
-            "speech" => Arc::new(recorded::speech_trainer(take("p", DEFAULT_ADVICE_RATE)?).map_err(|e| err(e.to_string()))?),
-            "gesture" => Arc::new(recorded::gesture_trainer(take("p", DEFAULT_ADVICE_RATE)?).map_err(|e| err(e.to_string()))?),
-            "multimodal" => {
+            "speech" | "gesture" | "multimodal" => {
                 let p = take("p", DEFAULT_ADVICE_RATE)?;
                 let method = match opts.remove("method") {
                     None => Method::Model,
-                    Some(m) => m.parse::<Method>().map_err(|e| err(e.to_string()))?,
+                    Some(m) if kind == "multimodal" => m.parse::<Method>().map_err(|e| err(e.to_string()))?,
+                    Some(_) => return Err(err(format!("option \"method\" does not apply to {kind}"))),
                 };
-                Arc::new(recorded::multimodal_trainer(p, method).map_err(|e| err(e.to_string()))?)
+                let pool_err = |e: super::pool::PoolError| err(e.to_string());
+                let speech = match kind {
+                    "gesture" => None,
+                    _ => Some(pools.speech(None).map_err(pool_err)?.recognitions()),
+                };
+                let gesture = match kind {
+                    "speech" => None,
+                    _ => Some(pools.gesture(None).map_err(pool_err)?.recognitions()),
+                };
+                let way = match kind {
+                    "speech" => Way::Speech,
+                    "gesture" => Way::Gesture,
+                    _ => Way::Both,
+                };
+                Arc::new(RecordedTrainer::single(way, p, speech, gesture, Fuser::new(method)))
             }
             other => {
                 return Err(err(format!(
@@ -189,17 +200,18 @@ mod tests {
 
     #[test]
     fn parses_the_default_set_and_options() {
-        let c = parse_conditions("simulated").unwrap();
+        let c = parse_conditions("simulated", &Pools::bundled()).unwrap();
         assert_eq!(c.len(), 6);
         assert_eq!(c[1].theta_min, None);
         assert_eq!(c[3].theta_min, Some(0.25));
         assert_eq!(c[5].theta_min, Some(0.75));
-        let c = Condition::parse("noisy:q=0.1:conf=0.2-0.9:theta_min=0.5").unwrap();
+        let c =
+            Condition::parse("noisy:q=0.1:conf=0.2-0.9:theta_min=0.5", &Pools::bundled()).unwrap();
         assert_eq!(c.theta_min, Some(0.5));
-        let old = Condition::parse("noisy:q=0.1:conf=0.2-0.9:theta=0.5").unwrap();
+        let old =
+            Condition::parse("noisy:q=0.1:conf=0.2-0.9:theta=0.5", &Pools::bundled()).unwrap();
         assert_eq!(old.theta_min, Some(0.5));
-        assert_eq!(old.seed_name(), c.seed_name());
-        assert!(Condition::parse("oracle:theta=0.5:theta_min=0.5").is_err());
+        assert!(Condition::parse("oracle:theta=0.5:theta_min=0.5", &Pools::bundled()).is_err());
     }
 
     #[test]
@@ -212,7 +224,7 @@ mod tests {
             "noisy:q",
             "",
         ] {
-            assert!(parse_conditions(bad).is_err(), "{bad}");
+            assert!(parse_conditions(bad, &Pools::bundled()).is_err(), "{bad}");
         }
     }
 }

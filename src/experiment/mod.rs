@@ -2,27 +2,30 @@
 //! engine by a simulated trainer, in parallel and deterministic under one seed.
 
 mod condition;
-pub mod recorded;
+pub mod output;
+pub mod pool;
+pub mod profile;
 pub mod report;
 mod trainer;
 
 pub use condition::{parse_conditions, Condition, ConditionError, DEFAULT_CONDITIONS, PRESETS};
+pub use pool::Pools;
 pub use trainer::{
-    FuseFn, NoisyTrainer, OracleTrainer, RecognitionPool, RecordedTrainer, Trainer,
+    AdviceRate, NoisyTrainer, OracleTrainer, RecognitionPool, RecordedTrainer, Trainer, Way,
     DEFAULT_ADVICE_RATE,
 };
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::engine::{Engine, Event, Params, Record};
 use crate::learn::InvalidParam;
 use crate::world::Outcome;
 
 /// What one agent did over its episodes.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AgentRun {
     /// Reward collected in each episode.
     pub rewards: Vec<f64>,
@@ -32,12 +35,35 @@ pub struct AgentRun {
     pub steps: u64,
 }
 
-/// All agents of one condition.
-#[derive(Clone, Debug, Serialize)]
+/// The agents of one condition (all of them, or a shard's slice).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ConditionRun {
     pub name: String,
     pub theta_min: f64,
+    /// The index of each agent of `agents` among all agents of the condition.
+    pub ids: Vec<usize>,
     pub agents: Vec<AgentRun>,
+}
+
+/// A deterministic slice of the agents of every condition: agent `a` belongs to shard `k` of
+/// `n` (0-based `k`) when `a mod n = k`, so every shard gets the same share of each condition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Default for Shard {
+    fn default() -> Self {
+        Shard { index: 0, count: 1 }
+    }
+}
+
+impl Shard {
+    /// The agents of this shard among `agents`.
+    pub fn agents(&self, agents: usize) -> impl Iterator<Item = usize> {
+        (self.index..agents).step_by(self.count.max(1))
+    }
 }
 
 /// An experiment's settings.
@@ -47,6 +73,7 @@ pub struct Settings {
     pub episodes: u32,
     pub seed: u64,
     pub params: Params,
+    pub shard: Shard,
 }
 
 /// 64-bit mix (SplitMix64's finaliser) to derive independent seeds.
@@ -57,16 +84,11 @@ fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// FNV-1a, so that a condition's streams depend on its name, not on its place in the list.
-fn name_hash(name: &str) -> u64 {
-    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01B3)
-    })
-}
-
-/// The engine and trainer seeds of one agent.
-pub fn agent_seeds(seed: u64, condition: &str, agent: usize) -> (u64, u64) {
-    let base = mix(seed ^ mix(name_hash(condition)) ^ mix(agent as u64).rotate_left(17));
+/// The engine and trainer seeds of one agent. They depend on the agent's number, not on the
+/// condition: agent `a` of every condition starts from the same random streams (common random
+/// numbers), so conditions are compared agent by agent (paired differences).
+pub fn agent_seeds(seed: u64, agent: usize) -> (u64, u64) {
+    let base = mix(seed ^ mix(agent as u64).rotate_left(17));
     (mix(base ^ 1), mix(base ^ 2))
 }
 
@@ -76,7 +98,7 @@ pub fn run_agent(
     settings: &Settings,
     agent: usize,
 ) -> Result<AgentRun, InvalidParam> {
-    let (engine_seed, trainer_seed) = agent_seeds(settings.seed, &condition.seed_name(), agent);
+    let (engine_seed, trainer_seed) = agent_seeds(settings.seed, agent);
     let mut params = settings.params;
     if let Some(theta_min) = condition.theta_min {
         params.learn.theta_min = theta_min;
@@ -103,17 +125,34 @@ pub fn run_agent(
         }
         _ => {}
     };
+    // Advice on its way: the step it arrives at, and the advice. A late advice applies to the
+    // state the robot is in when it arrives; advice still on its way when an episode ends is
+    // lost.
+    let latency = u64::from(condition.trainer.latency());
+    let mut pending = std::collections::VecDeque::new();
+    let mut step = 0u64;
     while engine.episodes() < settings.episodes {
-        if let Some(advice) = condition.trainer.advise(engine.state(), &mut rng) {
-            engine.handle(
-                Event::Advise {
-                    advice,
-                    input: None,
-                },
-                &mut sink,
-            );
+        let episode = engine.episodes();
+        if let Some(advice) = condition.trainer.advise(engine.state(), episode, &mut rng) {
+            pending.push_back((step + latency, advice));
+        }
+        if let Some(&(due, advice)) = pending.front() {
+            if due <= step {
+                pending.pop_front();
+                engine.handle(
+                    Event::Advise {
+                        advice,
+                        input: None,
+                    },
+                    &mut sink,
+                );
+            }
         }
         engine.handle(Event::Step, &mut sink);
+        step += 1;
+        if engine.episodes() != episode {
+            pending.clear();
+        }
     }
     Ok(run)
 }
@@ -125,8 +164,9 @@ pub fn run(
     settings: &Settings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<ConditionRun>, InvalidParam> {
+    let ids: Vec<usize> = settings.shard.agents(settings.agents).collect();
     let jobs: Vec<(usize, usize)> = (0..conditions.len())
-        .flat_map(|c| (0..settings.agents).map(move |a| (c, a)))
+        .flat_map(|c| ids.iter().map(move |&a| (c, a)))
         .collect();
     let runs: Vec<AgentRun> = jobs
         .par_iter()
@@ -142,7 +182,8 @@ pub fn run(
         .map(|c| ConditionRun {
             name: c.name.clone(),
             theta_min: c.theta_min.unwrap_or(settings.params.learn.theta_min),
-            agents: runs.by_ref().take(settings.agents).collect(),
+            ids: ids.clone(),
+            agents: runs.by_ref().take(ids.len()).collect(),
         })
         .collect())
 }
@@ -157,12 +198,14 @@ mod tests {
             episodes,
             seed: 7,
             params: Params::default(),
+            shard: Shard::default(),
         }
     }
 
     #[test]
     fn runs_are_deterministic_whatever_the_thread_count() {
-        let conditions = parse_conditions("autonomous,oracle,noisy:q=0.5").unwrap();
+        let conditions =
+            parse_conditions("autonomous,oracle,noisy:q=0.5", &Pools::bundled()).unwrap();
         let s = settings(6, 40);
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
@@ -199,15 +242,30 @@ mod tests {
     #[test]
     fn a_condition_does_not_depend_on_its_place_in_the_list() {
         let s = settings(3, 20);
-        let a = run(&parse_conditions("oracle,autonomous").unwrap(), &s, &|| {}).unwrap();
-        let b = run(&parse_conditions("autonomous,oracle").unwrap(), &s, &|| {}).unwrap();
+        let a = run(
+            &parse_conditions("oracle,autonomous", &Pools::bundled()).unwrap(),
+            &s,
+            &|| {},
+        )
+        .unwrap();
+        let b = run(
+            &parse_conditions("autonomous,oracle", &Pools::bundled()).unwrap(),
+            &s,
+            &|| {},
+        )
+        .unwrap();
         assert_eq!(a[0].agents, b[1].agents);
     }
 
     #[test]
     fn oracle_advice_learns_faster_than_autonomous() {
         let s = settings(20, 150);
-        let runs = run(&parse_conditions("autonomous,oracle").unwrap(), &s, &|| {}).unwrap();
+        let runs = run(
+            &parse_conditions("autonomous,oracle", &Pools::bundled()).unwrap(),
+            &s,
+            &|| {},
+        )
+        .unwrap();
         let late = |r: &ConditionRun| {
             r.agents
                 .iter()
@@ -229,8 +287,11 @@ mod tests {
         // Wrong labels come with confidence below 0.5: θmin = 0.5 keeps only right advice.
         let s = settings(10, 30);
         let runs = run(
-            &parse_conditions("noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0,noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0.5")
-                .unwrap(),
+            &parse_conditions(
+                "noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0,noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0.5",
+                &Pools::bundled(),
+            )
+            .unwrap(),
             &s,
             &|| {},
         )
@@ -242,13 +303,64 @@ mod tests {
     #[test]
     fn recorded_conditions_deliver_advice_through_the_recordings() {
         let s = settings(4, 30);
-        let runs = run(&parse_conditions("fig9").unwrap(), &s, &|| {}).unwrap();
+        let pools = Pools::bundled();
+        let runs = run(&parse_conditions("fig9", &pools).unwrap(), &s, &|| {}).unwrap();
         assert_eq!(runs.len(), 4);
+        assert_eq!(runs[3].name, "multimodal:method=neuron:theta_min=0.25");
         for r in &runs[1..] {
             assert!(r.agents.iter().all(|a| a.advised_steps > 0), "{}", r.name);
         }
-        // Speech recognition is imperfect: some delivered advice differs from the oracle's.
-        let pool = recorded::bundled_speech().unwrap();
-        assert!(recorded::accuracy(&pool) < 1.0 && recorded::accuracy(&pool) > 0.5);
+        assert_eq!(pools.loaded().len(), 2);
+    }
+
+    #[test]
+    fn shards_cover_every_agent_once_and_run_it_as_the_whole_does() {
+        let conditions = parse_conditions("oracle,noisy:q=0.4", &Pools::bundled()).unwrap();
+        let whole = run(&conditions, &settings(7, 20), &|| {}).unwrap();
+        let mut seen = vec![0; 7];
+        for index in 0..3 {
+            let mut s = settings(7, 20);
+            s.shard = Shard { index, count: 3 };
+            for (c, part) in run(&conditions, &s, &|| {}).unwrap().iter().enumerate() {
+                for (id, agent) in part.ids.iter().zip(&part.agents) {
+                    seen[*id] += (c == 0) as usize;
+                    assert_eq!(agent, &whole[c].agents[*id]);
+                }
+            }
+        }
+        assert_eq!(seen, vec![1; 7]);
+    }
+
+    #[test]
+    fn late_advice_reaches_the_robot_later_and_helps_less() {
+        let pools = Pools::bundled();
+        let speech = || pools.speech(None).unwrap().recognitions();
+        let trainer = |latency| RecordedTrainer {
+            latency,
+            ..RecordedTrainer::single(
+                Way::Speech,
+                0.3,
+                Some(speech()),
+                None,
+                crate::fusion::Fuser::new(crate::fusion::Method::Model),
+            )
+        };
+        let conditions: Vec<Condition> = [0, 3]
+            .into_iter()
+            .map(|l| Condition {
+                name: format!("late{l}"),
+                theta_min: None,
+                trainer: std::sync::Arc::new(trainer(l)),
+            })
+            .collect();
+        let runs = run(&conditions, &settings(20, 150), &|| {}).unwrap();
+        let late = |r: &ConditionRun| {
+            r.agents
+                .iter()
+                .map(|a| a.rewards[100..].iter().sum::<f64>())
+                .sum::<f64>()
+        };
+        assert_ne!(runs[0].agents, runs[1].agents);
+        assert!(late(&runs[0]) > late(&runs[1]), "on-time advice helps more");
     }
 }

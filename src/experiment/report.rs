@@ -7,11 +7,40 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::Serialize;
 
-use super::ConditionRun;
+use super::{AgentRun, ConditionRun};
 use crate::world::Outcome;
 
-/// z for a two-sided 95% interval (normal approximation; 100 agents make t ≈ z).
-const Z95: f64 = 1.96;
+/// The two-sided 95% quantile of Student's t with `df` degrees of freedom: exact to three
+/// decimals for df ≤ 5, the Cornish–Fisher expansion around z = 1.96 beyond (Abramowitz and
+/// Stegun 26.7.5), which is within 0.001 of the tables from df = 6 on.
+pub fn t95(df: usize) -> f64 {
+    const SMALL: [f64; 5] = [12.706, 4.303, 3.182, 2.776, 2.571];
+    match df {
+        0 => f64::INFINITY,
+        1..=5 => SMALL[df - 1],
+        _ => {
+            let z: f64 = 1.959_963_984_540_054;
+            let n = df as f64;
+            let g1 = (z.powi(3) + z) / 4.0;
+            let g2 = (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / 96.0;
+            let g3 = (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / 384.0;
+            let g4 = (79.0 * z.powi(9) + 776.0 * z.powi(7) + 1482.0 * z.powi(5)
+                - 1920.0 * z.powi(3)
+                - 945.0 * z)
+                / 92160.0;
+            z + g1 / n + g2 / n.powi(2) + g3 / n.powi(3) + g4 / n.powi(4)
+        }
+    }
+}
+
+/// Half-width of the 95% interval of a mean of `n` values with standard deviation `sd`.
+fn ci95(sd: f64, n: usize) -> f64 {
+    if n < 2 {
+        0.0
+    } else {
+        t95(n - 1) * sd / (n as f64).sqrt()
+    }
+}
 
 /// The per-episode curve of one condition.
 #[derive(Clone, Debug, Serialize)]
@@ -61,13 +90,12 @@ fn mean_sd(xs: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
 
 pub fn curve(run: &ConditionRun, window: usize) -> Curve {
     let episodes = run.agents.first().map_or(0, |a| a.rewards.len());
-    let n = run.agents.len() as f64;
     let (mut mean, mut sd, mut ci95) = (Vec::new(), Vec::new(), Vec::new());
     for e in 0..episodes {
         let (m, s) = mean_sd(run.agents.iter().map(|a| a.rewards[e]));
         mean.push(m);
         sd.push(s);
-        ci95.push(Z95 * s / n.sqrt());
+        ci95.push(self::ci95(s, run.agents.len()));
     }
     Curve {
         condition: run.name.clone(),
@@ -82,10 +110,7 @@ pub fn curve(run: &ConditionRun, window: usize) -> Curve {
 pub fn summary(run: &ConditionRun, curve: &Curve, tail: usize, level: f64) -> Summary {
     let episodes = curve.mean.len();
     let tail = tail.min(episodes).max(1);
-    let finals = run
-        .agents
-        .iter()
-        .map(|a| a.rewards[episodes - tail..].iter().sum::<f64>() / tail as f64);
+    let finals = run.agents.iter().map(|a| final_reward(a, tail));
     let (final_reward, sd) = mean_sd(finals);
     let total = (run.agents.len() * episodes) as f64;
     let rate = |o: Outcome| {
@@ -104,7 +129,7 @@ pub fn summary(run: &ConditionRun, curve: &Curve, tail: usize, level: f64) -> Su
         agents: run.agents.len(),
         episodes,
         final_reward,
-        final_ci95: Z95 * sd / (run.agents.len() as f64).sqrt(),
+        final_ci95: ci95(sd, run.agents.len()),
         tail,
         first_reaching_level: curve
             .smoothed
@@ -117,6 +142,115 @@ pub fn summary(run: &ConditionRun, curve: &Curve, tail: usize, level: f64) -> Su
         truncation_rate: rate(Outcome::Truncated),
         advised_rate: advised as f64 / steps.max(1) as f64,
     }
+}
+
+/// An agent's mean reward over its last `tail` episodes.
+pub fn final_reward(agent: &AgentRun, tail: usize) -> f64 {
+    let n = agent.rewards.len();
+    let tail = tail.min(n).max(1);
+    agent.rewards[n - tail..].iter().sum::<f64>() / tail as f64
+}
+
+/// The first episode (1-based) at which an agent's own moving average over `window` episodes
+/// reaches `level`; an agent that never does counts as one episode past the end (censored).
+pub fn episodes_to_level(agent: &AgentRun, window: usize, level: f64) -> usize {
+    moving_average(&agent.rewards, window)
+        .iter()
+        .position(|&v| v >= level)
+        .map_or(agent.rewards.len() + 1, |i| i + 1)
+}
+
+/// A paired difference over agents (agent a of one condition against agent a of the other:
+/// same seeds), its 95% interval, and whether the interval excludes 0.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Difference {
+    pub mean: f64,
+    pub ci95: f64,
+    pub significant: bool,
+}
+
+impl Difference {
+    fn of(diffs: impl Iterator<Item = f64> + Clone) -> Difference {
+        let n = diffs.clone().count();
+        let (mean, sd) = mean_sd(diffs);
+        let ci95 = ci95(sd, n);
+        Difference {
+            mean,
+            ci95,
+            significant: n > 1 && mean.abs() > ci95,
+        }
+    }
+}
+
+/// Condition `b` against condition `a`, agent by agent: `b − a`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Paired {
+    pub a: String,
+    pub b: String,
+    /// Difference of final reward (positive: b collects more).
+    pub final_reward: Difference,
+    /// Difference of episodes to reach the level (negative: b learns faster).
+    pub episodes_to_level: Difference,
+}
+
+/// Every pair of conditions (each later one against each earlier one), paired by agent.
+pub fn paired(runs: &[ConditionRun], tail: usize, window: usize, level: f64) -> Vec<Paired> {
+    let mut out = Vec::new();
+    for (i, a) in runs.iter().enumerate() {
+        for b in &runs[i + 1..] {
+            let pairs = a.agents.iter().zip(&b.agents);
+            out.push(Paired {
+                a: a.name.clone(),
+                b: b.name.clone(),
+                final_reward: Difference::of(
+                    pairs
+                        .clone()
+                        .map(|(x, y)| final_reward(y, tail) - final_reward(x, tail)),
+                ),
+                episodes_to_level: Difference::of(pairs.map(|(x, y)| {
+                    episodes_to_level(y, window, level) as f64
+                        - episodes_to_level(x, window, level) as f64
+                })),
+            });
+        }
+    }
+    out
+}
+
+/// The paired differences as a table for the terminal and the report.
+pub fn paired_table(rows: &[Paired]) -> String {
+    let width = rows
+        .iter()
+        .map(|r| r.a.len().max(r.b.len()))
+        .max()
+        .unwrap_or(1);
+    let mut s = format!(
+        "{:<width$}  {:<width$}  {:>22}  {:>22}\n",
+        "b", "− a", "Δ final reward", "Δ episodes to level"
+    );
+    let cell = |d: &Difference, digits: usize| {
+        format!(
+            "{:>+8.digits$} ± {:<8.digits$} {}",
+            d.mean,
+            d.ci95,
+            if d.significant { "*" } else { " " }
+        )
+    };
+    for r in rows {
+        writeln!(
+            s,
+            "{:<width$}  {:<width$}  {:>22}  {:>22}",
+            r.b,
+            r.a,
+            cell(&r.final_reward, 3),
+            cell(&r.episodes_to_level, 1)
+        )
+        .expect("writing to a String cannot fail");
+    }
+    s.push_str(
+        "paired by agent (same seeds), b − a, ± 95% interval; * the interval excludes 0; an agent that never reaches the level counts as one episode past the end\n",
+    );
+    s
 }
 
 /// `curves.csv`: `episode,condition,mean,sd,ci95,smoothed`, one row per episode and condition.
@@ -286,12 +420,12 @@ pub fn plots(dir: &Path, curves: &[Curve], title: &str) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::AgentRun;
 
     fn run_of(rewards: &[&[f64]]) -> ConditionRun {
         ConditionRun {
             name: "c".into(),
             theta_min: 0.25,
+            ids: (0..rewards.len()).collect(),
             agents: rewards
                 .iter()
                 .map(|r| AgentRun {
@@ -319,7 +453,7 @@ mod tests {
         let c = curve(&run, 2);
         assert_eq!(c.mean, vec![-1.0, 0.5, 0.75]);
         assert!((c.sd[1] - 0.5f64.sqrt()).abs() < 1e-12);
-        assert!((c.ci95[1] - 1.96 * 0.5f64.sqrt() / 2f64.sqrt()).abs() < 1e-12);
+        assert!((c.ci95[1] - 12.706 * 0.5f64.sqrt() / 2f64.sqrt()).abs() < 1e-12);
         let s = summary(&run, &c, 2, 0.6);
         assert!((s.final_reward - 0.625).abs() < 1e-12);
         assert_eq!(s.first_reaching_level, Some(3));
@@ -328,6 +462,39 @@ mod tests {
         let csv = curves_csv(&[c]);
         assert_eq!(csv.lines().count(), 4);
         assert!(csv.starts_with("episode,condition,mean,sd,ci95,smoothed\n1,c,-1.000000,"));
+    }
+
+    #[test]
+    fn t_quantiles_match_the_tables() {
+        for (df, t) in [
+            (1, 12.706),
+            (5, 2.571),
+            (6, 2.447),
+            (10, 2.228),
+            (30, 2.042),
+            (99, 1.984),
+        ] {
+            assert!((t95(df) - t).abs() < 1e-3, "df {df}: {}", t95(df));
+        }
+    }
+
+    #[test]
+    fn paired_differences_are_agent_by_agent() {
+        // b is a + 0.5 for every agent: the difference has no spread and is significant,
+        // although the two conditions' own intervals overlap.
+        let a = run_of(&[&[-1.0, 0.0, 1.0], &[-1.0, 1.0, -0.5], &[0.0, -1.0, 0.2]]);
+        let mut b = run_of(&[&[-0.5, 0.5, 1.5], &[-0.5, 1.5, 0.0], &[0.5, -0.5, 0.7]]);
+        b.name = "b".into();
+        let p = &paired(&[a.clone(), b], 1, 1, 0.9)[0];
+        assert_eq!((p.a.as_str(), p.b.as_str()), ("c", "b"));
+        assert!((p.final_reward.mean - 0.5).abs() < 1e-12);
+        assert!(p.final_reward.ci95 < 1e-12 && p.final_reward.significant);
+        // Reaching 0.9: a's agents at 3, 2, never (4); b's at 3, 2, never (4).
+        assert_eq!(p.episodes_to_level.mean, 0.0);
+        assert!(!p.episodes_to_level.significant);
+        let same = &paired(&[a.clone(), a], 1, 1, 0.9)[0];
+        assert!(!same.final_reward.significant);
+        assert!(paired_table(std::slice::from_ref(p)).contains("+0.500 ± 0.000    *"));
     }
 
     #[test]

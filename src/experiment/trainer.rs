@@ -3,21 +3,30 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use serde::{Deserialize, Serialize};
+
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
+use crate::fusion::Fuser;
 use crate::world::{Oracle, State};
 
 /// A simulated trainer. It holds no state of its own: every draw comes from `rng`, so one
 /// trainer serves all agents of a condition at once.
 pub trait Trainer: Send + Sync {
-    /// Advice for the step about to be taken in `state`, or `None` for no advice.
-    fn advise(&self, state: State, rng: &mut ChaCha8Rng) -> Option<Advice>;
+    /// Advice for the step about to be taken in `state` of episode `episode` (0-based), or
+    /// `None` for no advice.
+    fn advise(&self, state: State, episode: u32, rng: &mut ChaCha8Rng) -> Option<Advice>;
+
+    /// Steps between the state the advice was meant for and the step it reaches the robot.
+    fn latency(&self) -> u32 {
+        0
+    }
 }
 
 /// No advice at all: autonomous SARSA.
 pub struct Autonomous;
 
 impl Trainer for Autonomous {
-    fn advise(&self, _: State, _: &mut ChaCha8Rng) -> Option<Advice> {
+    fn advise(&self, _: State, _: u32, _: &mut ChaCha8Rng) -> Option<Advice> {
         None
     }
 }
@@ -39,7 +48,7 @@ impl Default for OracleTrainer {
 }
 
 impl Trainer for OracleTrainer {
-    fn advise(&self, state: State, rng: &mut ChaCha8Rng) -> Option<Advice> {
+    fn advise(&self, state: State, _: u32, rng: &mut ChaCha8Rng) -> Option<Advice> {
         if rng.random::<f64>() >= self.p {
             return None;
         }
@@ -77,7 +86,7 @@ fn draw(rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)) -> Confidence {
 }
 
 impl Trainer for NoisyTrainer {
-    fn advise(&self, state: State, rng: &mut ChaCha8Rng) -> Option<Advice> {
+    fn advise(&self, state: State, _: u32, rng: &mut ChaCha8Rng) -> Option<Advice> {
         if rng.random::<f64>() >= self.p {
             return None;
         }
@@ -131,29 +140,125 @@ impl RecognitionPool {
     }
 }
 
-/// How the two recognitions of one moment become one advice (speech, gesture → fused).
-pub type FuseFn =
-    dyn Fn(Option<&Recognition>, Option<&Recognition>) -> Option<Advice> + Send + Sync;
+/// How a trainer's advice reaches the robot: by one channel or both at once, fused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Way {
+    Speech,
+    Gesture,
+    Both,
+}
 
-/// A trainer whose advice reaches the robot through recordings: with probability `p` it means
-/// the shortest-path action, and a random repetition of that class is recognised by each
-/// channel it uses; `fuse` turns the channels' recognitions into the advice the robot gets.
+/// How often a trainer advises as the episodes go by: `rate` at first, halving every
+/// `half_life` episodes (a parent's scaffolding fading), never below `floor`; constant without
+/// a half-life.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdviceRate {
+    pub rate: f64,
+    pub half_life: Option<f64>,
+    pub floor: f64,
+}
+
+impl AdviceRate {
+    /// A constant rate.
+    pub fn constant(rate: f64) -> AdviceRate {
+        AdviceRate {
+            rate,
+            half_life: None,
+            floor: 0.0,
+        }
+    }
+
+    /// The probability of advice at a step of episode `episode` (0-based).
+    pub fn at(&self, episode: u32) -> f64 {
+        match self.half_life {
+            None => self.rate,
+            Some(h) => (self.rate * 0.5f64.powf(f64::from(episode) / h)).max(self.floor),
+        }
+    }
+}
+
+/// A trainer whose advice reaches the robot through recordings: at a step of episode e it
+/// advises with probability `rate.at(e)`; it means the shortest-path action, or with
+/// probability `wrong` another one; it says or shows it by one of `ways` (weighted), a random
+/// repetition of the meant class is recognised by each channel used, and one channel's own
+/// recognition, or both fused by `fuser`, is what the robot gets, `latency` steps later.
 pub struct RecordedTrainer {
-    pub p: f64,
+    pub rate: AdviceRate,
+    pub wrong: f64,
+    /// Each way with its weight (weights need not sum to 1).
+    pub ways: Vec<(Way, f64)>,
     pub speech: Option<RecognitionPool>,
     pub gesture: Option<RecognitionPool>,
-    pub fuse: Box<FuseFn>,
+    pub fuser: Fuser,
+    pub latency: u32,
+}
+
+impl RecordedTrainer {
+    /// Advice always by the same way, at a constant rate, never wrong, without delay.
+    pub fn single(
+        way: Way,
+        p: f64,
+        speech: Option<RecognitionPool>,
+        gesture: Option<RecognitionPool>,
+        fuser: Fuser,
+    ) -> Self {
+        RecordedTrainer {
+            rate: AdviceRate::constant(p),
+            wrong: 0.0,
+            ways: vec![(way, 1.0)],
+            speech,
+            gesture,
+            fuser,
+            latency: 0,
+        }
+    }
+
+    fn way(&self, rng: &mut ChaCha8Rng) -> Way {
+        if let [(w, _)] = self.ways.as_slice() {
+            return *w;
+        }
+        let total: f64 = self.ways.iter().map(|(_, x)| x).sum();
+        let mut u = rng.random::<f64>() * total;
+        for &(w, x) in &self.ways {
+            if u < x {
+                return w;
+            }
+            u -= x;
+        }
+        self.ways.last().map_or(Way::Both, |(w, _)| *w)
+    }
 }
 
 impl Trainer for RecordedTrainer {
-    fn advise(&self, state: State, rng: &mut ChaCha8Rng) -> Option<Advice> {
-        if rng.random::<f64>() >= self.p {
+    fn advise(&self, state: State, episode: u32, rng: &mut ChaCha8Rng) -> Option<Advice> {
+        if rng.random::<f64>() >= self.rate.at(episode) {
             return None;
         }
-        let meant = Label::from(Oracle::get().action(state)?);
-        let speech = self.speech.as_ref().and_then(|p| p.draw(meant, rng));
-        let gesture = self.gesture.as_ref().and_then(|p| p.draw(meant, rng));
-        (self.fuse)(speech, gesture)
+        let best = Label::from(Oracle::get().action(state)?);
+        let meant = if self.wrong > 0.0 && rng.random::<f64>() < self.wrong {
+            let others: Vec<Label> = Label::ADVICE.into_iter().filter(|&l| l != best).collect();
+            others[rng.random_range(0..others.len())]
+        } else {
+            best
+        };
+        let way = self.way(rng);
+        let draw = |pool: &Option<RecognitionPool>, rng: &mut ChaCha8Rng| {
+            pool.as_ref().and_then(|p| p.draw(meant, rng)).copied()
+        };
+        match way {
+            Way::Speech => draw(&self.speech, rng)?.advice(Modality::Speech),
+            Way::Gesture => draw(&self.gesture, rng)?.advice(Modality::Gesture),
+            Way::Both => {
+                let s = draw(&self.speech, rng);
+                let g = draw(&self.gesture, rng);
+                self.fuser.fuse(s.as_ref(), g.as_ref())
+            }
+        }
+    }
+
+    fn latency(&self) -> u32 {
+        self.latency
     }
 }
 
@@ -168,7 +273,9 @@ mod tests {
         let t = OracleTrainer { p: 0.3 };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let s = State::start(Side::Left);
-        let advice: Vec<_> = (0..10_000).filter_map(|_| t.advise(s, &mut rng)).collect();
+        let advice: Vec<_> = (0..10_000)
+            .filter_map(|_| t.advise(s, 0, &mut rng))
+            .collect();
         assert!((2800..3200).contains(&advice.len()), "{}", advice.len());
         assert!(advice
             .iter()
@@ -185,7 +292,7 @@ mod tests {
         };
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let s = State::start(Side::Left);
-        let advice: Vec<_> = (0..4000).filter_map(|_| t.advise(s, &mut rng)).collect();
+        let advice: Vec<_> = (0..4000).filter_map(|_| t.advise(s, 0, &mut rng)).collect();
         let wrong: Vec<_> = advice.iter().filter(|a| a.label != Label::Get).collect();
         assert!((900..1100).contains(&wrong.len()), "{}", wrong.len());
         assert!(wrong.iter().all(|a| a.confidence.value() <= 0.4));
@@ -226,16 +333,66 @@ mod recorded_tests {
             )
         }));
         assert!(pool.missing().is_empty());
-        let t = RecordedTrainer {
-            p: 1.0,
-            speech: Some(pool),
-            gesture: None,
-            fuse: Box::new(|s, _| s.and_then(|r| r.advice(Modality::Speech))),
-        };
+        let t = RecordedTrainer::single(
+            Way::Speech,
+            1.0,
+            Some(pool.clone()),
+            None,
+            Fuser::new(crate::fusion::Method::Model),
+        );
         let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let a = t.advise(State::start(Side::Left), &mut rng).unwrap();
+        let a = t.advise(State::start(Side::Left), 0, &mut rng).unwrap();
         assert_eq!((a.label, a.confidence.value()), (Label::Drop, 0.6));
+        assert_eq!(a.modality, Modality::Speech);
+        // Both ways, fused: speech says drop (0.6), gesture get (0.9): the model takes get.
+        let right = RecognitionPool::new(Label::ADVICE.into_iter().map(|l| (l, rec(l, 0.9))));
+        let t = RecordedTrainer::single(
+            Way::Both,
+            1.0,
+            Some(pool.clone()),
+            Some(right.clone()),
+            Fuser::new(crate::fusion::Method::Model),
+        );
+        let a = t.advise(State::start(Side::Left), 0, &mut rng).unwrap();
+        assert_eq!((a.label, a.modality), (Label::Get, Modality::Fused));
         let pool = RecognitionPool::new([(Label::Get, rec(Label::Get, 1.0))]);
         assert_eq!(pool.missing().len(), 6);
+    }
+
+    #[test]
+    fn a_profile_trainer_is_wrong_mixes_ways_and_fades_as_configured() {
+        let right = RecognitionPool::new(Label::ADVICE.into_iter().map(|l| (l, rec(l, 0.9))));
+        let t = RecordedTrainer {
+            rate: AdviceRate {
+                rate: 1.0,
+                half_life: Some(10.0),
+                floor: 0.1,
+            },
+            wrong: 0.2,
+            ways: vec![(Way::Speech, 3.0), (Way::Gesture, 1.0)],
+            speech: Some(right.clone()),
+            gesture: Some(right),
+            fuser: Fuser::new(crate::fusion::Method::Model),
+            latency: 2,
+        };
+        assert_eq!(t.rate.at(0), 1.0);
+        assert!((t.rate.at(10) - 0.5).abs() < 1e-12);
+        assert_eq!(t.rate.at(1000), 0.1);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let s = State::start(Side::Left);
+        let advice: Vec<_> = (0..4000).filter_map(|_| t.advise(s, 0, &mut rng)).collect();
+        assert_eq!(advice.len(), 4000);
+        let wrong = advice.iter().filter(|a| a.label != Label::Get).count();
+        assert!((700..900).contains(&wrong), "{wrong}");
+        let speech = advice
+            .iter()
+            .filter(|a| a.modality == Modality::Speech)
+            .count();
+        assert!((2850..3150).contains(&speech), "{speech}");
+        let late = (0..4000)
+            .filter_map(|_| t.advise(s, 1000, &mut rng))
+            .count();
+        assert!((300..500).contains(&late), "{late}");
+        assert_eq!(t.latency(), 2);
     }
 }
