@@ -1,0 +1,225 @@
+//! `apprentice experiment` as a researcher meets it: shards merged into a whole run, trainer
+//! profiles, Fig. 7 and the report, and bad input.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn apprentice() -> Command {
+    Command::cargo_bin("apprentice").expect("binary built")
+}
+
+fn project(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+const SMALL: [&str; 7] = [
+    "experiment",
+    "--agents",
+    "7",
+    "--episodes",
+    "40",
+    "--seed",
+    "3",
+];
+
+#[test]
+fn three_shards_merged_give_the_files_of_one_run_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let conditions = ["--conditions", "fig9,noisy:q=0.4:theta_min=0.5"];
+    let whole = dir.path().join("whole");
+    apprentice()
+        .args(SMALL)
+        .args(conditions)
+        .arg("--out")
+        .arg(&whole)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("Δ final reward"));
+    let mut parts = Vec::new();
+    for k in 1..=3 {
+        let out = dir.path().join(format!("shard{k}"));
+        apprentice()
+            .args(SMALL)
+            .args(conditions)
+            .args(["--shard", &format!("{k}/3"), "--threads", "1", "--out"])
+            .arg(&out)
+            .assert()
+            .success();
+        assert!(out.join(format!("partial-{k}-of-3.json")).exists());
+        assert!(
+            !out.join("summary.json").exists(),
+            "a shard writes only its part"
+        );
+        parts.push(out);
+    }
+    let merged = dir.path().join("merged");
+    apprentice()
+        .args(["experiment", "merge"])
+        .args(&parts)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+    for f in [
+        "curves.csv",
+        "summary.json",
+        "report.md",
+        "rewards.svg",
+        "fig7a.svg",
+        "fig7b.svg",
+    ] {
+        let (a, b) = (
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(merged.join(f)).unwrap(),
+        );
+        assert!(
+            a == b,
+            "{f} differs between the whole run and the merged shards"
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(whole.join("summary.json")).unwrap()).unwrap();
+    // 5 conditions: every pair once, each with both differences and a verdict.
+    let paired = summary["paired"].as_array().unwrap();
+    assert_eq!(paired.len(), 10);
+    assert!(paired[0]["final_reward"]["significant"].is_boolean());
+    assert!(paired[0]["episodes_to_level"]["ci95"].is_number());
+    let report = std::fs::read_to_string(whole.join("report.md")).unwrap();
+    assert!(report.contains("## Paired differences") && report.contains("fig7b.svg"));
+    let png = std::fs::read(whole.join("fig7a.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+
+    // A missing shard or a shard of another experiment is refused, naming the file.
+    apprentice()
+        .args(["experiment", "merge"])
+        .args(&parts[..2])
+        .arg("--out")
+        .arg(dir.path().join("bad"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("shard 3/3 is missing"));
+    let other = dir.path().join("other");
+    apprentice()
+        .args([
+            "experiment",
+            "--agents",
+            "7",
+            "--episodes",
+            "41",
+            "--seed",
+            "3",
+        ])
+        .args(conditions)
+        .args(["--shard", "3/3", "--out"])
+        .arg(&other)
+        .assert()
+        .success();
+    apprentice()
+        .args(["experiment", "merge"])
+        .args(&parts[..2])
+        .arg(&other)
+        .arg("--out")
+        .arg(dir.path().join("bad"))
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("partial-3-of-3.json").and(predicate::str::contains(
+                "not a shard of the same experiment",
+            )),
+        );
+}
+
+#[test]
+fn trainer_profiles_run_as_conditions() {
+    let dir = tempfile::tempdir().unwrap();
+    apprentice()
+        .args(["experiment", "--agents", "6", "--episodes", "40"])
+        .args(["--conditions", "autonomous", "--profiles"])
+        .arg(project("examples/trainers"))
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("profile:parent")
+                .and(predicate::str::contains("profile:careless")),
+        );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("summary.json")).unwrap()).unwrap();
+    let conditions = summary["conditions"].as_array().unwrap();
+    assert_eq!(conditions.len(), 6);
+    // careless.toml sets θmin = 0.5; the others keep the default.
+    let careless = conditions
+        .iter()
+        .find(|c| c["condition"] == "profile:careless")
+        .unwrap();
+    assert_eq!(careless["theta_min"], 0.5);
+    // The speech-only busy talker advises at 0.15 of the steps, the parent (0.6, fading) more.
+    let rate = |name: &str| {
+        conditions.iter().find(|c| c["condition"] == name).unwrap()["advised_rate"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        rate("profile:busy-talker") < 0.16,
+        "{}",
+        rate("profile:busy-talker")
+    );
+    assert!(rate("profile:parent") > rate("profile:busy-talker"));
+
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[advice]\nrate = 0.3\nlatncy = 2\n").unwrap();
+    apprentice()
+        .args([
+            "experiment",
+            "--agents",
+            "2",
+            "--episodes",
+            "5",
+            "--profiles",
+        ])
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.path().join("x"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("bad.toml:3"));
+}
+
+#[test]
+fn pools_from_a_trainers_own_recordings() {
+    // A gesture folder with one class missing is refused with the folder's name; a full copy
+    // of the bundled one is recognised and cached there.
+    let dir = tempfile::tempdir().unwrap();
+    let gestures = dir.path().join("mine");
+    std::fs::create_dir(&gestures).unwrap();
+    for f in std::fs::read_dir(project("recordings/gestures/test")).unwrap() {
+        let f = f.unwrap().path();
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        if name.ends_with(".csv") && !name.starts_with("drop") {
+            std::fs::copy(&f, gestures.join(&name)).unwrap();
+        }
+    }
+    let run = |out: &str| {
+        let mut c = apprentice();
+        c.args(["experiment", "--agents", "2", "--episodes", "5"])
+            .args(["--conditions", "gesture", "--gesture-dir"])
+            .arg(&gestures)
+            .arg("--out")
+            .arg(dir.path().join(out));
+        c
+    };
+    run("a").assert().code(2).stderr(
+        predicate::str::contains("mine").and(predicate::str::contains("no recording of drop")),
+    );
+    std::fs::copy(
+        project("recordings/gestures/test/drop-5.csv"),
+        gestures.join("drop-5.csv"),
+    )
+    .unwrap();
+    run("b").assert().success();
+    assert!(gestures.join(".pool-gesture.json").exists());
+    assert!(dir.path().join("b/fig7b.svg").exists());
+}
