@@ -282,7 +282,13 @@ fn cli_trains_and_evaluates_a_neuron() {
         .arg(&out)
         .assert()
         .success()
-        .stdout(predicate::str::is_match(r"agree +valid 100² +0\.00\d+").unwrap());
+        .stdout(
+            predicate::str::is_match(r"agree +valid 100² +0\.00\d+")
+                .unwrap()
+                .and(
+                    predicate::str::is_match(r"quantisation error e_q .* average 0\.0\d+").unwrap(),
+                ),
+        );
     let png = std::fs::read(out.join("fig6.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let svg = std::fs::read_to_string(out.join("fig6.svg")).unwrap();

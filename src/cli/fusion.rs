@@ -242,4 +242,15 @@ fn print_errors(neuron: &FusionNeuron) {
             );
         }
     }
+    let eq: Vec<f64> = Case::ALL
+        .iter()
+        .map(|&c| neuron.quantisation_error(c, t.grid, 100))
+        .collect();
+    println!(
+        "quantisation error e_q (validation 100² against the nearest training {}² point): agree {:.5}, differ {:.5}, average {:.5} (paper: 0.05984)",
+        t.grid,
+        eq[0],
+        eq[1],
+        eq.iter().sum::<f64>() / eq.len() as f64
+    );
 }

@@ -76,6 +76,33 @@ pub struct Settings {
     pub shard: Shard,
 }
 
+/// Files named on the command line: files as given, and for each folder its files whose name
+/// `wanted` accepts, in name order (a folder with none is bad input, `empty` says why).
+pub(crate) fn expand_folders(
+    paths: &[std::path::PathBuf],
+    wanted: impl Fn(&str) -> bool,
+    empty: &str,
+) -> Result<Vec<std::path::PathBuf>, crate::error::InputError> {
+    let mut out = Vec::new();
+    for p in paths {
+        if !p.is_dir() {
+            out.push(p.clone());
+            continue;
+        }
+        let mut found: Vec<_> = std::fs::read_dir(p)
+            .map_err(|e| crate::error::InputError::io(p, &e))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|f| f.file_name().is_some_and(|n| wanted(&n.to_string_lossy())))
+            .collect();
+        if found.is_empty() {
+            return Err(crate::error::InputError::new(p, empty));
+        }
+        found.sort();
+        out.extend(found);
+    }
+    Ok(out)
+}
+
 /// 64-bit mix (SplitMix64's finaliser) to derive independent seeds.
 fn mix(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);

@@ -110,28 +110,11 @@ pub fn write_partial(dir: &Path, shard: Shard, results: Results) -> anyhow::Resu
 /// The partial results under `paths` (files, or folders whose `partial-*.json` are taken),
 /// checked to be the shards of one experiment, each once, combined into the whole.
 pub fn merge(paths: &[PathBuf]) -> Result<Results, InputError> {
-    let mut files = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| InputError::io(p, &e))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| {
-                    f.file_name().is_some_and(|n| {
-                        let n = n.to_string_lossy();
-                        n.starts_with("partial-") && n.ends_with(".json")
-                    })
-                })
-                .collect();
-            if found.is_empty() {
-                return Err(InputError::new(p, "no partial-*.json in this folder"));
-            }
-            found.sort();
-            files.extend(found);
-        } else {
-            files.push(p.clone());
-        }
-    }
+    let files = super::expand_folders(
+        paths,
+        |name| name.starts_with("partial-") && name.ends_with(".json"),
+        "no partial-*.json in this folder",
+    )?;
     let mut parts: Vec<(PathBuf, Partial)> = Vec::new();
     for f in files {
         let bytes = std::fs::read(&f).map_err(|e| InputError::io(&f, &e))?;

@@ -306,7 +306,12 @@ impl Pools {
         )
     }
 
-    fn get(&self, channel: Channel, source: &Path) -> Result<Arc<Pool>, PoolError> {
+    /// The pool of `channel` made from `source` (default: this experiment's own recordings).
+    pub fn pool(&self, channel: Channel, source: Option<&Path>) -> Result<Arc<Pool>, PoolError> {
+        let source = source.unwrap_or(match channel {
+            Channel::Speech => &self.speech_manifest,
+            Channel::Gesture => &self.gesture_dir,
+        });
         let mut loaded = self.loaded.lock().expect("pool loading does not panic");
         if let Some(p) = loaded
             .iter()
@@ -328,12 +333,12 @@ impl Pools {
 
     /// The speech pool of `manifest` (default: [`Pools::speech_manifest`]).
     pub fn speech(&self, manifest: Option<&Path>) -> Result<Arc<Pool>, PoolError> {
-        self.get(Channel::Speech, manifest.unwrap_or(&self.speech_manifest))
+        self.pool(Channel::Speech, manifest)
     }
 
     /// The gesture pool of `dir` (default: [`Pools::gesture_dir`]).
     pub fn gesture(&self, dir: Option<&Path>) -> Result<Arc<Pool>, PoolError> {
-        self.get(Channel::Gesture, dir.unwrap_or(&self.gesture_dir))
+        self.pool(Channel::Gesture, dir)
     }
 
     /// The pools loaded so far, in the order they were first asked for.

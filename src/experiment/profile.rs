@@ -29,7 +29,7 @@ use std::sync::Arc;
 use serde::Deserialize;
 
 use super::condition::Condition;
-use super::pool::Pools;
+use super::pool::{Channel, Pools};
 use super::trainer::{AdviceRate, RecordedTrainer, Way, DEFAULT_ADVICE_RATE};
 use crate::error::InputError;
 use crate::fusion::{Fuser, Method};
@@ -102,27 +102,11 @@ struct RecordingsSection {
 
 /// The profile files named: files as given, folders' `*.toml` in name order.
 pub fn files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, InputError> {
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| InputError::io(p, &e))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.extension().is_some_and(|x| x == "toml"))
-                .collect();
-            if found.is_empty() {
-                return Err(InputError::new(
-                    p,
-                    "no trainer profile (*.toml) in this folder",
-                ));
-            }
-            found.sort();
-            out.extend(found);
-        } else {
-            out.push(p.clone());
-        }
-    }
-    Ok(out)
+    super::expand_folders(
+        paths,
+        |name| name.ends_with(".toml"),
+        "no trainer profile (*.toml) in this folder",
+    )
 }
 
 /// The line (1-based) of a byte offset.
@@ -183,28 +167,16 @@ pub fn load(path: &Path, pools: &Pools) -> Result<Condition, InputError> {
     }
     let dir = path.parent().unwrap_or(Path::new("."));
     let uses = |way: Way| ways.iter().any(|(w, _)| *w == way || *w == Way::Both);
-    let speech = if uses(Way::Speech) {
-        let manifest = f.recordings.speech_manifest.as_ref().map(|m| dir.join(m));
-        Some(
-            pools
-                .speech(manifest.as_deref())
-                .map_err(|e| bad(e.to_string()))?
-                .recognitions(),
-        )
-    } else {
-        None
+    let load = |way: Way, channel: Channel, rel: &Option<PathBuf>| {
+        if !uses(way) {
+            return Ok(None);
+        }
+        let source = rel.as_ref().map(|r| dir.join(r));
+        let pool = pools.pool(channel, source.as_deref());
+        Ok(Some(pool.map_err(|e| bad(e.to_string()))?.recognitions()))
     };
-    let gesture = if uses(Way::Gesture) {
-        let g = f.recordings.gesture_dir.as_ref().map(|d| dir.join(d));
-        Some(
-            pools
-                .gesture(g.as_deref())
-                .map_err(|e| bad(e.to_string()))?
-                .recognitions(),
-        )
-    } else {
-        None
-    };
+    let speech = load(Way::Speech, Channel::Speech, &f.recordings.speech_manifest)?;
+    let gesture = load(Way::Gesture, Channel::Gesture, &f.recordings.gesture_dir)?;
     let name = f.name.unwrap_or_else(|| {
         path.file_stem()
             .map_or("trainer".into(), |s| s.to_string_lossy().into_owned())

@@ -374,6 +374,22 @@ impl FusionNeuron {
         form.eval(&z[..enc.len()]).clamp(0.0, 1.0)
     }
 
+    /// The paper's average quantisation error e_q(n) = x_q(n) − x(n) (§V, 0.05984 in the
+    /// paper): x(n) the neuron's output at a point n of the `valid`² validation grid, x_q(n) its
+    /// output at the nearest point of the `train`² training grid, averaged in absolute value.
+    pub fn quantisation_error(&self, case: Case, train: usize, valid: usize) -> f64 {
+        let step = 1.0 / (train.max(2) - 1) as f64;
+        let nearest = |x: f64| (x / step).round() * step;
+        let (mut sum, mut count) = (0.0, 0usize);
+        for (a, v) in grid(valid) {
+            let x = self.confidence(case, a, v);
+            let xq = self.confidence(case, nearest(a), nearest(v));
+            sum += (xq - x).abs();
+            count += 1;
+        }
+        sum / count as f64
+    }
+
     /// Errors of [`FusionNeuron::confidence`] against the model on a grid of `points`² pairs.
     pub fn errors(&self, case: Case, points: usize) -> Errors {
         let (mut sum, mut max, mut count) = (0.0, 0.0f64, 0usize);
@@ -405,6 +421,17 @@ mod tests {
             learning_rate: 0.5 / (n * n),
             epochs: 40,
             ..Training::default()
+        }
+    }
+
+    #[test]
+    fn quantisation_error_is_zero_on_the_training_grid_and_small_off_it() {
+        let n = FusionNeuron::bundled();
+        for case in Case::ALL {
+            // Validation points that are training points quantise to themselves.
+            assert!(n.quantisation_error(case, 20, 20) < 1e-12);
+            let e = n.quantisation_error(case, 20, 100);
+            assert!(e > 0.001 && e < 0.1, "{e}");
         }
     }
 
