@@ -4,7 +4,8 @@
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 
 use apprentice::engine::{Engine, Event, Params, Record};
-use apprentice::experiment::{parse_conditions, run, Pools, Settings};
+use apprentice::experiment::output::{self, Meta, Results};
+use apprentice::experiment::{parse_conditions, run, Pools, Settings, Shard};
 
 /// The eight conditions of the speed target: autonomous, oracle and six noisy settings.
 const EIGHT: &str = "autonomous,oracle,noisy:theta_min=0,noisy:theta_min=0.25,noisy:theta_min=0.5,noisy:theta_min=0.75,noisy:q=0.1,noisy:q=0.5";
@@ -51,5 +52,60 @@ fn paper_sized(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, steps, paper_sized);
+/// The `paper` preset end to end as `apprentice experiment --out DIR` runs it, pools cached:
+/// conditions (pools read from their caches), 7 × 100 agents × 500 episodes, every output
+/// (curves, summary, reward plots, Fig. 7a/7b, report); and one shard of 8 of the same.
+fn paper_end_to_end(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let meta = |agents| Meta {
+        agents,
+        episodes: 500,
+        seed: 0,
+        smooth: 20,
+        tail: 50,
+        level: 0.3,
+        params: Params::default(),
+    };
+    let settings = |shard| Settings {
+        agents: 100,
+        episodes: 500,
+        seed: 0,
+        params: Params::default(),
+        shard,
+    };
+    // Warm the pool caches once.
+    parse_conditions("paper", &Pools::bundled()).expect("valid conditions");
+    let mut g = c.benchmark_group("experiment");
+    g.sample_size(10);
+    g.bench_function("paper preset end to end, pools cached", |b| {
+        b.iter(|| {
+            let pools = Pools::bundled();
+            let conditions = parse_conditions("paper", &pools).expect("valid conditions");
+            let runs = run(&conditions, &settings(Shard::default()), &|| {}).expect("valid");
+            let results = Results {
+                meta: meta(100),
+                runs,
+                figures: output::figures(&pools.loaded()),
+            };
+            output::write_all(dir.path(), &results).expect("outputs written")
+        })
+    });
+    g.bench_function("paper preset, shard 1 of 8", |b| {
+        b.iter(|| {
+            let pools = Pools::bundled();
+            let conditions = parse_conditions("paper", &pools).expect("valid conditions");
+            let shard = Shard { index: 0, count: 8 };
+            let runs = run(&conditions, &settings(shard), &|| {}).expect("valid");
+            let results = Results {
+                meta: meta(100),
+                runs,
+                figures: output::figures(&pools.loaded()),
+            };
+            output::write_partial(dir.path(), shard, results).expect("partial written")
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, steps, paper_sized, paper_end_to_end);
 criterion_main!(benches);

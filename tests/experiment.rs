@@ -223,3 +223,63 @@ fn pools_from_a_trainers_own_recordings() {
     assert!(gestures.join(".pool-gesture.json").exists());
     assert!(dir.path().join("b/fig7b.svg").exists());
 }
+
+#[test]
+fn the_slurm_script_submits_shards_and_a_dependent_merge() {
+    // A stand-in for sbatch that runs each job at once (array tasks in turn) and answers a
+    // job id, as `sbatch --parsable` does: the script's commands are what a cluster would run.
+    let dir = tempfile::tempdir().unwrap();
+    let bin = dir.path().join("bin");
+    std::fs::create_dir(&bin).unwrap();
+    let log = dir.path().join("sbatch.log");
+    let sbatch = bin.join("sbatch");
+    std::fs::write(
+        &sbatch,
+        format!(
+            r#"#!/usr/bin/env bash
+echo "$@" >> {log}
+array=""; wrap=""
+for a in "$@"; do case $a in --array=*) array=${{a#--array=}};; esac; done
+while [ $# -gt 0 ]; do case $1 in --wrap) wrap=$2; shift;; esac; shift; done
+if [ -n "$array" ]; then
+  for k in $(seq ${{array%-*}} ${{array#*-}}); do SLURM_ARRAY_TASK_ID=$k bash -c "$wrap" >&2 || exit 1; done
+else
+  bash -c "$wrap" >&2 || exit 1
+fi
+echo 4242
+"#,
+            log = log.display()
+        ),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&sbatch, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let out = dir.path().join("sweep");
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    Command::new(project("scripts/slurm-sweep.sh"))
+        .arg(&out)
+        .arg("3")
+        .args(&SMALL[1..])
+        .args(["--conditions", "autonomous,oracle"])
+        .env("PATH", path)
+        .env("APPRENTICE", assert_cmd::cargo::cargo_bin("apprentice"))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("submitted shards 4242"));
+    let submitted = std::fs::read_to_string(&log).unwrap();
+    assert!(submitted.contains("--array=1-3") && submitted.contains("--dependency=afterok:4242"));
+    let whole = dir.path().join("whole");
+    apprentice()
+        .args(SMALL)
+        .args(["--conditions", "autonomous,oracle", "--out"])
+        .arg(&whole)
+        .assert()
+        .success();
+    for f in ["curves.csv", "summary.json"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(whole.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
