@@ -54,7 +54,8 @@ fn paper_sized(c: &mut Criterion) {
 
 /// The `paper` preset end to end as `apprentice experiment --out DIR` runs it, pools cached:
 /// conditions (pools read from their caches), 7 × 100 agents × 500 episodes, every output
-/// (curves, summary, reward plots, Fig. 7a/7b, report); and one shard of 8 of the same.
+/// (curves, summary, reward plots, Fig. 7a/7b, report); and one shard of 4 of the same (its
+/// share of the work is a quarter of the whole).
 fn paper_end_to_end(c: &mut Criterion) {
     let dir = tempfile::tempdir().expect("a temporary folder");
     let meta = |agents| Meta {
@@ -90,11 +91,11 @@ fn paper_end_to_end(c: &mut Criterion) {
             output::write_all(dir.path(), &results).expect("outputs written")
         })
     });
-    g.bench_function("paper preset, shard 1 of 8", |b| {
+    g.bench_function("paper preset, shard 1 of 4", |b| {
         b.iter(|| {
             let pools = Pools::bundled();
             let conditions = parse_conditions("paper", &pools).expect("valid conditions");
-            let shard = Shard { index: 0, count: 8 };
+            let shard = Shard { index: 0, count: 4 };
             let runs = run(&conditions, &settings(shard), &|| {}).expect("valid");
             let results = Results {
                 meta: meta(100),
