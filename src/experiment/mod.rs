@@ -254,15 +254,25 @@ mod tests {
     fn the_old_theta_spelling_runs_the_same_agents() {
         let s = settings(2, 20);
         let new = run(
-            &parse_conditions("noisy:theta_min=0.5").unwrap(),
+            &parse_conditions("noisy:theta_min=0.5", &Pools::bundled()).unwrap(),
             &s,
             &|| {},
         )
         .unwrap();
-        let old = run(&parse_conditions("noisy:theta=0.5").unwrap(), &s, &|| {}).unwrap();
+        let old = run(
+            &parse_conditions("noisy:theta=0.5", &Pools::bundled()).unwrap(),
+            &s,
+            &|| {},
+        )
+        .unwrap();
         assert_eq!(new[0].agents, old[0].agents);
         assert_eq!(new[0].theta_min, 0.5);
-        let other = run(&parse_conditions("noisy:theta_min=0").unwrap(), &s, &|| {}).unwrap();
+        let other = run(
+            &parse_conditions("noisy:theta_min=0", &Pools::bundled()).unwrap(),
+            &s,
+            &|| {},
+        )
+        .unwrap();
         assert_ne!(new[0].agents, other[0].agents);
     }
 
