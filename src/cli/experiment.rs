@@ -43,6 +43,9 @@ pub struct ExperimentArgs {
     /// [default: the bundled held-out repetitions]
     #[arg(long)]
     pub gesture_dir: Option<PathBuf>,
+    /// Gesture model that classifies the gesture recordings [default: the committed one]
+    #[arg(long)]
+    pub gesture_model: Option<PathBuf>,
     /// Run only slice K of N of every condition's agents and write partial-K-of-N.json
     /// (combine the slices with `experiment merge`)
     #[arg(long, value_parser = parse_shard)]
@@ -106,12 +109,13 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
     }
     let bad = |m: String| anyhow::Error::from(InputError::new("command line", m));
     let bundled = Pools::bundled();
-    let pools = Pools::new(
+    let mut pools = Pools::new(
         args.speech_manifest
             .clone()
             .unwrap_or(bundled.speech_manifest),
         args.gesture_dir.clone().unwrap_or(bundled.gesture_dir),
     );
+    pools.gesture_model = args.gesture_model.clone();
     let list = match (&args.conditions, args.profiles.is_empty()) {
         (Some(c), _) => Some(c.as_str()),
         (None, true) => Some(DEFAULT_CONDITIONS),

@@ -372,15 +372,16 @@ mod tests {
     fn late_advice_reaches_the_robot_later_and_helps_less() {
         let pools = Pools::bundled();
         let speech = || pools.speech(None).unwrap().recognitions();
-        let trainer = |latency| RecordedTrainer {
-            latency,
-            ..RecordedTrainer::single(
+        let trainer = |latency| {
+            let mut t = RecordedTrainer::single(
                 Way::Speech,
                 0.3,
                 Some(speech()),
                 None,
                 crate::fusion::Fuser::new(crate::fusion::Method::Model),
-            )
+            );
+            t.latency = latency;
+            t
         };
         let conditions: Vec<Condition> = [0, 3]
             .into_iter()

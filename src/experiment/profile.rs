@@ -184,15 +184,15 @@ pub fn load(path: &Path, pools: &Pools) -> Result<Condition, InputError> {
     Ok(Condition {
         name: format!("profile:{name}"),
         theta_min,
-        trainer: Arc::new(RecordedTrainer {
+        trainer: Arc::new(RecordedTrainer::new(
             rate,
             wrong,
             ways,
             speech,
             gesture,
-            fuser: Fuser::new(f.method),
-            latency: a.latency,
-        }),
+            Fuser::new(f.method),
+            a.latency,
+        )),
     })
 }
 

@@ -135,8 +135,14 @@ impl RecognitionPool {
 
     /// A random repetition of `label`.
     pub fn draw(&self, label: Label, rng: &mut ChaCha8Rng) -> Option<&Recognition> {
-        let reps = &self.by_class[label.index()];
-        (!reps.is_empty()).then(|| &reps[rng.random_range(0..reps.len())])
+        self.draw_index(label, rng)
+            .map(|i| &self.by_class[label.index()][i])
+    }
+
+    /// The index in [`RecognitionPool::class`] of a random repetition of `label`.
+    pub fn draw_index(&self, label: Label, rng: &mut ChaCha8Rng) -> Option<usize> {
+        let n = self.by_class[label.index()].len();
+        (n > 0).then(|| rng.random_range(0..n))
     }
 }
 
@@ -188,13 +194,51 @@ pub struct RecordedTrainer {
     pub wrong: f64,
     /// Each way with its weight (weights need not sum to 1).
     pub ways: Vec<(Way, f64)>,
-    pub speech: Option<RecognitionPool>,
-    pub gesture: Option<RecognitionPool>,
-    pub fuser: Fuser,
     pub latency: u32,
+    speech: Option<RecognitionPool>,
+    gesture: Option<RecognitionPool>,
+    fuser: Fuser,
+    /// The fused advice of every (speech, gesture) pair of repetitions, per meant class, at
+    /// `[class][s · gestures + g]`: pools are finite and fusion (the neuron above all) is the
+    /// costliest part of a step, so it is done once here.
+    fused: Vec<Vec<Option<Advice>>>,
 }
 
 impl RecordedTrainer {
+    pub fn new(
+        rate: AdviceRate,
+        wrong: f64,
+        ways: Vec<(Way, f64)>,
+        speech: Option<RecognitionPool>,
+        gesture: Option<RecognitionPool>,
+        fuser: Fuser,
+        latency: u32,
+    ) -> Self {
+        let fused = match (&speech, &gesture) {
+            (Some(s), Some(g)) if ways.iter().any(|(w, _)| *w == Way::Both) => Label::GESTURE
+                .into_iter()
+                .map(|l| {
+                    let gs = g.class(l);
+                    s.class(l)
+                        .iter()
+                        .flat_map(|a| gs.iter().map(|v| fuser.fuse(Some(a), Some(v))))
+                        .collect()
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
+        RecordedTrainer {
+            rate,
+            wrong,
+            ways,
+            latency,
+            speech,
+            gesture,
+            fuser,
+            fused,
+        }
+    }
+
     /// Advice always by the same way, at a constant rate, never wrong, without delay.
     pub fn single(
         way: Way,
@@ -203,15 +247,15 @@ impl RecordedTrainer {
         gesture: Option<RecognitionPool>,
         fuser: Fuser,
     ) -> Self {
-        RecordedTrainer {
-            rate: AdviceRate::constant(p),
-            wrong: 0.0,
-            ways: vec![(way, 1.0)],
+        Self::new(
+            AdviceRate::constant(p),
+            0.0,
+            vec![(way, 1.0)],
             speech,
             gesture,
             fuser,
-            latency: 0,
-        }
+            0,
+        )
     }
 
     fn way(&self, rng: &mut ChaCha8Rng) -> Way {
@@ -242,18 +286,28 @@ impl Trainer for RecordedTrainer {
         } else {
             best
         };
-        let way = self.way(rng);
-        let draw = |pool: &Option<RecognitionPool>, rng: &mut ChaCha8Rng| {
-            pool.as_ref().and_then(|p| p.draw(meant, rng)).copied()
-        };
-        match way {
-            Way::Speech => draw(&self.speech, rng)?.advice(Modality::Speech),
-            Way::Gesture => draw(&self.gesture, rng)?.advice(Modality::Gesture),
-            Way::Both => {
-                let s = draw(&self.speech, rng);
-                let g = draw(&self.gesture, rng);
-                self.fuser.fuse(s.as_ref(), g.as_ref())
-            }
+        fn draw<'a>(
+            pool: &'a Option<RecognitionPool>,
+            meant: Label,
+            rng: &mut ChaCha8Rng,
+        ) -> Option<(&'a Recognition, usize, usize)> {
+            let p = pool.as_ref()?;
+            let i = p.draw_index(meant, rng)?;
+            let class = p.class(meant);
+            Some((&class[i], i, class.len()))
+        }
+        match self.way(rng) {
+            Way::Speech => draw(&self.speech, meant, rng)?.0.advice(Modality::Speech),
+            Way::Gesture => draw(&self.gesture, meant, rng)?.0.advice(Modality::Gesture),
+            Way::Both => match (
+                draw(&self.speech, meant, rng),
+                draw(&self.gesture, meant, rng),
+            ) {
+                (Some((_, s, _)), Some((_, g, gs))) if !self.fused.is_empty() => {
+                    self.fused[meant.index()][s * gs + g]
+                }
+                (s, g) => self.fuser.fuse(s.map(|x| x.0), g.map(|x| x.0)),
+            },
         }
     }
 
@@ -362,19 +416,19 @@ mod recorded_tests {
     #[test]
     fn a_profile_trainer_is_wrong_mixes_ways_and_fades_as_configured() {
         let right = RecognitionPool::new(Label::ADVICE.into_iter().map(|l| (l, rec(l, 0.9))));
-        let t = RecordedTrainer {
-            rate: AdviceRate {
+        let t = RecordedTrainer::new(
+            AdviceRate {
                 rate: 1.0,
                 half_life: Some(10.0),
                 floor: 0.1,
             },
-            wrong: 0.2,
-            ways: vec![(Way::Speech, 3.0), (Way::Gesture, 1.0)],
-            speech: Some(right.clone()),
-            gesture: Some(right),
-            fuser: Fuser::new(crate::fusion::Method::Model),
-            latency: 2,
-        };
+            0.2,
+            vec![(Way::Speech, 3.0), (Way::Gesture, 1.0)],
+            Some(right.clone()),
+            Some(right),
+            Fuser::new(crate::fusion::Method::Model),
+            2,
+        );
         assert_eq!(t.rate.at(0), 1.0);
         assert!((t.rate.at(10) - 0.5).abs() < 1e-12);
         assert_eq!(t.rate.at(1000), 0.1);
