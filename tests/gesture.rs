@@ -552,7 +552,9 @@ fn classify_json_the_script_channel_and_the_experiment_pool_give_the_same_advice
             .lines()
             .map(|l| serde_json::from_str(l).unwrap())
             .collect();
-        let pool = apprentice::experiment::recorded::gesture_pool(&dir).unwrap();
+        let pool = apprentice::experiment::pool::gesture(&dir, None)
+            .unwrap()
+            .recognitions();
         let mut drawn = [0usize; 8];
         for (f, v) in files.iter().zip(&listed) {
             let advice: Vec<(f64, Advice)> = serde_json::from_value(v["advice"].clone()).unwrap();

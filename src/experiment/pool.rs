@@ -14,13 +14,13 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use super::trainer::RecognitionPool;
-use crate::advice::{Confidence, Label, Recognition};
+use crate::advice::{Label, Recognition};
 use crate::error::InputError;
 use crate::gesture::GestureModel;
 use crate::speech::{eval::read_manifest, Backend, ConfidenceRule, SpeechChannel, SpeechError};
 
 /// Bump when what a pool holds, or how it is computed, changes: older caches are then ignored.
-const CACHE_VERSION: u32 = 1;
+const CACHE_VERSION: u32 = 2;
 
 /// Loading a pool failed.
 #[derive(Debug, thiserror::Error)]
@@ -218,29 +218,14 @@ fn relative(dir: &Path, file: &Path) -> String {
         .into_owned()
 }
 
-/// What the gesture channel sends for one performed gesture: the first advice the streaming
-/// classifier emits, with the window it was emitted from, or `still` (no advice) when the
-/// recording emits none; `still` then carries the highest confidence the window gave `still`.
+/// What the gesture channel sends for one performed gesture: the advice of the one emission
+/// rule the screen and scripts use (`gesture::emission`), with the confidence of the gesture as
+/// a whole, or `still` (no advice) when the performance gives none.
 pub fn gesture_advice(
     model: &GestureModel,
     rec: &crate::gesture::skeleton::Recording,
 ) -> Recognition {
-    let (outs, _) = model.classify_frames(&rec.frames);
-    if let Some(o) = outs.iter().find(|o| o.advice.is_some()) {
-        return o.recognition();
-    }
-    let still = outs
-        .iter()
-        .filter(|o| o.label == Label::Still)
-        .map(|o| o.confidence)
-        .fold(Confidence::ZERO, |a, b| if b > a { b } else { a });
-    let mut scores = [0.0; 8];
-    scores[Label::Still.index()] = still.value();
-    Recognition {
-        label: Label::Still,
-        confidence: still,
-        scores,
-    }
+    model.classify_frames(&rec.frames).2
 }
 
 /// The gesture pool of a folder of single-gesture skeleton files, classified by `model`
