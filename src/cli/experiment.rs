@@ -13,6 +13,7 @@ use apprentice::experiment::output::{self, Meta, Results};
 use apprentice::experiment::{
     parse_conditions, profile, run, Pools, Settings, Shard, DEFAULT_CONDITIONS,
 };
+use apprentice::speech::ConfidenceRule;
 
 /// Run N agents × E episodes per condition, in parallel and deterministic under a seed.
 #[derive(Debug, clap::Args)]
@@ -43,6 +44,10 @@ pub struct ExperimentArgs {
     /// [default: the bundled held-out repetitions]
     #[arg(long)]
     pub gesture_dir: Option<PathBuf>,
+    /// Confidence of the speech channel in the pools: the paper's γA (paper) or the product's
+    /// N-best confidence, which rejects unsure utterances (nbest)
+    #[arg(long, value_enum, default_value_t = ConfidenceRule::Paper)]
+    pub speech_confidence: ConfidenceRule,
     /// Gesture model that classifies the gesture recordings [default: the committed one]
     #[arg(long)]
     pub gesture_model: Option<PathBuf>,
@@ -116,6 +121,7 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
         args.gesture_dir.clone().unwrap_or(bundled.gesture_dir),
     );
     pools.gesture_model = args.gesture_model.clone();
+    pools.speech_rule = args.speech_confidence;
     let list = match (&args.conditions, args.profiles.is_empty()) {
         (Some(c), _) => Some(c.as_str()),
         (None, true) => Some(DEFAULT_CONDITIONS),

@@ -170,14 +170,19 @@ fn cached_or(
 
 /// The speech pool of a manifest (in-domain utterances only: a trainer advising does not say
 /// unrelated sentences), replayed from each recording's N-best sidecar and matched by DOCKS
-/// against the command sentences, with the paper's confidence γA.
-/// Cached as `.pool-speech.json` next to the manifest, keyed by the recogniser, the command
+/// against the command sentences, with the confidence `rule` (the paper's experiments use the
+/// paper's γA; the product's N-best confidence rejects instead, see docs/speech.md). Cached as
+/// `.MANIFEST.pool-speech-RULE.json` next to the manifest, keyed by the recogniser, the command
 /// sentences, the manifest and every sidecar.
-pub fn speech(manifest: &Path) -> Result<Pool, PoolError> {
+pub fn speech(manifest: &Path, rule: ConfidenceRule) -> Result<Pool, PoolError> {
     let items = read_manifest(manifest)?;
+    let rule_name = match rule {
+        ConfidenceRule::Paper => "paper",
+        ConfidenceRule::Nbest => "nbest",
+    };
     let mut h = Sha256::new();
     h.update(format!(
-        "speech replay, paper confidence v{CACHE_VERSION}\n"
+        "speech replay, {rule_name} confidence v{CACHE_VERSION}\n"
     ));
     h.update(crate::speech::lexicon::BUNDLED_COMMANDS);
     hash_file(&mut h, manifest)?;
@@ -188,11 +193,9 @@ pub fn speech(manifest: &Path) -> Result<Pool, PoolError> {
     let stem = manifest
         .file_stem()
         .map_or("manifest".into(), |s| s.to_string_lossy());
-    let cache = dir.join(format!(".{stem}.pool-speech.json"));
+    let cache = dir.join(format!(".{stem}.pool-speech-{rule_name}.json"));
     cached_or(&cache, &hex(h), || {
-        // The paper's confidence γA, as the paper's experiments used (the product's N-best
-        // confidence rejects instead; see docs/speech.md).
-        let mut channel = SpeechChannel::new(Backend::Replay)?.with_rule(ConfidenceRule::Paper);
+        let mut channel = SpeechChannel::new(Backend::Replay)?.with_rule(rule);
         let mut pool = Vec::new();
         for item in items {
             let Some(meant) = item.label else { continue };
@@ -270,6 +273,8 @@ pub struct Pools {
     pub gesture_dir: PathBuf,
     /// The gesture model (default: the committed one).
     pub gesture_model: Option<PathBuf>,
+    /// The speech channel's confidence (default: the paper's γA).
+    pub speech_rule: ConfidenceRule,
     loaded: Mutex<Vec<Arc<Pool>>>,
 }
 
@@ -279,6 +284,7 @@ impl Pools {
         Pools {
             speech_manifest,
             gesture_dir,
+            speech_rule: ConfidenceRule::Paper,
             ..Pools::default()
         }
     }
@@ -305,7 +311,7 @@ impl Pools {
             return Ok(Arc::clone(p));
         }
         let mut pool = match channel {
-            Channel::Speech => speech(source)?,
+            Channel::Speech => speech(source, self.speech_rule)?,
             Channel::Gesture => gesture(source, self.gesture_model.as_deref())?,
         };
         // A cache made from another working directory names the recordings its own way.
@@ -361,6 +367,22 @@ mod tests {
         let s = pools.speech(None).unwrap();
         assert!(s.confusion().accuracy() > 0.5 && s.confusion().accuracy() < 1.0);
         assert_eq!(pools.loaded().len(), 2);
+        // The paper's γA never rejects; the product's N-best confidence rejects some
+        // utterances (no advice) and is cached apart.
+        let manifest = crate::bundled::speech_manifest();
+        let paper = speech(&manifest, ConfidenceRule::Paper).unwrap();
+        let nbest = speech(&manifest, ConfidenceRule::Nbest).unwrap();
+        let still = |p: &Pool| {
+            p.items
+                .iter()
+                .filter(|i| i.recognition.label == Label::Still)
+                .count()
+        };
+        assert_eq!(still(&paper), 0);
+        assert!(still(&nbest) > 0);
+        assert!(manifest
+            .with_file_name(".manifest.pool-speech-nbest.json")
+            .exists());
     }
 
     #[test]
