@@ -106,14 +106,6 @@ pub fn numbered(path: &Path, n: u32) -> PathBuf {
     path.with_file_name(format!("{stem}-{n}{rest}"))
 }
 
-/// The first path `name(1)`, `name(2)`, … that does not exist yet: a new file or folder.
-pub fn first_free(name: impl Fn(u32) -> String) -> std::path::PathBuf {
-    (1..)
-        .map(|n| std::path::PathBuf::from(name(n)))
-        .find(|p| !p.exists())
-        .expect("some name is free")
-}
-
 #[cfg(test)]
 mod tests {
     use std::path::Path;

@@ -309,6 +309,9 @@ pub enum Existing {
     Overwrite,
     /// Take the next free name: `demo.jsonl`, `demo-2.jsonl`, … (for default names).
     NextFree,
+    /// Write into the empty file the caller has just taken with `create_new` (a fresh name
+    /// from [`crate::io::create_fresh`]); a missing or non-empty file is an error.
+    Reserved,
 }
 
 /// Writes a journal as the session goes.
@@ -346,6 +349,16 @@ impl JournalWriter {
             ),
             Existing::Overwrite => (path.to_path_buf(), File::create(path)?),
             Existing::NextFree => crate::io::create_fresh(|n| crate::io::numbered(path, n))?,
+            Existing::Reserved => {
+                let file = std::fs::OpenOptions::new().write(true).open(path)?;
+                if file.metadata()?.len() > 0 {
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::AlreadyExists,
+                        "the reserved journal is not empty",
+                    ));
+                }
+                (path.to_path_buf(), file)
+            }
         };
         let mut w = JournalWriter {
             path,

@@ -110,6 +110,18 @@ fn needs_terminal() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Takes the screen's default journal name, `DIR/session-<seed>-<n>.jsonl` with the first
+/// free `n`, by creating it empty with `create_new`: a name taken meanwhile by another screen
+/// is skipped, never overwritten. The session then writes into it ([`Existing::Reserved`]).
+///
+/// [`Existing::Reserved`]: crate::engine::journal::Existing::Reserved
+fn default_journal(dir: &Path, seed: u64) -> anyhow::Result<PathBuf> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    let (path, _) = crate::io::create_fresh(|n| dir.join(format!("session-{seed}-{n}.jsonl")))
+        .with_context(|| format!("{}: cannot create a journal", dir.display()))?;
+    Ok(path)
+}
+
 pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
     // A Q-table to start from is checked before anything starts (bad input: exit 2).
     if let Some(q) = &args.qtable {
@@ -117,9 +129,14 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
     }
     needs_terminal()?;
     let params = args.params;
-    let journal = args.journal.clone().unwrap_or_else(|| {
-        crate::io::first_free(|n| format!("sessions/session-{}-{n}.jsonl", args.seed))
-    });
+    let mut journal_options = args.journal_options;
+    let journal = match args.journal.clone() {
+        Some(j) => j,
+        None => {
+            journal_options.existing = crate::engine::journal::Existing::Reserved;
+            default_journal(Path::new("sessions"), args.seed)?
+        }
+    };
     let save_path = args
         .qtable
         .clone()
@@ -135,10 +152,16 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
         args.seed,
         params,
         Some(journal.clone()),
-        args.journal_options,
+        journal_options,
         first,
         updates_tx,
     )
+    .inspect_err(|_| {
+        // The empty name this screen reserved is given back.
+        if args.journal.is_none() {
+            let _ = std::fs::remove_file(&journal);
+        }
+    })
     .with_context(|| format!("starting the session {}", journal.display()))?;
     let (mut wavs, mut gestures) = (args.wavs.clone(), args.gestures.clone());
     if wavs.is_empty() || gestures.is_empty() {
@@ -391,5 +414,48 @@ fn replay_loop(
             _ => continue,
         };
         replayer.send(message).ok();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::engine::journal::{Existing, Journal};
+    use crate::engine::{JournalOptions, Params, Session};
+
+    #[test]
+    fn the_default_journal_takes_a_fresh_name_and_never_overwrites() {
+        let dir = tempfile::tempdir().unwrap();
+        let sessions = dir.path().join("sessions");
+        std::fs::create_dir(&sessions).unwrap();
+        let taken = sessions.join("session-7-1.jsonl");
+        std::fs::write(&taken, b"someone's session").unwrap();
+        // Eight screens start at once: each gets its own name, none fails or overwrites.
+        let mut names: Vec<_> = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..8)
+                .map(|_| s.spawn(|| super::default_journal(&sessions, 7).unwrap()))
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), 8, "{names:?}");
+        assert!(!names.contains(&taken));
+        assert!(
+            names.contains(&sessions.join("session-7-9.jsonl")),
+            "{names:?}"
+        );
+        assert_eq!(std::fs::read(&taken).unwrap(), b"someone's session");
+        // The session writes into the name it reserved; a file with content is refused.
+        let options = JournalOptions {
+            existing: Existing::Reserved,
+            ..JournalOptions::default()
+        };
+        Session::with_options(7, Params::default(), Some(&names[0]), options)
+            .unwrap()
+            .finish()
+            .unwrap();
+        assert_eq!(Journal::read(&names[0]).unwrap().header.seed, 7);
+        assert!(Session::with_options(7, Params::default(), Some(&taken), options).is_err());
+        assert_eq!(std::fs::read(&taken).unwrap(), b"someone's session");
     }
 }
