@@ -75,6 +75,8 @@ pub struct GestureView {
     pub last_seen: Vec<Option<Point>>,
     pub output: Option<WindowOutput>,
     pub playing: bool,
+    /// Why the last file could not be played (shown in place of the figure).
+    pub error: Option<String>,
 }
 
 /// The last fused advice: its inputs, where it came from, when.
@@ -339,10 +341,12 @@ impl App {
             ChannelUpdate::GestureBusy(t) => {
                 self.focus = Focus::Gesture;
                 self.gesture_view.playing = true;
+                self.gesture_view.error = None;
                 self.gesture = ChannelStatus::Busy(t);
             }
             ChannelUpdate::GestureFrame(frame) => {
                 self.focus = Focus::Gesture;
+                self.gesture_view.error = None;
                 let seen = &mut self.gesture_view.last_seen;
                 seen.resize(frame.joints.len(), None);
                 for (s, j) in seen.iter_mut().zip(frame.joints.iter()) {
@@ -354,7 +358,10 @@ impl App {
             }
             ChannelUpdate::GestureFailed(e) => {
                 self.log(format!("gesture: {e}"));
+                self.focus = Focus::Gesture;
                 self.gesture_view.playing = false;
+                self.gesture_view.frame = None;
+                self.gesture_view.error = Some(e.clone());
                 self.gesture = ChannelStatus::Failed(e);
             }
             ChannelUpdate::GestureLive { file, output } => {

@@ -416,6 +416,11 @@ fn gesture_view(frame: &mut Frame, app: &App, area: Rect) {
     let block = title(&format!("Gesture{name}"));
     let inner = block.inner(area);
     frame.render_widget(block, area);
+    if let Some(e) = &v.error {
+        let text = Span::styled(format!("error: {e}"), Style::default().fg(Color::Red));
+        frame.render_widget(Paragraph::new(text).wrap(Wrap { trim: true }), inner);
+        return;
+    }
     let Some(f) = &v.frame else {
         frame.render_widget(Paragraph::new("no gesture yet: f plays a file"), inner);
         return;
@@ -961,6 +966,29 @@ mod tests {
         assert!(s.contains(" 1. \"get a\" ≈ \"get\" d 1 γ 0.67"), "{s}");
         assert!(s.contains("▶2. \"get\" ≈ \"get\" d 0 γ 1.00"), "{s}");
         insta::assert_snapshot!("speech", s);
+    }
+
+    #[test]
+    fn a_gesture_file_that_cannot_be_played_is_said_in_the_gesture_view() {
+        let mut app = app_after(vec![]);
+        let frame = SkeletonFrame::new(1.0, [0.03, 1.5, 2.0], [0.21, 0.72, 2.0], [-0.16, 1.7, 2.0]);
+        app.update(Update::Channel(ChannelUpdate::GestureFrame(frame)));
+        app.update(Update::Channel(ChannelUpdate::GestureFailed(
+            "gone.csv: cannot replay the gesture (not found)".into(),
+        )));
+        let s = screen(&app);
+        let view = s
+            .lines()
+            .skip_while(|l| !l.contains("Gesture"))
+            .take(4)
+            .collect::<Vec<_>>()
+            .join("\n");
+        assert!(view.contains("error: gone.csv: cannot replay"), "{s}");
+        let braille = s
+            .chars()
+            .filter(|c| ('\u{2801}'..='\u{28ff}').contains(c))
+            .count();
+        assert_eq!(braille, 0, "no stale figure:\n{s}");
     }
 
     #[test]

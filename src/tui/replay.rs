@@ -1,10 +1,10 @@
 //! A journal replayed in the screen: a thread re-executes its events on a fresh engine, one at
 //! a time or playing, and feeds the same panels the live session has (the utterance's N-best,
-//! the gesture at the time of its advice, the fused advice). At the end it reports, by the
+//! the gesture file played at its frames' times, the fused advice). At the end it reports, by the
 //! same replay as `apprentice replay`, whether the records and the Q-table were reproduced.
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 use serde_json::Value;
@@ -42,11 +42,13 @@ impl Replayer {
             docks: None,
             verdict_sent: false,
             delay: Duration::from_millis(200),
+            rx,
+            interrupted: None,
         };
         std::thread::Builder::new()
             .name("replay".into())
             .spawn(move || {
-                if let Err(e) = catch("the replay", move || state.run(rx)) {
+                if let Err(e) = catch("the replay", move || state.run()) {
                     let _ = updates.send(Update::Failed(e));
                 }
             })
@@ -118,20 +120,24 @@ struct Replay {
     verdict_sent: bool,
     /// The pause between events while playing; slow enough, gestures are shown moving.
     delay: Duration,
+    rx: Receiver<ToReplayer>,
+    /// A command that ended a gesture's playback, carried out next.
+    interrupted: Option<ToReplayer>,
 }
 
-/// At this pause between events or more, the second of skeleton before a gesture's advice is
-/// played at its own pace; faster, only the frame of the advice is shown.
+/// At this pause between events or more, a gesture advice's file is played at its own pace;
+/// faster, only its last frame and the window's label are shown.
 const GESTURE_PACE_FROM: Duration = Duration::from_millis(100);
 
 /// Records besides episode ends that a seek passes on to the screen (its log's length).
 const SEEK_TAIL: usize = 200;
 
-/// How much skeleton before a gesture's advice the replay shows moving.
-const GESTURE_LEAD_SECONDS: f64 = 1.0;
+/// The longest pause between two frames a gesture replay waits (a file's gap beyond it is
+/// played as this).
+const GESTURE_GAP_MAX: f64 = 1.0;
 
 impl Replay {
-    fn run(mut self, rx: Receiver<ToReplayer>) {
+    fn run(mut self) {
         let mut playing = false;
         self.snapshot();
         loop {
@@ -145,10 +151,12 @@ impl Replay {
                 events: self.events.len,
                 playing,
             });
-            let command = if playing {
-                rx.recv_timeout(self.delay)
+            let command = if let Some(c) = self.interrupted.take() {
+                Ok(c)
+            } else if playing {
+                self.rx.recv_timeout(self.delay)
             } else {
-                rx.recv().map_err(|_| RecvTimeoutError::Disconnected)
+                self.rx.recv().map_err(|_| RecvTimeoutError::Disconnected)
             };
             match command {
                 Ok(ToReplayer::Step) | Err(RecvTimeoutError::Timeout) => {
@@ -286,63 +294,125 @@ impl Replay {
         }
     }
 
-    fn show_gesture(&self, g: &Value) {
+    /// Plays the gesture file of an advice at its frames' times, the window's label sent when
+    /// the playback reaches the advice's time. Faster than [`GESTURE_PACE_FROM`] per event,
+    /// only the last frame and the label are shown. A command arriving meanwhile ends the
+    /// playback (the last frame and the label shown), and is carried out next.
+    fn show_gesture(&mut self, g: &Value) {
         let Some(file) = g.get("gesture").and_then(Value::as_str).map(PathBuf::from) else {
             return;
         };
-        let label = label_of(g).unwrap_or(Label::Still);
-        let confidence = confidence_of(g);
-        let time = g.get("time").and_then(Value::as_f64);
-        // The skeleton at the moment of the advice (the end of the file for a whole-file
-        // classification), when the file is still there.
-        if let Ok(rec) = crate::gesture::import::read_skeleton(&file) {
-            let end = time.unwrap_or_else(|| rec.frames.last().map_or(0.0, |f| f.t));
-            let paced = self.delay >= GESTURE_PACE_FROM;
-            let from = if paced {
-                end - GESTURE_LEAD_SECONDS
-            } else {
-                end
-            };
-            let shown: Vec<_> = rec
-                .frames
-                .iter()
-                .filter(|f| f.t >= from - 1e-9 && f.t <= end + 1e-9)
-                .collect();
-            let shown = if shown.is_empty() {
-                rec.frames.first().into_iter().collect()
-            } else {
-                shown
-            };
-            let mut last_t = shown.first().map_or(0.0, |f| f.t);
-            for f in shown {
-                if paced {
-                    std::thread::sleep(Duration::from_secs_f64((f.t - last_t).clamp(0.0, 0.1)));
-                }
-                last_t = f.t;
-                self.send(ChannelUpdate::GestureFrame(*f));
+        let output = window_output(g);
+        let recording = match crate::gesture::import::read_skeleton(&file) {
+            Ok(r) if !r.frames.is_empty() => r,
+            Ok(_) => {
+                let why = format!("{}: no frames", file.display());
+                return self.gesture_missing(&file, output, why);
             }
-        }
-        let mut counts = [0u8; 8];
-        if let Some(c) = g.get("counts").and_then(Value::as_array) {
-            for (slot, v) in counts.iter_mut().zip(c) {
-                *slot = v.as_u64().unwrap_or(0).min(u64::from(u8::MAX)) as u8;
-            }
-        }
-        let output = WindowOutput {
-            time: time.unwrap_or(0.0),
-            label,
-            confidence,
-            counts,
-            full: true,
-            advice: label
-                .is_advice()
-                .then(|| Advice::new(label, confidence, Modality::Gesture)),
+            Err(e) => return self.gesture_missing(&file, output, e.to_string()),
         };
-        self.send(ChannelUpdate::GestureLive { file, output });
+        let frames = &recording.frames;
+        let last = *frames.last().expect("not empty");
+        // A whole-file classification has no time: its window is the file's end.
+        let output = WindowOutput {
+            time: g.get("time").and_then(Value::as_f64).unwrap_or(last.t),
+            ..output
+        };
+        let live = |output| ChannelUpdate::GestureLive {
+            file: file.clone(),
+            output,
+        };
+        let mut label_due = Some(output);
+        if self.delay >= GESTURE_PACE_FROM {
+            self.send(ChannelUpdate::GestureBusy(format!(
+                "replaying {}",
+                file.display()
+            )));
+            let start = Instant::now();
+            let mut due = Duration::ZERO;
+            for (k, f) in frames.iter().enumerate() {
+                if k > 0 {
+                    let gap = (f.t - frames[k - 1].t).clamp(0.0, GESTURE_GAP_MAX);
+                    due += Duration::from_secs_f64(gap);
+                }
+                if let Some(command) = self.wait_until(start + due) {
+                    self.interrupted = Some(command);
+                    break;
+                }
+                self.send(ChannelUpdate::GestureFrame(*f));
+                if f.t >= output.time - 1e-9 {
+                    if let Some(o) = label_due.take() {
+                        self.send(live(o));
+                    }
+                }
+            }
+        }
+        if self.interrupted.is_some() || self.delay < GESTURE_PACE_FROM {
+            self.send(ChannelUpdate::GestureFrame(last));
+        }
+        if let Some(o) = label_due {
+            self.send(live(o));
+        }
+        self.send(ChannelUpdate::GestureDone(file));
+    }
+
+    /// The journal's gesture file cannot be read any more (`why` names it): the panel says
+    /// so, with the label the journal recorded.
+    fn gesture_missing(&self, file: &Path, output: WindowOutput, why: String) {
+        self.send(ChannelUpdate::GestureLive {
+            file: file.to_path_buf(),
+            output,
+        });
+        self.send(ChannelUpdate::GestureFailed(format!(
+            "cannot replay the gesture: {why}; the journal's label is {} {:.2}",
+            output.label,
+            output.confidence.value()
+        )));
+    }
+
+    /// Waits until `when`, unless a command comes first: a change of speed is taken on the way
+    /// (faster than [`GESTURE_PACE_FROM`], the wait ends), any other command is returned.
+    fn wait_until(&mut self, when: Instant) -> Option<ToReplayer> {
+        loop {
+            let left = when.checked_duration_since(Instant::now())?;
+            match self.rx.recv_timeout(left) {
+                Ok(ToReplayer::Delay(d)) => {
+                    self.delay = d;
+                    if d < GESTURE_PACE_FROM {
+                        return Some(ToReplayer::Delay(d));
+                    }
+                }
+                Ok(command) => return Some(command),
+                Err(RecvTimeoutError::Timeout) => return None,
+                Err(RecvTimeoutError::Disconnected) => return Some(ToReplayer::Quit),
+            }
+        }
     }
 
     fn send(&self, u: ChannelUpdate) {
         let _ = self.updates.send(Update::Channel(u));
+    }
+}
+
+/// The classifier's window at the advice, as the journal's evidence keeps it.
+fn window_output(g: &Value) -> WindowOutput {
+    let label = label_of(g).unwrap_or(Label::Still);
+    let confidence = confidence_of(g);
+    let mut counts = [0u8; 8];
+    if let Some(c) = g.get("counts").and_then(Value::as_array) {
+        for (slot, v) in counts.iter_mut().zip(c) {
+            *slot = v.as_u64().unwrap_or(0).min(u64::from(u8::MAX)) as u8;
+        }
+    }
+    WindowOutput {
+        time: g.get("time").and_then(Value::as_f64).unwrap_or(0.0),
+        label,
+        confidence,
+        counts,
+        full: true,
+        advice: label
+            .is_advice()
+            .then(|| Advice::new(label, confidence, Modality::Gesture)),
     }
 }
 
@@ -408,6 +478,172 @@ mod tests {
         }
     }
 
+    /// The updates until `pred` holds, each with the moment it arrived.
+    fn timed_until(
+        rx: &Receiver<Update>,
+        pred: impl Fn(&Update) -> bool,
+    ) -> (Vec<Update>, Vec<Instant>) {
+        let mut got = Vec::new();
+        let mut at = Vec::new();
+        loop {
+            let u = rx
+                .recv_timeout(Duration::from_secs(20))
+                .expect("the replay reports");
+            at.push(Instant::now());
+            let done = pred(&u);
+            got.push(u);
+            if done {
+                return (got, at);
+            }
+        }
+    }
+
+    fn bundled_gesture() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/gestures/test/go_right-5.csv")
+    }
+
+    /// A gesture advice to go right from `file` at 1.1 s, its window holding `counts`.
+    fn gesture_advice(file: &Path, modality: Modality, counts: [u8; 8]) -> Event {
+        Event::Advise {
+            advice: Advice::new(Label::GoRight, Confidence::new(0.4).unwrap(), modality),
+            input: Some(serde_json::json!({
+                "method": "model",
+                "speech": null,
+                "gesture": {"gesture": file, "time": 1.1, "label": "go_right",
+                            "confidence": 0.4, "counts": counts},
+            })),
+        }
+    }
+
+    /// A journal of one gesture advice from `file` at 1.1 s, then a few steps.
+    fn gesture_journal(dir: &Path, file: &Path) -> PathBuf {
+        let path = dir.join("g.jsonl");
+        let mut s = Session::new(3, Params::default(), Some(&path)).unwrap();
+        s.handle(gesture_advice(
+            file,
+            Modality::Gesture,
+            [0, 4, 0, 0, 0, 0, 0, 1],
+        ))
+        .unwrap();
+        for _ in 0..3 {
+            s.handle(Event::Step).unwrap();
+        }
+        s.finish().unwrap();
+        path
+    }
+
+    /// The replay of [`gesture_journal`] in `dir`, started and paused at its beginning.
+    fn replaying(dir: &Path, file: &Path) -> (Sender<ToReplayer>, Receiver<Update>) {
+        let path = gesture_journal(dir, file);
+        let (tx, rx) = crossbeam_channel::unbounded();
+        let r = Replayer::start(&path, tx).unwrap();
+        recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        (r, rx)
+    }
+
+    fn gesture_frames(got: &[Update]) -> Vec<f64> {
+        got.iter()
+            .filter_map(|u| match u {
+                Update::Channel(ChannelUpdate::GestureFrame(f)) => Some(f.t),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_fast_replay_shows_the_gestures_last_frame_and_its_label() {
+        let dir = tempfile::tempdir().unwrap();
+        let (r, rx) = replaying(dir.path(), &bundled_gesture());
+        r.send(ToReplayer::Delay(Duration::from_millis(10)))
+            .unwrap();
+        let started = Instant::now();
+        r.send(ToReplayer::Step).unwrap();
+        let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        assert!(started.elapsed() < Duration::from_secs(1));
+        assert_eq!(
+            gesture_frames(&got),
+            vec![2.9],
+            "only the file's last frame"
+        );
+        assert!(got.iter().any(|u| matches!(u,
+            Update::Channel(ChannelUpdate::GestureLive { output, .. })
+                if output.label == Label::GoRight && output.counts[1] == 4
+                    && (output.time - 1.1).abs() < 1e-9)));
+        r.send(ToReplayer::Quit).unwrap();
+    }
+
+    #[test]
+    fn a_missing_gesture_file_is_said_in_the_panel_and_the_replay_goes_on() {
+        let dir = tempfile::tempdir().unwrap();
+        let gone = dir.path().join("gone.csv");
+        let (r, rx) = replaying(dir.path(), &gone);
+        r.send(ToReplayer::Step).unwrap();
+        let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        let message = got
+            .iter()
+            .find_map(|u| match u {
+                Update::Channel(ChannelUpdate::GestureFailed(e)) => Some(e.clone()),
+                _ => None,
+            })
+            .expect("the gesture panel is told");
+        assert!(message.contains(&gone.display().to_string()), "{message}");
+        assert!(message.contains("go_right 0.40"), "{message}");
+        assert!(gesture_frames(&got).is_empty());
+        // The panel shows it (in place of a figure).
+        let mut app = crate::tui::app::App::new(
+            None,
+            crate::fusion::Fuser::new(crate::fusion::Method::Model),
+            crate::tui::app::ChannelHints::default(),
+        );
+        app.mode = crate::tui::app::Mode::Replay;
+        for u in got {
+            app.update(u);
+        }
+        assert_eq!(app.gesture_view.error.as_deref(), Some(message.as_str()));
+        // The rest replays to the end.
+        r.send(ToReplayer::Seek(10)).unwrap();
+        recv_until(&rx, |u| {
+            matches!(
+                u,
+                Update::Verdict {
+                    reproduced: true,
+                    ..
+                }
+            )
+        });
+        r.send(ToReplayer::Quit).unwrap();
+    }
+
+    #[test]
+    fn quitting_while_a_gesture_plays_ends_the_replay_at_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let (r, rx) = replaying(dir.path(), &bundled_gesture());
+        r.send(ToReplayer::Step).unwrap();
+        let mut got = recv_until(
+            &rx,
+            |u| matches!(u, Update::Channel(ChannelUpdate::GestureFrame(f)) if f.t > 0.3),
+        );
+        let asked = Instant::now();
+        r.send(ToReplayer::Quit).unwrap();
+        // The thread ends (its sender dropped) well before the file's 2.9 s are played.
+        loop {
+            match rx.recv_timeout(Duration::from_secs(5)) {
+                Ok(u) => got.push(u),
+                Err(e) => {
+                    assert_eq!(e, RecvTimeoutError::Disconnected);
+                    break;
+                }
+            }
+        }
+        assert!(
+            asked.elapsed() < Duration::from_millis(500),
+            "{:?}",
+            asked.elapsed()
+        );
+        let frames = gesture_frames(&got);
+        assert!(frames.len() < 60, "{frames:?}");
+    }
+
     #[test]
     fn a_journal_replays_in_the_screen_by_step_and_episode_and_reports_at_the_end() {
         let dir = tempfile::tempdir().unwrap();
@@ -428,21 +664,12 @@ mod tests {
             input: Some(input),
         })
         .unwrap();
-        let gesture = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("recordings/gestures/test/go_right-5.csv");
-        s.handle(Event::Advise {
-            advice: Advice::new(
-                Label::GoRight,
-                Confidence::new(0.31).unwrap(),
-                Modality::Fused,
-            ),
-            input: Some(serde_json::json!({
-                "method": "model",
-                "speech": null,
-                "gesture": {"gesture": gesture, "time": 1.1, "label": "go_right",
-                            "confidence": 0.4, "counts": [0, 2, 0, 0, 0, 0, 0, 3]},
-            })),
-        })
+        let gesture = bundled_gesture();
+        s.handle(gesture_advice(
+            &gesture,
+            Modality::Fused,
+            [0, 2, 0, 0, 0, 0, 0, 3],
+        ))
         .unwrap();
         // Steps one by one, as the screen journals them, until three episodes have ended.
         while s.engine().episodes() < 3 {
@@ -463,24 +690,44 @@ mod tests {
         assert_eq!(result.label, Label::Get);
         assert_eq!(matches.len(), 2);
         assert_eq!(matches[1].sentence, "go left");
-        // The gesture's advice: the second of skeleton before it, then the window's label.
+        // The gesture's advice: the whole file at its frames' times, the window's label when
+        // the playback reaches the advice's time (1.1 s), then the end of the file.
         r.send(ToReplayer::Step).unwrap();
-        let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
-        let frames: Vec<f64> = got
+        let (got, at) = timed_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        let file = crate::gesture::import::read_skeleton(&gesture).unwrap();
+        let frames: Vec<(f64, Instant)> = got
             .iter()
-            .filter_map(|u| match u {
-                Update::Channel(ChannelUpdate::GestureFrame(f)) => Some(f.t),
+            .zip(&at)
+            .filter_map(|(u, at)| match u {
+                Update::Channel(ChannelUpdate::GestureFrame(f)) => Some((f.t, *at)),
                 _ => None,
             })
             .collect();
-        assert!(frames.len() >= 25, "{frames:?}");
-        assert!(
-            frames[0] >= 0.09 && *frames.last().unwrap() <= 1.1,
-            "{frames:?}"
+        let times: Vec<f64> = frames.iter().map(|f| f.0).collect();
+        let expected: Vec<f64> = file.frames.iter().map(|f| f.t).collect();
+        assert_eq!(times, expected, "every frame, in order");
+        let (t0, at0) = frames[0];
+        for &(t, at) in &frames {
+            let shown = at.duration_since(at0).as_secs_f64();
+            assert!(shown >= t - t0 - 0.02, "frame {t} shown at {shown} s");
+        }
+        let last = frames.last().unwrap();
+        assert!(last.1.duration_since(at0).as_secs_f64() >= 0.95 * (last.0 - t0));
+        let position = |pred: &dyn Fn(&Update) -> bool| got.iter().position(pred).unwrap();
+        let label = position(&|u| {
+            matches!(u, Update::Channel(ChannelUpdate::GestureLive { output, .. })
+                if output.label == Label::GoRight && output.counts[1] == 2)
+        });
+        let at_advice = position(
+            &|u| matches!(u, Update::Channel(ChannelUpdate::GestureFrame(f)) if f.t >= 1.1 - 1e-9),
         );
-        assert!(got.iter().any(|u| matches!(u,
-            Update::Channel(ChannelUpdate::GestureLive { output, .. })
-                if output.label == Label::GoRight && output.counts[1] == 2)));
+        assert_eq!(
+            label,
+            at_advice + 1,
+            "the label comes with the frame at 1.1 s"
+        );
+        let done = position(&|u| matches!(u, Update::Channel(ChannelUpdate::GestureDone(_))));
+        assert!(done > label);
         // Forward one episode, then to the end: the verdict says reproduced.
         r.send(ToReplayer::Seek(1)).unwrap();
         let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
