@@ -354,3 +354,63 @@ fn a_missing_or_malformed_start_q_table_is_bad_input_named_before_the_screen_ope
         assert!(err.contains(&q.display().to_string()), "{err}");
     }
 }
+
+/// Sends `q` and returns how long the program took to end.
+fn quit_time(t: &Tmux) -> Duration {
+    let asked = Instant::now();
+    t.keys(&["q"]);
+    t.wait_until_gone();
+    asked.elapsed()
+}
+
+#[test]
+fn quitting_while_a_gesture_file_plays_returns_within_2_s_live_and_in_replay() {
+    use apprentice::advice::{Advice, Confidence, Label, Modality};
+    use apprentice::engine::{Event, Params, Session};
+
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // 28.8 s of skeleton: far longer than the wait allowed.
+    let gesture = root.join("recordings/gestures/continuous/session-1.csv");
+    let bin = env!("CARGO_BIN_EXE_apprentice");
+    let name = format!("apprentice-test-quit-live-{}", std::process::id());
+    let t = Tmux::start(
+        &name,
+        &format!(
+            "{bin} train --asr replay --gestures {} --journal {}",
+            gesture.display(),
+            dir.path().join("live.jsonl").display()
+        ),
+    );
+    t.wait_for("the screen", |s| s.contains("[paused]"));
+    t.keys(&["f"]);
+    t.wait_for("the file playing", |s| {
+        s.contains("Gesture session-1.csv") && s.contains("playing") && braille(s) > 20
+    });
+    let took = quit_time(&t);
+    assert!(took < Duration::from_secs(2), "live: quit took {took:?}");
+
+    // The same file as the evidence of a journalled advice, played by `replay --tui`.
+    let journal = dir.path().join("replay.jsonl");
+    let mut s = Session::new(1, Params::default(), Some(&journal)).unwrap();
+    s.handle(Event::Advise {
+        advice: Advice::new(Label::Get, Confidence::new(0.5).unwrap(), Modality::Gesture),
+        input: Some(serde_json::json!({
+            "method": "model", "speech": null,
+            "gesture": {"gesture": gesture, "time": 20.0, "label": "get",
+                        "confidence": 0.5, "counts": [5, 0, 0, 0, 0, 0, 0, 0]},
+        })),
+    })
+    .unwrap();
+    s.handle(Event::Step).unwrap();
+    s.finish().unwrap();
+    let name = format!("apprentice-test-quit-replay-{}", std::process::id());
+    let t = Tmux::start(&name, &format!("{bin} replay --tui {}", journal.display()));
+    t.wait_for("the replay", |s| s.contains("[replay 0/"));
+    t.keys(&["Space"]);
+    t.wait_for("the file replaying", |s| {
+        s.contains("gesture  replaying") && s.contains("playing") && braille(s) > 20
+    });
+    let took = quit_time(&t);
+    assert!(took < Duration::from_secs(2), "replay: quit took {took:?}");
+}
