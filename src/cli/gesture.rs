@@ -72,6 +72,9 @@ pub struct GestureTrainArgs {
     /// Do not add mirrored copies (left ↔ right, go_left ↔ go_right) of the recordings
     #[arg(long)]
     pub no_mirror: bool,
+    /// Mirrored copies as they are, not varied (the model committed before issue 9's end)
+    #[arg(long)]
+    pub plain_mirrors: bool,
     /// Seeded variants (speed, amplitude, position, noise, dropouts) per recording
     #[arg(long, default_value_t = Augmentation::default().variants)]
     pub variants: usize,
@@ -182,6 +185,7 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
                 },
                 augmentation: Augmentation {
                     mirror: !a.no_mirror,
+                    vary_mirrors: !a.plain_mirrors,
                     variants: a.variants,
                     ..Augmentation::default()
                 },
@@ -300,6 +304,9 @@ pub struct GestureEvalArgs {
     /// Trainer profiles file [default: the committed recordings/gestures/trainers.toml]
     #[arg(long)]
     pub profiles: Option<PathBuf>,
+    /// With --trainers: only the profiles marked held_out (the fresh held-out set has no others)
+    #[arg(long, requires = "trainers")]
+    pub held_out: bool,
 }
 
 pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
@@ -308,7 +315,11 @@ pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
         let path = args.profiles.clone().unwrap_or_else(Profiles::default_path);
         let profiles = Profiles::load(&path)?;
         outln!("{TRAINER_TABLE_HEADER}");
-        for (name, t) in &profiles.trainers {
+        for (name, t) in profiles
+            .trainers
+            .iter()
+            .filter(|(_, t)| t.held_out || !args.held_out)
+        {
             let r = Report::of_dir(&model, &root.join(name))?;
             if args.json {
                 outln!(

@@ -16,6 +16,11 @@ use crate::advice::Label;
 pub struct Augmentation {
     /// Add a mirrored copy of every recording.
     pub mirror: bool,
+    /// Make each mirrored copy a seeded variant too (speed, amplitude, shift, noise, dropouts
+    /// drawn from the ranges below), so the one extra copy per recording covers both the other
+    /// hand and the issue's ranges. Absent in models saved before it: plain mirrors.
+    #[serde(default)]
+    pub vary_mirrors: bool,
     /// Seeded variants per recording (and per mirrored copy).
     pub variants: usize,
     pub speed: (f64, f64),
@@ -32,9 +37,11 @@ impl Default for Augmentation {
     fn default() -> Self {
         Augmentation {
             mirror: true,
-            // Off by default: on the tuned profiles the variants bought nothing over
-            // mirroring and body-relative features, at 4× the training time (ablation in
-            // docs/gesture.md); `gesture train --variants N` turns them on.
+            // The issue asks for robustness to these ranges by training-time augmentation, so
+            // the default covers them: every mirrored copy is a variant. Extra variants of
+            // every copy (`--variants N`) would cost 3-4× the training time, over the 2 s
+            // target (docs/gesture.md).
+            vary_mirrors: true,
             variants: 0,
             speed: (0.6, 1.6),
             amplitude: (0.7, 1.3),
@@ -50,17 +57,26 @@ impl Augmentation {
     pub fn none() -> Self {
         Augmentation {
             mirror: false,
+            vary_mirrors: false,
             variants: 0,
             ..Augmentation::default()
         }
     }
 
-    /// The recordings, their mirrored copies and the variants of both, in a fixed order.
+    /// The recordings, their mirrored (and, with `vary_mirrors`, varied) copies and the
+    /// variants of both, in a fixed order.
     pub fn apply(&self, recordings: &[Vec<Frame>], seed: u64) -> Vec<Vec<Frame>> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xA06_3E47);
         let mut base: Vec<Vec<Frame>> = recordings.to_vec();
         if self.mirror {
-            base.extend(recordings.iter().map(|r| mirror(r)));
+            for r in recordings {
+                let m = mirror(r);
+                base.push(if self.vary_mirrors {
+                    self.vary(&m, &mut rng)
+                } else {
+                    m
+                });
+            }
         }
         let mut out = base.clone();
         for r in &base {
@@ -226,7 +242,16 @@ mod tests {
         let frames = vec![repetition(Label::Drop, 5, None)];
         let a = Augmentation::default();
         let x = a.apply(&frames, 1);
-        assert_eq!(x.len(), 2, "the original and its mirror");
+        assert_eq!(x.len(), 2, "the original and its varied mirror");
+        assert_eq!(x[0], frames[0]);
+        assert_ne!(x[1], mirror(&frames[0]), "the mirrored copy is a variant");
+        assert_eq!(x, a.apply(&frames, 1));
+        assert_ne!(x[1], a.apply(&frames, 2)[1]);
+        let plain = Augmentation {
+            vary_mirrors: false,
+            ..a
+        };
+        assert_eq!(plain.apply(&frames, 1)[1], mirror(&frames[0]));
         let a = Augmentation { variants: 1, ..a };
         let x = a.apply(&frames, 1);
         assert_eq!(x.len(), 4, "original, mirror, and one variant of each");

@@ -12,7 +12,7 @@ use crossbeam_channel::{Receiver, Sender};
 
 use super::msg::{ChannelUpdate, HypothesisMatch, Update};
 use super::worker::catch;
-use crate::gesture::{GestureModel, StreamClassifier};
+use crate::gesture::{GestureModel, StreamClassifier, WindowOutput};
 use crate::speech::{mic, Backend, Docks, Lexicon, SpeechChannel, SpeechResult};
 
 enum SpeechJob {
@@ -302,6 +302,7 @@ fn gesture_thread(
         let start = Instant::now();
         let t0 = recording.frames.first().map_or(0.0, |f| f.t);
         let mut cancelled = false;
+        let mut last = None;
         'frames: for frame in &recording.frames {
             let due = Duration::from_secs_f64((frame.t - t0).max(0.0));
             while let Some(wait) = due.checked_sub(start.elapsed()) {
@@ -315,6 +316,7 @@ fn gesture_thread(
                 return;
             }
             if let Some(output) = stream.push(frame) {
+                last = Some(output);
                 if !send(ChannelUpdate::GestureLive {
                     file: file.clone(),
                     output,
@@ -323,7 +325,24 @@ fn gesture_thread(
                 }
             }
         }
-        send(if cancelled || stop.load(Ordering::SeqCst) {
+        // A gesture still under way when the file ends: the emission rule's end-of-stream flush.
+        let cancelled = cancelled || stop.load(Ordering::SeqCst);
+        if let (false, Some((time, advice)), Some(last)) = (cancelled, stream.finish(), last) {
+            let output = WindowOutput {
+                time,
+                label: advice.label,
+                confidence: advice.confidence,
+                advice: Some(advice),
+                ..last
+            };
+            if !send(ChannelUpdate::GestureLive {
+                file: file.clone(),
+                output,
+            }) {
+                return;
+            }
+        }
+        send(if cancelled {
             ChannelUpdate::GestureCancelled(file)
         } else {
             ChannelUpdate::GestureDone(file)
