@@ -1,5 +1,5 @@
 //! Speed targets of the gesture channel (docs/gesture.md): training both GWR layers for 100
-//! epochs on the augmented training set (the 32 recordings and their mirrored copies, as
+//! epochs on the augmented training set (the 32 recordings and their varied mirrored copies, as
 //! `TrainOptions::default()` trains; ≤ 2 s), streaming classification (≥ 10,000 frames/s), and
 //! loading the committed model.
 

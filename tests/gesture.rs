@@ -156,14 +156,18 @@ fn synth_regenerates_the_committed_recordings_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
     let written = synth::write_recordings(dir.path(), synth::DEFAULT_SEED).unwrap();
     assert_eq!(written.len(), 65);
+    assert_committed(&written, dir.path(), "recordings/gestures");
+}
+
+/// Each file written under `tmp` is byte for byte the committed one under `committed`.
+fn assert_committed(written: &[PathBuf], tmp: &Path, committed: &str) {
     for w in written {
-        let rel = w.strip_prefix(dir.path()).unwrap();
-        let committed = root().join("recordings/gestures").join(rel);
+        let c = root().join(committed).join(w.strip_prefix(tmp).unwrap());
         assert_eq!(
-            std::fs::read(&w).unwrap(),
-            std::fs::read(&committed).unwrap(),
-            "{} differs from a fresh synthesis",
-            rel.display()
+            std::fs::read(w).unwrap(),
+            std::fs::read(&c).unwrap_or_default(),
+            "{} differs from a fresh synthesis (run scripts/make-gesture-recordings)",
+            c.display()
         );
     }
 }
@@ -480,16 +484,7 @@ fn synth_trainer_regenerates_the_committed_trainer_recordings_byte_for_byte() {
         let written =
             synth::write_trainer_recordings(&out, name, trainer, synth::DEFAULT_SEED).unwrap();
         assert_eq!(written.len(), 8 * synth::TRAINER_REPETITIONS + 2);
-        for w in written {
-            let rel = w.strip_prefix(tmp.path()).unwrap();
-            let committed = root().join("recordings/gestures/trainers").join(rel);
-            assert_eq!(
-                std::fs::read(&w).unwrap(),
-                std::fs::read(&committed).unwrap_or_default(),
-                "{} differs from a fresh synthesis (run scripts/make-gesture-recordings)",
-                committed.display()
-            );
-        }
+        assert_committed(&written, tmp.path(), "recordings/gestures/trainers");
     }
 }
 
@@ -628,8 +623,61 @@ fn new_trainers_single_repetitions_are_right_and_confident() {
         sessions.0 += r.sessions_exact();
         sessions.1 += r.sessions.len();
     }
-    // one session of 16 (small-quick's first) misses a go_right today: docs/gesture.md
+    // one session of 16 (new-user's first) misses its get today: docs/gesture.md
     assert!(sessions.0 + 1 >= sessions.1, "sessions exact {sessions:?}");
+}
+
+const FRESH: &str = "recordings/gestures/fresh";
+const FRESH_PROFILES: &str = "recordings/gestures/fresh.toml";
+const FRESH_SEED: u64 = 2027;
+
+/// The fresh held-out set: the held-out profiles of both profile files, synthesised with the
+/// fresh seed (`scripts/make-gesture-recordings`).
+fn fresh_trainers() -> Vec<(String, profile::Trainer)> {
+    let mut all = Vec::new();
+    for file in [profile::DEFAULT_PROFILES, FRESH_PROFILES] {
+        let profiles = Profiles::load(&root().join(file)).unwrap();
+        all.extend(profiles.trainers.into_iter().filter(|(_, t)| t.held_out));
+    }
+    all
+}
+
+#[test]
+fn synth_regenerates_the_fresh_held_out_set_byte_for_byte() {
+    let trainers = fresh_trainers();
+    assert_eq!(trainers.len(), 7, "5 held-out profiles and 2 new ones");
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, trainer) in &trainers {
+        let written =
+            synth::write_trainer_recordings(&tmp.path().join(name), name, trainer, FRESH_SEED)
+                .unwrap();
+        assert_eq!(written.len(), 8 * synth::TRAINER_REPETITIONS + 2);
+        assert_committed(&written, tmp.path(), FRESH);
+    }
+}
+
+/// Issue 9's targets on the fresh held-out set, never tuned on (made after the committed
+/// model's settings were chosen): every profile ≥ 97 % right, mean confidence of right
+/// answers ≥ 0.8, every continuous session's advice sequence exact.
+#[test]
+fn fresh_held_out_trainers_meet_the_targets() {
+    let model = committed_model();
+    for (name, _) in fresh_trainers() {
+        let r = apprentice::gesture::eval::Report::of_dir(&model, &root().join(FRESH).join(&name))
+            .unwrap();
+        assert!(
+            r.confusion.accuracy() >= 0.97,
+            "{name}: {}",
+            r.confusion.render()
+        );
+        assert!(r.mean_confidence_right().unwrap() >= 0.8, "{name}");
+        assert_eq!(r.sessions.len(), 2, "{name}");
+        assert_eq!(
+            r.sessions_exact(),
+            2,
+            "{name}: a session's advice is not exact"
+        );
+    }
 }
 
 /// Mirroring and body-relative features: a left-handed `get` by a small trainer far away is
