@@ -414,3 +414,42 @@ fn quitting_while_a_gesture_file_plays_returns_within_2_s_live_and_in_replay() {
     let took = quit_time(&t);
     assert!(took < Duration::from_secs(2), "replay: quit took {took:?}");
 }
+
+/// A gesture file that ends while a gesture is still under way: the screen's replay asks the
+/// emission rule for that gesture's advice at the end of the file, as `classify` does.
+#[test]
+fn a_gesture_file_ending_mid_gesture_still_gives_its_advice_on_screen() {
+    use apprentice::gesture::{import::read_skeleton, GestureModel};
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let model = std::sync::Arc::new(GestureModel::load_default().unwrap());
+    let text =
+        std::fs::read_to_string(root.join("recordings/gestures/test/go_home-5.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let cut = dir.path().join("go_home-cut.csv");
+    // The first cut whose advice comes only from the end-of-stream flush.
+    let label = (10..lines.len())
+        .find_map(|n| {
+            std::fs::write(&cut, lines[..n].join("\n") + "\n").unwrap();
+            let frames = read_skeleton(&cut).ok()?.frames;
+            let mut stream = model.stream();
+            if frames
+                .iter()
+                .any(|f| stream.push(f).is_some_and(|o| o.advice.is_some()))
+            {
+                return None;
+            }
+            stream.finish().map(|(_, advice)| advice.label)
+        })
+        .expect("a cut of the file ends mid-gesture");
+    let bin = env!("CARGO_BIN_EXE_apprentice");
+    let name = format!("apprentice-test-flush-{}", std::process::id());
+    let t = Tmux::start(&name, &format!("{bin} train --gestures {}", cut.display()));
+    t.wait_for("the screen", |s| s.contains("next action:"));
+    t.keys(&["f"]);
+    t.wait_for("the gesture's advice at the end of the file", |s| {
+        s.contains(&format!("gesture: {label} "))
+    });
+    t.keys(&["q"]);
+    t.wait_until_gone();
+}
