@@ -219,6 +219,16 @@ pub fn run(
 mod tests {
     use super::*;
 
+    /// Runs the conditions of a spec on the bundled pools.
+    fn run_spec(spec: &str, s: &Settings) -> Vec<ConditionRun> {
+        run(
+            &parse_conditions(spec, &Pools::bundled()).unwrap(),
+            s,
+            &|| {},
+        )
+        .unwrap()
+    }
+
     fn settings(agents: usize, episodes: u32) -> Settings {
         Settings {
             agents,
@@ -253,56 +263,26 @@ mod tests {
     #[test]
     fn the_old_theta_spelling_runs_the_same_agents() {
         let s = settings(2, 20);
-        let new = run(
-            &parse_conditions("noisy:theta_min=0.5", &Pools::bundled()).unwrap(),
-            &s,
-            &|| {},
-        )
-        .unwrap();
-        let old = run(
-            &parse_conditions("noisy:theta=0.5", &Pools::bundled()).unwrap(),
-            &s,
-            &|| {},
-        )
-        .unwrap();
+        let new = run_spec("noisy:theta_min=0.5", &s);
+        let old = run_spec("noisy:theta=0.5", &s);
         assert_eq!(new[0].agents, old[0].agents);
         assert_eq!(new[0].theta_min, 0.5);
-        let other = run(
-            &parse_conditions("noisy:theta_min=0", &Pools::bundled()).unwrap(),
-            &s,
-            &|| {},
-        )
-        .unwrap();
+        let other = run_spec("noisy:theta_min=0", &s);
         assert_ne!(new[0].agents, other[0].agents);
     }
 
     #[test]
     fn a_condition_does_not_depend_on_its_place_in_the_list() {
         let s = settings(3, 20);
-        let a = run(
-            &parse_conditions("oracle,autonomous", &Pools::bundled()).unwrap(),
-            &s,
-            &|| {},
-        )
-        .unwrap();
-        let b = run(
-            &parse_conditions("autonomous,oracle", &Pools::bundled()).unwrap(),
-            &s,
-            &|| {},
-        )
-        .unwrap();
+        let a = run_spec("oracle,autonomous", &s);
+        let b = run_spec("autonomous,oracle", &s);
         assert_eq!(a[0].agents, b[1].agents);
     }
 
     #[test]
     fn oracle_advice_learns_faster_than_autonomous() {
         let s = settings(20, 150);
-        let runs = run(
-            &parse_conditions("autonomous,oracle", &Pools::bundled()).unwrap(),
-            &s,
-            &|| {},
-        )
-        .unwrap();
+        let runs = run_spec("autonomous,oracle", &s);
         let late = |r: &ConditionRun| {
             r.agents
                 .iter()
@@ -323,16 +303,7 @@ mod tests {
     fn theta_min_filters_low_confidence_advice() {
         // Wrong labels come with confidence below 0.5: θmin = 0.5 keeps only right advice.
         let s = settings(10, 30);
-        let runs = run(
-            &parse_conditions(
-                "noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0,noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0.5",
-                &Pools::bundled(),
-            )
-            .unwrap(),
-            &s,
-            &|| {},
-        )
-        .unwrap();
+        let runs = run_spec("noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0,noisy:q=0.5:conf=0.6-1:wrong=0-0.4:theta_min=0.5", &s);
         let advised = |r: &ConditionRun| r.agents.iter().map(|a| a.advised_steps).sum::<u64>();
         assert!(advised(&runs[1]) < advised(&runs[0]));
     }

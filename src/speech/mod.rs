@@ -248,6 +248,11 @@ impl SpeechChannel {
         &self.lexicon
     }
 
+    /// The DOCKS index over the lexicon's sentences, built once with the channel.
+    pub fn docks(&self) -> &Docks {
+        &self.docks
+    }
+
     /// Recognises a WAV file (or, for replay, its sidecar N-best).
     pub fn recognize_wav(&mut self, path: &Path) -> Result<SpeechResult, SpeechError> {
         let nbest = self.recognizer.recognize_file(path)?;

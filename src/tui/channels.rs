@@ -208,40 +208,31 @@ fn speech_thread(
     updates: Sender<Update>,
 ) {
     let send = |u: ChannelUpdate| updates.send(Update::Channel(u)).is_ok();
-    let mut channel: Option<(SpeechChannel, Docks)> = None;
     // The recogniser is ready before the first utterance; a failure shows in the panel and
     // loading is tried again at the next job.
-    let load = |channel: &mut Option<(SpeechChannel, Docks)>| match SpeechChannel::new(asr) {
-        Ok(c) => {
-            let docks = Docks::new(c.lexicon());
-            *channel = Some((c, docks));
-            true
-        }
+    let load = || match SpeechChannel::new(asr) {
+        Ok(c) => Some(c),
         Err(e) => {
             send(ChannelUpdate::SpeechFailed(e.to_string()));
-            false
+            None
         }
     };
-    match preloaded {
-        Some(Ok(c)) => {
-            let docks = Docks::new(c.lexicon());
-            channel = Some((c, docks));
-        }
+    let mut channel = match preloaded {
+        Some(Ok(c)) => Some(c),
         Some(Err(e)) => {
             send(ChannelUpdate::SpeechFailed(e));
+            None
         }
-        None => {
-            load(&mut channel);
-        }
-    }
+        None => load(),
+    };
     for job in jobs {
         if channel.is_none() {
             send(ChannelUpdate::SpeechBusy(format!("loading {asr}…")));
-            if !load(&mut channel) {
-                continue;
-            }
+            channel = load();
         }
-        let (ch, docks) = channel.as_mut().expect("built above");
+        let Some(ch) = channel.as_mut() else {
+            continue;
+        };
         let result = match job {
             SpeechJob::Wav(p) => {
                 send(ChannelUpdate::SpeechBusy(format!(
@@ -254,7 +245,7 @@ fn speech_thread(
         };
         let ok = match result {
             Ok(result) => {
-                let matches = hypothesis_matches(docks, ch.lexicon(), &result);
+                let matches = hypothesis_matches(ch.docks(), ch.lexicon(), &result);
                 send(ChannelUpdate::Speech { result, matches })
             }
             Err(e) => send(ChannelUpdate::SpeechFailed(e.to_string())),
