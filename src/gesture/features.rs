@@ -7,14 +7,20 @@
 //! divided by the person's size (the depth of a hanging hand below the head, 0.85 m for the
 //! training set's trainer, estimated as the stream goes), and φ is given as (sin φ, cos φ) so a
 //! hand above the head is not a jump from −π to π.
+//!
+//! One descriptor is ours, not the paper's: d, how far the hand is in front of the head. φ (in
+//! the image plane) and h (in 3D) cannot tell a hand held forward at chest height from a hand
+//! hanging at rest — both are about 0.85 m from the head at the same image-plane angle — so
+//! without d a `get`'s hold reads as still (docs/gesture.md).
 
 use serde::{Deserialize, Serialize};
 
 use super::skeleton::{Frame, Point};
 use crate::advice::Label;
 
-/// Length of a feature vector: s one-hot (3), v (3), sin φ, cos φ, h.
-pub const FEATURE_DIM: usize = 9;
+/// Length of a feature vector: s one-hot (3), v (3), sin φ, cos φ, h, and the hand's depth in
+/// front of the head d.
+pub const FEATURE_DIM: usize = 10;
 /// Frames per median block (paper: "the median value for each joint every 3 frames").
 pub const BLOCK: usize = 3;
 
@@ -135,6 +141,7 @@ pub fn features(
     let d = sub(hand, head);
     let phi = d[0].atan2(-d[1]); // angle to the (downward) y axis in the image plane
     let h = norm(d) / size;
+    let depth = -d[2] / size; // in front of the head: towards the sensor, −z
     let s = match interaction {
         Interaction::OneHand => [1.0, 0.0, 0.0],
         Interaction::Physical => [0.0, 1.0, 0.0],
@@ -142,7 +149,7 @@ pub fn features(
     };
     let (sin, cos) = phi.sin_cos();
     (
-        [s[0], s[1], s[2], v[0], v[1], v[2], sin, cos, h],
+        [s[0], s[1], s[2], v[0], v[1], v[2], sin, cos, h, depth],
         interaction,
     )
 }
@@ -326,6 +333,27 @@ mod tests {
         );
     }
 
+    /// A `get` holds the hand forward and down, at about the distance from the head and the
+    /// image-plane angle of a hanging hand: only its depth in front of the head tells the hold
+    /// from rest (without it, a fast trainer's `get` split at its hold and gave no advice).
+    #[test]
+    fn a_hand_held_forward_is_not_a_hanging_hand() {
+        let head = [0.0, 1.62, 2.0];
+        let hanging = [-0.20, 1.62 - 0.85, 2.0 - 0.03];
+        let held = [-0.15, 1.62 - 0.65, 2.0 - 0.55]; // the synthesiser's get at size 1
+        let rest = features(None, &skel(0.0, head, [0.2, 0.77, 1.97], hanging), 1.0).0;
+        let hold = features(None, &skel(0.0, head, [0.2, 0.77, 1.97], held), 1.0).0;
+        // the paper's descriptors alone are the same to within 3 cm or 0.03
+        assert!(
+            rest[..9]
+                .iter()
+                .zip(&hold[..9])
+                .all(|(a, b)| (a - b).abs() < 0.03),
+            "{rest:?} {hold:?}"
+        );
+        assert!(hold[9] - rest[9] > 0.4, "{rest:?} {hold:?}");
+    }
+
     #[test]
     fn the_size_is_estimated_from_the_hanging_hands() {
         let frames: Vec<Frame> = (0..6)
@@ -378,7 +406,18 @@ mod tests {
         let rows: Vec<[f64; FEATURE_DIM]> = (0..101)
             .map(|i| {
                 let v = i as f64;
-                [1.0, 0.0, 0.0, v, -v, 2.0 * v, v / 100.0, v / 10.0, 5.0]
+                [
+                    1.0,
+                    0.0,
+                    0.0,
+                    v,
+                    -v,
+                    2.0 * v,
+                    v / 100.0,
+                    v / 10.0,
+                    5.0,
+                    v / 50.0,
+                ]
             })
             .collect();
         let n = Normalisation::fit(rows.iter());

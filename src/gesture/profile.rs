@@ -40,6 +40,11 @@ pub struct Trainer {
     pub dropouts: f64,
     /// Probability per frame and hand that tracking of the hand is lost for 1–4 frames.
     pub losses: f64,
+    /// The tracker's frame rate, frames per second.
+    pub fps: f64,
+    /// Seconds of still before a continuous session's first gesture; negative: the recording
+    /// starts that long after the first gesture began (its hand already rising).
+    pub lead_in: f64,
 }
 
 impl Trainer {
@@ -48,7 +53,7 @@ impl Trainer {
 
     /// Checks the ranges the synthesiser can render.
     fn validate(&self) -> Result<(), String> {
-        let checks: [(&str, f64, f64, f64); 9] = [
+        let checks: [(&str, f64, f64, f64); 11] = [
             ("size", self.size, 0.5, 1.5),
             ("distance", self.distance, 1.0, 5.0),
             ("offset", self.offset, -1.0, 1.0),
@@ -58,6 +63,8 @@ impl Trainer {
             ("noise", self.noise, 0.0, 0.1),
             ("dropouts", self.dropouts, 0.0, 0.5),
             ("losses", self.losses, 0.0, 0.2),
+            ("fps", self.fps, 10.0, 60.0),
+            ("lead_in", self.lead_in, -0.25, 5.0),
         ];
         for (name, v, lo, hi) in checks {
             if !(lo..=hi).contains(&v) {
@@ -83,6 +90,8 @@ impl Default for Trainer {
             noise: 0.006,
             dropouts: 0.02,
             losses: 0.008,
+            fps: 30.0,
+            lead_in: 1.0,
         }
     }
 }

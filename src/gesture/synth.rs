@@ -370,11 +370,11 @@ fn render(
     trainer: &Trainer,
     rng: &mut ChaCha8Rng,
 ) -> Vec<Frame> {
-    let n = (end * FPS).ceil() as usize;
+    let n = (end * trainer.fps).ceil() as usize;
     let mut frames = Vec::with_capacity(n);
     let mut lost = [0usize; 2];
     for i in 0..n {
-        let t = i as f64 / FPS;
+        let t = i as f64 / trainer.fps;
         let mut hands = body.rest;
         let mut label = Label::Still;
         for (t0, p) in parts {
@@ -449,11 +449,12 @@ pub fn continuous(labels: &[Label], seed: u64) -> Vec<Frame> {
     trainer_continuous(&Trainer::default(), labels, seed)
 }
 
-/// A continuous recording performed by `trainer`.
+/// A continuous recording performed by `trainer`, starting [`Trainer::lead_in`] before the
+/// first gesture.
 pub fn trainer_continuous(trainer: &Trainer, labels: &[Label], seed: u64) -> Vec<Frame> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let body = Body::random(&mut rng, trainer);
-    let mut t = 1.0;
+    let mut t = trainer.lead_in;
     let mut parts = Vec::new();
     for &l in labels {
         let p = perform(l, &body, None, trainer, &mut rng);
@@ -644,6 +645,38 @@ mod tests {
             count(Label::Still, Interaction::OneHand)
         );
         assert!(count(Label::Still, Interaction::Symmetric) == 0);
+    }
+
+    #[test]
+    fn a_trainer_profile_sets_the_frame_rate_and_the_session_start() {
+        let base = Trainer {
+            dropouts: 0.0,
+            ..Trainer::default()
+        };
+        let slow = Trainer {
+            fps: 25.0,
+            ..base.clone()
+        };
+        let frames = trainer_continuous(&slow, &SESSION[..1], 5);
+        assert!(frames
+            .windows(2)
+            .all(|w| (w[1].t - w[0].t - 0.04).abs() < 1e-9));
+        // by default a session opens with 1 s of still; `lead_in = -0.2` starts it 0.2 s into
+        // its first gesture, the hand already rising
+        let rise = |t: &Trainer| -> f64 {
+            let f = trainer_continuous(t, &[Label::Get], 5);
+            let rest = |f: &Frame| f.joints[1].zip(f.joints[2]).map(|(l, r)| l[1].max(r[1]));
+            rest(&f[0]).unwrap() - rest(&f[f.len() - 1]).unwrap()
+        };
+        assert!(rise(&base).abs() < 0.06, "{}", rise(&base));
+        let late = Trainer {
+            lead_in: -0.2,
+            ..base
+        };
+        assert!(rise(&late) > 0.06, "{}", rise(&late));
+        let f = trainer_continuous(&late, &[Label::Get], 5);
+        assert_eq!(f[0].t, 0.0);
+        assert!(f.iter().any(|f| f.label == Some(Label::Get)));
     }
 
     #[test]
