@@ -653,29 +653,38 @@ const FRESH: &str = "recordings/gestures/fresh";
 const FRESH_PROFILES: &str = "recordings/gestures/fresh.toml";
 const FRESH_SEED: u64 = 2027;
 
-/// The fresh held-out set: the held-out profiles of both profile files, synthesised with the
-/// fresh seed (`scripts/make-gesture-recordings`).
-fn fresh_trainers() -> Vec<(String, profile::Trainer)> {
+/// The held-out profiles of profile files.
+fn held_out_trainers(files: &[&str]) -> Vec<(String, profile::Trainer)> {
     let mut all = Vec::new();
-    for file in [profile::DEFAULT_PROFILES, FRESH_PROFILES] {
+    for file in files {
         let profiles = Profiles::load(&root().join(file)).unwrap();
         all.extend(profiles.trainers.into_iter().filter(|(_, t)| t.held_out));
     }
     all
 }
 
+/// The fresh held-out set: the held-out profiles of both profile files, synthesised with the
+/// fresh seed (`scripts/make-gesture-recordings`).
+fn fresh_trainers() -> Vec<(String, profile::Trainer)> {
+    held_out_trainers(&[profile::DEFAULT_PROFILES, FRESH_PROFILES])
+}
+
+/// Synthesises `trainers` with `seed` and checks the files against the committed `dir`.
+fn assert_set_regenerates(trainers: &[(String, profile::Trainer)], seed: u64, dir: &str) {
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, trainer) in trainers {
+        let written =
+            synth::write_trainer_recordings(&tmp.path().join(name), name, trainer, seed).unwrap();
+        assert_eq!(written.len(), 8 * synth::TRAINER_REPETITIONS + 2);
+        assert_committed(&written, tmp.path(), dir);
+    }
+}
+
 #[test]
 fn synth_regenerates_the_fresh_held_out_set_byte_for_byte() {
     let trainers = fresh_trainers();
     assert_eq!(trainers.len(), 7, "5 held-out profiles and 2 new ones");
-    let tmp = tempfile::tempdir().unwrap();
-    for (name, trainer) in &trainers {
-        let written =
-            synth::write_trainer_recordings(&tmp.path().join(name), name, trainer, FRESH_SEED)
-                .unwrap();
-        assert_eq!(written.len(), 8 * synth::TRAINER_REPETITIONS + 2);
-        assert_committed(&written, tmp.path(), FRESH);
-    }
+    assert_set_regenerates(&trainers, FRESH_SEED, FRESH);
 }
 
 /// Issue 9's targets on the fresh held-out set, never tuned on (made after the committed
@@ -700,6 +709,59 @@ fn fresh_held_out_trainers_meet_the_targets() {
             "{name}: a session's advice is not exact"
         );
     }
+}
+
+const FRESH2: &str = "recordings/gestures/fresh2";
+const FRESH2_SEED: u64 = 2039;
+
+/// The second fresh held-out set: the held-out profiles of all three profile files,
+/// synthesised with a third seed after the depth feature was added.
+fn fresh2_trainers() -> Vec<(String, profile::Trainer)> {
+    held_out_trainers(&[
+        profile::DEFAULT_PROFILES,
+        FRESH_PROFILES,
+        "recordings/gestures/fresh2.toml",
+    ])
+}
+
+#[test]
+fn synth_regenerates_the_second_fresh_held_out_set_byte_for_byte() {
+    let trainers = fresh2_trainers();
+    assert_eq!(trainers.len(), 9, "7 held-out profiles and 2 new ones");
+    assert_set_regenerates(&trainers, FRESH2_SEED, FRESH2);
+}
+
+/// Issue 9's targets on the second fresh held-out set, never tuned on, as measured
+/// (docs/gesture.md): mean confidence of right answers ≥ 0.8 for every profile and ≥ 97 % of
+/// all single repetitions right are met; ≥ 97 % per profile is not (very-tall-25fps 37/40,
+/// drop and clean confused), nor every session exact (16/18). A session that starts 0.2 s
+/// into its first gesture (short-mid-gesture) gives that gesture's advice first.
+#[test]
+fn second_fresh_held_out_trainers_as_measured() {
+    let model = committed_model();
+    let (mut right, mut total, mut exact, mut sessions) = (0, 0, 0, 0);
+    for (name, _) in fresh2_trainers() {
+        let r = apprentice::gesture::eval::Report::of_dir(&model, &root().join(FRESH2).join(&name))
+            .unwrap();
+        assert!(
+            r.confusion.accuracy() >= 0.9,
+            "{name}: {}",
+            r.confusion.render()
+        );
+        assert!(r.mean_confidence_right().unwrap() >= 0.8, "{name}");
+        assert_eq!(r.sessions.len(), 2, "{name}");
+        right += r.confusion.correct();
+        total += r.confusion.total();
+        exact += r.sessions_exact();
+        sessions += r.sessions.len();
+        if name == "short-mid-gesture" {
+            for s in &r.sessions {
+                assert_eq!(s.advised.first(), s.performed.first(), "{s:?}");
+            }
+        }
+    }
+    assert!(right as f64 >= 0.97 * total as f64, "{right}/{total}");
+    assert!(exact + 2 >= sessions, "sessions exact {exact}/{sessions}");
 }
 
 /// Mirroring and body-relative features: a left-handed `get` by a small trainer far away is

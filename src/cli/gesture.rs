@@ -81,6 +81,9 @@ pub struct GestureTrainArgs {
     /// Absolute lengths instead of lengths relative to the person's size
     #[arg(long)]
     pub absolute: bool,
+    /// The paper's descriptors only: no depth of the hand in front of the head
+    #[arg(long)]
+    pub no_depth: bool,
     /// Where to save the model
     #[arg(long, default_value = DEFAULT_MODEL)]
     pub out: PathBuf,
@@ -182,6 +185,7 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
                 seed: a.seed,
                 features: FeatureOptions {
                     body_relative: !a.absolute,
+                    depth: !a.no_depth,
                 },
                 augmentation: Augmentation {
                     mirror: !a.no_mirror,

@@ -41,12 +41,16 @@ const SIZE_RANGE: (f64, f64) = (0.6, 1.5);
 pub struct FeatureOptions {
     /// Divide lengths by the person's estimated size (false: the training set's size, 1).
     pub body_relative: bool,
+    /// Give the hand's depth in front of the head (false: the paper's descriptors only, the
+    /// depth held at 0).
+    pub depth: bool,
 }
 
 impl Default for FeatureOptions {
     fn default() -> Self {
         FeatureOptions {
             body_relative: true,
+            depth: true,
         }
     }
 }
@@ -208,7 +212,10 @@ impl FeatureExtractor {
         };
         let [head, left, right] = cur.joints;
         self.depth = self.depth.max(head[1] - left[1]).max(head[1] - right[1]);
-        let (features, interaction) = features(self.prev.as_ref(), &cur, self.size());
+        let (mut features, interaction) = features(self.prev.as_ref(), &cur, self.size());
+        if !self.options.depth {
+            features[FEATURE_DIM - 1] = 0.0;
+        }
         self.prev = Some(cur);
         Some(Sample {
             t: cur.t,
@@ -373,6 +380,7 @@ mod tests {
         assert!((fx.size() - 0.8).abs() < 1e-9, "{}", fx.size());
         let mut fixed = FeatureExtractor::new(FeatureOptions {
             body_relative: false,
+            ..FeatureOptions::default()
         });
         frames.iter().for_each(|f| {
             fixed.push(f);
