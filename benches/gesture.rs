@@ -34,6 +34,13 @@ fn train(c: &mut Criterion) {
     g.bench_function("both_layers_100_epochs", |b| {
         b.iter(|| GestureModel::train(&train, TrainOptions::default()).expect("trains"))
     });
+    // The same without the depth feature (`--no-depth`): what the tenth descriptor costs,
+    // measured under the same load.
+    let mut paper = TrainOptions::default();
+    paper.features.depth = false;
+    g.bench_function("paper_descriptors_100_epochs", |b| {
+        b.iter(|| GestureModel::train(&train, paper).expect("trains"))
+    });
     g.finish();
 }
 
