@@ -246,6 +246,41 @@ fn decoding_does_not_depend_on_what_was_decoded_before() {
 }
 
 #[test]
+fn the_speech_enhancer_is_on_by_default_and_can_be_switched_off() {
+    // White noise at 10 dB SNR: "move right" is heard whole only after enhancement.
+    let noisy = recording("tune/festival-kal/go_right-2-white10.wav");
+    let run = |setting: Option<&str>| {
+        let mut c = apprentice();
+        c.args(["recognize", "--json"]).arg(&noisy);
+        match setting {
+            Some(v) => c.env("APPRENTICE_DENOISE", v),
+            None => c.env_remove("APPRENTICE_DENOISE"),
+        };
+        c.output().unwrap()
+    };
+    let first = |out: std::process::Output| -> String {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["nbest"][0]["text"].as_str().unwrap().to_string()
+    };
+    assert_eq!(first(run(None)), "move right");
+    assert_eq!(first(run(Some("on"))), "move right");
+    assert_eq!(first(run(Some("off"))), "right");
+    // A setting the enhancer does not know is a clear error before anything is decoded.
+    let out = run(Some("floor=deep"));
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("APPRENTICE_DENOISE=floor=deep") && err.contains("not a number"),
+        "{err}"
+    );
+}
+
+#[test]
 fn listen_without_an_input_device_is_a_clear_error_and_alsa_stays_quiet() {
     // An ALSA configuration whose default device leads nowhere; alsa-lib itself complains
     // ("ALSA lib pcm.c: Unknown PCM nosuchpcm", as `arecord` shows), but not to our terminal.

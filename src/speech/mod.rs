@@ -7,6 +7,7 @@
 
 pub mod audio;
 pub mod confidence;
+pub mod denoise;
 pub mod docks;
 pub mod eval;
 pub mod google;
@@ -86,8 +87,14 @@ pub fn build(
     lexicon: &Lexicon,
 ) -> Result<Box<dyn Recognizer>, SpeechError> {
     Ok(match backend {
-        Backend::Pocketsphinx => Box::new(pocketsphinx::PocketSphinx::open_vocabulary(config)?),
-        Backend::Grammar => Box::new(grammar::Grammar::new(config, lexicon)?),
+        Backend::Pocketsphinx => denoise::Denoised::wrap(
+            Box::new(pocketsphinx::PocketSphinx::open_vocabulary(config)?),
+            &config.denoise()?,
+        ),
+        Backend::Grammar => denoise::Denoised::wrap(
+            Box::new(grammar::Grammar::new(config, lexicon)?),
+            &config.denoise()?,
+        ),
         Backend::Google => Box::new(google::Google::new(config)?),
         Backend::Openai => Box::new(openai::OpenAi::new(config)?),
         Backend::Replay => Box::new(replay::Replay),

@@ -120,6 +120,9 @@ pub struct BackendConfig {
     pub pocketsphinx_log: Option<std::path::PathBuf>,
     /// Extra decoder options, e.g. `["-beam", "1e-40"]` (after the built-in ones, so they win).
     pub pocketsphinx_args: Vec<String>,
+    /// The speech enhancer before the PocketSphinx backends (`APPRENTICE_DENOISE`: `off`, or
+    /// settings over the defaults, see [`super::denoise::DenoiseParams::parse`]); on when unset.
+    pub denoise: Option<String>,
 }
 
 impl std::fmt::Debug for BackendConfig {
@@ -138,6 +141,7 @@ impl std::fmt::Debug for BackendConfig {
             .field("pocketsphinx_model", &self.pocketsphinx_model)
             .field("pocketsphinx_log", &self.pocketsphinx_log)
             .field("pocketsphinx_args", &self.pocketsphinx_args)
+            .field("denoise", &self.denoise)
             .finish()
     }
 }
@@ -179,7 +183,7 @@ impl BackendConfig {
     /// `APPRENTICE_OPENAI_API_KEY` (or `OPENAI_API_KEY`), `APPRENTICE_OPENAI_MODEL`,
     /// `APPRENTICE_SPEECH_LANGUAGE`, `APPRENTICE_SPEECH_TIMEOUT` (seconds),
     /// `APPRENTICE_POCKETSPHINX_MODEL`, `APPRENTICE_POCKETSPHINX_LOG`,
-    /// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options).
+    /// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options), `APPRENTICE_DENOISE`.
     pub fn from_env() -> BackendConfig {
         let var = |names: &[&str]| {
             names
@@ -207,6 +211,16 @@ impl BackendConfig {
             pocketsphinx_args: var(&["APPRENTICE_POCKETSPHINX_ARGS"])
                 .map(|a| a.split_whitespace().map(str::to_string).collect())
                 .unwrap_or_default(),
+            denoise: var(&["APPRENTICE_DENOISE"]),
+        }
+    }
+
+    /// The speech enhancer's settings; a setting it does not understand is a setup error.
+    pub fn denoise(&self) -> Result<super::denoise::DenoiseParams, SpeechError> {
+        match &self.denoise {
+            None => Ok(Default::default()),
+            Some(text) => super::denoise::DenoiseParams::parse(text)
+                .map_err(|e| SpeechError::Setup(format!("APPRENTICE_DENOISE={text}: {e}"))),
         }
     }
 

@@ -1,0 +1,632 @@
+//! A speech-enhancement front end before the decoder: short-time spectral suppression of
+//! stationary background noise, chunk by chunk.
+//!
+//! Per frame of 32 ms (hop 16 ms, square-root Hann windows, overlap-add): a noise power
+//! estimate per frequency bin, started from the first frames (recordings and the microphone's
+//! pre-roll begin before speech) and then tracked with the speech presence probability of
+//! Gerkmann & Hendriks (2012, "Unbiased MMSE-based noise power estimation with low complexity
+//! and low tracking delay"); the a-priori SNR by Ephraim & Malah's decision-directed rule
+//! (1984, eq. 51); the gain of Ephraim & Malah's log-spectral amplitude estimator (1985,
+//! eq. 20) or Wiener's, floored so that the residual noise stays smooth (no "musical" tones).
+//!
+//! The same samples give the same output however they are cut into chunks ([`Enhancer::push`]
+//! then [`Enhancer::finish`] equals [`enhance`]), the output is as long as the input and aligned
+//! with it, and the FFT is rustfft's scalar one, so no CPU feature changes a result.
+
+use std::str::FromStr;
+use std::sync::Arc;
+
+use rustfft::num_complex::Complex32;
+use rustfft::{Fft, FftPlannerScalar};
+
+use super::audio::Audio;
+use super::recognizer::{Hypothesis, Recognizer, Utterance};
+use super::SpeechError;
+
+/// Frame length in samples (32 ms at 16 kHz).
+pub const FRAME: usize = 512;
+/// Hop in samples (16 ms): half a frame, where square-root Hann windows add up to one.
+pub const HOP: usize = FRAME / 2;
+const BINS: usize = FRAME / 2 + 1;
+
+/// The suppression rule applied to each bin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GainRule {
+    /// G = ξ / (1 + ξ).
+    Wiener,
+    /// Ephraim & Malah's log-spectral amplitude estimator (1985, eq. 20).
+    LogMmse,
+}
+
+impl FromStr for GainRule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "wiener" => Ok(GainRule::Wiener),
+            "logmmse" => Ok(GainRule::LogMmse),
+            _ => Err(format!("unknown gain rule {s:?} (wiener or logmmse)")),
+        }
+    }
+}
+
+/// The enhancer's settings (chosen on the tuning set only, docs/speech.md).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DenoiseParams {
+    /// Off: the decoder hears the audio as it came.
+    pub enabled: bool,
+    pub rule: GainRule,
+    /// Frames averaged for the first noise estimate (each frame until then uses the mean of
+    /// the frames so far).
+    pub init_frames: usize,
+    /// Decision-directed smoothing of the a-priori SNR (Ephraim & Malah's α).
+    pub dd_alpha: f32,
+    /// Lowest a-priori SNR, in dB.
+    pub xi_min_db: f32,
+    /// Lowest gain (of the amplitude), in dB: the residual noise floor. A deep floor (−20 dB
+    /// and below) removes more noise but also the quiet parts of speech the decoder needs.
+    pub gain_floor_db: f32,
+    /// The a-priori SNR assumed when speech is present, in dB (Gerkmann & Hendriks' ξ_H1).
+    pub spp_xi_db: f32,
+    /// Smoothing of the noise power update (their α_pow).
+    pub noise_alpha: f32,
+    /// Gerkmann & Hendriks' guard against a stalled noise estimate (presence probability
+    /// capped at 0.99 where it has stayed high): it lets the estimate creep into long
+    /// stretches of speech.
+    pub stagnation_guard: bool,
+}
+
+impl Default for DenoiseParams {
+    fn default() -> Self {
+        DenoiseParams {
+            enabled: true,
+            rule: GainRule::LogMmse,
+            init_frames: 8,
+            dd_alpha: 0.95,
+            xi_min_db: -25.0,
+            gain_floor_db: -12.0,
+            spp_xi_db: 15.0,
+            noise_alpha: 0.8,
+            stagnation_guard: false,
+        }
+    }
+}
+
+impl DenoiseParams {
+    /// Settings from the text of `APPRENTICE_DENOISE`: `off`, `on`, or `key=value` pairs
+    /// separated by commas (`rule=wiener,floor=-15`) over the defaults.
+    pub fn parse(text: &str) -> Result<DenoiseParams, String> {
+        let mut p = DenoiseParams::default();
+        for item in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match item {
+                "off" | "no" | "0" => p.enabled = false,
+                "on" | "yes" | "1" => p.enabled = true,
+                _ => {
+                    let (key, value) = item
+                        .split_once('=')
+                        .ok_or_else(|| format!("{item:?} is not off, on or key=value"))?;
+                    let num = |v: &str| {
+                        v.parse::<f32>()
+                            .ok()
+                            .filter(|x| x.is_finite())
+                            .ok_or_else(|| format!("{key}={v}: not a number"))
+                    };
+                    match key {
+                        "rule" => p.rule = value.parse()?,
+                        "init" => {
+                            p.init_frames = value
+                                .parse()
+                                .map_err(|_| format!("init={value}: not a count"))?
+                        }
+                        "dd" => p.dd_alpha = num(value)?,
+                        "ximin" => p.xi_min_db = num(value)?,
+                        "floor" => p.gain_floor_db = num(value)?,
+                        "spp" => p.spp_xi_db = num(value)?,
+                        "noise" => p.noise_alpha = num(value)?,
+                        "guard" => p.stagnation_guard = num(value)? != 0.0,
+                        _ => return Err(format!("unknown setting {key:?}")),
+                    }
+                }
+            }
+        }
+        p.validate()?;
+        Ok(p)
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let unit = |name: &str, x: f32| match (0.0..1.0).contains(&x) {
+            true => Ok(()),
+            false => Err(format!("{name}={x}: must be in [0, 1)")),
+        };
+        unit("dd", self.dd_alpha)?;
+        unit("noise", self.noise_alpha)?;
+        match self.init_frames {
+            1..=1000 => Ok(()),
+            n => Err(format!("init={n}: must be 1 to 1000 frames")),
+        }
+    }
+}
+
+/// A power ratio from dB.
+fn from_db(db: f32) -> f32 {
+    10f32.powf(db / 10.0)
+}
+
+/// The exponential integral E1(x) for x > 0 (series below 1, continued fraction above).
+fn expint_e1(x: f64) -> f64 {
+    const EULER: f64 = 0.577_215_664_901_532_9;
+    if x <= 0.0 {
+        return f64::INFINITY;
+    }
+    if x < 1.0 {
+        let (mut sum, mut term) = (0.0, 1.0);
+        for k in 1..60 {
+            term *= -x / k as f64;
+            let add = term / k as f64;
+            sum += add;
+            if add.abs() < 1e-16 * sum.abs().max(1e-300) {
+                break;
+            }
+        }
+        return -EULER - x.ln() - sum;
+    }
+    // Modified Lentz on the continued fraction E1(x) = e^-x / (x + 1 / (1 + 1 / (x + 2 / …))).
+    let tiny = 1e-300;
+    let mut b = x + 1.0;
+    let mut c = 1.0 / tiny;
+    let mut d = 1.0 / b;
+    let mut h = d;
+    for i in 1..200 {
+        let a = -((i * i) as f64);
+        b += 2.0;
+        d = 1.0 / (a * d + b);
+        c = b + a / c;
+        let delta = c * d;
+        h *= delta;
+        if (delta - 1.0).abs() < 1e-15 {
+            break;
+        }
+    }
+    h * (-x).exp()
+}
+
+/// The streaming enhancer: feed 16 kHz samples as they come, take the enhanced ones out.
+pub struct Enhancer {
+    params: DenoiseParams,
+    forward: Arc<dyn Fft<f32>>,
+    inverse: Arc<dyn Fft<f32>>,
+    window: Vec<f32>,
+    /// Samples not yet consumed by a frame (starts with a hop of zeros, see `skip`).
+    pending: Vec<f32>,
+    /// The overlap-add sum of the frames so far, from the next sample to emit.
+    acc: Vec<f32>,
+    /// Noise power per bin, and the sum of the first frames' powers while it is being started.
+    noise: Vec<f32>,
+    /// The previous frame's |Ĝ·Y|² / λ (the decision-directed rule's memory).
+    prev_clean_snr: Vec<f32>,
+    /// Smoothed speech presence probability per bin (to avoid the noise estimate stalling).
+    spp_smooth: Vec<f32>,
+    frames: usize,
+    /// Output samples still to drop: the leading hop of zeros.
+    skip: usize,
+    pushed: usize,
+    emitted: usize,
+    buf: Vec<Complex32>,
+    scratch: Vec<Complex32>,
+}
+
+impl Enhancer {
+    pub fn new(params: DenoiseParams) -> Enhancer {
+        let mut planner = FftPlannerScalar::<f32>::new();
+        let forward = planner.plan_fft_forward(FRAME);
+        let inverse = planner.plan_fft_inverse(FRAME);
+        let scratch_len = forward
+            .get_inplace_scratch_len()
+            .max(inverse.get_inplace_scratch_len());
+        // Periodic square-root Hann: sin² + cos² = 1 over two frames at half overlap.
+        let window = (0..FRAME)
+            .map(|n| (std::f32::consts::PI * n as f32 / FRAME as f32).sin())
+            .collect();
+        Enhancer {
+            params,
+            forward,
+            inverse,
+            window,
+            pending: vec![0.0; HOP],
+            acc: vec![0.0; FRAME],
+            noise: vec![0.0; BINS],
+            prev_clean_snr: vec![0.0; BINS],
+            spp_smooth: vec![0.0; BINS],
+            frames: 0,
+            skip: HOP,
+            pushed: 0,
+            emitted: 0,
+            buf: vec![Complex32::new(0.0, 0.0); FRAME],
+            scratch: vec![Complex32::new(0.0, 0.0); scratch_len],
+        }
+    }
+
+    /// Feeds samples; appends the enhanced samples that are complete to `out` (the output
+    /// lags the input by less than a frame).
+    pub fn push(&mut self, samples: &[i16], out: &mut Vec<i16>) {
+        self.pushed += samples.len();
+        self.pending
+            .extend(samples.iter().map(|&s| s as f32 / 32768.0));
+        self.run(out);
+    }
+
+    /// Ends the stream: the rest of the enhanced samples, so that the output is exactly as
+    /// long as the input.
+    pub fn finish(&mut self, out: &mut Vec<i16>) {
+        while self.emitted < self.pushed {
+            self.pending.resize(self.pending.len().max(FRAME), 0.0);
+            self.run(out);
+        }
+        out.truncate(out.len() - (self.emitted - self.pushed));
+        self.emitted = self.pushed;
+    }
+
+    fn run(&mut self, out: &mut Vec<i16>) {
+        while self.pending.len() >= FRAME {
+            self.frame();
+            self.pending.drain(..HOP);
+            let done = self.acc.drain(..HOP);
+            let drop = self.skip.min(HOP);
+            self.skip -= drop;
+            for x in done.skip(drop) {
+                out.push((x * 32768.0).round().clamp(-32768.0, 32767.0) as i16);
+                self.emitted += 1;
+            }
+            self.acc.resize(FRAME, 0.0);
+        }
+    }
+
+    /// One frame: analysis, noise estimate, gain, synthesis into `acc`.
+    fn frame(&mut self) {
+        for (b, (&x, &w)) in self
+            .buf
+            .iter_mut()
+            .zip(self.pending.iter().zip(&self.window))
+        {
+            *b = Complex32::new(x * w, 0.0);
+        }
+        self.forward
+            .process_with_scratch(&mut self.buf, &mut self.scratch);
+        let p = &self.params;
+        let xi_h1 = from_db(p.spp_xi_db);
+        let xi_min = from_db(p.xi_min_db);
+        let g_min = 10f32.powf(p.gain_floor_db / 20.0);
+        let starting = self.frames < p.init_frames;
+        let n = self.frames as f32;
+        for k in 0..BINS {
+            let power = self.buf[k].norm_sqr();
+            if starting {
+                // The mean of the frames so far: causal, so streaming gives the same output.
+                self.noise[k] = (self.noise[k] * n + power) / (n + 1.0);
+            } else {
+                // Speech presence probability with equal priors (Gerkmann & Hendriks, eq. 8),
+                // optionally kept below 0.99 when it has been high for long (their stagnation
+                // guard).
+                let lambda = self.noise[k].max(1e-20);
+                let mut spp =
+                    1.0 / (1.0 + (1.0 + xi_h1) * (-(power / lambda) * xi_h1 / (1.0 + xi_h1)).exp());
+                self.spp_smooth[k] = 0.9 * self.spp_smooth[k] + 0.1 * spp;
+                if p.stagnation_guard && self.spp_smooth[k] > 0.99 {
+                    spp = spp.min(0.99);
+                }
+                let expected = (1.0 - spp) * power + spp * lambda;
+                self.noise[k] = p.noise_alpha * lambda + (1.0 - p.noise_alpha) * expected;
+            }
+            let lambda = self.noise[k].max(1e-20);
+            let gamma = power / lambda;
+            // Decision-directed a-priori SNR (Ephraim & Malah 1984, eq. 51).
+            let xi = (p.dd_alpha * self.prev_clean_snr[k]
+                + (1.0 - p.dd_alpha) * (gamma - 1.0).max(0.0))
+            .max(xi_min);
+            let wiener = xi / (1.0 + xi);
+            let gain = match p.rule {
+                GainRule::Wiener => wiener,
+                GainRule::LogMmse => {
+                    // G = ξ/(1+ξ) · exp(½ E1(v)), v = ξγ/(1+ξ) (Ephraim & Malah 1985, eq. 20).
+                    let v = (wiener * gamma).max(1e-10) as f64;
+                    (wiener as f64 * (0.5 * expint_e1(v)).exp()).min(1.0) as f32
+                }
+            }
+            .max(g_min);
+            self.prev_clean_snr[k] = gain * gain * gamma;
+            self.buf[k] *= gain;
+            if k > 0 && k < FRAME / 2 {
+                self.buf[FRAME - k] = self.buf[k].conj();
+            }
+        }
+        self.frames += 1;
+        self.inverse
+            .process_with_scratch(&mut self.buf, &mut self.scratch);
+        let scale = 1.0 / FRAME as f32;
+        for (a, (b, &w)) in self.acc.iter_mut().zip(self.buf.iter().zip(&self.window)) {
+            *a += b.re * scale * w;
+        }
+    }
+}
+
+/// The enhanced version of a whole utterance (as long as it).
+pub fn enhance(samples: &[i16], params: &DenoiseParams) -> Vec<i16> {
+    let mut e = Enhancer::new(params.clone());
+    let mut out = Vec::with_capacity(samples.len());
+    e.push(samples, &mut out);
+    e.finish(&mut out);
+    out
+}
+
+/// A recogniser that hears the enhanced audio (files whole, the microphone chunk by chunk).
+pub struct Denoised {
+    inner: Box<dyn Recognizer>,
+    params: DenoiseParams,
+}
+
+impl Denoised {
+    /// `inner` behind the enhancer, or `inner` alone when the enhancer is off.
+    pub fn wrap(inner: Box<dyn Recognizer>, params: &DenoiseParams) -> Box<dyn Recognizer> {
+        match params.enabled {
+            true => Box::new(Denoised {
+                inner,
+                params: params.clone(),
+            }),
+            false => inner,
+        }
+    }
+}
+
+impl Recognizer for Denoised {
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+
+    fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
+        let samples = enhance(&audio.samples, &self.params);
+        self.inner.recognize(&Audio { samples })
+    }
+
+    fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
+        Ok(self.inner.start_utterance()?.map(|inner| {
+            Box::new(DenoisedUtterance {
+                inner,
+                enhancer: Enhancer::new(self.params.clone()),
+                out: Vec::new(),
+            }) as Box<dyn Utterance>
+        }))
+    }
+}
+
+/// An utterance decoded while spoken, fed through the enhancer.
+struct DenoisedUtterance {
+    inner: Box<dyn Utterance>,
+    enhancer: Enhancer,
+    out: Vec<i16>,
+}
+
+impl Utterance for DenoisedUtterance {
+    fn feed(&mut self, samples: &[i16]) -> Result<(), SpeechError> {
+        self.out.clear();
+        self.enhancer.push(samples, &mut self.out);
+        match self.out.is_empty() {
+            true => Ok(()),
+            false => self.inner.feed(&self.out),
+        }
+    }
+
+    fn partial(&mut self) -> Option<String> {
+        self.inner.partial()
+    }
+
+    fn finish(mut self: Box<Self>) -> Result<Vec<Hypothesis>, SpeechError> {
+        self.out.clear();
+        self.enhancer.finish(&mut self.out);
+        if !self.out.is_empty() {
+            self.inner.feed(&self.out)?;
+        }
+        self.inner.finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A 440 Hz tone in the middle of white noise, as 16-bit samples.
+    fn noisy_tone(seconds: f64, snr_db: f64, seed: u64) -> (Vec<i16>, Vec<i16>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let n = (seconds * 16_000.0) as usize;
+        let noise_rms = 3000.0 / 10f64.powf(snr_db / 20.0);
+        let mut clean = vec![0i16; n];
+        let mut noisy = vec![0i16; n];
+        for i in 0..n {
+            let on = i > n / 3 && i < 2 * n / 3;
+            let s = if on {
+                3000.0 * 2f64.sqrt() * (2.0 * std::f64::consts::PI * 440.0 * i as f64 / 16e3).sin()
+            } else {
+                0.0
+            };
+            let w: f64 = rng.random_range(-1.0..1.0) * noise_rms * 3f64.sqrt();
+            clean[i] = s as i16;
+            noisy[i] = (s + w).round() as i16;
+        }
+        (clean, noisy)
+    }
+
+    fn rms(x: &[i16]) -> f64 {
+        (x.iter().map(|&s| (s as f64).powi(2)).sum::<f64>() / x.len().max(1) as f64).sqrt()
+    }
+
+    #[test]
+    fn the_exponential_integral_matches_known_values() {
+        for (x, e1) in [
+            (0.01, 4.037_929_576_538_1),
+            (0.5, 0.559_773_594_776_16),
+            (1.0, 0.219_383_934_395_52),
+            (2.0, 0.048_900_510_708_06),
+            (10.0, 4.156_968_929_685_3e-6),
+        ] {
+            let got = expint_e1(x);
+            assert!(
+                (got - e1).abs() < 1e-9 * e1.max(1.0),
+                "E1({x}) = {got}, not {e1}"
+            );
+        }
+    }
+
+    #[test]
+    fn noise_is_suppressed_and_the_tone_kept() {
+        let (clean, noisy) = noisy_tone(3.0, 5.0, 1);
+        let out = enhance(&noisy, &DenoiseParams::parse("floor=-30").unwrap());
+        assert_eq!(out.len(), noisy.len());
+        let n = noisy.len();
+        let (quiet, tone) = (n / 6..n / 3 - FRAME, n / 3 + FRAME..2 * n / 3 - FRAME);
+        // The noise alone drops by more than 10 dB…
+        assert!(
+            rms(&out[quiet.clone()]) < rms(&noisy[quiet.clone()]) / 3.0,
+            "{} against {}",
+            rms(&out[quiet.clone()]),
+            rms(&noisy[quiet])
+        );
+        // …and the error against the clean tone shrinks.
+        let err = |x: &[i16]| {
+            let d: Vec<i16> = x[tone.clone()]
+                .iter()
+                .zip(&clean[tone.clone()])
+                .map(|(a, b)| a.saturating_sub(*b))
+                .collect();
+            rms(&d)
+        };
+        assert!(
+            err(&out) < 0.7 * err(&noisy),
+            "{} against {}",
+            err(&out),
+            err(&noisy)
+        );
+        // The default's shallower floor still takes the noise down by more than 6 dB.
+        let out = enhance(&noisy, &DenoiseParams::default());
+        let quiet = n / 6..n / 3 - FRAME;
+        assert!(rms(&out[quiet.clone()]) < rms(&noisy[quiet]) / 2.0);
+    }
+
+    /// A recogniser that keeps the samples it was given, whole or fed while spoken.
+    #[derive(Clone, Default)]
+    struct Heard(std::sync::Arc<std::sync::Mutex<Vec<i16>>>);
+
+    impl Recognizer for Heard {
+        fn name(&self) -> &'static str {
+            "heard"
+        }
+        fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
+            *self.0.lock().unwrap() = audio.samples.clone();
+            Ok(vec![Hypothesis::new("go left", None)])
+        }
+        fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
+            self.0.lock().unwrap().clear();
+            Ok(Some(Box::new(self.clone())))
+        }
+    }
+
+    impl Utterance for Heard {
+        fn feed(&mut self, samples: &[i16]) -> Result<(), SpeechError> {
+            self.0.lock().unwrap().extend_from_slice(samples);
+            Ok(())
+        }
+        fn partial(&mut self) -> Option<String> {
+            None
+        }
+        fn finish(self: Box<Self>) -> Result<Vec<Hypothesis>, SpeechError> {
+            Ok(vec![Hypothesis::new("go left", None)])
+        }
+    }
+
+    #[test]
+    fn the_decoder_hears_the_same_enhanced_audio_from_a_file_and_from_the_microphone() {
+        let (_, noisy) = noisy_tone(1.5, 10.0, 4);
+        let params = DenoiseParams::default();
+        let heard = Heard::default();
+        let mut r = Denoised::wrap(Box::new(heard.clone()), &params);
+        r.recognize(&Audio {
+            samples: noisy.clone(),
+        })
+        .unwrap();
+        let whole = heard.0.lock().unwrap().clone();
+        assert_eq!(whole, enhance(&noisy, &params));
+        assert_ne!(whole, noisy);
+        let mut u = r.start_utterance().unwrap().expect("incremental");
+        for chunk in noisy.chunks(700) {
+            u.feed(chunk).unwrap();
+        }
+        u.finish().unwrap();
+        assert_eq!(*heard.0.lock().unwrap(), whole);
+        // Off, the recogniser hears the audio as it came.
+        let mut off = Denoised::wrap(
+            Box::new(heard.clone()),
+            &DenoiseParams::parse("off").unwrap(),
+        );
+        off.recognize(&Audio {
+            samples: noisy.clone(),
+        })
+        .unwrap();
+        assert_eq!(*heard.0.lock().unwrap(), noisy);
+    }
+
+    #[test]
+    fn off_or_at_unit_gain_the_audio_comes_back_unchanged() {
+        let (_, noisy) = noisy_tone(1.0, 10.0, 2);
+        // A gain floor of 0 dB passes every bin whole: analysis + synthesis alone.
+        let p = DenoiseParams::parse("floor=0").unwrap();
+        let out = enhance(&noisy, &p);
+        let worst = out
+            .iter()
+            .zip(&noisy)
+            .map(|(a, b)| (*a as i32 - *b as i32).abs())
+            .max();
+        assert!(worst <= Some(1), "{worst:?}");
+    }
+
+    #[test]
+    fn chunk_by_chunk_equals_the_whole_file() {
+        let (_, noisy) = noisy_tone(2.0, 10.0, 3);
+        let whole = enhance(&noisy, &DenoiseParams::default());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..5 {
+            let mut e = Enhancer::new(DenoiseParams::default());
+            let mut out = Vec::new();
+            let mut at = 0;
+            while at < noisy.len() {
+                let n = rng.random_range(0..=1500).min(noisy.len() - at);
+                e.push(&noisy[at..at + n], &mut out);
+                assert!(out.len() <= at + n, "never ahead of the input");
+                at += n;
+            }
+            e.finish(&mut out);
+            assert_eq!(out, whole);
+        }
+        // Short and empty inputs keep their length too.
+        for n in [0, 1, HOP - 1, HOP, FRAME + 3] {
+            assert_eq!(enhance(&noisy[..n], &DenoiseParams::default()).len(), n);
+        }
+    }
+
+    #[test]
+    fn settings_parse_over_the_defaults_and_bad_ones_are_named() {
+        assert!(!DenoiseParams::parse("off").unwrap().enabled);
+        let p = DenoiseParams::parse("rule=wiener, floor=-12").unwrap();
+        assert_eq!(p.rule, GainRule::Wiener);
+        assert_eq!(p.gain_floor_db, -12.0);
+        assert_eq!(p.dd_alpha, DenoiseParams::default().dd_alpha);
+        for (text, says) in [
+            ("loud", "not off, on"),
+            ("rule=magic", "unknown gain rule"),
+            ("floor=x", "floor=x: not a number"),
+            ("dd=1.5", "must be in [0, 1)"),
+            ("init=0", "1 to 1000"),
+            ("colour=blue", "unknown setting"),
+        ] {
+            let e = DenoiseParams::parse(text).unwrap_err();
+            assert!(e.contains(says), "{text}: {e}");
+        }
+    }
+}
