@@ -1,7 +1,7 @@
 //! Speed targets of the speech channel: DOCKS over the expanded templates for a 10-best list
 //! ≤ 100 µs; loading the templates ≤ 50 ms; offline decode plus DOCKS of a 1-second command
 //! ≤ 0.5 s once the model is loaded; the result ≤ 250 ms after the end of speech when the
-//! decoder was fed while the trainer spoke.
+//! decoder was fed while the trainer spoke; the speech enhancer ≪ 10 ms per second of audio.
 
 use std::path::Path;
 
@@ -85,6 +85,34 @@ fn live(c: &mut Criterion) {
     group.finish();
 }
 
+/// The speech enhancer in front of the decoder, on one second of a recording in white noise at
+/// 10 dB SNR: whole, and fed in 20 ms chunks as the microphone path does (≪ 10 ms a second).
+fn denoise(c: &mut Criterion) {
+    use apprentice::speech::denoise::{enhance, DenoiseParams, Enhancer};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let audio = read_wav(&root.join("recordings/speech/tune/festival-kal/go_right-2-white10.wav"))
+        .expect("recording");
+    let second: Vec<i16> = audio.samples.iter().copied().cycle().take(16_000).collect();
+    let params = DenoiseParams::default();
+    let mut group = c.benchmark_group("denoise");
+    group.bench_function("enhance_1s", |b| {
+        b.iter(|| enhance(black_box(&second), &params))
+    });
+    group.bench_function("stream_1s_in_20ms_chunks", |b| {
+        let mut out = Vec::with_capacity(16_000);
+        b.iter(|| {
+            let mut e = Enhancer::new(params.clone());
+            out.clear();
+            for chunk in second.chunks(320) {
+                e.push(black_box(chunk), &mut out);
+            }
+            e.finish(&mut out);
+            out.len()
+        })
+    });
+    group.finish();
+}
+
 /// Loading the bundled sentence templates: parsing, expansion, phonemes (≤ 50 ms).
 fn load(c: &mut Criterion) {
     use apprentice::speech::lexicon::{parse_commands, BUNDLED_COMMANDS};
@@ -99,5 +127,5 @@ fn load(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, docks, load, decode, live);
+criterion_group!(benches, docks, load, denoise, decode, live);
 criterion_main!(benches);

@@ -189,6 +189,29 @@ fn expint_e1(x: f64) -> f64 {
     h * (-x).exp()
 }
 
+/// The log-spectral amplitude gain G = ξ/(1+ξ) · exp(½ E1(v)), v = ξγ/(1+ξ) (Ephraim & Malah
+/// 1985, eq. 20), from the Wiener gain ξ/(1+ξ), before the floor `g_min` is applied.
+fn lsa_gain_exact(wiener: f32, gamma: f32) -> f32 {
+    let v = (wiener * gamma).max(1e-10) as f64;
+    (wiener as f64 * (0.5 * expint_e1(v)).exp()).min(1.0) as f32
+}
+
+/// [`lsa_gain_exact`] where it can exceed the floor, and the floor where it cannot: most bins
+/// of noise alone are floored, and E1 is the costly part. The same result once floored.
+fn lsa_gain(wiener: f32, gamma: f32, g_min: f32) -> f32 {
+    let v = (wiener * gamma).max(1e-10) as f64;
+    if v >= 40.0 {
+        // E1(v) < 1e-19: the factor is exactly 1 in f64.
+        return wiener;
+    }
+    // E1(v) < e^-v ln(1 + 1/v) (Abramowitz & Stegun 5.1.20).
+    let bound = wiener as f64 * (0.5 * (-v).exp() * (1.0 + 1.0 / v).ln()).exp();
+    match bound < 0.999 * g_min as f64 {
+        true => g_min,
+        false => lsa_gain_exact(wiener, gamma),
+    }
+}
+
 /// The streaming enhancer: feed 16 kHz samples as they come, take the enhanced ones out.
 pub struct Enhancer {
     params: DenoiseParams,
@@ -205,6 +228,8 @@ pub struct Enhancer {
     prev_clean_snr: Vec<f32>,
     /// Smoothed speech presence probability per bin (to avoid the noise estimate stalling).
     spp_smooth: Vec<f32>,
+    /// ξ_H1 and ξ_min as ratios, and the gain floor as an amplitude.
+    limits: (f32, f32, f32),
     frames: usize,
     /// Output samples still to drop: the leading hop of zeros.
     skip: usize,
@@ -226,7 +251,13 @@ impl Enhancer {
         let window = (0..FRAME)
             .map(|n| (std::f32::consts::PI * n as f32 / FRAME as f32).sin())
             .collect();
+        let limits = (
+            from_db(params.spp_xi_db),
+            from_db(params.xi_min_db),
+            10f32.powf(params.gain_floor_db / 20.0),
+        );
         Enhancer {
+            limits,
             params,
             forward,
             inverse,
@@ -266,9 +297,12 @@ impl Enhancer {
     }
 
     fn run(&mut self, out: &mut Vec<i16>) {
-        while self.pending.len() >= FRAME {
-            self.frame();
-            self.pending.drain(..HOP);
+        // Frames are read in place and the consumed samples dropped once: a whole file is not
+        // moved again for every frame.
+        let mut at = 0;
+        while self.pending.len() - at >= FRAME {
+            self.frame(at);
+            at += HOP;
             let done = self.acc.drain(..HOP);
             let drop = self.skip.min(HOP);
             self.skip -= drop;
@@ -278,23 +312,22 @@ impl Enhancer {
             }
             self.acc.resize(FRAME, 0.0);
         }
+        self.pending.drain(..at);
     }
 
     /// One frame: analysis, noise estimate, gain, synthesis into `acc`.
-    fn frame(&mut self) {
+    fn frame(&mut self, at: usize) {
         for (b, (&x, &w)) in self
             .buf
             .iter_mut()
-            .zip(self.pending.iter().zip(&self.window))
+            .zip(self.pending[at..at + FRAME].iter().zip(&self.window))
         {
             *b = Complex32::new(x * w, 0.0);
         }
         self.forward
             .process_with_scratch(&mut self.buf, &mut self.scratch);
         let p = &self.params;
-        let xi_h1 = from_db(p.spp_xi_db);
-        let xi_min = from_db(p.xi_min_db);
-        let g_min = 10f32.powf(p.gain_floor_db / 20.0);
+        let (xi_h1, xi_min, g_min) = self.limits;
         let starting = self.frames < p.init_frames;
         let n = self.frames as f32;
         for k in 0..BINS {
@@ -325,11 +358,7 @@ impl Enhancer {
             let wiener = xi / (1.0 + xi);
             let gain = match p.rule {
                 GainRule::Wiener => wiener,
-                GainRule::LogMmse => {
-                    // G = ξ/(1+ξ) · exp(½ E1(v)), v = ξγ/(1+ξ) (Ephraim & Malah 1985, eq. 20).
-                    let v = (wiener * gamma).max(1e-10) as f64;
-                    (wiener as f64 * (0.5 * expint_e1(v)).exp()).min(1.0) as f32
-                }
+                GainRule::LogMmse => lsa_gain(wiener, gamma, g_min),
             }
             .max(g_min);
             self.prev_clean_snr[k] = gain * gain * gamma;
@@ -472,6 +501,23 @@ mod tests {
                 (got - e1).abs() < 1e-9 * e1.max(1.0),
                 "E1({x}) = {got}, not {e1}"
             );
+        }
+    }
+
+    #[test]
+    fn the_fast_gain_is_the_exact_one_once_floored() {
+        let g_min = 10f32.powf(DenoiseParams::default().gain_floor_db / 20.0);
+        for i in 0..=120 {
+            let xi = 10f32.powf((i as f32 - 40.0) / 10.0); // −40 … +80 dB
+            for j in 0..=120 {
+                let gamma = 10f32.powf((j as f32 - 40.0) / 10.0);
+                let wiener = xi / (1.0 + xi);
+                assert_eq!(
+                    lsa_gain(wiener, gamma, g_min).max(g_min),
+                    lsa_gain_exact(wiener, gamma).max(g_min),
+                    "ξ {xi}, γ {gamma}"
+                );
+            }
         }
     }
 
