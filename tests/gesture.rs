@@ -227,12 +227,13 @@ fn models_save_and_load_and_bad_model_files_are_input_errors() {
 
 fn frame_strategy() -> impl Strategy<Value = Vec<Frame>> {
     let point = || (-1.0..1.0f64, 0.0..2.0f64, 1.0..3.0f64).prop_map(|(x, y, z)| [x, y, z]);
-    proptest::collection::vec((point(), point(), point(), 0.01..0.1f64), 0..120).prop_map(|v| {
-        let mut t = 0.0;
+    // a 30 fps tracker that drops up to 2 frames in a row
+    proptest::collection::vec((point(), point(), point(), 1..=3u32), 0..120).prop_map(|v| {
+        let mut k = 0;
         v.into_iter()
-            .map(|(h, l, r, dt)| {
-                t += dt;
-                Frame::new(t, h, l, r)
+            .map(|(h, l, r, dk)| {
+                k += dk;
+                Frame::new(f64::from(k) / 30.0, h, l, r)
             })
             .collect()
     })
@@ -254,8 +255,10 @@ proptest! {
             prop_assert_eq!(o.counts[o.label.index()] as f64, fifths.round());
         }
         prop_assert!(result.confidence.value() <= 1.0);
-        // one prediction every 3 frames once 3 layer-1 best matches are known
-        prop_assert_eq!(outs.len(), (frames.len() / 3).saturating_sub(2));
+        // one prediction every 3 frames of the 30 fps grid (dropped frames filled in) once 3
+        // layer-1 best matches are known
+        let grid = frames.last().map_or(0, |l| ((l.t - frames[0].t) * 30.0).round() as usize + 1);
+        prop_assert_eq!(outs.len(), (grid / 3).saturating_sub(2));
     }
 }
 

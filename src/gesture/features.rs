@@ -1,7 +1,8 @@
 //! Per-frame gesture features (paper §IV-B): the hand interaction type s (one hand, physical,
 //! symmetric), the 3D motion intensity v of the most salient hand, its angle φ to the y axis in
-//! the image plane, and its distance h from the head. Joints are first reduced to their median
-//! over each 3 frames (10 vectors per second at 30 fps), as the paper does against noise.
+//! the image plane, and its distance h from the head. Joints are first resampled to 30 frames
+//! per second, whatever the tracker's rate, then reduced to their median over each 3 frames
+//! (10 vectors per second), as the paper does against noise.
 //!
 //! So that they do not depend on who performs, every length is taken relative to the head and
 //! divided by the person's size (the depth of a hanging hand below the head, 0.85 m for the
@@ -23,6 +24,16 @@ use crate::advice::Label;
 pub const FEATURE_DIM: usize = 10;
 /// Frames per median block (paper: "the median value for each joint every 3 frames").
 pub const BLOCK: usize = 3;
+/// The frame rate the paper's blocks and window assume (Kinect: 30 fps); every recording is
+/// resampled to it before the median blocks, so a 15 or 25 fps tracker gives 10 feature vectors
+/// per second too.
+pub const RATE: f64 = 30.0;
+/// A frame this close to a time of the 30 fps grid is taken as it is, so a 30 fps recording
+/// passes unchanged (its times are written to 0.1 ms).
+const ON_GRID: f64 = 0.002;
+/// Frames further apart than this (a tracker below 10 fps, or a pause in the stream) are not
+/// interpolated: the grid starts again at the later frame.
+const MAX_GAP: f64 = BLOCK as f64 / RATE + ON_GRID;
 
 /// A hand above this distance below the head, or this far in front of it, takes part in a
 /// gesture; hands hanging at rest are about 0.85 m below the head.
@@ -158,15 +169,67 @@ pub fn features(
     )
 }
 
-/// Turns frames, one at a time, into feature vectors, one per 3 frames. A joint lost by the
-/// tracker is held at its last position; frames before every joint has been seen are skipped.
+/// Resamples frames, whatever their rate, to [`RATE`] by linear interpolation of the joints
+/// on the frames' times; a grid frame's label is that of the nearer frame.
+#[derive(Clone, Debug, Default)]
+struct Resampler {
+    /// The previous frame (joints held where lost).
+    prev: Option<(f64, [Point; 3], Option<Label>)>,
+    /// Time of the grid's first frame, and the index of the next grid frame.
+    start: f64,
+    next: u32,
+}
+
+impl Resampler {
+    /// Takes one frame; appends the grid frames up to its time (at most 3) to `out`.
+    fn push(&mut self, t: f64, joints: [Point; 3], label: Option<Label>, out: &mut Vec<Block>) {
+        let Some((t0, j0, l0)) = self.prev.replace((t, joints, label)) else {
+            self.restart(t, joints, label, out);
+            return;
+        };
+        if t <= t0 || t - t0 > MAX_GAP {
+            self.restart(t, joints, label, out);
+            return;
+        }
+        loop {
+            let g = self.start + f64::from(self.next) / RATE;
+            if g > t + ON_GRID {
+                break;
+            }
+            self.next += 1;
+            if (g - t).abs() <= ON_GRID {
+                out.push((t, joints, label));
+                continue;
+            }
+            let a = (g - t0) / (t - t0);
+            let at = std::array::from_fn(|k| {
+                std::array::from_fn(|d| j0[k][d] + a * (joints[k][d] - j0[k][d]))
+            });
+            out.push((g, at, if a < 0.5 { l0 } else { label }));
+        }
+    }
+
+    fn restart(&mut self, t: f64, joints: [Point; 3], label: Option<Label>, out: &mut Vec<Block>) {
+        self.start = t;
+        self.next = 1;
+        out.push((t, joints, label));
+    }
+}
+
+/// A frame of a median block: time, joints (head, left hand, right hand), label.
+type Block = (f64, [Point; 3], Option<Label>);
+
+/// Turns frames, one at a time, into feature vectors, one per 3 frames of the 30 fps grid
+/// ([`RATE`]). A joint lost by the tracker is held at its last position; frames before every
+/// joint has been seen are skipped.
 /// The person's size is the deepest a hand has hung below the head so far (hands rest lowest),
 /// over [`HANGING_DEPTH`].
 #[derive(Clone, Debug, Default)]
 pub struct FeatureExtractor {
     options: FeatureOptions,
     last: [Option<Point>; 3],
-    block: Vec<(f64, [Point; 3], Option<Label>)>,
+    resampler: Resampler,
+    block: Vec<Block>,
     prev: Option<Skeleton>,
     depth: f64,
 }
@@ -188,7 +251,8 @@ impl FeatureExtractor {
         }
     }
 
-    /// Feeds one frame; returns a feature vector when it completes a block of 3.
+    /// Feeds one frame; returns a feature vector when it completes a block of 3 grid frames
+    /// (at most one per frame: a frame gives at most 3 grid frames).
     pub fn push(&mut self, frame: &Frame) -> Option<Sample> {
         for k in 0..3 {
             if let Some(p) = frame.joints[k] {
@@ -198,11 +262,12 @@ impl FeatureExtractor {
         let [Some(h), Some(l), Some(r)] = self.last else {
             return None;
         };
-        self.block.push((frame.t, [h, l, r], frame.label));
+        self.resampler
+            .push(frame.t, [h, l, r], frame.label, &mut self.block);
         if self.block.len() < BLOCK {
             return None;
         }
-        let b = std::mem::take(&mut self.block);
+        let b: Vec<Block> = self.block.drain(..BLOCK).collect();
         let joints = std::array::from_fn(|k| {
             std::array::from_fn(|d| median3([b[0].1[k][d], b[1].1[k][d], b[2].1[k][d]]))
         });
@@ -407,6 +472,36 @@ mod tests {
             .iter()
             .all(|x| x.features[3..6].iter().all(|v| v.abs() < 1e-9)));
         assert!(s.iter().all(|x| x.interaction == Interaction::OneHand));
+    }
+
+    /// A hand sweeping at 1 m/s, tracked at `fps` for 1.2 s.
+    fn sweep(fps: f64) -> Vec<Frame> {
+        (0..(1.2 * fps).round() as usize)
+            .map(|i| {
+                let t = i as f64 / fps;
+                Frame::new(t, [0.0, 1.6, 2.0], [0.2, 0.75, 2.0], [-0.5 + t, 1.4, 1.8])
+            })
+            .collect()
+    }
+
+    /// The blocks and the window assume 30 fps: a 15 or 25 fps tracker is resampled to it, so
+    /// it gives the same 10 feature vectors per second and the same motion.
+    #[test]
+    fn any_frame_rate_gives_ten_vectors_a_second() {
+        let at30 = extract(&sweep(30.0), FeatureOptions::default());
+        assert_eq!(at30.len(), 12);
+        for fps in [15.0, 25.0] {
+            let s = extract(&sweep(fps), FeatureOptions::default());
+            assert!(s.len().abs_diff(at30.len()) <= 1, "{fps} fps: {}", s.len());
+            for (a, b) in s.iter().zip(&at30).skip(1) {
+                assert!((a.t - b.t).abs() < 0.02, "{fps} fps: {} vs {}", a.t, b.t);
+                assert!((a.features[3] - 1.0).abs() < 1e-6, "{fps} fps: {a:?}");
+            }
+        }
+        // a 30 fps recording passes unchanged, a dropped frame is filled in
+        let mut dropped = sweep(30.0);
+        dropped.remove(7);
+        assert_eq!(extract(&dropped, FeatureOptions::default()), at30);
     }
 
     #[test]
