@@ -31,9 +31,9 @@ pub const RATE: f64 = 30.0;
 /// A frame this close to a time of the 30 fps grid is taken as it is, so a 30 fps recording
 /// passes unchanged (its times are written to 0.1 ms).
 const ON_GRID: f64 = 0.002;
-/// Frames further apart than this (a tracker below 10 fps, or a pause in the stream) are not
-/// interpolated: the grid starts again at the later frame.
-const MAX_GAP: f64 = BLOCK as f64 / RATE + ON_GRID;
+/// Frames further apart than this (a 10 fps tracker that lost a frame, or a pause in the
+/// stream) are not interpolated: the grid starts again at the later frame.
+const MAX_GAP: f64 = 0.2 + ON_GRID;
 
 /// A hand above this distance below the head, or this far in front of it, takes part in a
 /// gesture; hands hanging at rest are about 0.85 m below the head.
@@ -181,7 +181,7 @@ struct Resampler {
 }
 
 impl Resampler {
-    /// Takes one frame; appends the grid frames up to its time (at most 3) to `out`.
+    /// Takes one frame; appends the grid frames up to its time (at most 7) to `out`.
     fn push(&mut self, t: f64, joints: [Point; 3], label: Option<Label>, out: &mut Vec<Block>) {
         let Some((t0, j0, l0)) = self.prev.replace((t, joints, label)) else {
             self.restart(t, joints, label, out);
@@ -251,8 +251,9 @@ impl FeatureExtractor {
         }
     }
 
-    /// Feeds one frame; returns a feature vector when it completes a block of 3 grid frames
-    /// (at most one per frame: a frame gives at most 3 grid frames).
+    /// Feeds one frame; returns a feature vector when it completes a block of 3 grid frames.
+    /// One block per frame: after a gap that gave more, the next frames catch up (a tracker
+    /// of at least 10 fps gives at most 3 grid frames a frame on average).
     pub fn push(&mut self, frame: &Frame) -> Option<Sample> {
         for k in 0..3 {
             if let Some(p) = frame.joints[k] {
@@ -498,10 +499,14 @@ mod tests {
                 assert!((a.features[3] - 1.0).abs() < 1e-6, "{fps} fps: {a:?}");
             }
         }
-        // a 30 fps recording passes unchanged, a dropped frame is filled in
+        // a 30 fps recording passes unchanged, a dropped frame is filled in, at 15 fps too
         let mut dropped = sweep(30.0);
         dropped.remove(7);
         assert_eq!(extract(&dropped, FeatureOptions::default()), at30);
+        let at15 = extract(&sweep(15.0), FeatureOptions::default());
+        let mut dropped = sweep(15.0);
+        dropped.remove(7);
+        assert_eq!(extract(&dropped, FeatureOptions::default()).len(), at15.len());
     }
 
     #[test]
