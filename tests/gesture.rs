@@ -695,23 +695,18 @@ fn synth_regenerates_the_fresh_held_out_set_byte_for_byte() {
 /// answers ≥ 0.8, every continuous session's advice sequence exact.
 #[test]
 fn fresh_held_out_trainers_meet_the_targets() {
-    let model = committed_model();
-    for (name, _) in fresh_trainers() {
-        let r = apprentice::gesture::eval::Report::of_dir(&model, &root().join(FRESH).join(&name))
-            .unwrap();
-        assert!(
-            r.confusion.accuracy() >= 0.97,
-            "{name}: {}",
-            r.confusion.render()
-        );
-        assert!(r.mean_confidence_right().unwrap() >= 0.8, "{name}");
-        assert_eq!(r.sessions.len(), 2, "{name}");
-        assert_eq!(
-            r.sessions_exact(),
-            2,
-            "{name}: a session's advice is not exact"
-        );
-    }
+    assert_fresh_set_as_measured(
+        FRESH,
+        &fresh_trainers(),
+        |_| 0.97,
+        |name, r| {
+            assert_eq!(
+                r.sessions_exact(),
+                2,
+                "{name}: a session's advice is not exact"
+            );
+        },
+    );
 }
 
 const FRESH2: &str = "recordings/gestures/fresh2";
@@ -734,37 +729,100 @@ fn synth_regenerates_the_second_fresh_held_out_set_byte_for_byte() {
     assert_set_regenerates(&trainers, FRESH2_SEED, FRESH2);
 }
 
-/// Issue 9's targets on the second fresh held-out set, never tuned on, as measured
-/// (docs/gesture.md): mean confidence of right answers ≥ 0.8 for every profile and ≥ 97 % of
-/// all single repetitions right are met; ≥ 97 % per profile is not (very-tall-25fps 37/40,
-/// drop and clean confused), nor every session exact (16/18). A session that starts 0.2 s
-/// into its first gesture (short-mid-gesture) gives that gesture's advice first.
+/// Issue 9's targets on the second fresh held-out set, never tuned on when made, looked at to
+/// decide resampling to 30 fps (docs/gesture.md): mean confidence of right answers ≥ 0.8 for
+/// every profile and ≥ 97 % of all single repetitions right are met; ≥ 97 % per profile is not
+/// (very-tall-25fps, drop and clean confused), nor every session exact (all but one are).
+/// Every exact session's advice comes within 0.3 s of its stroke's end. A session that starts
+/// 0.2 s into its first gesture (short-mid-gesture) gives that gesture's advice first.
 #[test]
 fn second_fresh_held_out_trainers_as_measured() {
+    assert_fresh_set_as_measured(
+        FRESH2,
+        &fresh2_trainers(),
+        |_| 0.9,
+        |name, r| {
+            if name == "short-mid-gesture" {
+                for s in &r.sessions {
+                    assert_eq!(s.advised.first(), s.performed.first(), "{s:?}");
+                }
+            }
+        },
+    );
+}
+
+/// Per profile of a fresh set: at least `min_accuracy(profile)` of its single repetitions
+/// right, mean confidence of right answers ≥ 0.8, two sessions, each exact session's advice
+/// within 0.3 s of its stroke's end (child's latest was +0.33 s on the second fresh set before
+/// frames were resampled to 30 fps), and `each`; over the set ≥ 97 % right and at most one
+/// session not exact.
+fn assert_fresh_set_as_measured(
+    dir: &str,
+    trainers: &[(String, profile::Trainer)],
+    min_accuracy: impl Fn(&str) -> f64,
+    each: impl Fn(&str, &apprentice::gesture::eval::Report),
+) {
     let model = committed_model();
     let (mut right, mut total, mut exact, mut sessions) = (0, 0, 0, 0);
-    for (name, _) in fresh2_trainers() {
-        let r = apprentice::gesture::eval::Report::of_dir(&model, &root().join(FRESH2).join(&name))
+    for (name, _) in trainers {
+        let r = apprentice::gesture::eval::Report::of_dir(&model, &root().join(dir).join(name))
             .unwrap();
         assert!(
-            r.confusion.accuracy() >= 0.9,
+            r.confusion.accuracy() >= min_accuracy(name),
             "{name}: {}",
             r.confusion.render()
         );
         assert!(r.mean_confidence_right().unwrap() >= 0.8, "{name}");
         assert_eq!(r.sessions.len(), 2, "{name}");
+        for s in r.sessions.iter().filter(|s| s.exact()) {
+            assert!(s.latencies.iter().all(|&l| l <= 0.3), "{name}: {s:?}");
+        }
         right += r.confusion.correct();
         total += r.confusion.total();
         exact += r.sessions_exact();
         sessions += r.sessions.len();
-        if name == "short-mid-gesture" {
-            for s in &r.sessions {
-                assert_eq!(s.advised.first(), s.performed.first(), "{s:?}");
-            }
-        }
+        each(name, &r);
     }
     assert!(right as f64 >= 0.97 * total as f64, "{right}/{total}");
-    assert!(exact + 2 >= sessions, "sessions exact {exact}/{sessions}");
+    assert!(exact + 1 >= sessions, "sessions exact {exact}/{sessions}");
+}
+
+const FRESH3: &str = "recordings/gestures/fresh3";
+const FRESH3_SEED: u64 = 2053;
+
+/// The third fresh held-out set: the held-out profiles of all four profile files, synthesised
+/// with a fourth seed after frames were resampled to 30 fps.
+fn fresh3_trainers() -> Vec<(String, profile::Trainer)> {
+    held_out_trainers(&[
+        profile::DEFAULT_PROFILES,
+        FRESH_PROFILES,
+        "recordings/gestures/fresh2.toml",
+        "recordings/gestures/fresh3.toml",
+    ])
+}
+
+#[test]
+fn synth_regenerates_the_third_fresh_held_out_set_byte_for_byte() {
+    let trainers = fresh3_trainers();
+    assert_eq!(trainers.len(), 10, "9 held-out profiles and a new one");
+    assert_set_regenerates(&trainers, FRESH3_SEED, FRESH3);
+}
+
+/// Issue 9's targets on the third fresh held-out set, never tuned on, evaluated once
+/// (docs/gesture.md), as measured: mean confidence of right answers ≥ 0.8 for every profile,
+/// ≥ 97 % of all single repetitions right, every profile ≥ 95 % (≥ 97 % is not met by every
+/// one), the 15 fps webcam profile ≥ 97 %, at most one session not exact, and every exact
+/// session's advice within 0.3 s of its stroke's end.
+#[test]
+fn third_fresh_held_out_trainers_as_measured() {
+    let min = |name: &str| {
+        if name == "webcam-15fps-noisy" {
+            0.97
+        } else {
+            0.95
+        }
+    };
+    assert_fresh_set_as_measured(FRESH3, &fresh3_trainers(), min, |_, _| {});
 }
 
 /// Mirroring and body-relative features: a left-handed `get` by a small trainer far away is

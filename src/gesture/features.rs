@@ -506,7 +506,10 @@ mod tests {
         let at15 = extract(&sweep(15.0), FeatureOptions::default());
         let mut dropped = sweep(15.0);
         dropped.remove(7);
-        assert_eq!(extract(&dropped, FeatureOptions::default()).len(), at15.len());
+        assert_eq!(
+            extract(&dropped, FeatureOptions::default()).len(),
+            at15.len()
+        );
     }
 
     #[test]
