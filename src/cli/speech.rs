@@ -45,8 +45,9 @@ pub struct RecognizeArgs {
     /// lexicon/sentences.txt.
     #[arg(long, visible_alias = "commands")]
     pub sentences: Option<PathBuf>,
-    /// Confidence: the N-best one (rejects unrelated speech) or the paper's γA.
-    #[arg(long, value_enum, default_value_t = ConfidenceRule::Nbest)]
+    /// Confidence: the verified one (rejects unrelated speech; the product's), the N-best one, or
+    /// the paper's γA.
+    #[arg(long, value_enum, default_value_t = ConfidenceRule::default())]
     pub confidence: ConfidenceRule,
 }
 
@@ -85,14 +86,11 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     for file in &args.files {
         let outcome = (|| -> anyhow::Result<()> {
             if args.save_nbest {
-                let nbest = ch.nbest_wav(file)?;
-                let sidecar = Sidecar {
-                    backend: ch.backend_name().to_string(),
-                    nbest: nbest.clone(),
-                };
+                let decoded = ch.decode_wav(file)?;
+                let sidecar = Sidecar::new(ch.backend_name(), decoded.clone());
                 write_sidecar(file, &sidecar)
                     .with_context(|| format!("cannot write {}", sidecar_path(file).display()))?;
-                let mut r = ch.match_hypotheses(nbest)?;
+                let mut r = ch.match_decoded(decoded)?;
                 r.file = Some(file.clone());
                 print_result(&r, args.json)
             } else {
@@ -146,8 +144,9 @@ pub struct ListenArgs {
     /// Print the result as one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// Confidence: the N-best one (rejects unrelated speech) or the paper's γA.
-    #[arg(long, value_enum, default_value_t = ConfidenceRule::Nbest)]
+    /// Confidence: the verified one (rejects unrelated speech; the product's), the N-best one, or
+    /// the paper's γA.
+    #[arg(long, value_enum, default_value_t = ConfidenceRule::default())]
     pub confidence: ConfidenceRule,
 }
 
@@ -206,7 +205,7 @@ pub struct SpeechEvalArgs {
     #[arg(long, visible_alias = "commands")]
     pub sentences: Option<PathBuf>,
     /// The confidence of the confusion matrix and the counts (both are on the curve).
-    #[arg(long, value_enum, default_value_t = ConfidenceRule::Nbest)]
+    #[arg(long, value_enum, default_value_t = ConfidenceRule::default())]
     pub confidence: ConfidenceRule,
     /// Look only at the first hypothesis of every N-best list (a 1-best recogniser's view).
     #[arg(long)]
@@ -217,6 +216,9 @@ pub struct SpeechEvalArgs {
     /// The N-best confidence's temperature T (recogniser score units).
     #[arg(long, default_value_t = NbestParams::default().temperature)]
     pub temperature: f64,
+    /// The verified confidence's θρ: the per-frame log-likelihood ratio where it is ½.
+    #[arg(long, default_value_t = NbestParams::default().ratio_threshold, allow_negative_numbers = true)]
+    pub ratio_threshold: f64,
     /// Also draw accuracy against rejection over the threshold, both confidences, as a PNG.
     #[arg(long)]
     pub roc: Option<PathBuf>,
@@ -230,6 +232,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     let params = NbestParams {
         accept: args.accept,
         temperature: args.temperature,
+        ratio_threshold: args.ratio_threshold,
         ..NbestParams::default()
     };
     let mut ch = channel(args.asr, args.sentences.as_deref(), args.confidence)?.with_params(params);
@@ -237,7 +240,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
         ch = ch.with_nbest_limit(1);
     }
     let report = evaluate(&mut ch, &items);
-    let curves = [Which::Paper, Which::Product].map(|w| (w, roc::curve(&report, w)));
+    let curves = [Which::Paper, Which::Nbest, Which::Product].map(|w| (w, roc::curve(&report, w)));
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

@@ -179,6 +179,7 @@ pub fn speech(manifest: &Path, rule: ConfidenceRule) -> Result<Pool, PoolError> 
     let rule_name = match rule {
         ConfidenceRule::Paper => "paper",
         ConfidenceRule::Nbest => "nbest",
+        ConfidenceRule::Verified => "verified",
     };
     let mut h = Sha256::new();
     h.update(format!(

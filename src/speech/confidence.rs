@@ -16,7 +16,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::recognizer::Hypothesis;
+use super::lexicon::Lexicon;
+use super::recognizer::{DomainDecode, Hypothesis};
+use crate::advice::Label;
 
 /// Which confidence the channel reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
@@ -24,10 +26,15 @@ use super::recognizer::Hypothesis;
 pub enum ConfidenceRule {
     /// The paper's: label and γA of the closest (hypothesis, sentence) pair; never rejects.
     Paper,
-    /// The product's: γ averaged over the N-best list, weighed by the recogniser's scores;
-    /// rejects below the acceptance threshold.
-    #[default]
+    /// γ averaged over the N-best list, weighed by the recogniser's scores; rejects below the
+    /// acceptance threshold.
     Nbest,
+    /// The product's: the command sentence of the domain (grammar) search, verified against
+    /// the open-vocabulary search by their acoustic likelihood ratio; rejects below the
+    /// acceptance threshold. Without a domain search (cloud recognisers, old sidecars) it is
+    /// the N-best confidence.
+    #[default]
+    Verified,
 }
 
 /// The parameters of the N-best confidence (chosen on the tuning recordings only).
@@ -39,6 +46,11 @@ pub struct NbestParams {
     pub rank_decay: f64,
     /// Utterances whose confidence is below this are rejected (no advice).
     pub accept: f64,
+    /// θρ: the per-frame log-likelihood ratio (decoder log units) at which the verified
+    /// confidence is ½, the acceptance threshold's default.
+    pub ratio_threshold: f64,
+    /// S: how fast the verified confidence rises with the ratio around θρ.
+    pub ratio_scale: f64,
 }
 
 impl Default for NbestParams {
@@ -47,6 +59,8 @@ impl Default for NbestParams {
             temperature: 400.0,
             rank_decay: 0.5,
             accept: 0.5,
+            ratio_threshold: -2.0,
+            ratio_scale: 1.0,
         }
     }
 }
@@ -80,6 +94,83 @@ pub fn pooled(weights: &[f64], each: &[[f64; 8]]) -> [f64; 8] {
     c
 }
 
+/// What the domain search says of an utterance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Verdict {
+    /// The grammar search's best complete command sentence (empty when it reached none).
+    pub sentence: String,
+    /// Its advice class.
+    pub label: Option<Label>,
+    /// ρ: the per-frame acoustic log-likelihood ratio of the grammar's best path over the
+    /// open vocabulary's ([`DomainDecode::ratio`]).
+    pub ratio: f64,
+    /// How far (path score) the best sentence of another class is behind the best sentence;
+    /// none when the grammar's list holds one class only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
+    /// The verified confidence of every class (indexed by `Label::index`).
+    #[serde(skip)]
+    pub scores: [f64; 8],
+}
+
+impl Verdict {
+    /// The verdict on a domain search's result: its best hypothesis, when it is a whole
+    /// command sentence, gives the label, and c = 1 / (1 + exp(−(ρ − θρ) / S)) the
+    /// confidence, or 0 when a sentence of another class has a better lattice score than the
+    /// decoder's best (negative margin: the search is not sure of the class). Another class's
+    /// score is c weighed down by how far its best sentence's path score s_l is behind
+    /// (exp((s_l − s_1) / T), as in the N-best weights).
+    pub fn new(domain: &DomainDecode, lexicon: &Lexicon, params: &NbestParams) -> Verdict {
+        let ratio = domain.ratio();
+        let logistic = 1.0 / (1.0 + (-(ratio - params.ratio_threshold) / params.ratio_scale).exp());
+        let label_of = |text: &str| {
+            lexicon
+                .commands
+                .iter()
+                .find(|s| s.text == text)
+                .map(|s| s.label)
+        };
+        // The best hypothesis must itself be a sentence: a string of garbage words (or a
+        // path that never reached the end of a sentence) gives no label.
+        let first_is_sentence = domain
+            .nbest
+            .first()
+            .is_some_and(|h| label_of(&h.text).is_some());
+        let sentences: Vec<(&Hypothesis, Label)> = domain
+            .nbest
+            .iter()
+            .filter_map(|h| label_of(&h.text).map(|l| (h, l)))
+            .filter(|_| first_is_sentence)
+            .collect();
+        let top = sentences.first().and_then(|(h, _)| h.score).unwrap_or(0.0);
+        let margin = sentences.first().and_then(|(_, first)| {
+            let other = sentences.iter().find(|(_, l)| l != first)?;
+            Some(top - other.0.score.unwrap_or(top))
+        });
+        let c = if margin.is_some_and(|m| m < 0.0) {
+            0.0
+        } else {
+            logistic
+        };
+        let mut scores = [0.0f64; 8];
+        for (h, l) in &sentences {
+            let behind = (h.score.unwrap_or(top) - top).min(0.0);
+            let s = c * (behind / params.temperature).exp();
+            scores[l.index()] = scores[l.index()].max(s);
+        }
+        Verdict {
+            sentence: sentences
+                .first()
+                .map(|(h, _)| h.text.clone())
+                .unwrap_or_default(),
+            label: sentences.first().map(|(_, l)| *l),
+            ratio,
+            margin,
+            scores,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,5 +197,81 @@ mod tests {
         b[3] = 0.2;
         let c = pooled(&[0.1, 0.9], &[a, b]);
         assert!((c[3] - (0.1 + 0.18)).abs() < 1e-12);
+    }
+
+    fn domain(nbest: &[(&str, f64)], acoustic: f64, open: f64) -> DomainDecode {
+        DomainDecode {
+            nbest: nbest
+                .iter()
+                .map(|(t, s)| Hypothesis::new(*t, Some(*s)))
+                .collect(),
+            acoustic,
+            frames: 100,
+            open_acoustic: open,
+            open_frames: 100,
+        }
+    }
+
+    #[test]
+    fn the_verdict_takes_the_grammar_label_and_the_likelihood_ratio() {
+        let lex = Lexicon::bundled();
+        let p = NbestParams::default();
+        // The grammar's path fits as well as the free one: ρ = 0, above θρ = −2.
+        let v = Verdict::new(
+            &domain(
+                &[("go left", -4000.0), ("go right", -4400.0)],
+                -3000.0,
+                -3000.0,
+            ),
+            lex,
+            &p,
+        );
+        assert_eq!(v.label, Some(Label::GoLeft));
+        assert_eq!(
+            (v.sentence.as_str(), v.ratio, v.margin),
+            ("go left", 0.0, Some(400.0))
+        );
+        let c = 1.0 / (1.0 + (-2.0f64).exp());
+        assert!((v.scores[Label::GoLeft.index()] - c).abs() < 1e-12);
+        // The other class, 400 score units behind: e⁻¹ times less.
+        let other = v.scores[Label::GoRight.index()];
+        assert!((other - c * (-1.0f64).exp()).abs() < 1e-12, "{other}");
+        // Unrelated speech: the command path is 8 units a frame worse than the free one.
+        let v = Verdict::new(&domain(&[("go left", -4000.0)], -3800.0, -3000.0), lex, &p);
+        assert_eq!(v.ratio, -8.0);
+        assert!(v.scores[Label::GoLeft.index()] < 0.01);
+        // θρ itself is the point of ½.
+        let v = Verdict::new(&domain(&[("stop", -4000.0)], -3200.0, -3000.0), lex, &p);
+        assert!((v.scores[Label::Abort.index()] - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_whole_sentence_or_a_better_other_class_gives_no_confidence() {
+        let lex = Lexicon::bundled();
+        let p = NbestParams::default();
+        // The best path stopped inside a sentence: no label at all.
+        let v = Verdict::new(
+            &domain(
+                &[("go to the", -4000.0), ("go left", -4100.0)],
+                -3000.0,
+                -3000.0,
+            ),
+            lex,
+            &p,
+        );
+        assert_eq!((v.label, v.scores), (None, [0.0; 8]));
+        // The decoder's best is "go left", but the lattice scores "go right" higher.
+        let v = Verdict::new(
+            &domain(
+                &[("go left", -4100.0), ("go right", -4000.0)],
+                -3000.0,
+                -3000.0,
+            ),
+            lex,
+            &p,
+        );
+        assert_eq!(v.label, Some(Label::GoLeft));
+        assert_eq!(v.margin, Some(-100.0));
+        assert_eq!(v.scores[Label::GoLeft.index()], 0.0);
     }
 }

@@ -20,7 +20,7 @@ use rustfft::num_complex::Complex32;
 use rustfft::{Fft, FftPlannerScalar};
 
 use super::audio::Audio;
-use super::recognizer::{Hypothesis, Recognizer, Utterance};
+use super::recognizer::{Decoded, Hypothesis, Recognizer, Utterance};
 use super::SpeechError;
 
 /// Frame length in samples (32 ms at 16 kHz).
@@ -415,6 +415,11 @@ impl Recognizer for Denoised {
         self.inner.recognize(&Audio { samples })
     }
 
+    fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
+        let samples = enhance(&audio.samples, &self.params);
+        self.inner.decode(&Audio { samples })
+    }
+
     fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
         Ok(self.inner.start_utterance()?.map(|inner| {
             Box::new(DenoisedUtterance {
@@ -447,7 +452,7 @@ impl Utterance for DenoisedUtterance {
         self.inner.partial()
     }
 
-    fn finish(mut self: Box<Self>) -> Result<Vec<Hypothesis>, SpeechError> {
+    fn finish(mut self: Box<Self>) -> Result<Decoded, SpeechError> {
         self.out.clear();
         self.enhancer.finish(&mut self.out);
         if !self.out.is_empty() {
@@ -582,8 +587,8 @@ mod tests {
         fn partial(&mut self) -> Option<String> {
             None
         }
-        fn finish(self: Box<Self>) -> Result<Vec<Hypothesis>, SpeechError> {
-            Ok(vec![Hypothesis::new("go left", None)])
+        fn finish(self: Box<Self>) -> Result<Decoded, SpeechError> {
+            Ok(vec![Hypothesis::new("go left", None)].into())
         }
     }
 
@@ -600,6 +605,13 @@ mod tests {
         let whole = heard.0.lock().unwrap().clone();
         assert_eq!(whole, enhance(&noisy, &params));
         assert_ne!(whole, noisy);
+        // The channel asks for the whole decoding (both searches): the same enhanced audio.
+        heard.0.lock().unwrap().clear();
+        r.decode(&Audio {
+            samples: noisy.clone(),
+        })
+        .unwrap();
+        assert_eq!(*heard.0.lock().unwrap(), whole);
         let mut u = r.start_utterance().unwrap().expect("incremental");
         for chunk in noisy.chunks(700) {
             u.feed(chunk).unwrap();

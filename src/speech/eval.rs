@@ -377,6 +377,7 @@ mod tests {
             let s = Sidecar {
                 backend: "test".into(),
                 nbest: vec![Hypothesis::new(heard, None)],
+                domain: None,
             };
             write_sidecar(&wav, &s).unwrap();
         }

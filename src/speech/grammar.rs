@@ -67,15 +67,23 @@ pub struct Grammar {
     sentences: Vec<String>,
 }
 
+/// The decoder's search for the grammar of the lexicon's sentences.
+pub fn search(lexicon: &Lexicon) -> Search {
+    named(jsgf(lexicon))
+}
+
+fn named(jsgf: String) -> Search {
+    Search::Grammar {
+        // One grammar per distinct sentence set, so two lexicons never share a search.
+        name: format!("commands{:016x}", fnv(&jsgf)),
+        jsgf,
+    }
+}
+
 impl Grammar {
     pub fn new(config: &BackendConfig, lexicon: &Lexicon) -> Result<Grammar, SpeechError> {
-        let search = Search::Grammar {
-            // One grammar per distinct sentence set, so two lexicons never share a search.
-            name: format!("commands{:016x}", fnv(&jsgf(lexicon))),
-            jsgf: jsgf(lexicon),
-        };
         Ok(Grammar {
-            decoder: PocketSphinx::with_search(config, search, "grammar")?,
+            decoder: PocketSphinx::with_search(config, search(lexicon), "grammar")?,
             sentences: lexicon.commands.iter().map(|c| c.text.clone()).collect(),
         })
     }

@@ -34,10 +34,12 @@ use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 use crate::error::InputError;
 
 pub use audio::Audio;
-pub use confidence::{ConfidenceRule, NbestParams};
+pub use confidence::{ConfidenceRule, NbestParams, Verdict};
 pub use docks::{Docks, DocksMatch};
 pub use lexicon::Lexicon;
-pub use recognizer::{Backend, BackendConfig, Hypothesis, Recognizer, Utterance};
+pub use recognizer::{
+    Backend, BackendConfig, Decoded, DomainDecode, Hypothesis, Recognizer, Utterance,
+};
 
 /// The most hypotheses DOCKS looks at (the paper's 10-best).
 pub const NBEST: usize = 10;
@@ -88,7 +90,10 @@ pub fn build(
 ) -> Result<Box<dyn Recognizer>, SpeechError> {
     Ok(match backend {
         Backend::Pocketsphinx => denoise::Denoised::wrap(
-            Box::new(pocketsphinx::PocketSphinx::open_vocabulary(config)?),
+            Box::new(pocketsphinx::PocketSphinx::verified(
+                config,
+                grammar::search(lexicon),
+            )?),
             &config.denoise()?,
         ),
         Backend::Grammar => denoise::Denoised::wrap(
@@ -123,15 +128,29 @@ pub struct SpeechResult {
     /// For each advice class, the rule's score: the best γ of any (hypothesis, sentence)
     /// pair (paper), or c(l) (N-best).
     pub scores: BTreeMap<Label, f64>,
-    /// The rule behind `label`, `confidence` and `scores`.
+    /// The rule behind `label`, `confidence` and `scores` (the N-best one when the verified
+    /// rule had no domain search to verify with).
     #[serde(default)]
     pub rule: ConfidenceRule,
+    /// The domain search's verdict, when the recogniser ran one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<Box<Verdict>>,
     /// The paper's λA and γA (the closest pair), whatever the rule.
     pub paper_label: Label,
     pub paper_confidence: Confidence,
+    /// The N-best confidence's label and c(λ), whatever the rule (results from before it
+    /// was kept separately have the paper's).
+    #[serde(default = "default_label")]
+    pub nbest_label: Label,
+    #[serde(default)]
+    pub nbest_confidence: Confidence,
     /// False when the N-best confidence is below the acceptance threshold: the utterance
     /// gives no advice. Always true under the paper's rule.
     pub accepted: bool,
+}
+
+fn default_label() -> Label {
+    Label::Still
 }
 
 impl SpeechResult {
@@ -262,16 +281,16 @@ impl SpeechChannel {
 
     /// Recognises a WAV file (or, for replay, its sidecar N-best).
     pub fn recognize_wav(&mut self, path: &Path) -> Result<SpeechResult, SpeechError> {
-        let nbest = self.recognizer.recognize_file(path)?;
-        let mut r = self.match_hypotheses(nbest)?;
+        let decoded = self.recognizer.decode_file(path)?;
+        let mut r = self.match_decoded(decoded)?;
         r.file = Some(path.to_path_buf());
         Ok(r)
     }
 
     /// Recognises captured audio (16 kHz mono).
     pub fn recognize_audio(&mut self, audio: &Audio) -> Result<SpeechResult, SpeechError> {
-        let nbest = self.recognizer.recognize(audio)?;
-        self.match_hypotheses(nbest)
+        let decoded = self.recognizer.decode(audio)?;
+        self.match_decoded(decoded)
     }
 
     /// Starts an utterance that is recognised while it is spoken: feed it audio as it comes
@@ -288,14 +307,23 @@ impl SpeechChannel {
         })
     }
 
-    /// Only the recogniser's N-best (deduplicated), without DOCKS: what a sidecar stores.
-    pub fn nbest_wav(&mut self, path: &Path) -> Result<Vec<Hypothesis>, SpeechError> {
-        Ok(dedup_nbest(self.recognizer.recognize_file(path)?))
+    /// Only the recogniser's output (the N-best deduplicated), without DOCKS: what a sidecar
+    /// stores.
+    pub fn decode_wav(&mut self, path: &Path) -> Result<Decoded, SpeechError> {
+        let mut d = self.recognizer.decode_file(path)?;
+        d.nbest = dedup_nbest(d.nbest);
+        Ok(d)
+    }
+
+    /// DOCKS over an N-best list only (no domain search): [`SpeechChannel::match_decoded`].
+    pub fn match_hypotheses(&self, nbest: Vec<Hypothesis>) -> Result<SpeechResult, SpeechError> {
+        self.match_decoded(nbest.into())
     }
 
     /// DOCKS over an N-best list (paper §IV-A), then the channel's confidence rule. An empty
     /// list is an error for the utterance.
-    pub fn match_hypotheses(&self, nbest: Vec<Hypothesis>) -> Result<SpeechResult, SpeechError> {
+    pub fn match_decoded(&self, decoded: Decoded) -> Result<SpeechResult, SpeechError> {
+        let Decoded { nbest, domain } = decoded;
         let mut nbest = dedup_nbest(nbest);
         nbest.truncate(self.limit);
         let texts: Vec<&str> = nbest.iter().map(|h| h.text.as_str()).collect();
@@ -307,21 +335,38 @@ impl SpeechChannel {
             .ok_or_else(|| {
                 SpeechError::backend(self.recognizer.name(), "empty result: no hypotheses")
             })?;
-        let (label, confidence, scores, accepted) = match self.rule {
-            ConfidenceRule::Paper => (m.label, m.confidence, m.scores, true),
-            ConfidenceRule::Nbest => {
-                let c = confidence::pooled(&confidence::weights(&nbest, &self.params), &each);
-                // argmax c(l); ties go to the paper's label, then to the first class.
-                let label = Label::ADVICE.into_iter().fold(m.label, |best, l| {
-                    if c[l.index()] > c[best.index()] {
-                        l
-                    } else {
-                        best
-                    }
-                });
-                let value = Confidence::clamped(c[label.index()]);
-                (label, value, c, value.value() >= self.params.accept)
-            }
+        let verdict = domain
+            .as_ref()
+            .map(|d| Verdict::new(d, &self.lexicon, &self.params));
+        let nbest_rule = {
+            let c = confidence::pooled(&confidence::weights(&nbest, &self.params), &each);
+            // argmax c(l); ties go to the paper's label, then to the first class.
+            let label = Label::ADVICE.into_iter().fold(m.label, |best, l| {
+                if c[l.index()] > c[best.index()] {
+                    l
+                } else {
+                    best
+                }
+            });
+            let value = Confidence::clamped(c[label.index()]);
+            (label, value, c, value.value() >= self.params.accept)
+        };
+        let (nbest_label, nbest_confidence) = (nbest_rule.0, nbest_rule.1);
+        let rule = match (self.rule, &verdict) {
+            (ConfidenceRule::Verified, None) => ConfidenceRule::Nbest,
+            (rule, _) => rule,
+        };
+        let (label, confidence, scores, accepted) = match (rule, &verdict) {
+            (ConfidenceRule::Paper, _) => (m.label, m.confidence, m.scores, true),
+            (ConfidenceRule::Verified, Some(v)) => match v.label {
+                Some(label) => {
+                    let value = Confidence::clamped(v.scores[label.index()]);
+                    (label, value, v.scores, value.value() >= self.params.accept)
+                }
+                // No whole command sentence: nothing to verify, no advice.
+                None => (m.label, Confidence::ZERO, [0.0; 8], false),
+            },
+            _ => nbest_rule,
         };
         Ok(SpeechResult {
             file: None,
@@ -335,9 +380,12 @@ impl SpeechChannel {
                 .into_iter()
                 .map(|l| (l, scores[l.index()]))
                 .collect(),
-            rule: self.rule,
+            rule,
+            verdict: verdict.map(Box::new),
             paper_label: m.label,
             paper_confidence: m.confidence,
+            nbest_label,
+            nbest_confidence,
             accepted,
             nbest,
         })
@@ -386,11 +434,11 @@ impl Live<'_> {
         let audio = Audio {
             samples: std::mem::take(&mut self.samples),
         };
-        let nbest = match self.stream.take() {
+        let decoded = match self.stream.take() {
             Some(s) => s.finish()?,
-            None => self.channel.recognizer.recognize(&audio)?,
+            None => self.channel.recognizer.decode(&audio)?,
         };
-        Ok((self.channel.match_hypotheses(nbest)?, audio))
+        Ok((self.channel.match_decoded(decoded)?, audio))
     }
 }
 
@@ -514,6 +562,76 @@ mod tests {
             .recognize_audio(&audio)
             .unwrap();
         assert!(r.accepted && r.label == Label::Get, "{r:?}");
+    }
+
+    /// A recogniser that also ran the domain search, with fixed results.
+    struct Verified(Vec<(&'static str, f64)>, Option<DomainDecode>);
+
+    impl Recognizer for Verified {
+        fn name(&self) -> &'static str {
+            "verified"
+        }
+        fn recognize(&mut self, _audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
+            Scored(self.0.clone()).recognize(_audio)
+        }
+        fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
+            Ok(Decoded {
+                nbest: self.recognize(audio)?,
+                domain: self.1.clone(),
+            })
+        }
+    }
+
+    #[test]
+    fn the_product_rule_verifies_the_grammar_sentence_against_the_open_vocabulary() {
+        let audio = Audio {
+            samples: vec![0; 160],
+        };
+        let domain = |sentence: &str, acoustic: f64| DomainDecode {
+            nbest: vec![Hypothesis::new(sentence, Some(-4000.0))],
+            acoustic,
+            frames: 100,
+            open_acoustic: -3000.0,
+            open_frames: 100,
+        };
+        // The open vocabulary misheard a command the grammar found, as well as it fits:
+        // the grammar's label, accepted, although DOCKS on the N-best alone finds nothing.
+        let heard = vec![("the bed", -26_700.0), ("the dead of", -26_800.0)];
+        let mut ch = SpeechChannel::with_recognizer(
+            Box::new(Verified(heard.clone(), Some(domain("get", -3050.0)))),
+            Lexicon::bundled().clone(),
+        );
+        let r = ch.recognize_audio(&audio).unwrap();
+        assert_eq!(
+            (r.rule, r.label, r.accepted),
+            (ConfidenceRule::Verified, Label::Get, true)
+        );
+        let nbest_alone = r.nbest_label == Label::Get && r.nbest_confidence.value() >= 0.5;
+        assert!(!nbest_alone, "{r:?}");
+        assert_eq!(r.verdict.as_ref().map(|v| v.ratio), Some(-0.5));
+        assert_eq!(r.advice().map(|a| a.label), Some(Label::Get));
+        // Unrelated speech the grammar can only force onto a command: far worse acoustically.
+        let mut ch = SpeechChannel::with_recognizer(
+            Box::new(Verified(
+                vec![("go get the mail", -26_000.0)],
+                Some(domain("go get the cup", -3900.0)),
+            )),
+            Lexicon::bundled().clone(),
+        );
+        let r = ch.recognize_audio(&audio).unwrap();
+        assert!(!r.accepted && r.advice().is_none(), "{r:?}");
+        assert_eq!(r.label, Label::Get);
+        // Without a domain search (a cloud recogniser) the rule is the N-best confidence.
+        let mut ch = SpeechChannel::with_recognizer(
+            Box::new(Verified(vec![("go left", -26_000.0)], None)),
+            Lexicon::bundled().clone(),
+        );
+        let r = ch.recognize_audio(&audio).unwrap();
+        assert_eq!(
+            (r.rule, r.label, r.accepted),
+            (ConfidenceRule::Nbest, Label::GoLeft, true)
+        );
+        assert_eq!((r.nbest_label, r.nbest_confidence), (r.label, r.confidence));
     }
 
     #[test]

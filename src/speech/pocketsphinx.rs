@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 use super::audio::Audio;
-use super::recognizer::{BackendConfig, Hypothesis, Recognizer, Utterance};
+use super::recognizer::{BackendConfig, Decoded, DomainDecode, Hypothesis, Recognizer, Utterance};
 use super::{SpeechError, NBEST};
 
 /// Debian's location of the US-English model (package `pocketsphinx-en-us`).
@@ -34,6 +34,10 @@ mod ffi {
     }
     #[repr(C)]
     pub struct ps_nbest_t {
+        _private: [u8; 0],
+    }
+    #[repr(C)]
+    pub struct ps_seg_t {
         _private: [u8; 0],
     }
 
@@ -65,6 +69,15 @@ mod ffi {
         ) -> c_int;
         pub fn ps_set_search(ps: *mut ps_decoder_t, name: *const c_char) -> c_int;
         pub fn ps_get_search(ps: *mut ps_decoder_t) -> *const c_char;
+        pub fn ps_seg_iter(ps: *mut ps_decoder_t) -> *mut ps_seg_t;
+        pub fn ps_seg_next(seg: *mut ps_seg_t) -> *mut ps_seg_t;
+        pub fn ps_seg_prob(
+            seg: *mut ps_seg_t,
+            out_ascr: *mut i32,
+            out_lscr: *mut i32,
+            out_lback: *mut i32,
+        ) -> i32;
+        pub fn ps_seg_frames(seg: *mut ps_seg_t, out_sf: *mut c_int, out_ef: *mut c_int);
     }
 
     // cmd_ln.h, err.h (sphinxbase 5prealpha)
@@ -124,6 +137,8 @@ impl Drop for Decoder {
 static DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
 /// The microphone's decoder (running cepstral mean), used while the trainer speaks.
 static LIVE_DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
+/// The microphone's second decoder, for the domain search (fed at the same time).
+static LIVE_DOMAIN_DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
 static LOADS: AtomicUsize = AtomicUsize::new(0);
 
 /// How many times this process has loaded a PocketSphinx model for files (once, normally;
@@ -335,6 +350,13 @@ impl Decoder {
             // the labels are as accurate (docs/speech.md).
             "-maxhmmpf",
             "4000",
+            // The language model's result from its forward passes, not rescored on the
+            // lattice: its best path's acoustic score is then on the same per-frame
+            // normalised scale as the grammar search's, which the product's confidence
+            // compares (the lattice's scores add each frame's best senone score back).
+            // The N-best list still comes from the lattice.
+            "-bestpath",
+            "no",
         ];
         // The library refuses an option given twice: an extra option replaces the built-in one.
         let (program, pairs) = args.split_first().expect("the program name is first");
@@ -426,8 +448,8 @@ impl Decoder {
     }
 
     /// Decodes one utterance: the best hypothesis, then the lattice's N-best, deduplicated and
-    /// sorted by score (best first), at most `NBEST`.
-    fn decode(&mut self, samples: &[i16]) -> Result<Vec<Hypothesis>, SpeechError> {
+    /// sorted by score (best first), at most `NBEST`, and the best path's acoustic score.
+    fn decode(&mut self, samples: &[i16]) -> Result<Searched, SpeechError> {
         self.start()?;
         if let Err(e) = self.process(samples, true) {
             // SAFETY: valid decoder with an utterance started.
@@ -470,8 +492,30 @@ impl Decoder {
         })
     }
 
-    /// Ends the utterance and reads its N-best list.
-    fn end(&mut self) -> Result<Vec<Hypothesis>, SpeechError> {
+    /// The acoustic log-likelihood of the best path (the sum over its segments) and the frames
+    /// its segments cover (a path that did not reach the end of the utterance covers fewer);
+    /// after the utterance ended.
+    fn best_path(&mut self) -> (f64, u32) {
+        let (mut acoustic, mut frames) = (0.0, 0u32);
+        // SAFETY: the iterator is used per the header: prob and frames, then next (which
+        // frees it at the end); valid decoder.
+        unsafe {
+            let mut seg = ffi::ps_seg_iter(self.ps);
+            while !seg.is_null() {
+                let (mut ascr, mut lscr, mut lback) = (0i32, 0i32, 0i32);
+                ffi::ps_seg_prob(seg, &mut ascr, &mut lscr, &mut lback);
+                let (mut sf, mut ef): (c_int, c_int) = (0, -1);
+                ffi::ps_seg_frames(seg, &mut sf, &mut ef);
+                acoustic += f64::from(ascr);
+                frames += (ef - sf + 1).max(0) as u32;
+                seg = ffi::ps_seg_next(seg);
+            }
+        }
+        (acoustic, frames)
+    }
+
+    /// Ends the utterance and reads its N-best list and its best path's acoustic score.
+    fn end(&mut self) -> Result<Searched, SpeechError> {
         // SAFETY: valid decoder with an utterance started.
         if unsafe { ffi::ps_end_utt(self.ps) } < 0 {
             return Err(SpeechError::backend(
@@ -502,7 +546,36 @@ impl Decoder {
                 it = ffi::ps_nbest_next(it);
             }
         }
-        Ok(tidy_nbest(best, hyps))
+        let (acoustic, frames) = self.best_path();
+        Ok(Searched {
+            nbest: tidy_nbest(best, hyps),
+            acoustic,
+            frames,
+        })
+    }
+}
+
+/// What one search made of an utterance.
+struct Searched {
+    nbest: Vec<Hypothesis>,
+    /// The best path's acoustic log-likelihood, and the frames it covers.
+    acoustic: f64,
+    frames: u32,
+}
+
+impl Searched {
+    /// Joins the open-vocabulary search's result with the domain search's, when it ran.
+    fn with_domain(self, domain: Option<Searched>) -> Decoded {
+        Decoded {
+            domain: domain.map(|d| DomainDecode {
+                nbest: d.nbest,
+                acoustic: d.acoustic,
+                frames: d.frames,
+                open_acoustic: self.acoustic,
+                open_frames: self.frames,
+            }),
+            nbest: self.nbest,
+        }
     }
 }
 
@@ -546,16 +619,29 @@ fn tidy_nbest(best: Option<(String, i32)>, lattice: Vec<(String, i32)>) -> Vec<H
         .collect()
 }
 
-/// The process's decoder of a kind (files, or the microphone's), loaded first if needed.
+/// Which of the process's decoders: files share one (it switches searches), the microphone
+/// has one per search so both can be fed while the trainer speaks.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Files,
+    Live,
+    LiveDomain,
+}
+
+/// The process's decoder of a kind, loaded first if needed.
 fn lock_decoder(
     config: &BackendConfig,
-    live: bool,
+    kind: Kind,
 ) -> Result<MutexGuard<'static, Option<Decoder>>, SpeechError> {
     let model = config
         .pocketsphinx_model
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
-    let cell = if live { &LIVE_DECODER } else { &DECODER };
+    let cell = match kind {
+        Kind::Files => &DECODER,
+        Kind::Live => &LIVE_DECODER,
+        Kind::LiveDomain => &LIVE_DOMAIN_DECODER,
+    };
     let mut guard = cell.lock().unwrap_or_else(|e| e.into_inner());
     if guard.as_ref().is_none_or(|d| d.model != model) {
         // A failed load keeps the decoder already loaded.
@@ -563,9 +649,9 @@ fn lock_decoder(
             &model,
             config.pocketsphinx_log.as_deref(),
             &config.pocketsphinx_args,
-            live,
+            kind != Kind::Files,
         )?);
-        if !live {
+        if kind == Kind::Files {
             LOADS.fetch_add(1, Ordering::SeqCst);
         }
     }
@@ -577,42 +663,37 @@ fn with_decoder<T>(
     config: &BackendConfig,
     f: impl FnOnce(&mut Decoder) -> Result<T, SpeechError>,
 ) -> Result<T, SpeechError> {
-    let mut guard = lock_decoder(config, false)?;
+    let mut guard = lock_decoder(config, Kind::Files)?;
     f(guard.as_mut().expect("loaded by lock_decoder"))
 }
 
-/// An utterance decoded while it is spoken, on the microphone's decoder (held for the whole
-/// utterance). Dropping it unfinished ends the utterance.
-pub struct Stream {
+/// One search of an utterance decoded while it is spoken, on a microphone decoder (held for
+/// the whole utterance). Dropping it unfinished ends the utterance.
+struct LiveSearch {
     guard: MutexGuard<'static, Option<Decoder>>,
     open: bool,
 }
 
-impl Stream {
+impl LiveSearch {
+    fn start(config: &BackendConfig, kind: Kind, search: &Search) -> Result<Self, SpeechError> {
+        let mut guard = lock_decoder(config, kind)?;
+        let d = guard.as_mut().expect("loaded by lock_decoder");
+        d.select(search)?;
+        d.start()?;
+        Ok(LiveSearch { guard, open: true })
+    }
+
     fn decoder(&mut self) -> &mut Decoder {
         self.guard.as_mut().expect("loaded by lock_decoder")
     }
-}
 
-impl Utterance for Stream {
-    fn feed(&mut self, samples: &[i16]) -> Result<(), SpeechError> {
-        self.decoder().process(samples, false)
-    }
-
-    fn partial(&mut self) -> Option<String> {
-        self.decoder()
-            .hypothesis()
-            .map(|(t, _)| clean(&t))
-            .filter(|t| !t.is_empty())
-    }
-
-    fn finish(mut self: Box<Self>) -> Result<Vec<Hypothesis>, SpeechError> {
+    fn end(&mut self) -> Result<Searched, SpeechError> {
         self.open = false;
         self.decoder().end()
     }
 }
 
-impl Drop for Stream {
+impl Drop for LiveSearch {
     fn drop(&mut self) {
         if self.open {
             // SAFETY: valid decoder with an utterance started.
@@ -621,10 +702,61 @@ impl Drop for Stream {
     }
 }
 
-/// The PocketSphinx recogniser, with the search it runs.
+/// An utterance decoded while it is spoken: the open-vocabulary search and, for the product's
+/// recogniser, the domain search on a second decoder, both fed every chunk as it comes.
+pub struct Stream {
+    open: LiveSearch,
+    domain: Option<LiveSearch>,
+}
+
+impl Utterance for Stream {
+    fn feed(&mut self, samples: &[i16]) -> Result<(), SpeechError> {
+        self.open.decoder().process(samples, false)?;
+        match &mut self.domain {
+            Some(d) => d.decoder().process(samples, false),
+            None => Ok(()),
+        }
+    }
+
+    fn partial(&mut self) -> Option<String> {
+        self.open
+            .decoder()
+            .hypothesis()
+            .map(|(t, _)| clean(&t))
+            .filter(|t| !t.is_empty())
+    }
+
+    /// Both searches' final passes run at once, one per thread (the end-of-speech latency is
+    /// the slower of the two, not their sum).
+    fn finish(mut self: Box<Self>) -> Result<Decoded, SpeechError> {
+        let Stream { open, domain } = &mut *self;
+        let (open, domain) = std::thread::scope(|s| {
+            let domain = domain.as_mut().map(|d| {
+                d.open = false;
+                let decoder: &mut Decoder = d.decoder();
+                s.spawn(move || decoder.end())
+            });
+            let open = open.end();
+            let domain = domain.map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(SpeechError::backend(
+                        "pocketsphinx",
+                        "the domain search failed",
+                    ))
+                })
+            });
+            (open, domain)
+        });
+        Ok(open?.with_domain(domain.transpose()?))
+    }
+}
+
+/// The PocketSphinx recogniser, with the search it runs and, optionally, the domain search it
+/// runs next to it (a second pass over the same audio).
 pub struct PocketSphinx {
     config: BackendConfig,
     search: Search,
+    domain: Option<Search>,
     name: &'static str,
 }
 
@@ -632,6 +764,15 @@ impl PocketSphinx {
     /// Open vocabulary: the model's language model. Loads the model now (once per process).
     pub fn open_vocabulary(config: &BackendConfig) -> Result<PocketSphinx, SpeechError> {
         Self::with_search(config, Search::LanguageModel, "pocketsphinx")
+    }
+
+    /// Open vocabulary, and every utterance also decoded by the domain search (the grammar
+    /// of the command sentences), whose scores the product's confidence compares.
+    pub fn verified(config: &BackendConfig, domain: Search) -> Result<PocketSphinx, SpeechError> {
+        with_decoder(config, |d| d.select(&domain))?;
+        let mut p = Self::open_vocabulary(config)?;
+        p.domain = Some(domain);
+        Ok(p)
     }
 
     /// The decoder running `search`, reported under `name`.
@@ -644,6 +785,7 @@ impl PocketSphinx {
         Ok(PocketSphinx {
             config: config.clone(),
             search,
+            domain: None,
             name,
         })
     }
@@ -657,16 +799,32 @@ impl Recognizer for PocketSphinx {
     fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
         with_decoder(&self.config, |d| {
             d.select(&self.search)?;
-            d.decode(&audio.samples)
+            Ok(d.decode(&audio.samples)?.nbest)
+        })
+    }
+
+    fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
+        with_decoder(&self.config, |d| {
+            d.select(&self.search)?;
+            let open = d.decode(&audio.samples)?;
+            let domain = match &self.domain {
+                Some(search) => {
+                    d.select(search)?;
+                    Some(d.decode(&audio.samples)?)
+                }
+                None => None,
+            };
+            Ok(open.with_domain(domain))
         })
     }
 
     fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
-        let mut guard = lock_decoder(&self.config, true)?;
-        let d = guard.as_mut().expect("loaded by lock_decoder");
-        d.select(&self.search)?;
-        d.start()?;
-        Ok(Some(Box::new(Stream { guard, open: true })))
+        let open = LiveSearch::start(&self.config, Kind::Live, &self.search)?;
+        let domain = match &self.domain {
+            Some(search) => Some(LiveSearch::start(&self.config, Kind::LiveDomain, search)?),
+            None => None,
+        };
+        Ok(Some(Box::new(Stream { open, domain })))
     }
 }
 

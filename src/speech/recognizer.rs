@@ -27,6 +27,51 @@ impl Hypothesis {
     }
 }
 
+/// The best path of a domain-constrained second search over the same utterance (the JSGF
+/// grammar of the command sentences), with the acoustic scores a likelihood-ratio test
+/// compares: the grammar's best path against the open-vocabulary search's best path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainDecode {
+    /// The grammar search's hypotheses, best first (lattice path scores): a command sentence
+    /// when the search reached the end of one.
+    pub nbest: Vec<Hypothesis>,
+    /// Acoustic log-likelihood of the grammar's best path (sum over its segments, in the
+    /// decoder's log base, 1.0001), and the frames (10 ms) its segments cover.
+    pub acoustic: f64,
+    pub frames: u32,
+    /// The same for the open-vocabulary search's best path over the same audio.
+    pub open_acoustic: f64,
+    pub open_frames: u32,
+}
+
+impl DomainDecode {
+    /// ρ: log P(audio | best command path) − log P(audio | best free path), per frame of each
+    /// path, in the decoder's log base: about 0 when the grammar found what the open vocabulary
+    /// heard, more and more negative the further the audio is from every command sentence.
+    pub fn ratio(&self) -> f64 {
+        self.acoustic / f64::from(self.frames.max(1))
+            - self.open_acoustic / f64::from(self.open_frames.max(1))
+    }
+}
+
+/// A recogniser's whole output for one utterance: the N-best list and, for a recogniser that
+/// also runs the domain-constrained search, that search's result.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Decoded {
+    pub nbest: Vec<Hypothesis>,
+    pub domain: Option<DomainDecode>,
+}
+
+impl From<Vec<Hypothesis>> for Decoded {
+    fn from(nbest: Vec<Hypothesis>) -> Self {
+        Decoded {
+            nbest,
+            domain: None,
+        }
+    }
+}
+
 /// Turns audio into an N-best list. Implementations keep their expensive state (a loaded
 /// model, an HTTP agent) between calls.
 pub trait Recognizer: Send {
@@ -43,6 +88,17 @@ pub trait Recognizer: Send {
         self.recognize(&audio)
     }
 
+    /// The N-best list and, where the recogniser has one, the domain search's result.
+    fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
+        Ok(self.recognize(audio)?.into())
+    }
+
+    /// [`Recognizer::decode`] for a WAV file (replay: its sidecar).
+    fn decode_file(&mut self, path: &Path) -> Result<Decoded, SpeechError> {
+        let audio = read_wav(path)?;
+        self.decode(&audio)
+    }
+
     /// Starts decoding an utterance while it is spoken, for recognisers that can
     /// (PocketSphinx); `None` for the others, which get the whole utterance at the end.
     fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
@@ -55,8 +111,8 @@ pub trait Utterance {
     fn feed(&mut self, samples: &[i16]) -> Result<(), SpeechError>;
     /// The best hypothesis so far, if any.
     fn partial(&mut self) -> Option<String>;
-    /// Ends the utterance: its N-best list, best first.
-    fn finish(self: Box<Self>) -> Result<Vec<Hypothesis>, SpeechError>;
+    /// Ends the utterance: its N-best list, best first (and the domain search's result).
+    fn finish(self: Box<Self>) -> Result<Decoded, SpeechError>;
 }
 
 /// The recognisers to choose from.

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::audio::Audio;
-use super::recognizer::{Hypothesis, Recognizer};
+use super::recognizer::{Decoded, DomainDecode, Hypothesis, Recognizer};
 use super::SpeechError;
 use crate::error::InputError;
 
@@ -17,6 +17,20 @@ pub struct Sidecar {
     /// The recogniser that produced the list.
     pub backend: String,
     pub nbest: Vec<Hypothesis>,
+    /// The domain search's result, when the recogniser ran one (sidecars written before it
+    /// existed have none, and replay then falls back to the N-best confidence).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub domain: Option<DomainDecode>,
+}
+
+impl Sidecar {
+    pub fn new(backend: impl Into<String>, decoded: Decoded) -> Sidecar {
+        Sidecar {
+            backend: backend.into(),
+            nbest: decoded.nbest,
+            domain: decoded.domain,
+        }
+    }
 }
 
 /// `dir/NAME.wav` → `dir/NAME.nbest.json`.
@@ -72,6 +86,14 @@ impl Recognizer for Replay {
     fn recognize_file(&mut self, path: &Path) -> Result<Vec<Hypothesis>, SpeechError> {
         Ok(read_sidecar(path)?.nbest)
     }
+
+    fn decode_file(&mut self, path: &Path) -> Result<Decoded, SpeechError> {
+        let s = read_sidecar(path)?;
+        Ok(Decoded {
+            nbest: s.nbest,
+            domain: s.domain,
+        })
+    }
 }
 
 #[cfg(test)]
@@ -88,6 +110,7 @@ mod tests {
                 Hypothesis::new("pick it up", Some(-1234.0)),
                 Hypothesis::new("pick it", None),
             ],
+            domain: None,
         };
         write_sidecar(&wav, &s).unwrap();
         assert!(dir.path().join("get-1.nbest.json").exists());
@@ -107,5 +130,35 @@ mod tests {
         std::fs::write(sidecar_path(&wav), "{\"backend\": \"p\",\n \"nbest\": 3}").unwrap();
         let e = read_sidecar(&wav).unwrap_err();
         assert_eq!(e.line, Some(2), "{e}");
+    }
+
+    #[test]
+    fn sidecars_keep_the_domain_search_and_old_ones_still_load() {
+        let dir = tempfile::tempdir().unwrap();
+        let wav = dir.path().join("u.wav");
+        let domain = DomainDecode {
+            nbest: vec![Hypothesis::new("go left", Some(-4000.0))],
+            acoustic: -3822.0,
+            frames: 133,
+            open_acoustic: -3668.0,
+            open_frames: 131,
+        };
+        let s = Sidecar::new(
+            "pocketsphinx",
+            Decoded {
+                nbest: vec![Hypothesis::new("go left", Some(-27000.0))],
+                domain: Some(domain.clone()),
+            },
+        );
+        write_sidecar(&wav, &s).unwrap();
+        assert_eq!(Replay.decode_file(&wav).unwrap().domain, Some(domain));
+        // A sidecar from before the domain search: no domain, the same N-best.
+        std::fs::write(
+            sidecar_path(&wav),
+            r#"{"backend": "pocketsphinx", "nbest": [{"text": "go left", "score": -1.0}]}"#,
+        )
+        .unwrap();
+        let d = Replay.decode_file(&wav).unwrap();
+        assert_eq!((d.nbest.len(), d.domain), (1, None));
     }
 }

@@ -14,7 +14,9 @@ use super::eval::Report;
 pub enum Which {
     /// λA and γA of the closest pair.
     Paper,
-    /// The channel's label and confidence (the N-best rule unless it was set to the paper's).
+    /// The N-best confidence's label and value (computed for every utterance).
+    Nbest,
+    /// The channel's label and confidence (the verified rule unless another was chosen).
     Product,
 }
 
@@ -22,7 +24,8 @@ impl Which {
     pub fn name(self) -> &'static str {
         match self {
             Which::Paper => "paper γA",
-            Which::Product => "N-best confidence",
+            Which::Nbest => "N-best confidence",
+            Which::Product => "verified confidence (product)",
         }
     }
 }
@@ -46,6 +49,7 @@ pub fn curve(report: &Report, which: Which) -> Vec<RocPoint> {
         .map(|(_, actual, r)| {
             let got = r.as_ref().map(|r| match which {
                 Which::Paper => (Some(r.paper_label) == *actual, r.paper_confidence.value()),
+                Which::Nbest => (Some(r.nbest_label) == *actual, r.nbest_confidence.value()),
                 Which::Product => (Some(r.label) == *actual, r.confidence.value()),
             });
             (actual.is_some(), got)

@@ -693,8 +693,11 @@ pub(crate) mod tests {
             confidence: Confidence::new(c).unwrap(),
             scores: Default::default(),
             rule: crate::speech::ConfidenceRule::Nbest,
+            verdict: None,
             paper_label: label,
             paper_confidence: Confidence::new(c).unwrap(),
+            nbest_label: label,
+            nbest_confidence: Confidence::new(c).unwrap(),
             accepted: true,
         };
         r.scores.insert(label, c);

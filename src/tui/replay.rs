@@ -446,6 +446,7 @@ fn speech_result(v: &Value) -> Option<SpeechResult> {
         } else {
             crate::speech::ConfidenceRule::Paper
         },
+        verdict: None,
         paper_label: v
             .get("paper_label")
             .and_then(Value::as_str)
@@ -455,6 +456,8 @@ fn speech_result(v: &Value) -> Option<SpeechResult> {
             .get("paper_confidence")
             .and_then(Value::as_f64)
             .map_or(confidence, Confidence::clamped),
+        nbest_label: label,
+        nbest_confidence: confidence,
         accepted: v.get("accepted").and_then(Value::as_bool).unwrap_or(true),
     })
 }
