@@ -9,7 +9,7 @@ use serde_json::Value;
 
 use apprentice::advice::Label;
 use apprentice::speech::eval::{evaluate, read_manifest};
-use apprentice::speech::{pocketsphinx, Backend, SpeechChannel};
+use apprentice::speech::{pocketsphinx, Backend, ConfidenceRule, SpeechChannel};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -240,9 +240,50 @@ fn decoding_does_not_depend_on_what_was_decoded_before() {
     ch.recognize_wav(&recording("festival-slt/go_home-4.wav"))
         .unwrap();
     assert_eq!(ch.recognize_wav(&a).unwrap(), first);
-    // And the committed sidecar holds exactly what the live decoder says now.
+    // And the committed sidecar holds exactly what the live decoder says now, the domain
+    // search included, so replay reproduces the product's decision without a decoder.
     let mut replay = SpeechChannel::new(Backend::Replay).unwrap();
-    assert_eq!(replay.recognize_wav(&a).unwrap().nbest, first.nbest);
+    let replayed = replay.recognize_wav(&a).unwrap();
+    assert_eq!(replayed.nbest, first.nbest);
+    assert!(first.verdict.is_some(), "{first:?}");
+    assert_eq!(replayed.verdict, first.verdict);
+    assert_eq!(
+        (
+            replayed.rule,
+            replayed.label,
+            replayed.confidence,
+            replayed.accepted
+        ),
+        (
+            ConfidenceRule::Verified,
+            first.label,
+            first.confidence,
+            first.accepted
+        )
+    );
+}
+
+#[test]
+fn the_product_rule_rejects_unrelated_speech_the_grammar_forces_onto_a_command() {
+    // Real decoder, both searches: "what time is it" (festival kal) becomes some command
+    // sentence in the grammar, but far worse acoustically than what the open vocabulary
+    // heard; "go right" fits the grammar as well as the open vocabulary.
+    let mut ch = SpeechChannel::new(Backend::Pocketsphinx).unwrap();
+    let ood = ch
+        .recognize_wav(&recording("festival-kal/ood-1.wav"))
+        .unwrap();
+    let v = ood.verdict.as_deref().expect("the domain search ran");
+    assert!(v.label.is_some() && v.ratio < -5.0, "{v:?}");
+    assert!(!ood.accepted && ood.advice().is_none(), "{ood:?}");
+    let right = ch
+        .recognize_wav(&recording("festival-kal/go_right-1.wav"))
+        .unwrap();
+    assert_eq!(
+        (right.label, right.accepted),
+        (Label::GoRight, true),
+        "{right:?}"
+    );
+    assert!(right.verdict.as_deref().is_some_and(|v| v.ratio > -2.0));
 }
 
 #[test]
