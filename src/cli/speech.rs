@@ -207,7 +207,8 @@ pub struct SpeechEvalArgs {
     /// The confidence of the confusion matrix and the counts (both are on the curve).
     #[arg(long, value_enum, default_value_t = ConfidenceRule::default())]
     pub confidence: ConfidenceRule,
-    /// Look only at the first hypothesis of every N-best list (a 1-best recogniser's view).
+    /// Look only at the first hypothesis of every N-best list and not at the domain search
+    /// (a 1-best recogniser's view).
     #[arg(long)]
     pub one_best: bool,
     /// The N-best confidence's acceptance threshold.
@@ -237,7 +238,8 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     };
     let mut ch = channel(args.asr, args.sentences.as_deref(), args.confidence)?.with_params(params);
     if args.one_best {
-        ch = ch.with_nbest_limit(1);
+        // What a 1-best server returns: one text, no domain search to verify it with.
+        ch = ch.with_nbest_limit(1).without_domain();
     }
     let report = evaluate(&mut ch, &items);
     let curves = [Which::Paper, Which::Nbest, Which::Product].map(|w| (w, roc::curve(&report, w)));

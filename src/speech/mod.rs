@@ -202,6 +202,8 @@ pub struct SpeechChannel {
     params: NbestParams,
     /// How many hypotheses of a list DOCKS looks at (1: a 1-best recogniser's view).
     limit: usize,
+    /// Whether the domain search's result (when the recogniser has one) is used.
+    use_domain: bool,
 }
 
 impl SpeechChannel {
@@ -235,12 +237,20 @@ impl SpeechChannel {
             rule: ConfidenceRule::default(),
             params: NbestParams::default(),
             limit: NBEST,
+            use_domain: true,
         }
     }
 
     /// The same channel looking only at the first `k` hypotheses of every list.
     pub fn with_nbest_limit(mut self, k: usize) -> SpeechChannel {
         self.limit = k.clamp(1, NBEST);
+        self
+    }
+
+    /// The same channel ignoring the domain search, as if the recogniser had none (a cloud
+    /// or 1-best recogniser's view): the verified rule is then the N-best confidence.
+    pub fn without_domain(mut self) -> SpeechChannel {
+        self.use_domain = false;
         self
     }
 
@@ -337,6 +347,7 @@ impl SpeechChannel {
             })?;
         let verdict = domain
             .as_ref()
+            .filter(|_| self.use_domain)
             .map(|d| Verdict::new(d, &self.lexicon, &self.params));
         let nbest_rule = {
             let c = confidence::pooled(&confidence::weights(&nbest, &self.params), &each);
