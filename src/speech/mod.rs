@@ -121,9 +121,11 @@ pub struct SpeechResult {
     pub sentence: String,
     /// Levenshtein distance in phonemes between the two.
     pub distance: usize,
-    /// The label: λA under the paper's rule, argmax c(l) under the N-best rule.
+    /// The label: λA under the paper's rule, argmax c(l) under the N-best rule, the domain
+    /// search's sentence's class under the verified rule.
     pub label: Label,
-    /// The confidence of the rule: γA = max(0, 1 − L/|s|), or the N-best c(λ).
+    /// The confidence of the rule: γA = max(0, 1 − L/|s|), the N-best c(λ), or the verified
+    /// confidence (confidence.rs).
     pub confidence: Confidence,
     /// For each advice class, the rule's score: the best γ of any (hypothesis, sentence)
     /// pair (paper), or c(l) (N-best).
