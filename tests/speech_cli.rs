@@ -283,7 +283,8 @@ fn the_product_rule_rejects_unrelated_speech_the_grammar_forces_onto_a_command()
         (Label::GoRight, true),
         "{right:?}"
     );
-    assert!(right.verdict.as_deref().is_some_and(|v| v.ratio > -2.0));
+    let theta = apprentice::speech::NbestParams::default().ratio_threshold;
+    assert!(right.verdict.as_deref().is_some_and(|v| v.ratio > theta));
 }
 
 #[test]

@@ -59,7 +59,7 @@ impl Default for NbestParams {
             temperature: 400.0,
             rank_decay: 0.5,
             accept: 0.5,
-            ratio_threshold: -2.0,
+            ratio_threshold: -1.0,
             ratio_scale: 1.0,
         }
     }
@@ -216,7 +216,7 @@ mod tests {
     fn the_verdict_takes_the_grammar_label_and_the_likelihood_ratio() {
         let lex = Lexicon::bundled();
         let p = NbestParams::default();
-        // The grammar's path fits as well as the free one: ρ = 0, above θρ = −2.
+        // The grammar's path fits as well as the free one: ρ = 0, above θρ (< 0).
         let v = Verdict::new(
             &domain(
                 &[("go left", -4000.0), ("go right", -4400.0)],
@@ -231,7 +231,8 @@ mod tests {
             (v.sentence.as_str(), v.ratio, v.margin),
             ("go left", 0.0, Some(400.0))
         );
-        let c = 1.0 / (1.0 + (-2.0f64).exp());
+        let c = 1.0 / (1.0 + (p.ratio_threshold / p.ratio_scale).exp());
+        assert!(c > 0.5);
         assert!((v.scores[Label::GoLeft.index()] - c).abs() < 1e-12);
         // The other class, 400 score units behind: e⁻¹ times less.
         let other = v.scores[Label::GoRight.index()];
@@ -240,8 +241,9 @@ mod tests {
         let v = Verdict::new(&domain(&[("go left", -4000.0)], -3800.0, -3000.0), lex, &p);
         assert_eq!(v.ratio, -8.0);
         assert!(v.scores[Label::GoLeft.index()] < 0.01);
-        // θρ itself is the point of ½.
-        let v = Verdict::new(&domain(&[("stop", -4000.0)], -3200.0, -3000.0), lex, &p);
+        // θρ itself is the point of ½ (100 frames each).
+        let at = -3000.0 + 100.0 * p.ratio_threshold;
+        let v = Verdict::new(&domain(&[("stop", -4000.0)], at, -3000.0), lex, &p);
         assert!((v.scores[Label::Abort.index()] - 0.5).abs() < 1e-12);
     }
 
