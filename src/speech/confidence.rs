@@ -49,7 +49,8 @@ pub struct NbestParams {
     /// θρ: the per-frame log-likelihood ratio (decoder log units) at which the verified
     /// confidence is ½, the acceptance threshold's default.
     pub ratio_threshold: f64,
-    /// S: how fast the verified confidence rises with the ratio around θρ.
+    /// S: how fast the verified confidence rises with the ratio around θρ (it only spreads
+    /// the confidence, so that thresholds other than ½ sweep ρ's range; not tuned).
     pub ratio_scale: f64,
 }
 
@@ -60,7 +61,7 @@ impl Default for NbestParams {
             rank_decay: 0.5,
             accept: 0.5,
             ratio_threshold: -1.0,
-            ratio_scale: 1.0,
+            ratio_scale: 4.0,
         }
     }
 }
@@ -240,7 +241,8 @@ mod tests {
         // Unrelated speech: the command path is 8 units a frame worse than the free one.
         let v = Verdict::new(&domain(&[("go left", -4000.0)], -3800.0, -3000.0), lex, &p);
         assert_eq!(v.ratio, -8.0);
-        assert!(v.scores[Label::GoLeft.index()] < 0.01);
+        let c = 1.0 / (1.0 + ((-8.0 - p.ratio_threshold) / -p.ratio_scale).exp());
+        assert!(c < 0.5 && (v.scores[Label::GoLeft.index()] - c).abs() < 1e-12);
         // θρ itself is the point of ½ (100 frames each).
         let at = -3000.0 + 100.0 * p.ratio_threshold;
         let v = Verdict::new(&domain(&[("stop", -4000.0)], at, -3000.0), lex, &p);
