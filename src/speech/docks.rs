@@ -5,6 +5,8 @@
 //! sequences with the Levenshtein distance L. The label is that of the sentence at the
 //! smallest distance, λA = argmin L(h_i, s_j), and the confidence γA = max(0, 1 − L/|s_j|).
 
+use std::collections::HashMap;
+
 use serde::Serialize;
 
 use crate::advice::{Confidence, Label, Recognition};
@@ -77,12 +79,18 @@ fn bit_parallel_levenshtein(peq: &[u64], m: usize, text: &[Phone]) -> usize {
     score
 }
 
-/// The command sentences, turned into phonemes once, and for each advice class the indices
-/// of its sentences sorted by length (what lets a search skip sentences that cannot win).
+/// The command sentences, turned into phonemes once, the graph DOCKS searches, and for each
+/// advice class and sentence length the indices of those sentences in file order.
 #[derive(Clone, Debug)]
 pub struct Docks {
     sentences: Vec<Sentence>,
-    by_length: Vec<Vec<usize>>,
+    /// `None` when a sentence is too long for the graph's byte distances (then every
+    /// hypothesis is matched pair by pair).
+    graph: Option<Graph>,
+    /// The longest sentence, in tokens.
+    max_length: usize,
+    /// `groups[label * (max_length + 1) + n]`: the sentences of that class and length.
+    groups: Vec<Vec<usize>>,
 }
 
 /// What DOCKS made of an N-best list: the winning (hypothesis, sentence) pair and, for every
@@ -124,6 +132,318 @@ pub fn confidence(distance: usize, sentence_length: usize) -> Confidence {
     Confidence::clamped(1.0 - distance as f64 / sentence_length as f64)
 }
 
+/// How many hypotheses the graph search matches at once: one per byte of a 16-byte vector.
+const LANES: usize = 16;
+/// The longest hypothesis or sentence (in tokens) the graph search takes, its distances being
+/// bytes; a longer hypothesis is matched pair by pair.
+const GRAPH_MAX_TOKENS: usize = 250;
+
+use lanes::Lanes;
+
+/// One byte per hypothesis: a cell of the DP table for [`LANES`] hypotheses at once, in one
+/// SSE2 register on x86_64 (every x86_64 processor has SSE2), a plain array elsewhere.
+#[cfg(target_arch = "x86_64")]
+mod lanes {
+    use std::arch::x86_64::{__m128i, _mm_adds_epu8, _mm_min_epu8, _mm_set1_epi8};
+
+    #[derive(Clone, Copy)]
+    pub struct Lanes(__m128i);
+
+    impl Lanes {
+        #[inline(always)]
+        pub fn splat(v: u8) -> Lanes {
+            // SAFETY: SSE2 is part of every x86_64 target.
+            Lanes(unsafe { _mm_set1_epi8(v as i8) })
+        }
+
+        #[inline(always)]
+        pub fn from_array(a: [u8; super::LANES]) -> Lanes {
+            // SAFETY: both types are 16 bytes of plain data, every bit pattern valid.
+            Lanes(unsafe { std::mem::transmute::<[u8; 16], __m128i>(a) })
+        }
+
+        #[inline(always)]
+        pub fn to_array(self) -> [u8; super::LANES] {
+            // SAFETY: as in `from_array`.
+            unsafe { std::mem::transmute::<__m128i, [u8; 16]>(self.0) }
+        }
+
+        /// Lane by lane, the smaller value.
+        #[inline(always)]
+        pub fn min(self, other: Lanes) -> Lanes {
+            // SAFETY: SSE2 is part of every x86_64 target.
+            Lanes(unsafe { _mm_min_epu8(self.0, other.0) })
+        }
+
+        /// Lane by lane, the sum (saturating at 255).
+        #[inline(always)]
+        pub fn add(self, other: Lanes) -> Lanes {
+            // SAFETY: SSE2 is part of every x86_64 target.
+            Lanes(unsafe { _mm_adds_epu8(self.0, other.0) })
+        }
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+mod lanes {
+    #[derive(Clone, Copy)]
+    pub struct Lanes([u8; super::LANES]);
+
+    impl Lanes {
+        pub fn splat(v: u8) -> Lanes {
+            Lanes([v; super::LANES])
+        }
+
+        pub fn from_array(a: [u8; super::LANES]) -> Lanes {
+            Lanes(a)
+        }
+
+        pub fn to_array(self) -> [u8; super::LANES] {
+            self.0
+        }
+
+        pub fn min(self, other: Lanes) -> Lanes {
+            Lanes(std::array::from_fn(|i| self.0[i].min(other.0[i])))
+        }
+
+        pub fn add(self, other: Lanes) -> Lanes {
+            Lanes(std::array::from_fn(|i| {
+                self.0[i].saturating_add(other.0[i])
+            }))
+        }
+    }
+}
+
+/// The sentences' phoneme sequences as one graph: their trie, with the nodes of the same depth
+/// that have the same continuations (and end the same classes' sentences) merged. A node's
+/// Levenshtein DP row against a hypothesis is the elementwise minimum of the rows of the
+/// prefixes that reach it, so shared prefixes and shared endings are computed once; and since
+/// a node has one depth, the row where sentences end gives the smallest distance among the
+/// sentences of that length and class (what γ needs, with |s| known).
+#[derive(Clone, Debug)]
+struct Graph {
+    /// The nodes of depth k are `layers[k]..layers[k + 1]`; node 0 (depth 0) is the root.
+    layers: Vec<usize>,
+    /// The edges into node i are `edges[into[i]..into[i + 1]]`: (parent, token), the parent
+    /// counted from the first node of its layer (its row in the previous layer's buffer).
+    into: Vec<usize>,
+    edges: Vec<(usize, u8)>,
+    /// The nodes where sentences end, in node order: (node, bit `l` set for each class `l`
+    /// with a sentence ending there); those of depth k are `ends[ends_at[k]..ends_at[k + 1]]`.
+    ends: Vec<(usize, u8)>,
+    ends_at: Vec<usize>,
+    /// The widest layer.
+    width: usize,
+}
+
+impl Graph {
+    fn new(sentences: &[Sentence]) -> Graph {
+        // The trie: children sorted by token, each node's depth and the classes ending there.
+        let mut kids: Vec<Vec<(u8, usize)>> = vec![Vec::new()];
+        let mut depth = vec![0usize];
+        let mut ends = vec![0u8];
+        for s in sentences {
+            let mut node = 0;
+            for p in &s.phones {
+                let t = p.index() as u8;
+                node = match kids[node].binary_search_by_key(&t, |k| k.0) {
+                    Ok(i) => kids[node][i].1,
+                    Err(i) => {
+                        let child = kids.len();
+                        kids[node].insert(i, (t, child));
+                        kids.push(Vec::new());
+                        depth.push(depth[node] + 1);
+                        ends.push(0);
+                        child
+                    }
+                };
+            }
+            ends[node] |= 1 << s.label.index();
+        }
+        // Merge equal nodes from the deepest up: a node's key is its depth, its classes and
+        // its children after merging.
+        let mut order: Vec<usize> = (0..kids.len()).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(depth[i])); // stable: ties in trie order
+        let mut merged = vec![0usize; kids.len()];
+        // (depth, classes ending, children) → merged node.
+        type Key = (usize, u8, Vec<(u8, usize)>);
+        let mut register: HashMap<Key, usize> = HashMap::new();
+        let mut unique: Vec<usize> = Vec::new(); // a trie node standing for each merged one
+        for i in order {
+            let key = (
+                depth[i],
+                ends[i],
+                kids[i].iter().map(|&(t, c)| (t, merged[c])).collect(),
+            );
+            merged[i] = *register.entry(key).or_insert_with(|| {
+                unique.push(i);
+                unique.len() - 1
+            });
+        }
+        // Number the merged nodes by depth, root first (they were made deepest first).
+        let count = unique.len();
+        let number = |u: usize| count - 1 - u;
+        let max_depth = depth.iter().copied().max().unwrap_or(0);
+        let mut layers = vec![0usize; max_depth + 2];
+        for &i in &unique {
+            layers[depth[i] + 1] += 1;
+        }
+        for k in 1..layers.len() {
+            layers[k] += layers[k - 1];
+        }
+        let mut incoming: Vec<Vec<(usize, u8)>> = vec![Vec::new(); count];
+        let mut node_ends = vec![0u8; count];
+        for (u, &i) in unique.iter().enumerate() {
+            node_ends[number(u)] = ends[i];
+            for &(t, c) in &kids[i] {
+                let slot = number(u) - layers[depth[i]];
+                incoming[number(merged[c])].push((slot, t));
+            }
+        }
+        let mut into = Vec::with_capacity(count + 1);
+        into.push(0);
+        let mut edges = Vec::new();
+        for e in incoming {
+            edges.extend(e);
+            into.push(edges.len());
+        }
+        let mut terminal = Vec::new();
+        let mut ends_at = vec![0];
+        for k in 0..=max_depth {
+            terminal.extend(
+                (layers[k]..layers[k + 1])
+                    .filter(|&node| node_ends[node] != 0)
+                    .map(|node| (node, node_ends[node])),
+            );
+            ends_at.push(terminal.len());
+        }
+        let width = layers.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
+        Graph {
+            layers,
+            into,
+            edges,
+            ends: terminal,
+            ends_at,
+            width,
+        }
+    }
+
+    /// For up to [`LANES`] hypotheses (index in the list, phonemes) of at most
+    /// [`GRAPH_MAX_TOKENS`] tokens, the smallest distance to the sentences of each class and
+    /// length, into `table` (as in [`Docks::table`]).
+    fn search(&self, hyps: &[(usize, &[Phone])], stride: usize, table: &mut [usize]) {
+        debug_assert!(hyps.len() <= LANES);
+        // A row holds the cells j = 0..=m of every hypothesis.
+        let w = 1 + hyps.iter().map(|(_, h)| h.len()).max().unwrap_or(0);
+        // neq[t * w + j]: 0 in the lanes whose hypothesis has token t at position j − 1.
+        let mut bytes = vec![[1u8; LANES]; Phone::COUNT * w];
+        for (lane, (_, h)) in hyps.iter().enumerate() {
+            for (j, p) in h.iter().enumerate() {
+                bytes[p.index() * w + j + 1][lane] = 0;
+            }
+        }
+        let neq: Vec<Lanes> = bytes.into_iter().map(Lanes::from_array).collect();
+        SCRATCH.with_borrow_mut(|(prev, cur)| {
+            // Every row is written before it is read: the buffers only grow.
+            for buffer in [&mut *prev, &mut *cur] {
+                if buffer.len() < self.width * w {
+                    buffer.resize(self.width * w, Lanes::splat(0));
+                }
+            }
+            self.layers_from_root(hyps, w, &neq, prev, cur, stride, table);
+        });
+    }
+
+    /// The search's rows, layer by layer from the root, in two buffers of a layer each.
+    #[allow(clippy::too_many_arguments)]
+    fn layers_from_root(
+        &self,
+        hyps: &[(usize, &[Phone])],
+        w: usize,
+        neq: &[Lanes],
+        prev: &mut Vec<Lanes>,
+        cur: &mut Vec<Lanes>,
+        stride: usize,
+        table: &mut [usize],
+    ) {
+        let one = Lanes::splat(1);
+        for (j, cell) in prev[..w].iter_mut().enumerate() {
+            *cell = Lanes::splat(j as u8); // D[0][j] = j
+        }
+        self.record(0, prev, w, hyps, stride, table);
+        for k in 1..self.layers.len() - 1 {
+            let (first, last) = (self.layers[k], self.layers[k + 1]);
+            for (row, node) in cur.chunks_exact_mut(w).zip(first..last) {
+                // D[k][j] = min over the edges (parent, t) into the node of
+                //   min(D'[k−1][j] + 1, D'[k−1][j−1] + [h_j ≠ t]), then min(·, D[k][j−1] + 1).
+                let edges = &self.edges[self.into[node]..self.into[node + 1]];
+                let (&(parent, t), others) = edges.split_last().expect("only the root has none");
+                for (e, &(parent, t)) in others.iter().enumerate() {
+                    let (p, ne) = (&prev[parent * w..][..w], &neq[t as usize * w..][..w]);
+                    let mut diag = p[0];
+                    for j in 1..w {
+                        let step = p[j].add(one).min(diag.add(ne[j]));
+                        row[j] = if e == 0 { step } else { row[j].min(step) };
+                        diag = p[j];
+                    }
+                }
+                // The last edge, the others' steps and the horizontal one, left to right.
+                let (p, ne) = (&prev[parent * w..][..w], &neq[t as usize * w..][..w]);
+                let mut left = Lanes::splat(k as u8);
+                row[0] = left;
+                let mut diag = p[0];
+                if others.is_empty() {
+                    for j in 1..w {
+                        left = p[j].add(one).min(diag.add(ne[j])).min(left.add(one));
+                        row[j] = left;
+                        diag = p[j];
+                    }
+                } else {
+                    for j in 1..w {
+                        left = p[j].add(one).min(diag.add(ne[j])).min(left.add(one));
+                        left = left.min(row[j]);
+                        row[j] = left;
+                        diag = p[j];
+                    }
+                }
+            }
+            self.record(k, cur, w, hyps, stride, table);
+            std::mem::swap(prev, cur);
+        }
+    }
+
+    /// Keeps the distances of the sentences of length `k` (their rows in `rows`).
+    fn record(
+        &self,
+        k: usize,
+        rows: &[Lanes],
+        w: usize,
+        hyps: &[(usize, &[Phone])],
+        stride: usize,
+        table: &mut [usize],
+    ) {
+        for &(node, ends) in &self.ends[self.ends_at[k]..self.ends_at[k + 1]] {
+            let row = &rows[(node - self.layers[k]) * w..][..w];
+            for (lane, &(h, phones)) in hyps.iter().enumerate() {
+                let d = row[phones.len()].to_array()[lane] as usize;
+                let mut labels = ends;
+                while labels != 0 {
+                    let label = labels.trailing_zeros() as usize;
+                    labels &= labels - 1;
+                    let cell = &mut table[(h * 8 + label) * stride + k];
+                    *cell = (*cell).min(d);
+                }
+            }
+        }
+    }
+}
+
+thread_local! {
+    /// The two layers of rows a search works in, kept from one search to the next.
+    static SCRATCH: std::cell::RefCell<(Vec<Lanes>, Vec<Lanes>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+}
+
 impl Docks {
     /// DOCKS over the lexicon's command sentences.
     pub fn new(lexicon: &Lexicon) -> Docks {
@@ -132,16 +452,17 @@ impl Docks {
             .iter()
             .map(|c| Sentence::new(c.label, c.text.clone(), lexicon.phonemes(&c.text)))
             .collect();
-        let mut by_length = vec![Vec::new(); 8];
+        let max_length = sentences.iter().map(|s| s.phones.len()).max().unwrap_or(0);
+        let mut groups = vec![Vec::new(); 8 * (max_length + 1)];
         for (i, s) in sentences.iter().enumerate() {
-            by_length[s.label.index()].push(i);
+            groups[s.label.index() * (max_length + 1) + s.phones.len()].push(i);
         }
-        for v in &mut by_length {
-            v.sort_by_key(|&i| sentences[i].phones.len()); // stable: file order among equals
-        }
+        let graph = (max_length <= GRAPH_MAX_TOKENS).then(|| Graph::new(&sentences));
         Docks {
             sentences,
-            by_length,
+            graph,
+            max_length,
+            groups,
         }
     }
 
@@ -152,55 +473,61 @@ impl Docks {
         self.analyse(texts, phones).map(|(m, _)| m)
     }
 
+    /// For every hypothesis, class and sentence length n, the smallest distance from the
+    /// hypothesis to a sentence of that class and length, `usize::MAX` where there is none:
+    /// `table[(h * 8 + label) * (max_length + 1) + n]`. The graph matches 16 hypotheses at a
+    /// time; one too long for it is compared with every sentence.
+    fn table(&self, phones: &[Vec<Phone>]) -> Vec<usize> {
+        let stride = self.max_length + 1;
+        let mut table = vec![usize::MAX; phones.len() * 8 * stride];
+        let (short, long): (Vec<usize>, Vec<usize>) = (0..phones.len())
+            .partition(|&h| self.graph.is_some() && phones[h].len() <= GRAPH_MAX_TOKENS);
+        if let Some(graph) = &self.graph {
+            for chunk in short.chunks(LANES) {
+                let hyps: Vec<(usize, &[Phone])> =
+                    chunk.iter().map(|&h| (h, phones[h].as_slice())).collect();
+                graph.search(&hyps, stride, &mut table);
+            }
+        }
+        for h in long {
+            for s in &self.sentences {
+                let n = s.phones.len();
+                let cell = &mut table[(h * 8 + s.label.index()) * stride + n];
+                *cell = (*cell).min(s.distance(&phones[h]));
+            }
+        }
+        table
+    }
+
     /// [`Docks::best_match`], and for every hypothesis the best γ of each class (indexed by
     /// [`Label::index`]): what the N-best confidence weighs (`super::confidence`).
     ///
-    /// The result is that of comparing every pair, but a sentence is skipped when it can
-    /// neither beat the smallest distance found so far nor the best γ of its class for this
-    /// hypothesis: with hypothesis length m and sentence length n, L ≥ |m − n|, so
-    /// γ ≤ 1 − |m − n|/n. Each class's sentences are visited outwards from length m, where
-    /// both bounds only grow worse, so a visit stops at the first sentence that fails both.
+    /// The result is that of comparing every pair (tested against it): the graph gives, for
+    /// each hypothesis, the smallest distance to the sentences of each class and length, and
+    /// γ only depends on those two numbers. The winning pair's distance, confidence and
+    /// hypothesis follow from them; its sentence is the first, in file order, of the groups
+    /// that reach them at exactly that distance.
     pub fn analyse(
         &self,
         texts: &[&str],
         phones: &[Vec<Phone>],
     ) -> Option<(DocksMatch, Vec<[f64; 8]>)> {
+        let stride = self.max_length + 1;
+        let table = self.table(phones);
         let mut overall = [0.0f64; 8];
         let mut each = Vec::with_capacity(phones.len());
-        // (distance, γ reversed, hypothesis, sentence) of the best pair so far.
-        let mut best: Option<(usize, std::cmp::Reverse<Confidence>, usize, usize)> = None;
-        for (h, hp) in phones.iter().enumerate() {
-            let m = hp.len();
+        // (distance, γ reversed, hypothesis) of the best pair so far.
+        let mut best: Option<(usize, std::cmp::Reverse<Confidence>, usize)> = None;
+        for h in 0..phones.len() {
             let mut scores = [0.0f64; 8];
-            for (label, order) in self.by_length.iter().enumerate() {
-                let split = order.partition_point(|&i| self.sentences[i].phones.len() < m);
-                let (shorter, longer) = order.split_at(split);
-                let mut visit = |s: usize| -> bool {
-                    let sentence = &self.sentences[s];
-                    let n = sentence.phones.len();
-                    let bound = m.abs_diff(n);
-                    if best.is_some_and(|(d, ..)| bound > d)
-                        && confidence(bound, n).value() < scores[label]
-                    {
-                        return false;
-                    }
-                    let distance = sentence.distance(hp);
-                    let gamma = confidence(distance, n); // γA
-                    scores[label] = scores[label].max(gamma.value());
-                    let key = (distance, std::cmp::Reverse(gamma), h, s);
+            for (label, score) in scores.iter_mut().enumerate() {
+                let row = &table[(h * 8 + label) * stride..(h * 8 + label + 1) * stride];
+                for (n, &d) in row.iter().enumerate().filter(|(_, &d)| d != usize::MAX) {
+                    let gamma = confidence(d, n); // γA
+                    *score = score.max(gamma.value());
+                    let key = (d, std::cmp::Reverse(gamma), h);
                     if best.is_none_or(|b| key < b) {
                         best = Some(key);
-                    }
-                    true
-                };
-                for &s in longer {
-                    if !visit(s) {
-                        break;
-                    }
-                }
-                for &s in shorter.iter().rev() {
-                    if !visit(s) {
-                        break;
                     }
                 }
             }
@@ -209,9 +536,22 @@ impl Docks {
             }
             each.push(scores);
         }
-        let (distance, std::cmp::Reverse(confidence), h, s) = best?;
+        let (distance, std::cmp::Reverse(gamma), h) = best?;
+        // The first sentence in file order at that distance with that γ.
+        let mut candidates: Vec<usize> = (0..8)
+            .flat_map(|label| (0..stride).map(move |n| (label, n)))
+            .filter(|&(label, n)| {
+                table[(h * 8 + label) * stride + n] == distance && confidence(distance, n) == gamma
+            })
+            .flat_map(|(label, n)| self.groups[label * stride + n].iter().copied())
+            .collect();
+        candidates.sort_unstable();
+        let s = candidates
+            .into_iter()
+            .find(|&s| self.sentences[s].distance(&phones[h]) == distance)
+            .expect("a group's smallest distance is some sentence's");
         Some((
-            self.build_match(texts, h, s, distance, confidence, overall),
+            self.build_match(texts, h, s, distance, gamma, overall),
             each,
         ))
     }
@@ -281,7 +621,8 @@ impl Docks {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::speech::lexicon::{parse_commands, Lexicon};
+    use crate::speech::lexicon::{parse_commands, CommandSentence, Lexicon};
+    use proptest::strategy::Strategy as _;
     use std::path::Path;
 
     fn docks() -> (&'static Lexicon, Docks) {
@@ -307,31 +648,199 @@ mod tests {
         }
     }
 
+    /// The reference: DOCKS as it was before the graph search, every (hypothesis, sentence)
+    /// pair whose length does not rule it out, each class's sentences visited outwards from
+    /// the hypothesis's length (itself tested against [`Docks::best_match_exhaustive`]).
+    fn analyse_by_pairs(
+        d: &Docks,
+        texts: &[&str],
+        phones: &[Vec<Phone>],
+    ) -> Option<(DocksMatch, Vec<[f64; 8]>)> {
+        let mut by_length = vec![Vec::new(); 8];
+        for (i, s) in d.sentences.iter().enumerate() {
+            by_length[s.label.index()].push(i);
+        }
+        for v in &mut by_length {
+            v.sort_by_key(|&i| d.sentences[i].phones.len());
+        }
+        let mut overall = [0.0f64; 8];
+        let mut each = Vec::with_capacity(phones.len());
+        let mut best: Option<(usize, std::cmp::Reverse<Confidence>, usize, usize)> = None;
+        for (h, hp) in phones.iter().enumerate() {
+            let m = hp.len();
+            let mut scores = [0.0f64; 8];
+            for (label, order) in by_length.iter().enumerate() {
+                let split = order.partition_point(|&i| d.sentences[i].phones.len() < m);
+                let (shorter, longer) = order.split_at(split);
+                let mut visit = |s: usize| -> bool {
+                    let sentence = &d.sentences[s];
+                    let n = sentence.phones.len();
+                    let bound = m.abs_diff(n);
+                    if best.is_some_and(|(d, ..)| bound > d)
+                        && confidence(bound, n).value() < scores[label]
+                    {
+                        return false;
+                    }
+                    let distance = sentence.distance(hp);
+                    let gamma = confidence(distance, n);
+                    scores[label] = scores[label].max(gamma.value());
+                    let key = (distance, std::cmp::Reverse(gamma), h, s);
+                    if best.is_none_or(|b| key < b) {
+                        best = Some(key);
+                    }
+                    true
+                };
+                for &s in longer {
+                    if !visit(s) {
+                        break;
+                    }
+                }
+                for &s in shorter.iter().rev() {
+                    if !visit(s) {
+                        break;
+                    }
+                }
+            }
+            for (o, s) in overall.iter_mut().zip(scores) {
+                *o = o.max(s);
+            }
+            each.push(scores);
+        }
+        let (distance, std::cmp::Reverse(confidence), h, s) = best?;
+        Some((
+            d.build_match(texts, h, s, distance, confidence, overall),
+            each,
+        ))
+    }
+
+    /// The graph search gives exactly what the references give: the pair, its distance, γA,
+    /// the sentence chosen among ties, and every hypothesis's class scores.
+    fn assert_same_as_by_pairs(
+        d: &Docks,
+        texts: &[&str],
+        phones: &[Vec<Phone>],
+    ) -> Result<(), proptest::test_runner::TestCaseError> {
+        let fast = d.analyse(texts, phones);
+        proptest::prop_assert_eq!(&fast, &analyse_by_pairs(d, texts, phones), "{:?}", texts);
+        proptest::prop_assert_eq!(
+            fast.map(|(m, _)| m),
+            d.best_match_exhaustive(texts, phones),
+            "{:?}",
+            texts
+        );
+        Ok(())
+    }
+
+    const WORDS: [&str; 24] = [
+        "go", "left", "right", "the", "it", "pick", "up", "to", "home", "stop", "clean", "table",
+        "what", "time", "please", "can", "you", "a", "drop", "cup", "get", "i", "eye", "moved",
+    ];
+
+    fn words(max: usize) -> impl proptest::strategy::Strategy<Value = String> {
+        proptest::collection::vec(proptest::sample::select(WORDS.to_vec()), 0..max)
+            .prop_map(|w| w.join(" "))
+    }
+
     proptest::proptest! {
-        #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+        #![proptest_config(proptest::test_runner::Config::with_cases(48))]
         #[test]
-        fn skipping_sentences_that_cannot_win_changes_nothing(
-            hyps in proptest::collection::vec(
-                proptest::collection::vec(proptest::sample::select(vec![
-                    "go", "left", "right", "the", "it", "pick", "up", "to", "home", "stop",
-                    "clean", "table", "what", "time", "please", "can", "you", "a", "drop",
-                ]), 1..8),
-                1..10,
-            ),
+        fn the_graph_search_equals_every_pair_on_the_bundled_sentences(
+            texts in proptest::collection::vec(words(9), 1..20),
+            noise in proptest::collection::vec(proptest::collection::vec(0u8..40, 0..40), 0..3),
         ) {
             let (lex, d) = docks();
-            let texts: Vec<String> = hyps.iter().map(|h| h.join(" ")).collect();
+            let texts: Vec<&str> = texts.iter().map(String::as_str).collect();
+            let mut phones: Vec<Vec<Phone>> = texts.iter().map(|t| lex.phonemes(t)).collect();
+            // Phoneme strings no text would give (and no text for them: texts run short).
+            phones.extend(noise.iter().map(|v| super::tests::phones(v)));
+            assert_same_as_by_pairs(&d, &texts, &phones)?;
+        }
+
+        #[test]
+        fn the_graph_search_equals_every_pair_on_random_sentence_sets(
+            sentences in proptest::collection::vec((1usize..8, words(6)), 1..60),
+            texts in proptest::collection::vec(words(7), 1..12),
+        ) {
+            let commands = sentences
+                .iter()
+                .map(|(l, text)| CommandSentence { label: Label::ADVICE[*l - 1], text: text.clone() })
+                .collect();
+            let lex = Lexicon::with_commands(commands, Path::new("random.txt"));
+            let d = Docks::new(&lex);
             let texts: Vec<&str> = texts.iter().map(String::as_str).collect();
             let phones: Vec<Vec<Phone>> = texts.iter().map(|t| lex.phonemes(t)).collect();
-            let pruned = d.best_match(&texts, &phones);
-            proptest::prop_assert_eq!(&pruned, &d.best_match_exhaustive(&texts, &phones));
-            // Each hypothesis's class scores are the exhaustive ones of it alone.
-            let (_, each) = d.analyse(&texts, &phones).unwrap();
-            for (i, scores) in each.iter().enumerate() {
-                let alone = d.best_match_exhaustive(&texts[i..=i], &phones[i..=i]).unwrap();
-                proptest::prop_assert_eq!(*scores, alone.scores);
+            assert_same_as_by_pairs(&d, &texts, &phones)?;
+        }
+    }
+
+    #[test]
+    fn the_graph_search_equals_every_pair_on_the_committed_nbest_lists() {
+        let (lex, d) = docks();
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/speech");
+        let mut lists = 0;
+        let mut dirs = vec![root];
+        while let Some(dir) = dirs.pop() {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.to_string_lossy().ends_with(".nbest.json") {
+                    let sidecar = crate::speech::replay::read_sidecar(
+                        &path.with_extension("").with_extension("wav"),
+                    )
+                    .unwrap();
+                    let texts: Vec<&str> = sidecar.nbest.iter().map(|h| h.text.as_str()).collect();
+                    let phones: Vec<Vec<Phone>> = texts.iter().map(|t| lex.phonemes(t)).collect();
+                    let t0 = std::time::Instant::now();
+                    let fast = d.analyse(&texts, &phones);
+                    let t1 = t0.elapsed();
+                    let r = analyse_by_pairs(&d, &texts, &phones);
+                    eprintln!("TIMING {t1:?} {:?}", t0.elapsed() - t1);
+                    assert_eq!(fast, r, "{}", path.display());
+                    lists += 1;
+                }
             }
         }
+        assert!(lists > 300, "{lists} lists");
+    }
+
+    #[test]
+    fn hypotheses_too_long_for_the_graph_are_matched_pair_by_pair() {
+        let (lex, d) = docks();
+        let long = ["go left please "; 30].concat();
+        let texts = ["go lift", long.as_str(), "stop"];
+        let phones: Vec<Vec<Phone>> = texts.iter().map(|t| lex.phonemes(t)).collect();
+        assert!(phones[1].len() > GRAPH_MAX_TOKENS);
+        assert_same_as_by_pairs(&d, &texts, &phones).unwrap();
+        // A sentence too long for the graph: everything goes pair by pair.
+        let p = Path::new("long.txt");
+        let mut commands = vec![CommandSentence {
+            label: Label::GoLeft,
+            text: long.clone(),
+        }];
+        commands.push(CommandSentence {
+            label: Label::Abort,
+            text: "stop".into(),
+        });
+        let lex = Lexicon::with_commands(commands, p);
+        let d = Docks::new(&lex);
+        assert!(d.graph.is_none());
+        let phones: Vec<Vec<Phone>> = texts.iter().map(|t| lex.phonemes(t)).collect();
+        assert_same_as_by_pairs(&d, &texts, &phones).unwrap();
+        assert_eq!(d.best_match(&texts, &phones).unwrap().distance, 0);
+    }
+
+    #[test]
+    fn the_graph_shares_prefixes_and_endings() {
+        let (_, d) = docks();
+        let g = d.graph.as_ref().unwrap();
+        let tokens: usize = d.sentences.iter().map(|s| s.phones.len()).sum();
+        // 2,662 sentences of 50,000 tokens: fewer than one edge in ten tokens.
+        assert!(
+            g.edges.len() * 10 < tokens,
+            "{} edges, {tokens} tokens",
+            g.edges.len()
+        );
     }
 
     #[test]

@@ -243,17 +243,38 @@ impl Lexicon {
     /// Phonemes of a text, with [`Phone::BOUNDARY`] between words.
     pub fn phonemes(&self, text: &str) -> Vec<Phone> {
         let mut out = Vec::new();
-        for word in normalize(text) {
-            let phones = self.word_phones(&word);
-            if phones.is_empty() {
-                continue;
+        // Plain lower-case words (what the recognisers' lists hold once tidied) are their own
+        // normal form: no need to allocate every word anew.
+        if text.bytes().all(|b| b.is_ascii_lowercase() || b == b' ') {
+            for word in text.split(' ').filter(|w| !w.is_empty()) {
+                self.push_word(&mut out, word);
             }
-            if !out.is_empty() {
-                out.push(Phone::BOUNDARY);
+        } else {
+            for word in normalize(text) {
+                self.push_word(&mut out, &word);
             }
-            out.extend(phones);
         }
         out
+    }
+
+    /// Appends a normalized word's phonemes (after a boundary if `out` has some already); a
+    /// word without phonemes adds nothing.
+    fn push_word(&self, out: &mut Vec<Phone>, word: &str) {
+        let rules;
+        let phones = match self.lookup(word) {
+            Some(p) => p,
+            None => {
+                rules = self.word_phones(word);
+                &rules[..]
+            }
+        };
+        if phones.is_empty() {
+            return;
+        }
+        if !out.is_empty() {
+            out.push(Phone::BOUNDARY);
+        }
+        out.extend_from_slice(phones);
     }
 
     /// Every distinct word of the command sentences, sorted.
@@ -305,6 +326,31 @@ mod tests {
             phones_to_string(&lex.phonemes("<s> go(2) [noise] left </s>")),
             "G OW | L EH F T"
         );
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+        #[test]
+        fn plain_words_skip_normalizing_without_changing_the_phonemes(
+            text in "[a-z ]{0,40}|[a-z' .]{0,20}",
+        ) {
+            let lex = Lexicon::bundled();
+            let slow: Vec<Phone> = {
+                let mut out = Vec::new();
+                for word in normalize(&text) {
+                    let p = lex.word_phones(&word);
+                    if p.is_empty() {
+                        continue;
+                    }
+                    if !out.is_empty() {
+                        out.push(Phone::BOUNDARY);
+                    }
+                    out.extend(p);
+                }
+                out
+            };
+            proptest::prop_assert_eq!(lex.phonemes(&text), slow);
+        }
     }
 
     #[test]
