@@ -330,6 +330,12 @@ impl Decoder {
             "yes",
             "-remove_silence",
             "no",
+            // The microphone's decoder skips the second, flat-lexicon pass: it runs over the
+            // whole utterance once speech has ended, about 0.1 s of the 0.12 s left after a
+            // 1-second command; the tree pass and the lattice's N-best stay (docs/speech.md).
+            // Files keep it, so their results and sidecars stay as they were.
+            "-fwdflat",
+            if live { "no" } else { "yes" },
             // At most 4000 active HMMs a frame (the library's default is 30000): decoding a
             // 1-second command takes about half the time, and on the committed recordings
             // the labels are as accurate (docs/speech.md).

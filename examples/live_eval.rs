@@ -1,0 +1,71 @@
+//! The microphone path's accuracy and latency on a manifest's recordings: every recording is
+//! fed to the live decoder in 0.1 s chunks, followed by the end-pointer's 0.8 s of silence,
+//! as `apprentice listen` would feed it, and the result is read once it has all been fed.
+//! `apprentice speech-eval` measures the files' decoder; this measures the microphone's
+//! (running cepstral mean, no flat-lexicon pass), in manifest order.
+//!
+//! ```sh
+//! cargo run --release --example live_eval -- recordings/speech/tune.tsv
+//! APPRENTICE_POCKETSPHINX_ARGS="-fwdflat yes" cargo run --release --example live_eval -- recordings/speech/tune.tsv
+//! ```
+
+use std::path::Path;
+use std::time::Duration;
+
+use anyhow::Context as _;
+use apprentice::speech::audio::read_wav;
+use apprentice::speech::{eval, Backend, SpeechChannel, SpeechError};
+
+fn main() -> anyhow::Result<()> {
+    let manifest = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "recordings/speech/tune.tsv".into());
+    let items = eval::read_manifest(Path::new(&manifest))?;
+    let mut channel = SpeechChannel::new(Backend::Pocketsphinx)?;
+    let (mut right, mut accepted, mut commands, mut rejected, mut unrelated) = (0, 0, 0, 0, 0);
+    let mut finish = Vec::with_capacity(items.len());
+    let mut empty = 0;
+    for item in &items {
+        let audio = read_wav(&item.file).with_context(|| item.file.display().to_string())?;
+        let mut samples: Vec<f32> = audio.samples.iter().map(|&s| s as f32 / 32768.0).collect();
+        samples.extend(std::iter::repeat_n(0.0, 8_000));
+        let mut live = channel.live(16_000)?;
+        for chunk in samples.chunks(1_600) {
+            live.push(chunk)?;
+        }
+        let t = std::time::Instant::now();
+        // An empty result (no hypothesis) is no advice: a command missed, an unrelated
+        // sentence rejected.
+        let (label, advice) = match live.finish() {
+            Ok((r, _)) => (Some(r.label), r.accepted),
+            Err(SpeechError::Backend { .. }) => {
+                empty += 1;
+                (None, false)
+            }
+            Err(e) => return Err(e.into()),
+        };
+        finish.push(t.elapsed());
+        match item.label {
+            Some(l) => {
+                commands += 1;
+                right += usize::from(label == Some(l));
+                accepted += usize::from(label == Some(l) && advice);
+            }
+            None => {
+                unrelated += 1;
+                rejected += usize::from(!advice);
+            }
+        }
+    }
+    finish.sort();
+    let mean = finish.iter().sum::<Duration>() / finish.len().max(1) as u32;
+    let max = finish.last().copied().unwrap_or_default();
+    println!(
+        "{manifest} (live decoder): right {right}/{commands}, right and accepted \
+         {accepted}/{commands}, unrelated rejected {rejected}/{unrelated}, {empty} without \
+         hypotheses; after the audio ended: mean {:.0} ms, max {:.0} ms",
+        mean.as_secs_f64() * 1e3,
+        max.as_secs_f64() * 1e3
+    );
+    Ok(())
+}
