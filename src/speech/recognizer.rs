@@ -81,13 +81,6 @@ pub trait Recognizer: Send {
     /// Hypotheses for 16 kHz mono audio, best first.
     fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError>;
 
-    /// Hypotheses for a WAV file; by default the file is read and converted, then
-    /// [`Recognizer::recognize`] runs on it.
-    fn recognize_file(&mut self, path: &Path) -> Result<Vec<Hypothesis>, SpeechError> {
-        let audio = read_wav(path)?;
-        self.recognize(&audio)
-    }
-
     /// The N-best list and, where the recogniser has one, the domain search's result.
     fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
         Ok(self.recognize(audio)?.into())

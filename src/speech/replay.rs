@@ -83,10 +83,6 @@ impl Recognizer for Replay {
         ))
     }
 
-    fn recognize_file(&mut self, path: &Path) -> Result<Vec<Hypothesis>, SpeechError> {
-        Ok(read_sidecar(path)?.nbest)
-    }
-
     fn decode_file(&mut self, path: &Path) -> Result<Decoded, SpeechError> {
         let s = read_sidecar(path)?;
         Ok(Decoded {
@@ -115,7 +111,7 @@ mod tests {
         write_sidecar(&wav, &s).unwrap();
         assert!(dir.path().join("get-1.nbest.json").exists());
         assert_eq!(read_sidecar(&wav).unwrap(), s);
-        assert_eq!(Replay.recognize_file(&wav).unwrap(), s.nbest);
+        assert_eq!(Replay.decode_file(&wav).unwrap().nbest, s.nbest);
     }
 
     #[test]
