@@ -75,7 +75,10 @@ pub struct GestureTrainArgs {
     /// Mirrored copies as they are, not varied (the model committed before issue 9's end)
     #[arg(long)]
     pub plain_mirrors: bool,
-    /// Seeded variants (speed, amplitude, position, noise, dropouts) per recording
+    /// Variants keep the recordings' heights (no taller or shorter trainer with the same reach)
+    #[arg(long)]
+    pub same_height: bool,
+    /// Seeded variants (speed, amplitude, height, position, noise, dropouts) per recording
     #[arg(long, default_value_t = Augmentation::default().variants)]
     pub variants: usize,
     /// Absolute lengths instead of lengths relative to the person's size
@@ -191,7 +194,11 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
                     mirror: !a.no_mirror,
                     vary_mirrors: !a.plain_mirrors,
                     variants: a.variants,
-                    ..Augmentation::default()
+                    ..if a.same_height {
+                        Augmentation::same_height()
+                    } else {
+                        Augmentation::default()
+                    }
                 },
                 ..TrainOptions::default()
             };

@@ -2,7 +2,9 @@
 //! of every recording (left and right swapped, `go_left` ↔ `go_right`) makes one-hand gestures
 //! hand-independent, and seeded variants change speed, amplitude, position, tracking noise and
 //! dropped frames within the ranges a new trainer shows (issue 9: speed ×0.6–1.6, amplitude
-//! ×0.7–1.3, noise up to σ = 15 mm, dropouts up to 5 %).
+//! ×0.7–1.3, noise up to σ = 15 mm, dropouts up to 5 %), and the trainer's height with the
+//! same reach: features are scaled by the person's height (the depth of a hanging hand), and a
+//! taller or shorter trainer's sideways and forward reach need not scale with it.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -31,6 +33,15 @@ pub struct Augmentation {
     pub dropouts: f64,
     /// Sideways and depth shift of the whole person, metres, drawn up to ± this.
     pub shift: f64,
+    /// A variant's performer's height relative to the recording's, drawn log-uniformly in
+    /// this range, with the same sideways and forward reach ([`scale_height`]). Absent in
+    /// models saved before it: (1, 1), the recordings' heights.
+    #[serde(default = "same_height")]
+    pub height: (f64, f64),
+}
+
+fn same_height() -> (f64, f64) {
+    (1.0, 1.0)
 }
 
 impl Default for Augmentation {
@@ -48,6 +59,10 @@ impl Default for Augmentation {
             noise: 0.015,
             dropouts: 0.05,
             shift: 0.5,
+            // The training set's bodies span ×0.92–1.08 and new trainers' ×0.66–1.40
+            // (recordings/gestures/*.toml with each repetition's ±8 %): the varied copies cover
+            // that (docs/gesture.md: *Very tall and very short trainers*).
+            height: (0.7, 1.4),
         }
     }
 }
@@ -59,6 +74,15 @@ impl Augmentation {
             mirror: false,
             vary_mirrors: false,
             variants: 0,
+            ..Augmentation::same_height()
+        }
+    }
+
+    /// The default without other heights (`--same-height`): variants keep the recordings'
+    /// heights.
+    pub fn same_height() -> Self {
+        Augmentation {
+            height: same_height(),
             ..Augmentation::default()
         }
     }
@@ -87,10 +111,11 @@ impl Augmentation {
         out
     }
 
-    /// One variant: a random speed, amplitude, shift, noise and dropouts.
+    /// One variant: a random speed, amplitude, height, shift, noise and dropouts.
     pub fn vary(&self, frames: &[Frame], rng: &mut ChaCha8Rng) -> Vec<Frame> {
         let speed = rng.random_range(self.speed.0..=self.speed.1);
         let amplitude = rng.random_range(self.amplitude.0..=self.amplitude.1);
+        let height = draw_height(self.height, rng);
         let shift = [
             rng.random_range(-self.shift..=self.shift),
             0.0,
@@ -98,7 +123,10 @@ impl Augmentation {
         ];
         let noise = rng.random_range(0.0..=self.noise);
         let dropouts = rng.random_range(0.0..=self.dropouts);
-        let mut out = scale_amplitude(&resample(frames, speed), amplitude);
+        let mut out = scale_height(
+            &scale_amplitude(&resample(frames, speed), amplitude),
+            height,
+        );
         for f in &mut out {
             for p in f.joints.iter_mut().flatten() {
                 for k in 0..3 {
@@ -113,6 +141,17 @@ impl Augmentation {
             i == 1 || i - 1 == last || !rng.random_bool(dropouts)
         });
         out
+    }
+}
+
+/// A height factor drawn log-uniformly from `range` (as likely ×k as ×1/k about its middle);
+/// drawn only when the range is not a single value, so `--same-height` trains the model that
+/// was trained before heights were varied.
+fn draw_height(range: (f64, f64), rng: &mut ChaCha8Rng) -> f64 {
+    if range.0 < range.1 {
+        rng.random_range(range.0.ln()..=range.1.ln()).exp()
+    } else {
+        range.0
     }
 }
 
@@ -199,9 +238,35 @@ pub fn scale_amplitude(frames: &[Frame], amplitude: f64) -> Vec<Frame> {
         .collect()
 }
 
+/// The same performance by a person `height` times as tall whose arms reach as far sideways
+/// and forward: every hand's height relative to the head ×`height`, its x and z as they are.
+/// Features divide every length by the person's height, so to them this is the recording's
+/// trainer with sideways and forward reach ×1/`height`: what a trainer of another build shows.
+/// A frame whose head was lost uses the last head seen.
+pub fn scale_height(frames: &[Frame], height: f64) -> Vec<Frame> {
+    if height == 1.0 {
+        return frames.to_vec();
+    }
+    let mut head = frames.iter().find_map(|f| f.joints[0]);
+    frames
+        .iter()
+        .map(|f| {
+            let mut g = *f;
+            head = f.joints[0].or(head);
+            if let Some(head) = head {
+                for p in g.joints.iter_mut().skip(1).flatten() {
+                    p[1] = head[1] + height * (p[1] - head[1]);
+                }
+            }
+            g
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gesture::features::{FeatureExtractor, FeatureOptions};
     use crate::gesture::synth::{repetition, Hand};
 
     #[test]
@@ -224,6 +289,54 @@ mod tests {
                 })
         });
         assert!(close, "mirroring twice is the identity");
+    }
+
+    /// The size the features are scaled by, as the stream estimates it.
+    fn size(frames: &[Frame]) -> f64 {
+        let mut fx = FeatureExtractor::new(FeatureOptions::default());
+        frames.iter().for_each(|f| {
+            fx.push(f);
+        });
+        fx.size()
+    }
+
+    /// A trainer of another height with the same reach: heights below the head scale (so
+    /// does the size the features divide by), sideways and forward positions do not.
+    #[test]
+    fn a_variant_of_another_height_keeps_the_reach() {
+        let frames = repetition(Label::Drop, 5, Some(Hand::Right));
+        let tall = scale_height(&frames, 1.3);
+        assert!((size(&tall) / size(&frames) - 1.3).abs() < 0.01);
+        for (a, b) in frames.iter().zip(&tall) {
+            let (Some(p), Some(q), Some([_, head, _])) = (a.joints[2], b.joints[2], a.joints[0])
+            else {
+                continue;
+            };
+            assert!(p[0] == q[0] && p[2] == q[2]);
+            assert!((q[1] - head - 1.3 * (p[1] - head)).abs() < 1e-9);
+        }
+        assert_eq!(scale_height(&frames, 1.0), frames);
+    }
+
+    /// The training set's bodies span ×0.92–1.08, new trainers' ×0.66–1.40: the varied
+    /// copies cover the new trainers' heights; the recordings stay as they are.
+    #[test]
+    fn varied_copies_span_the_new_trainers_heights() {
+        let recordings: Vec<Vec<Frame>> = (0..8)
+            .map(|seed| repetition(Label::Get, seed, Some(Hand::Right)))
+            .collect();
+        let span = |a: Augmentation| {
+            let copies = a.apply(&recordings, 3);
+            assert_eq!(copies[..8], recordings[..]);
+            let sizes: Vec<f64> = copies[8..].iter().map(|r| size(r)).collect();
+            let lo = sizes.iter().copied().fold(f64::MAX, f64::min);
+            let hi = sizes.iter().copied().fold(f64::MIN, f64::max);
+            (lo, hi)
+        };
+        let (lo, hi) = span(Augmentation::same_height());
+        assert!(lo > 0.85 && hi < 1.15, "{lo} {hi}");
+        let (lo, hi) = span(Augmentation::default());
+        assert!(lo < 0.8 && hi > 1.2, "{lo} {hi}");
     }
 
     #[test]
