@@ -825,6 +825,39 @@ fn third_fresh_held_out_trainers_as_measured() {
     assert_fresh_set_as_measured(FRESH3, &fresh3_trainers(), min, |_, _| {});
 }
 
+/// Very short and very tall trainers whose sideways and forward reach is the training set's
+/// (the synthesiser's bodies: heights scale, reach does not), at the ends of the profiles'
+/// range, on tuning seeds (9101–9103, never reported): the features divide every length by the
+/// height, so to them these trainers' arms are ×1.5 and ×0.7. With training copies of other
+/// heights (`Augmentation::height`) the short one is ≥ 88 % right (77.5 % before) and the pair
+/// ≥ 88 % (82.5 % before); docs/gesture.md, *Very tall and very short trainers*.
+#[test]
+fn trainers_of_other_heights_with_the_same_reach_are_recognised() {
+    let model = committed_model();
+    let tmp = tempfile::tempdir().unwrap();
+    let (mut right, mut total) = (0, 0);
+    for size in [0.65, 1.4] {
+        let trainer = profile::Trainer {
+            size,
+            ..profile::Trainer::default()
+        };
+        let (mut r, mut n) = (0, 0);
+        for seed in 9101..=9103 {
+            let dir = tmp.path().join(format!("{size}-{seed}"));
+            synth::write_trainer_recordings(&dir, "size-only", &trainer, seed).unwrap();
+            let report = apprentice::gesture::eval::Report::of_dir(&model, &dir).unwrap();
+            r += report.confusion.correct();
+            n += report.confusion.total();
+        }
+        if size < 1.0 {
+            assert!(r as f64 >= 0.88 * n as f64, "size {size}: {r}/{n}");
+        }
+        right += r;
+        total += n;
+    }
+    assert!(right as f64 >= 0.88 * total as f64, "{right}/{total}");
+}
+
 /// Mirroring and body-relative features: a left-handed `get` by a small trainer far away is
 /// the right-handed `get` the training set mostly shows.
 #[test]
