@@ -1,5 +1,7 @@
 //! An OpenAI-compatible `/v1/audio/transcriptions` endpoint (whisper.cpp server,
-//! faster-whisper-server, LocalAI): a multipart upload of the WAV, the 1-best text back.
+//! faster-whisper-server, LocalAI, `scripts/whisper-server`): a multipart upload of the WAV,
+//! the 1-best text back. It asks for `verbose_json` and keeps the segments' `avg_logprob` and
+//! `no_speech_prob` when the server gives them; a reply with only `{"text": …}` is as good.
 
 use serde_json::Value;
 
@@ -61,7 +63,7 @@ impl OpenAi {
         for (name, value) in [
             ("model", self.model.as_str()),
             ("language", self.language.as_str()),
-            ("response_format", "json"),
+            ("response_format", "verbose_json"),
         ] {
             body.extend_from_slice(
                 format!(
@@ -82,7 +84,9 @@ impl OpenAi {
     }
 }
 
-/// The text of a transcription reply, `{"text": "…"}`.
+/// The text of a transcription reply, `{"text": "…"}`, with `verbose_json`'s
+/// `segments[].avg_logprob` and `no_speech_prob` when present (each the mean over the
+/// segments that have it, weighed by their tokens: a whole utterance's figure).
 pub fn parse_response(body: &str) -> Result<Vec<Hypothesis>, SpeechError> {
     let bad = |m: String| SpeechError::backend("openai", m);
     let v: Value =
@@ -95,7 +99,26 @@ pub fn parse_response(body: &str) -> Result<Vec<Hypothesis>, SpeechError> {
     if text.is_empty() {
         return Err(bad("empty result: nothing was recognised".into()));
     }
-    Ok(vec![Hypothesis::new(text, None)])
+    let segments = v.get("segments").and_then(Value::as_array);
+    let mean = |key: &str| {
+        let (sum, weight) = segments?
+            .iter()
+            .filter_map(|s| {
+                let x = s.get(key)?.as_f64().filter(|x| x.is_finite())?;
+                let tokens = s
+                    .get("tokens")
+                    .and_then(Value::as_array)
+                    .map_or(0, Vec::len);
+                Some((x, tokens.max(1) as f64))
+            })
+            .fold((0.0, 0.0), |(s, w), (x, n)| (s + x * n, w + n));
+        (weight > 0.0).then(|| sum / weight)
+    };
+    Ok(vec![Hypothesis {
+        avg_logprob: mean("avg_logprob"),
+        no_speech_prob: mean("no_speech_prob"),
+        ..Hypothesis::new(text, None)
+    }])
 }
 
 impl Recognizer for OpenAi {
@@ -155,12 +178,50 @@ mod tests {
         assert!(head.contains(&format!("authorization: bearer {KEY}")));
         let body = String::from_utf8_lossy(&req.body);
         assert!(body.contains("name=\"model\"\r\n\r\nwhisper-1\r\n"));
+        assert!(body.contains("name=\"response_format\"\r\n\r\nverbose_json\r\n"));
         assert!(body.contains("filename=\"utterance.wav\""));
         let wav = audio.to_wav_bytes();
         assert!(
             req.body.windows(wav.len()).any(|w| w == wav),
             "the WAV is in the body"
         );
+    }
+
+    #[test]
+    fn verbose_json_scores_are_kept_and_a_text_only_reply_still_works() {
+        // What scripts/whisper-server (and OpenAI's API) answer to `verbose_json`: two
+        // segments, of 4 and 2 tokens, give the token-weighed means.
+        let verbose = r#"{"task": "transcribe", "language": "en", "duration": 2.1,
+            "text": " Go left, please.",
+            "segments": [
+                {"id": 0, "text": " Go left,", "tokens": [1, 2, 3, 4],
+                 "avg_logprob": -0.3, "no_speech_prob": 0.02, "temperature": 0.0},
+                {"id": 1, "text": " please.", "tokens": [5, 6],
+                 "avg_logprob": -0.9, "no_speech_prob": 0.08, "temperature": 0.0}]}"#;
+        let (url, _rx) = start(vec![
+            Reply::new(200, verbose),
+            Reply::new(200, r#"{"text": "go left"}"#),
+            Reply::new(200, r#"{"text": "go", "segments": [{"text": "go"}]}"#),
+        ]);
+        let audio = Audio {
+            samples: vec![0; 160],
+        };
+        let mut c = client(&url);
+        let h = &c.recognize(&audio).unwrap()[0];
+        assert_eq!(h.text, "Go left, please.");
+        let lp = h.avg_logprob.unwrap();
+        assert!((lp - (4.0 * -0.3 + 2.0 * -0.9) / 6.0).abs() < 1e-12, "{lp}");
+        let ns = h.no_speech_prob.unwrap();
+        assert!((ns - (4.0 * 0.02 + 2.0 * 0.08) / 6.0).abs() < 1e-12, "{ns}");
+        // A server that ignores `verbose_json` and answers with the text alone…
+        let h = &c.recognize(&audio).unwrap()[0];
+        assert_eq!(
+            (h.text.as_str(), h.avg_logprob, h.no_speech_prob),
+            ("go left", None, None)
+        );
+        // …or segments without the scores: the text, no scores made up.
+        let h = &c.recognize(&audio).unwrap()[0];
+        assert_eq!((h.avg_logprob, h.no_speech_prob), (None, None));
     }
 
     #[test]
@@ -173,6 +234,16 @@ mod tests {
             ),
             (429, r#"{"error": {"message": "slow down"}}"#, "HTTP 429"),
             (500, "", "HTTP 500, server error"),
+            (
+                400,
+                r#"{"error": {"message": "could not read the audio file", "type": "invalid_request_error", "param": "file", "code": null}}"#,
+                "HTTP 400, bad request: could not read the audio file",
+            ),
+            (
+                404,
+                r#"{"error": {"message": "no such endpoint: /v1/x", "type": "not_found_error"}}"#,
+                "HTTP 404, no such endpoint: no such endpoint: /v1/x",
+            ),
             (200, "<html>", "malformed JSON"),
             (200, r#"{"text": "  "}"#, "empty result"),
             (200, r#"{"words": []}"#, "malformed reply"),

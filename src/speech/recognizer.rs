@@ -10,12 +10,19 @@ use super::audio::{read_wav, Audio};
 use super::SpeechError;
 
 /// One recognition hypothesis: its text and the backend's score where it gives one
-/// (PocketSphinx: log path score; Google: confidence of the top alternative).
+/// (PocketSphinx: log path score; Google: confidence of the top alternative), and what a
+/// Whisper-class server says of its transcript (OpenAI's `verbose_json` segments).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Hypothesis {
     pub text: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub score: Option<f64>,
+    /// The mean log-probability of the transcript's tokens (natural log; 0 is certain).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub avg_logprob: Option<f64>,
+    /// The recogniser's probability that the audio holds no speech at all.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub no_speech_prob: Option<f64>,
 }
 
 impl Hypothesis {
@@ -23,6 +30,8 @@ impl Hypothesis {
         Hypothesis {
             text: text.into(),
             score,
+            avg_logprob: None,
+            no_speech_prob: None,
         }
     }
 }
