@@ -8,20 +8,24 @@ use apprentice::speech::eval::{evaluate, read_manifest, DEFAULT_MANIFEST, REJECT
 use apprentice::speech::lexicon::Lexicon;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
 use apprentice::speech::roc::{self, Which};
+use apprentice::speech::transcripts::Transcripts;
 use apprentice::speech::{
     mic, Backend, BackendConfig, ConfidenceRule, NbestParams, SpeechChannel, SpeechResult,
 };
+
+fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
+    Ok(match sentences {
+        Some(p) => Lexicon::from_commands_file(p)?,
+        None => Lexicon::bundled().clone(),
+    })
+}
 
 fn channel(
     asr: Backend,
     sentences: Option<&Path>,
     rule: ConfidenceRule,
 ) -> anyhow::Result<SpeechChannel> {
-    let lexicon = match sentences {
-        Some(p) => Lexicon::from_commands_file(p)?,
-        None => Lexicon::bundled().clone(),
-    };
-    let ch = SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon)
+    let ch = SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon(sentences)?)
         .with_context(|| format!("cannot start the {asr} recogniser"))?;
     Ok(ch.with_rule(rule))
 }
@@ -223,6 +227,43 @@ pub struct SpeechEvalArgs {
     /// Also draw accuracy against rejection over the threshold, both confidences, as a PNG.
     #[arg(long)]
     pub roc: Option<PathBuf>,
+    /// Replay a 1-best recogniser's stored transcripts (`recordings/speech/whisper/MODEL.tsv`)
+    /// instead of running `--asr`: the same figures without the server.
+    #[arg(long, conflicts_with = "save_transcripts")]
+    pub transcripts: Option<PathBuf>,
+    /// Also store every recording's 1-best (text, avg_logprob, no_speech_prob) in this file,
+    /// added to the recordings it already holds, for `--transcripts`.
+    #[arg(long)]
+    pub save_transcripts: Option<PathBuf>,
+}
+
+/// Stores the 1-best of every result of `report` in `path`; a recording the recogniser
+/// failed on for another reason than an empty result stops it (nothing is written).
+fn save_transcripts(report: &apprentice::speech::eval::Report, path: &Path) -> anyhow::Result<()> {
+    let mut t = Transcripts::read_or_empty(path)?;
+    for (file, _, result) in &report.results {
+        let entry = match result {
+            Some(r) => r.nbest.first().cloned(),
+            None => {
+                let why = report
+                    .failures
+                    .iter()
+                    .find(|(f, _)| f == file)
+                    .map_or("no result", |(_, e)| e.as_str());
+                anyhow::ensure!(
+                    why.contains("empty result"),
+                    "{}: {why}; no transcripts written",
+                    file.display()
+                );
+                None
+            }
+        };
+        t.insert(file, entry);
+    }
+    t.write(path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    eprintln!("wrote {} ({} recordings)", path.display(), t.len());
+    Ok(())
 }
 
 pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
@@ -236,12 +277,23 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
         ratio_threshold: args.ratio_threshold,
         ..NbestParams::default()
     };
-    let mut ch = channel(args.asr, args.sentences.as_deref(), args.confidence)?.with_params(params);
+    let mut ch = match &args.transcripts {
+        Some(t) => SpeechChannel::with_recognizer(
+            Box::new(Transcripts::read(t)?),
+            lexicon(args.sentences.as_deref())?,
+        )
+        .with_rule(args.confidence),
+        None => channel(args.asr, args.sentences.as_deref(), args.confidence)?,
+    }
+    .with_params(params);
     if args.one_best {
         // What a 1-best server returns: one text, no domain search to verify it with.
         ch = ch.with_nbest_limit(1).without_domain();
     }
     let report = evaluate(&mut ch, &items);
+    if let Some(path) = &args.save_transcripts {
+        save_transcripts(&report, path)?;
+    }
     let curves = [Which::Paper, Which::Nbest, Which::Product].map(|w| (w, roc::curve(&report, w)));
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

@@ -24,6 +24,7 @@ pub mod recognizer;
 pub mod replay;
 pub mod roc;
 pub mod templates;
+pub mod transcripts;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
