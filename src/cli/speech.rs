@@ -4,13 +4,16 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use apprentice::speech::eval::{evaluate, read_manifest, DEFAULT_MANIFEST, REJECT_BELOW};
+use apprentice::speech::eval::{
+    evaluate, read_manifest, sweep_one_best, DEFAULT_MANIFEST, REJECT_BELOW,
+};
 use apprentice::speech::lexicon::Lexicon;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
 use apprentice::speech::roc::{self, Which};
 use apprentice::speech::transcripts::Transcripts;
 use apprentice::speech::{
-    mic, Backend, BackendConfig, ConfidenceRule, NbestParams, SpeechChannel, SpeechResult,
+    mic, Backend, BackendConfig, ConfidenceRule, NbestParams, OneBestParams, SpeechChannel,
+    SpeechResult,
 };
 
 fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
@@ -231,10 +234,62 @@ pub struct SpeechEvalArgs {
     /// instead of running `--asr`: the same figures without the server.
     #[arg(long, conflicts_with = "save_transcripts")]
     pub transcripts: Option<PathBuf>,
+    /// The 1-best rule's thresholds (used for a single hypothesis, e.g. a Whisper server's):
+    /// γ of the best class at least…
+    #[arg(long, default_value_t = OneBestParams::default().min_gamma)]
+    pub min_gamma: f64,
+    /// …its margin over the second-best class's γ at least…
+    #[arg(long, default_value_t = OneBestParams::default().min_margin)]
+    pub min_margin: f64,
+    /// …the recogniser's avg_logprob at least (`-inf`: no gate)…
+    #[arg(long, default_value_t = OneBestParams::default().min_logprob, allow_negative_numbers = true)]
+    pub min_logprob: f64,
+    /// …and its no_speech_prob at most (1: no gate).
+    #[arg(long, default_value_t = OneBestParams::default().max_no_speech)]
+    pub max_no_speech: f64,
+    /// Also sweep the 1-best rule's thresholds over these results and print the best settings
+    /// (how its defaults were chosen, on the tuning set).
+    #[arg(long)]
+    pub sweep_one_best: bool,
     /// Also store every recording's 1-best (text, avg_logprob, no_speech_prob) in this file,
     /// added to the recordings it already holds, for `--transcripts`.
     #[arg(long)]
     pub save_transcripts: Option<PathBuf>,
+}
+
+/// The best settings of the 1-best rule over `report`, and where the given one stands.
+fn print_sweep(report: &apprentice::speech::eval::Report, params: &NbestParams) {
+    let points = sweep_one_best(report, params.accept);
+    let row = |rank: String, p: &apprentice::speech::eval::OneBestPoint| {
+        let o = &p.params;
+        println!(
+            "  {rank:>6}  γ ≥ {:.2}  margin ≥ {:.2}  avg_logprob ≥ {:>5.2}  no_speech ≤ {:.1}  \
+             right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
+            o.min_gamma,
+            o.min_margin,
+            o.min_logprob,
+            o.max_no_speech,
+            p.right,
+            p.total,
+            p.rejected,
+            p.ood_total,
+            p.criterion()
+        );
+    };
+    println!(
+        "1-best rule, {} settings, best first (right and accepted + rejected shares):",
+        points.len()
+    );
+    for (i, p) in points.iter().take(15).enumerate() {
+        row(format!("{}", i + 1), p);
+    }
+    if let Some((i, p)) = points
+        .iter()
+        .enumerate()
+        .find(|(_, p)| p.params == params.one_best)
+    {
+        row(format!("#{}", i + 1), p);
+    }
 }
 
 /// Stores the 1-best of every result of `report` in `path`; a recording the recogniser
@@ -275,6 +330,12 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
         accept: args.accept,
         temperature: args.temperature,
         ratio_threshold: args.ratio_threshold,
+        one_best: OneBestParams {
+            min_gamma: args.min_gamma,
+            min_margin: args.min_margin,
+            min_logprob: args.min_logprob,
+            max_no_speech: args.max_no_speech,
+        },
         ..NbestParams::default()
     };
     let mut ch = match &args.transcripts {
@@ -293,6 +354,9 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     let report = evaluate(&mut ch, &items);
     if let Some(path) = &args.save_transcripts {
         save_transcripts(&report, path)?;
+    }
+    if args.sweep_one_best {
+        print_sweep(&report, &params);
     }
     let curves = [Which::Paper, Which::Nbest, Which::Product].map(|w| (w, roc::curve(&report, w)));
     if args.json {

@@ -180,6 +180,7 @@ pub fn speech(manifest: &Path, rule: ConfidenceRule) -> Result<Pool, PoolError> 
         ConfidenceRule::Paper => "paper",
         ConfidenceRule::Nbest => "nbest",
         ConfidenceRule::Verified => "verified",
+        ConfidenceRule::OneBest => "one_best",
     };
     let mut h = Sha256::new();
     h.update(format!(

@@ -32,9 +32,13 @@ pub enum ConfidenceRule {
     /// The product's: the command sentence of the domain (grammar) search, verified against
     /// the open-vocabulary search by their acoustic likelihood ratio; rejects below the
     /// acceptance threshold. Without a domain search (cloud recognisers, old sidecars) it is
-    /// the N-best confidence.
+    /// the N-best confidence, or for a single hypothesis the 1-best rule.
     #[default]
     Verified,
+    /// For a recogniser that gives one text (a Whisper-class server): DOCKS's γ of the text's
+    /// best class, its margin over the second-best class and the recogniser's own scores
+    /// (avg_logprob, no_speech_prob) must all pass their thresholds ([`OneBestParams`]).
+    OneBest,
 }
 
 /// The parameters of the N-best confidence (chosen on the tuning recordings only).
@@ -52,6 +56,117 @@ pub struct NbestParams {
     /// S: how fast the verified confidence rises with the ratio around θρ (it only spreads
     /// the confidence, so that thresholds other than ½ sweep ρ's range; not tuned).
     pub ratio_scale: f64,
+    /// The 1-best rule's thresholds.
+    pub one_best: OneBestParams,
+}
+
+/// The thresholds of the 1-best rule (chosen on the tuning set only, docs/speech.md).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OneBestParams {
+    /// γ of the best class at least this…
+    pub min_gamma: f64,
+    /// …at least this far above the second-best class's γ…
+    pub min_margin: f64,
+    /// …the recogniser's mean token log-probability at least this (when it gives one)…
+    pub min_logprob: f64,
+    /// …and its no-speech probability at most this (when it gives one).
+    pub max_no_speech: f64,
+}
+
+impl Default for OneBestParams {
+    fn default() -> Self {
+        // Chosen on the tuning set through tiny.en (`speech-eval --transcripts
+        // recordings/speech/whisper/tiny.en.tsv --manifest recordings/speech/tune.tsv
+        // --sweep-one-best`): 133/168 commands right and accepted, 32/32 unrelated rejected.
+        // Whisper's avg_logprob and no_speech_prob gained nothing there and stay off.
+        OneBestParams {
+            min_gamma: 0.65,
+            min_margin: 0.1,
+            min_logprob: f64::NEG_INFINITY,
+            max_no_speech: 1.0,
+        }
+    }
+}
+
+/// What the 1-best rule looks at, kept in the result (for the tuning sweep and the evidence).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OneBestEvidence {
+    /// γ of the text's best class (DOCKS), and that class.
+    pub gamma: f64,
+    pub label: Label,
+    /// γ of the best class minus γ of the second best.
+    pub margin: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub avg_logprob: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub no_speech_prob: Option<f64>,
+}
+
+/// How wide the 1-best rule's logistics are, per piece of evidence (γ and margin, log-prob in
+/// nats, no-speech probability): they only spread the confidence, so that thresholds other
+/// than ½ sweep each piece's range; not tuned.
+const ONE_BEST_SCALES: [f64; 4] = [0.05, 0.05, 0.1, 0.05];
+
+impl OneBestEvidence {
+    /// The evidence of a hypothesis whose class scores (γ of its closest sentence of each
+    /// class, indexed by `Label::index`) are `gammas`; ties of γ go to `tie`'s class.
+    pub fn new(gammas: &[f64; 8], tie: Label, h: &Hypothesis) -> OneBestEvidence {
+        let label = Label::ADVICE.into_iter().fold(tie, |best, l| {
+            if gammas[l.index()] > gammas[best.index()] {
+                l
+            } else {
+                best
+            }
+        });
+        let gamma = gammas[label.index()];
+        let second = Label::ADVICE
+            .into_iter()
+            .filter(|l| *l != label)
+            .map(|l| gammas[l.index()])
+            .fold(0.0, f64::max);
+        OneBestEvidence {
+            gamma,
+            label,
+            margin: gamma - second,
+            avg_logprob: h.avg_logprob,
+            no_speech_prob: h.no_speech_prob,
+        }
+    }
+
+    /// The 1-best confidence: every piece of evidence through a logistic that is ½ at its
+    /// threshold, c = min_i 1 / (1 + exp(−(x_i − t_i) / s_i)) (the no-speech probability
+    /// counted downwards); the weakest piece decides, so c ≥ ½ exactly when all pass. An
+    /// absent threshold (−∞, or a no-speech bound of 1) and an absent score take no part.
+    pub fn confidence(&self, p: &OneBestParams) -> f64 {
+        let logistic = |x: f64, t: f64, s: f64| 1.0 / (1.0 + (-(x - t) / s).exp());
+        let [sg, sm, sl, sn] = ONE_BEST_SCALES;
+        let mut c =
+            logistic(self.gamma, p.min_gamma, sg).min(logistic(self.margin, p.min_margin, sm));
+        if let Some(x) = self.avg_logprob.filter(|_| p.min_logprob.is_finite()) {
+            c = c.min(logistic(x, p.min_logprob, sl));
+        }
+        if let Some(x) = self.no_speech_prob.filter(|_| p.max_no_speech < 1.0) {
+            c = c.min(logistic(p.max_no_speech, x, sn));
+        }
+        // γ = 0 (nothing alike) is no evidence for any class at all.
+        if self.gamma <= 0.0 {
+            0.0
+        } else {
+            c
+        }
+    }
+
+    /// The rule's score of every class: c for the label, c · γ_l / γ for the others.
+    pub fn scores(&self, gammas: &[f64; 8], p: &OneBestParams) -> [f64; 8] {
+        let c = self.confidence(p);
+        let mut out = [0.0; 8];
+        if self.gamma > 0.0 {
+            for l in Label::ADVICE {
+                out[l.index()] = c * (gammas[l.index()] / self.gamma).min(1.0);
+            }
+        }
+        out
+    }
 }
 
 impl Default for NbestParams {
@@ -62,6 +177,7 @@ impl Default for NbestParams {
             accept: 0.5,
             ratio_threshold: -1.0,
             ratio_scale: 4.0,
+            one_best: OneBestParams::default(),
         }
     }
 }
@@ -175,6 +291,58 @@ impl Verdict {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn whispered(lp: Option<f64>, ns: Option<f64>) -> Hypothesis {
+        Hypothesis {
+            avg_logprob: lp,
+            no_speech_prob: ns,
+            ..Hypothesis::new("x", None)
+        }
+    }
+
+    #[test]
+    fn the_one_best_rule_accepts_only_when_every_piece_of_evidence_passes() {
+        let p = OneBestParams {
+            min_gamma: 0.6,
+            min_margin: 0.1,
+            min_logprob: -1.0,
+            max_no_speech: 0.4,
+        };
+        let mut g = [0.0; 8];
+        g[Label::Get.index()] = 0.8;
+        g[Label::Drop.index()] = 0.65;
+        let e = OneBestEvidence::new(&g, Label::GoLeft, &whispered(Some(-0.5), Some(0.1)));
+        assert_eq!(e.label, Label::Get);
+        assert!((e.gamma - 0.8).abs() < 1e-12 && (e.margin - 0.15).abs() < 1e-12);
+        let c = e.confidence(&p);
+        assert!(c > 0.5, "{c}");
+        // The weakest piece decides: the margin, 0.05 above its threshold of 0.1.
+        let margin = 1.0 / (1.0 + (-(0.15 - 0.1) / 0.05f64).exp());
+        assert!((c - margin).abs() < 1e-9, "{c} {margin}");
+        let s = e.scores(&g, &p);
+        assert!((s[Label::Get.index()] - c).abs() < 1e-12);
+        assert!((s[Label::Drop.index()] - c * 0.65 / 0.8).abs() < 1e-12);
+        // Each gate alone rejects: a close second class, an unsure text, likely no speech.
+        g[Label::Drop.index()] = 0.75;
+        let close = OneBestEvidence::new(&g, Label::GoLeft, &whispered(Some(-0.5), Some(0.1)));
+        assert!(close.confidence(&p) < 0.5);
+        g[Label::Drop.index()] = 0.0;
+        for (lp, ns) in [(-1.2, 0.1), (-0.5, 0.6)] {
+            let e = OneBestEvidence::new(&g, Label::GoLeft, &whispered(Some(lp), Some(ns)));
+            assert!(e.confidence(&p) < 0.5, "{lp} {ns}");
+        }
+        // A recogniser without scores: only γ and the margin count.
+        let e = OneBestEvidence::new(&g, Label::GoLeft, &whispered(None, None));
+        assert!(e.confidence(&p) > 0.5);
+        // At exactly a threshold it is ½, accepted; nothing alike at all is 0.
+        let at = OneBestParams {
+            min_gamma: 0.8,
+            ..OneBestParams::default()
+        };
+        assert_eq!(e.confidence(&at), 0.5);
+        let none = OneBestEvidence::new(&[0.0; 8], Label::GoLeft, &whispered(None, None));
+        assert_eq!((none.label, none.confidence(&p)), (Label::GoLeft, 0.0));
+    }
 
     #[test]
     fn weights_follow_the_scores_or_the_rank() {

@@ -11,7 +11,7 @@ use serde::Serialize;
 use crate::advice::Label;
 use crate::error::InputError;
 
-use super::{SpeechChannel, SpeechResult};
+use super::{OneBestParams, SpeechChannel, SpeechResult};
 
 /// The speech recordings' manifest, relative to the working directory.
 pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
@@ -108,6 +108,10 @@ impl Cell {
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct SpeakerScore {
     pub correct: usize,
+    /// Labels right, accepted or not (counted by [`Report::conditions`], where `correct` is
+    /// right and accepted).
+    #[serde(default)]
+    pub right: usize,
     pub total: usize,
     pub ood_rejected: usize,
     pub ood_total: usize,
@@ -191,6 +195,9 @@ impl Report {
             match actual {
                 Some(a) => {
                     s.total += 1;
+                    if r.as_ref().is_some_and(|r| r.label == *a) {
+                        s.right += 1;
+                    }
                     if r.as_ref().is_some_and(|r| r.label == *a && !rejected(r)) {
                         s.correct += 1;
                     }
@@ -283,6 +290,104 @@ pub fn evaluate(channel: &mut SpeechChannel, items: &[Item]) -> Report {
     report
 }
 
+/// One setting of the 1-best rule and what it gives over a report's results.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct OneBestPoint {
+    pub params: OneBestParams,
+    /// Commands right and accepted, of `total`.
+    pub right: usize,
+    pub total: usize,
+    /// Unrelated sentences rejected, of `ood_total`.
+    pub rejected: usize,
+    pub ood_total: usize,
+}
+
+impl OneBestPoint {
+    /// The criterion the 1-best rule was chosen by (declared before the sweep was run): the
+    /// share of commands right and accepted plus the share of unrelated sentences rejected.
+    pub fn criterion(&self) -> f64 {
+        ratio(self.right, self.total) + ratio(self.rejected, self.ood_total)
+    }
+}
+
+/// The thresholds the 1-best rule is chosen from: γ, margin, avg_logprob, no_speech_prob,
+/// each from "off" (no gate) to strict; looser settings first.
+pub fn one_best_grid() -> Vec<OneBestParams> {
+    // Hundredths, each the same f64 as its decimal literal (γ = 0.6 is often exact).
+    let step = |n: i32| f64::from(n) / 100.0;
+    let gammas = (45..=95).step_by(5).map(step);
+    let margins: Vec<f64> = (0..=40).step_by(5).map(step).collect();
+    let logprobs: Vec<f64> = std::iter::once(f64::NEG_INFINITY)
+        .chain((-150..=-30).step_by(10).map(step))
+        .collect();
+    let no_speech: Vec<f64> = std::iter::once(1.0)
+        .chain((10..=90).rev().step_by(10).map(step))
+        .collect();
+    let mut grid = Vec::new();
+    for g in gammas {
+        for &m in &margins {
+            for &l in &logprobs {
+                for &n in &no_speech {
+                    grid.push(OneBestParams {
+                        min_gamma: g,
+                        min_margin: m,
+                        min_logprob: l,
+                        max_no_speech: n,
+                    });
+                }
+            }
+        }
+    }
+    grid
+}
+
+/// Every setting of [`one_best_grid`] over the 1-best evidence of a report's results, best
+/// first by [`OneBestPoint::criterion`]; ties go to more unrelated sentences rejected, then to
+/// the grid's order. A recording the recogniser failed on is a command missed or an unrelated
+/// sentence rejected, whatever the setting.
+pub fn sweep_one_best(report: &Report, accept: f64) -> Vec<OneBestPoint> {
+    let mut points: Vec<OneBestPoint> = one_best_grid()
+        .into_iter()
+        .map(|params| {
+            let mut p = OneBestPoint {
+                params,
+                right: 0,
+                total: 0,
+                rejected: 0,
+                ood_total: 0,
+            };
+            for (_, actual, r) in &report.results {
+                let got = r
+                    .as_ref()
+                    .and_then(|r| r.one_best.as_deref())
+                    .map(|e| (e.label, e.confidence(&params) >= accept));
+                match actual {
+                    Some(a) => {
+                        p.total += 1;
+                        if got == Some((*a, true)) {
+                            p.right += 1;
+                        }
+                    }
+                    None => {
+                        p.ood_total += 1;
+                        if got.is_none_or(|(_, accepted)| !accepted) {
+                            p.rejected += 1;
+                        }
+                    }
+                }
+            }
+            p
+        })
+        .collect();
+    // A stable sort keeps the grid's order among equals.
+    points.sort_by(|a, b| {
+        b.criterion()
+            .total_cmp(&a.criterion())
+            .then(b.rejected.cmp(&a.rejected))
+    });
+    points
+}
+
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
@@ -330,10 +435,20 @@ impl fmt::Display for Report {
         )?;
         writeln!(
             f,
-            "by condition (right and accepted; out-of-domain rejected):"
+            "by condition (right and accepted; labels right; out-of-domain rejected):"
         )?;
         for (name, s) in self.conditions() {
-            s.write_row(f, &name, 10)?;
+            writeln!(
+                f,
+                "  {name:<10} {:>3}/{:<3} {:>6.1}%   right: {}/{}   out-of-domain rejected: {}/{}",
+                s.correct,
+                s.total,
+                100.0 * s.accuracy(),
+                s.right,
+                s.total,
+                s.ood_rejected,
+                s.ood_total
+            )?;
         }
         for (file, e) in &self.failures {
             writeln!(f, "failed: {}: {e}", file.display())?;
@@ -392,10 +507,9 @@ mod tests {
         let r = evaluate(&mut ch, &items);
         assert_eq!((r.correct(), r.total()), (2, 3));
         assert_eq!(r.matrix[Label::Get.index()][Label::GoHome.index()].count, 1);
-        assert_eq!(
-            r.matrix[Label::GoLeft.index()][Label::GoLeft.index()].average(),
-            1.0
-        );
+        // One hypothesis each: the 1-best rule, near 1 for an exact sentence far from others.
+        let exact = r.matrix[Label::GoLeft.index()][Label::GoLeft.index()].average();
+        assert!(exact > 0.99 && exact < 1.0, "{exact}");
         assert_eq!(r.speakers["a"].accuracy(), 0.5);
         assert_eq!(r.ood_rejection().1, 1);
         let text = r.to_string();

@@ -35,7 +35,7 @@ use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 use crate::error::InputError;
 
 pub use audio::Audio;
-pub use confidence::{ConfidenceRule, NbestParams, Verdict};
+pub use confidence::{ConfidenceRule, NbestParams, OneBestEvidence, OneBestParams, Verdict};
 pub use docks::{Docks, DocksMatch};
 pub use lexicon::Lexicon;
 pub use recognizer::{
@@ -138,6 +138,9 @@ pub struct SpeechResult {
     /// The domain search's verdict, when the recogniser ran one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verdict: Option<Box<Verdict>>,
+    /// What the 1-best rule looked at, for a single hypothesis (or under that rule).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub one_best: Option<Box<OneBestEvidence>>,
     /// The paper's λA and γA (the closest pair), whatever the rule.
     pub paper_label: Label,
     pub paper_confidence: Confidence,
@@ -366,12 +369,25 @@ impl SpeechChannel {
             (label, value, c, value.value() >= self.params.accept)
         };
         let (nbest_label, nbest_confidence) = (nbest_rule.0, nbest_rule.1);
+        let one_best = OneBestEvidence::new(&each[0], m.label, &nbest[0]);
         let rule = match (self.rule, &verdict) {
+            (ConfidenceRule::Verified, None) if nbest.len() == 1 => ConfidenceRule::OneBest,
             (ConfidenceRule::Verified, None) => ConfidenceRule::Nbest,
             (rule, _) => rule,
         };
         let (label, confidence, scores, accepted) = match (rule, &verdict) {
             (ConfidenceRule::Paper, _) => (m.label, m.confidence, m.scores, true),
+            (ConfidenceRule::OneBest, _) => {
+                let p = &self.params.one_best;
+                let value = Confidence::clamped(one_best.confidence(p));
+                let scores = one_best.scores(&each[0], p);
+                (
+                    one_best.label,
+                    value,
+                    scores,
+                    value.value() >= self.params.accept,
+                )
+            }
             (ConfidenceRule::Verified, Some(v)) => match v.label {
                 Some(label) => {
                     let value = Confidence::clamped(v.scores[label.index()]);
@@ -396,6 +412,8 @@ impl SpeechChannel {
                 .collect(),
             rule,
             verdict: verdict.map(Box::new),
+            one_best: (nbest.len() == 1 || rule == ConfidenceRule::OneBest)
+                .then(|| Box::new(one_best)),
             paper_label: m.label,
             paper_confidence: m.confidence,
             nbest_label,
@@ -635,9 +653,12 @@ mod tests {
         let r = ch.recognize_audio(&audio).unwrap();
         assert!(!r.accepted && r.advice().is_none(), "{r:?}");
         assert_eq!(r.label, Label::Get);
-        // Without a domain search (a cloud recogniser) the rule is the N-best confidence.
+        // Without a domain search (a cloud recogniser) the rule is the N-best confidence…
         let mut ch = SpeechChannel::with_recognizer(
-            Box::new(Verified(vec![("go left", -26_000.0)], None)),
+            Box::new(Verified(
+                vec![("go left", -26_000.0), ("go lift", -26_300.0)],
+                None,
+            )),
             Lexicon::bundled().clone(),
         );
         let r = ch.recognize_audio(&audio).unwrap();
@@ -646,6 +667,53 @@ mod tests {
             (ConfidenceRule::Nbest, Label::GoLeft, true)
         );
         assert_eq!((r.nbest_label, r.nbest_confidence), (r.label, r.confidence));
+        assert_eq!(r.one_best, None);
+        // …and for a single text (a Whisper server) the 1-best rule.
+        let mut ch = SpeechChannel::with_recognizer(
+            Box::new(Verified(vec![("go left", -26_000.0)], None)),
+            Lexicon::bundled().clone(),
+        );
+        let r = ch.recognize_audio(&audio).unwrap();
+        assert_eq!(
+            (r.rule, r.label, r.accepted),
+            (ConfidenceRule::OneBest, Label::GoLeft, true)
+        );
+        assert_eq!(r.one_best.as_ref().map(|e| e.gamma), Some(1.0));
+    }
+
+    #[test]
+    fn a_single_text_unsure_of_speech_or_far_from_every_command_is_rejected() {
+        let heard = |text: &str, ns: f64, one_best: OneBestParams| {
+            let h = Hypothesis {
+                no_speech_prob: Some(ns),
+                avg_logprob: Some(-0.4),
+                ..Hypothesis::new(text, None)
+            };
+            let params = NbestParams {
+                one_best,
+                ..NbestParams::default()
+            };
+            SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone())
+                .with_params(params)
+                .match_hypotheses(vec![h])
+                .unwrap()
+        };
+        let defaults = OneBestParams::default();
+        let sure = heard("pick up the cup", 0.05, defaults);
+        assert!(sure.accepted && sure.label == Label::Get, "{sure:?}");
+        // Unrelated speech sharing a word with a command: γ of its best class is low.
+        let mail = heard("go get the mail", 0.05, defaults);
+        assert!(!mail.accepted && mail.advice().is_none(), "{mail:?}");
+        // The paper's rule on the same text would accept it as advice.
+        assert!(mail.paper_confidence.value() >= 0.5, "{mail:?}");
+        // With a no-speech gate (off by default), a text the recogniser thinks was likely
+        // not speech is rejected.
+        let gated = OneBestParams {
+            max_no_speech: 0.4,
+            ..defaults
+        };
+        assert!(heard("pick up the cup", 0.05, gated).accepted);
+        assert!(!heard("pick up the cup", 0.7, gated).accepted);
     }
 
     #[test]

@@ -25,7 +25,7 @@ impl Which {
         match self {
             Which::Paper => "paper γA",
             Which::Nbest => "N-best confidence",
-            Which::Product => "verified confidence (product)",
+            Which::Product => "product's confidence",
         }
     }
 }

@@ -694,6 +694,7 @@ pub(crate) mod tests {
             scores: Default::default(),
             rule: crate::speech::ConfidenceRule::Nbest,
             verdict: None,
+            one_best: None,
             paper_label: label,
             paper_confidence: Confidence::new(c).unwrap(),
             nbest_label: label,

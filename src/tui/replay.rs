@@ -447,6 +447,7 @@ fn speech_result(v: &Value) -> Option<SpeechResult> {
             crate::speech::ConfidenceRule::Paper
         },
         verdict: None,
+        one_best: None,
         paper_label: v
             .get("paper_label")
             .and_then(Value::as_str)
