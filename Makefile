@@ -1,7 +1,7 @@
 # apprentice: the README's two commands are `make run` and `make test`.
 CARGO ?= cargo
 
-.PHONY: setup build run test bench lint fmt clean
+.PHONY: setup build run test bench lint fmt clean whisper-eval
 
 setup:
 	@scripts/setup
@@ -22,6 +22,16 @@ test: setup
 ## Speed targets (criterion).
 bench: setup
 	$(CARGO) bench
+
+## A Whisper server through the OpenAI-compatible backend (not in `test`: its environment is
+## ~800 MB): installs it, tests it, regenerates recordings/speech/whisper/*.tsv, stops it, and
+## prints the figures of docs/speech.md from the transcripts.
+whisper-eval: setup
+	scripts/make-whisper-transcripts --test
+	git diff --stat -- recordings/speech/whisper
+	for m in tiny.en base; do for s in tune heldout; do echo "== $$m, $$s"; \
+	  $(CARGO) run --quiet -- speech-eval --transcripts recordings/speech/whisper/$$m.tsv \
+	    --manifest recordings/speech/$$s.tsv | sed -n '/^overall/,$$p'; done; done
 
 fmt:
 	$(CARGO) fmt

@@ -389,8 +389,12 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(png) = &args.roc {
+        let heard = match &args.transcripts {
+            Some(t) => format!(", {}", t.display()),
+            None => String::new(),
+        };
         let title = format!(
-            "{}{}",
+            "{}{}{heard}",
             args.manifest.display(),
             if args.one_best { " (1-best)" } else { "" }
         );

@@ -295,6 +295,72 @@ mod tests {
         );
     }
 
+    /// The committed transcripts replayed give exactly the decisions the openai backend makes
+    /// when a server answers with the same text and scores (a local 127.0.0.1 server sending
+    /// each stored transcript back as `verbose_json`): the figures in docs/speech.md replay.
+    #[test]
+    fn the_committed_transcripts_replay_to_the_openai_backends_decisions() {
+        use crate::speech::eval::{evaluate, read_manifest};
+        use crate::speech::http::test_server::{start, Reply};
+        use crate::speech::{Backend, BackendConfig, Lexicon, SpeechChannel, SpeechResult};
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/speech");
+        let items: Vec<_> = ["tune.tsv", "heldout.tsv"]
+            .iter()
+            .flat_map(|m| read_manifest(&root.join(m)).unwrap())
+            .collect();
+        for model in ["tiny.en", "base"] {
+            let t = Transcripts::read(&root.join(format!("whisper/{model}.tsv"))).unwrap();
+            let mut replies = Vec::new();
+            for item in &items {
+                let entry = t.get(&item.file);
+                assert!(entry.is_some(), "{model}: no transcript of {:?}", item.file);
+                let reply = match entry.unwrap() {
+                    Some(h) => {
+                        let mut segment = serde_json::json!({"text": h.text, "tokens": [1]});
+                        if let Some(x) = h.avg_logprob {
+                            segment["avg_logprob"] = x.into();
+                        }
+                        if let Some(x) = h.no_speech_prob {
+                            segment["no_speech_prob"] = x.into();
+                        }
+                        serde_json::json!({"text": h.text, "segments": [segment]})
+                    }
+                    None => serde_json::json!({"text": ""}),
+                };
+                replies.push(Reply::new(200, &reply.to_string()));
+            }
+            let (url, _rx) = start(replies);
+            let config = BackendConfig {
+                openai_base_url: Some(url),
+                ..BackendConfig::default()
+            };
+            let lexicon = Lexicon::bundled().clone();
+            let mut live =
+                SpeechChannel::with_config(Backend::Openai, &config, lexicon.clone()).unwrap();
+            let mut replay = SpeechChannel::with_recognizer(Box::new(t), lexicon);
+            let (a, b) = (evaluate(&mut live, &items), evaluate(&mut replay, &items));
+            assert_eq!(a.results.len(), items.len());
+            let mut accepted = 0;
+            for ((file, _, x), (_, _, y)) in a.results.iter().zip(&b.results) {
+                let decision = |r: &Option<SpeechResult>| {
+                    r.as_ref().map(|r| {
+                        (
+                            r.label,
+                            r.confidence,
+                            r.accepted,
+                            r.rule,
+                            r.one_best.clone(),
+                        )
+                    })
+                };
+                assert_eq!(decision(x), decision(y), "{model}: {file:?}");
+                accepted += usize::from(x.as_ref().is_some_and(|r| r.accepted));
+            }
+            assert!(accepted > 0, "{model}: something is accepted");
+            assert_eq!(a.failures.len(), b.failures.len(), "{model}");
+        }
+    }
+
     #[test]
     fn a_malformed_transcripts_file_names_its_line() {
         let dir = tempfile::tempdir().unwrap();
