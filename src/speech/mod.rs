@@ -25,6 +25,7 @@ pub mod replay;
 pub mod roc;
 pub mod templates;
 pub mod transcripts;
+pub mod trim;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
