@@ -288,6 +288,36 @@ fn the_product_rule_rejects_unrelated_speech_the_grammar_forces_onto_a_command()
 }
 
 #[test]
+fn a_pause_inside_a_command_does_not_make_the_open_path_fit_better_than_possible() {
+    // "right please" with a pause between the words (espeak-ng klatt2): PocketSphinx's open
+    // vocabulary puts a sentence start <s> in the pause and reports it with a positive
+    // acoustic score. Counted as it is, the free path fitted 144 units a frame better than
+    // any path can, ρ was −164 and the right command was rejected.
+    let mut ch = SpeechChannel::new(Backend::Pocketsphinx).unwrap();
+    let r = ch
+        .recognize_wav(&recording(
+            "tune-voices/espeak-en-us-klatt2/go_right-2-clean.wav",
+        ))
+        .unwrap();
+    let v = r.verdict.as_deref().expect("the domain search ran");
+    assert_eq!(v.sentence, "right please");
+    assert!(v.ratio > 0.0, "{v:?}");
+    assert!((r.label, r.accepted) == (Label::GoRight, true), "{r:?}");
+    // No committed sidecar holds a path that fits better than every frame's best senone.
+    for m in ["tune-all.tsv", "heldout.tsv", "heldout-joe.tsv"] {
+        for item in read_manifest(&recording(m)).unwrap() {
+            let side = item.file.with_extension("nbest.json");
+            let json: Value =
+                serde_json::from_str(&std::fs::read_to_string(&side).unwrap()).unwrap();
+            for key in ["acoustic", "open_acoustic"] {
+                let a = json["domain"][key].as_f64().unwrap();
+                assert!(a <= 0.0, "{}: {key} {a}", side.display());
+            }
+        }
+    }
+}
+
+#[test]
 fn the_speech_enhancer_is_on_by_default_and_can_be_switched_off() {
     // White noise at 10 dB SNR: "move right" is heard whole only after enhancement.
     let noisy = recording("tune/festival-kal/go_right-2-white10.wav");

@@ -501,6 +501,14 @@ impl Decoder {
     /// The acoustic log-likelihood of the best path (the sum over its segments) and the frames
     /// its segments cover (a path that did not reach the end of the utterance covers fewer);
     /// after the utterance ended.
+    ///
+    /// Senone scores are normalised to the best of each frame, so no segment's acoustic score
+    /// can be above 0. PocketSphinx 5prealpha's language-model search still reports one for a
+    /// sentence start `<s>` inside the utterance (a pause): its language score is given as the
+    /// model's probability of a sentence start (−19,208 for a pause in "right please"), which
+    /// the search never applied, and the acoustic score as the rest of what the search did
+    /// add (+18,813). Such a segment counts with that sum, its path score over those frames
+    /// (−395 there), at most 0.
     fn best_path(&mut self) -> (f64, u32) {
         let (mut acoustic, mut frames) = (0.0, 0u32);
         // SAFETY: the iterator is used per the header: prob and frames, then next (which
@@ -512,7 +520,10 @@ impl Decoder {
                 ffi::ps_seg_prob(seg, &mut ascr, &mut lscr, &mut lback);
                 let (mut sf, mut ef): (c_int, c_int) = (0, -1);
                 ffi::ps_seg_frames(seg, &mut sf, &mut ef);
-                acoustic += f64::from(ascr);
+                acoustic += match ascr > 0 {
+                    true => f64::from(ascr.saturating_add(lscr).min(0)),
+                    false => f64::from(ascr),
+                };
                 frames += (ef - sf + 1).max(0) as u32;
                 seg = ffi::ps_seg_next(seg);
             }
