@@ -9,7 +9,7 @@ use serde_json::Value;
 
 use apprentice::advice::Label;
 use apprentice::speech::eval::{evaluate, read_manifest};
-use apprentice::speech::{pocketsphinx, Backend, ConfidenceRule, SpeechChannel};
+use apprentice::speech::{pocketsphinx, Backend, ConfidenceRule, NbestParams, SpeechChannel};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -174,6 +174,46 @@ fn the_committed_recordings_meet_the_accuracy_target() {
         rejected * 2 > total,
         "out-of-domain rejected {rejected}/{total}"
     );
+}
+
+#[test]
+fn the_ratio_threshold_is_the_whole_tuning_sets_choice() {
+    // θρ: the most commands right and accepted with at least 80 % of the unrelated sentences
+    // rejected, over the whole tuning set (eleven voices, none of them held out).
+    let items = read_manifest(&root().join("recordings/speech/tune-all.tsv")).unwrap();
+    let voices: std::collections::BTreeSet<&str> =
+        items.iter().map(|i| i.speaker.as_str()).collect();
+    assert_eq!(voices.len(), 11, "{voices:?}");
+    assert!(
+        voices
+            .iter()
+            .all(|v| !v.starts_with("flite") && !v.starts_with("piper")),
+        "{voices:?}"
+    );
+    let at = |theta: f64| {
+        let params = NbestParams {
+            ratio_threshold: theta,
+            ..NbestParams::default()
+        };
+        let mut ch = SpeechChannel::new(Backend::Replay)
+            .unwrap()
+            .with_params(params);
+        let report = evaluate(&mut ch, &items);
+        assert!(report.failures.is_empty(), "{:?}", report.failures);
+        let right: usize = report.conditions().values().map(|c| c.correct).sum();
+        let (rejected, total) = report.ood_rejection();
+        (right, rejected * 5 >= total * 4)
+    };
+    let chosen = NbestParams::default().ratio_threshold;
+    let (right, enough) = at(chosen);
+    assert!(enough, "θρ = {chosen} rejects fewer than 80 %");
+    for theta in [-4.0, -2.0, -1.0, -0.6, -0.5, -0.3, 0.0, 1.0] {
+        let (r, e) = at(theta);
+        assert!(
+            !e || r <= right,
+            "θρ = {theta}: {r} right and accepted against {right} at {chosen}"
+        );
+    }
 }
 
 #[test]

@@ -51,7 +51,9 @@ pub struct NbestParams {
     /// Utterances whose confidence is below this are rejected (no advice).
     pub accept: f64,
     /// θρ: the per-frame log-likelihood ratio (decoder log units) at which the verified
-    /// confidence is ½, the acceptance threshold's default.
+    /// confidence is ½, the acceptance threshold's default. Chosen on the whole tuning set
+    /// (`recordings/speech/tune-all.tsv`, eleven voices): the most commands right and accepted
+    /// with at least 80 % of the unrelated sentences rejected (docs/speech.md).
     pub ratio_threshold: f64,
     /// S: how fast the verified confidence rises with the ratio around θρ (it only spreads
     /// the confidence, so that thresholds other than ½ sweep ρ's range; not tuned).
@@ -175,7 +177,7 @@ impl Default for NbestParams {
             temperature: 400.0,
             rank_decay: 0.5,
             accept: 0.5,
-            ratio_threshold: -1.0,
+            ratio_threshold: -0.45,
             ratio_scale: 4.0,
             one_best: OneBestParams::default(),
         }

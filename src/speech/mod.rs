@@ -631,7 +631,7 @@ mod tests {
         // the grammar's label, accepted, although DOCKS on the N-best alone finds nothing.
         let heard = vec![("the bed", -26_700.0), ("the dead of", -26_800.0)];
         let mut ch = SpeechChannel::with_recognizer(
-            Box::new(Verified(heard.clone(), Some(domain("get", -3050.0)))),
+            Box::new(Verified(heard.clone(), Some(domain("get", -3000.0)))),
             Lexicon::bundled().clone(),
         );
         let r = ch.recognize_audio(&audio).unwrap();
@@ -641,7 +641,7 @@ mod tests {
         );
         let nbest_alone = r.nbest_label == Label::Get && r.nbest_confidence.value() >= 0.5;
         assert!(!nbest_alone, "{r:?}");
-        assert_eq!(r.verdict.as_ref().map(|v| v.ratio), Some(-0.5));
+        assert_eq!(r.verdict.as_ref().map(|v| v.ratio), Some(0.0));
         assert_eq!(r.advice().map(|a| a.label), Some(Label::Get));
         // Unrelated speech the grammar can only force onto a command: far worse acoustically.
         let mut ch = SpeechChannel::with_recognizer(
