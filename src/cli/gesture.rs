@@ -87,6 +87,11 @@ pub struct GestureTrainArgs {
     /// The paper's descriptors only: no depth of the hand in front of the head
     #[arg(long)]
     pub no_depth: bool,
+    /// α: sideways and forward lengths are divided by the person's reach, size^α (1: reach
+    /// proportional to height, the model before; 0: a reach that does not follow the height)
+    #[arg(long, value_name = "ALPHA", value_parser = parse_exponent,
+          default_value_t = FeatureOptions::default().reach_exponent)]
+    pub reach_exponent: f64,
     /// Where to save the model
     #[arg(long, default_value = DEFAULT_MODEL)]
     pub out: PathBuf,
@@ -189,6 +194,7 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
                 features: FeatureOptions {
                     body_relative: !a.absolute,
                     depth: !a.no_depth,
+                    reach_exponent: a.reach_exponent,
                 },
                 augmentation: Augmentation {
                     mirror: !a.no_mirror,
@@ -353,4 +359,12 @@ pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
         write!(std::io::stdout(), "{}", r.render())?;
     }
     Ok(())
+}
+
+/// α of `--reach-exponent`: a number from 0 to 1.
+fn parse_exponent(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(a) if (0.0..=1.0).contains(&a) => Ok(a),
+        _ => Err(format!("expected a number from 0 to 1, got {s:?}")),
+    }
 }

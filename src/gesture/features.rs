@@ -9,6 +9,11 @@
 //! training set's trainer, estimated as the stream goes), and φ is given as (sin φ, cos φ) so a
 //! hand above the head is not a jump from −π to π.
 //!
+//! A person's sideways and forward reach need not follow their height (arm length, how far they
+//! lean, the table in front of them), so lengths in x and z are divided by their reach, taken as
+//! size^α (`FeatureOptions::reach_exponent`, α = ½: between a fixed reach and one proportional
+//! to the height), and vertical lengths by the size (docs/gesture.md: *Reach*).
+//!
 //! One descriptor is ours, not the paper's: d, how far the hand is in front of the head. φ (in
 //! the image plane) and h (in 3D) cannot tell a hand held forward at chest height from a hand
 //! hanging at rest — both are about 0.85 m from the head at the same image-plane angle — so
@@ -55,6 +60,15 @@ pub struct FeatureOptions {
     /// Give the hand's depth in front of the head (false: the paper's descriptors only, the
     /// depth held at 0).
     pub depth: bool,
+    /// α: sideways and forward lengths are divided by the person's reach, size^α, vertical ones
+    /// by the size (1: reach proportional to height; 0: the training set's reach whatever the
+    /// height). Absent in models saved before it: 1.
+    #[serde(default = "proportional_reach")]
+    pub reach_exponent: f64,
+}
+
+fn proportional_reach() -> f64 {
+    1.0
 }
 
 impl Default for FeatureOptions {
@@ -62,6 +76,10 @@ impl Default for FeatureOptions {
         FeatureOptions {
             body_relative: true,
             depth: true,
+            // Halfway (in the logarithm) between a reach that does not follow the height and
+            // one proportional to it: the synthesiser's trainers keep the training set's reach,
+            // a real one's grows with their arms (docs/gesture.md: *Reach*).
+            reach_exponent: 0.5,
         }
     }
 }
@@ -106,21 +124,46 @@ fn median3(mut v: [f64; BLOCK]) -> f64 {
     v[1]
 }
 
-fn is_raised(hand: Point, head: Point, size: f64) -> bool {
-    hand[1] > head[1] - RAISED_BELOW_HEAD * size || head[2] - hand[2] > RAISED_IN_FRONT * size
+/// The lengths a person's features are divided by (1 and 1: the training set's trainer).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyScale {
+    /// Their height: vertical lengths.
+    pub size: f64,
+    /// Their reach: sideways (x) and forward (z) lengths.
+    pub reach: f64,
+}
+
+impl BodyScale {
+    /// A person whose reach is proportional to their size.
+    pub fn uniform(size: f64) -> Self {
+        BodyScale { size, reach: size }
+    }
+
+    /// A length vector in units of the size: x and z ×size/reach (exactly 1 for a uniform
+    /// scale, so such features are the ones computed before reach was separate).
+    fn level(&self, d: Point) -> Point {
+        let k = self.size / self.reach;
+        [d[0] * k, d[1], d[2] * k]
+    }
+}
+
+fn is_raised(hand: Point, head: Point, scale: BodyScale) -> bool {
+    hand[1] > head[1] - RAISED_BELOW_HEAD * scale.size
+        || -scale.level(sub(hand, head))[2] > RAISED_IN_FRONT * scale.size
 }
 
 /// The features of a median skeleton, given the previous one (none at the start: no motion),
-/// for a person of `size` (1: the training set's trainer).
+/// for a person of `scale` (1 and 1: the training set's trainer).
 pub fn features(
     prev: Option<&Skeleton>,
     cur: &Skeleton,
-    size: f64,
+    scale: BodyScale,
 ) -> ([f64; FEATURE_DIM], Interaction) {
+    let size = scale.size;
     let [head, left, right] = cur.joints;
-    let (lr, rr) = (is_raised(left, head, size), is_raised(right, head, size));
+    let (lr, rr) = (is_raised(left, head, scale), is_raised(right, head, scale));
     let interaction = if lr && rr {
-        if norm(sub(left, right)) < PHYSICAL_DISTANCE * size {
+        if norm(scale.level(sub(left, right))) < PHYSICAL_DISTANCE * size {
             Interaction::Physical
         } else {
             Interaction::Symmetric
@@ -131,7 +174,7 @@ pub fn features(
     let velocity = |k: usize| -> Point {
         match prev {
             Some(p) if cur.t > p.t => {
-                let d = sub(cur.joints[k], p.joints[k]);
+                let d = scale.level(sub(cur.joints[k], p.joints[k]));
                 let dt = (cur.t - p.t) * size;
                 [d[0] / dt, d[1] / dt, d[2] / dt]
             }
@@ -153,7 +196,7 @@ pub fn features(
     };
     let hand = cur.joints[salient];
     let v = velocity(salient);
-    let d = sub(hand, head);
+    let d = scale.level(sub(hand, head));
     let phi = d[0].atan2(-d[1]); // angle to the (downward) y axis in the image plane
     let h = norm(d) / size;
     let depth = -d[2] / size; // in front of the head: towards the sensor, −z
@@ -251,6 +294,16 @@ impl FeatureExtractor {
         }
     }
 
+    /// The size and the reach, size^α, features are divided by (written size / size^(1 − α),
+    /// so that α = 1 gives the size itself, to the bit).
+    pub fn scale(&self) -> BodyScale {
+        let size = self.size();
+        BodyScale {
+            size,
+            reach: size / size.powf(1.0 - self.options.reach_exponent),
+        }
+    }
+
     /// Feeds one frame; returns a feature vector when it completes a block of 3 grid frames.
     /// One block per frame: after a gap that gave more, the next frames catch up (a tracker
     /// of at least 10 fps gives at most 3 grid frames a frame on average).
@@ -278,7 +331,7 @@ impl FeatureExtractor {
         };
         let [head, left, right] = cur.joints;
         self.depth = self.depth.max(head[1] - left[1]).max(head[1] - right[1]);
-        let (mut features, interaction) = features(self.prev.as_ref(), &cur, self.size());
+        let (mut features, interaction) = features(self.prev.as_ref(), &cur, self.scale());
         if !self.options.depth {
             features[FEATURE_DIM - 1] = 0.0;
         }
@@ -365,40 +418,115 @@ mod tests {
     fn interaction_type_follows_the_hands() {
         let head = [0.0, 1.6, 2.0];
         let rest = skel(0.0, head, [0.2, 0.75, 2.0], [-0.2, 0.75, 2.0]);
-        assert_eq!(features(None, &rest, 1.0).1, Interaction::OneHand);
+        assert_eq!(
+            features(None, &rest, BodyScale::uniform(1.0)).1,
+            Interaction::OneHand
+        );
         let one = skel(0.1, head, [0.2, 0.75, 2.0], [-0.1, 1.2, 1.7]);
-        let (f, i) = features(Some(&rest), &one, 1.0);
+        let (f, i) = features(Some(&rest), &one, BodyScale::uniform(1.0));
         assert_eq!(i, Interaction::OneHand);
         assert_eq!(&f[..3], &[1.0, 0.0, 0.0]);
         // the raised right hand is salient: it moved 0.1 m in x in 0.1 s
         assert!((f[3] - 1.0).abs() < 1e-9);
         let sym = skel(0.1, head, [0.3, 1.2, 1.8], [-0.3, 1.2, 1.8]);
-        assert_eq!(features(None, &sym, 1.0).1, Interaction::Symmetric);
+        assert_eq!(
+            features(None, &sym, BodyScale::uniform(1.0)).1,
+            Interaction::Symmetric
+        );
         let phys = skel(0.1, head, [-0.05, 1.2, 1.75], [0.05, 1.2, 1.8]);
-        assert_eq!(features(None, &phys, 1.0).1, Interaction::Physical);
+        assert_eq!(
+            features(None, &phys, BodyScale::uniform(1.0)).1,
+            Interaction::Physical
+        );
     }
 
     #[test]
     fn angle_and_distance_are_measured_from_the_head() {
         let head = [0.0, 1.6, 2.0];
         let s = skel(0.0, head, [0.2, 0.75, 2.0], [-0.5, 1.6, 2.0]); // right hand level, to −x
-        let (f, _) = features(None, &s, 1.0);
+        let (f, _) = features(None, &s, BodyScale::uniform(1.0));
         // right hand raised (at head height): φ = −90°, h = 0.5
         assert!((f[6] + 1.0).abs() < 1e-9 && f[7].abs() < 1e-9);
         assert!((f[8] - 0.5).abs() < 1e-9);
         // the same pose by a person 20 % smaller, closer to the sensor: the same features
         let small = skel(0.0, [0.3, 1.28, 1.5], [0.46, 0.6, 1.5], [-0.1, 1.28, 1.5]);
-        let (g, _) = features(None, &small, 0.8);
+        let (g, _) = features(None, &small, BodyScale::uniform(0.8));
         assert!(
             f.iter().zip(&g).all(|(a, b)| (a - b).abs() < 1e-9),
             "{f:?} {g:?}"
         );
     }
 
+    /// Sideways and forward lengths are divided by the reach, vertical ones by the size: a
+    /// person of size 1.44 and reach 1.2 holding a hand 0.36 m to the side, 0.72 m below and
+    /// 0.6 m in front of the head gives the features of the training set's trainer holding it
+    /// 0.3, 0.5 and 0.5 m away (with a uniform scale: 0.25, 0.5, 0.42 m).
+    #[test]
+    fn sideways_and_forward_lengths_are_divided_by_the_reach() {
+        let head = [0.0, 1.6, 2.0];
+        let big = skel(0.0, head, [0.24, 0.376, 1.97], [-0.36, 0.88, 1.4]);
+        let scale = BodyScale {
+            size: 1.44,
+            reach: 1.2,
+        };
+        let (f, _) = features(None, &big, scale);
+        let unit = skel(0.0, head, [0.2, 0.75, 1.97], [-0.3, 1.1, 1.5]);
+        let (g, _) = features(None, &unit, BodyScale::uniform(1.0));
+        assert!(
+            f.iter().zip(&g).all(|(a, b)| (a - b).abs() < 1e-9),
+            "{f:?} {g:?}"
+        );
+        assert!((f[9] - 0.5).abs() < 1e-9, "depth in front {}", f[9]);
+        let (u, _) = features(None, &big, BodyScale::uniform(1.44));
+        assert!((u[9] - 0.6 / 1.44).abs() < 1e-9, "uniform: {}", u[9]);
+    }
+
+    /// The extractor's reach is size^α: the size itself, to the bit, at α = 1 (the model before
+    /// reach was separate), its square root at the default α = ½.
+    #[test]
+    fn the_reach_is_a_power_of_the_size() {
+        let frames: Vec<Frame> = (0..6)
+            .map(|i| {
+                let (h, d) = (1.62 * 1.44, 0.85 * 1.44);
+                Frame::new(
+                    i as f64 / 30.0,
+                    [0.0, h, 2.0],
+                    [0.2, h - d, 2.0],
+                    [-0.2, h - d, 2.0],
+                )
+            })
+            .collect();
+        let scale = |reach_exponent: f64| {
+            let mut fx = FeatureExtractor::new(FeatureOptions {
+                reach_exponent,
+                ..FeatureOptions::default()
+            });
+            frames.iter().for_each(|f| {
+                fx.push(f);
+            });
+            fx.scale()
+        };
+        let s = scale(FeatureOptions::default().reach_exponent);
+        assert!(
+            (s.size - 1.44).abs() < 1e-9 && (s.reach - 1.2).abs() < 1e-9,
+            "{s:?}"
+        );
+        let s = scale(1.0);
+        assert_eq!(s.reach, s.size);
+        assert_eq!(scale(0.0).reach, 1.0);
+    }
+
     #[test]
     fn a_hand_above_the_head_is_no_jump_in_the_angle() {
         let head = [0.0, 1.6, 2.0];
-        let f = |x: f64| features(None, &skel(0.0, head, [0.2, 0.75, 2.0], [x, 2.0, 2.0]), 1.0).0;
+        let f = |x: f64| {
+            features(
+                None,
+                &skel(0.0, head, [0.2, 0.75, 2.0], [x, 2.0, 2.0]),
+                BodyScale::uniform(1.0),
+            )
+            .0
+        };
         let (a, b) = (f(-0.001), f(0.001));
         assert!(
             a.iter().zip(&b).all(|(p, q)| (p - q).abs() < 0.01),
@@ -414,8 +542,18 @@ mod tests {
         let head = [0.0, 1.62, 2.0];
         let hanging = [-0.20, 1.62 - 0.85, 2.0 - 0.03];
         let held = [-0.15, 1.62 - 0.65, 2.0 - 0.55]; // the synthesiser's get at size 1
-        let rest = features(None, &skel(0.0, head, [0.2, 0.77, 1.97], hanging), 1.0).0;
-        let hold = features(None, &skel(0.0, head, [0.2, 0.77, 1.97], held), 1.0).0;
+        let rest = features(
+            None,
+            &skel(0.0, head, [0.2, 0.77, 1.97], hanging),
+            BodyScale::uniform(1.0),
+        )
+        .0;
+        let hold = features(
+            None,
+            &skel(0.0, head, [0.2, 0.77, 1.97], held),
+            BodyScale::uniform(1.0),
+        )
+        .0;
         // the paper's descriptors alone are the same to within 3 cm or 0.03
         assert!(
             rest[..9]
