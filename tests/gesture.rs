@@ -854,6 +854,49 @@ fn fourth_fresh_held_out_trainers_as_measured() {
     assert_fresh_set_as_measured(FRESH4, &fresh4_trainers(), 0, min, |_, _| {});
 }
 
+const FRESH5: &str = "recordings/gestures/fresh5";
+const FRESH5_SEED: u64 = 2083;
+const FRESH5_PROFILES: &str = "recordings/gestures/fresh5.toml";
+
+/// The fifth fresh held-out set: the held-out profiles of all six profile files, synthesised
+/// with a sixth seed after sideways and forward lengths were divided by the reach.
+fn fresh5_trainers() -> Vec<(String, profile::Trainer)> {
+    held_out_trainers(&[
+        profile::DEFAULT_PROFILES,
+        FRESH_PROFILES,
+        "recordings/gestures/fresh2.toml",
+        "recordings/gestures/fresh3.toml",
+        FRESH4_PROFILES,
+        FRESH5_PROFILES,
+    ])
+}
+
+#[test]
+fn synth_regenerates_the_fifth_fresh_held_out_set_byte_for_byte() {
+    let trainers = fresh5_trainers();
+    assert_eq!(trainers.len(), 13, "12 held-out profiles and a new one");
+    assert_set_regenerates(&trainers, FRESH5_SEED, FRESH5);
+}
+
+/// Issue 9's targets on the fifth fresh held-out set, never tuned on, evaluated once after the
+/// reach model was final (docs/gesture.md), as measured: mean confidence of right answers
+/// ≥ 0.8 for every profile, ≥ 97 % of all single repetitions right (508/520), every profile
+/// ≥ 95 % but fresh5.toml's new one, tall-quick-small-24fps, ≥ 85 % (34/40: the target is not
+/// met), at most four sessions not exact (22/26: not met either), and every exact session's
+/// advice within 0.3 s of its stroke's end.
+#[test]
+fn fifth_fresh_held_out_trainers_as_measured() {
+    let new = held_out_trainers(&[FRESH5_PROFILES]);
+    let min = |name: &str| {
+        if new.iter().any(|(n, _)| n == name) {
+            0.85
+        } else {
+            0.95
+        }
+    };
+    assert_fresh_set_as_measured(FRESH5, &fresh5_trainers(), 4, min, |_, _| {});
+}
+
 /// Very short and very tall trainers whose sideways and forward reach is the training set's
 /// (the synthesiser's bodies: heights scale, reach does not), at the ends of the profiles'
 /// range, on tuning seeds (9101–9103, never reported). Dividing every length by the height made
