@@ -666,10 +666,21 @@ fn held_out_trainers(files: &[&str]) -> Vec<(String, profile::Trainer)> {
     all
 }
 
+/// The profile files in the order they were written: the n-th fresh set holds the held-out
+/// profiles of the first n + 1 (`scripts/make-gesture-recordings`).
+const PROFILE_FILES: [&str; 6] = [
+    profile::DEFAULT_PROFILES,
+    FRESH_PROFILES,
+    "recordings/gestures/fresh2.toml",
+    "recordings/gestures/fresh3.toml",
+    FRESH4_PROFILES,
+    FRESH5_PROFILES,
+];
+
 /// The fresh held-out set: the held-out profiles of both profile files, synthesised with the
-/// fresh seed (`scripts/make-gesture-recordings`).
+/// fresh seed.
 fn fresh_trainers() -> Vec<(String, profile::Trainer)> {
-    held_out_trainers(&[profile::DEFAULT_PROFILES, FRESH_PROFILES])
+    held_out_trainers(&PROFILE_FILES[..2])
 }
 
 /// Synthesises `trainers` with `seed` and checks the files against the committed `dir`.
@@ -705,11 +716,7 @@ const FRESH2_SEED: u64 = 2039;
 /// The second fresh held-out set: the held-out profiles of all three profile files,
 /// synthesised with a third seed after the depth feature was added.
 fn fresh2_trainers() -> Vec<(String, profile::Trainer)> {
-    held_out_trainers(&[
-        profile::DEFAULT_PROFILES,
-        FRESH_PROFILES,
-        "recordings/gestures/fresh2.toml",
-    ])
+    held_out_trainers(&PROFILE_FILES[..3])
 }
 
 #[test]
@@ -788,12 +795,7 @@ const FRESH3_SEED: u64 = 2053;
 /// The third fresh held-out set: the held-out profiles of all four profile files, synthesised
 /// with a fourth seed after frames were resampled to 30 fps.
 fn fresh3_trainers() -> Vec<(String, profile::Trainer)> {
-    held_out_trainers(&[
-        profile::DEFAULT_PROFILES,
-        FRESH_PROFILES,
-        "recordings/gestures/fresh2.toml",
-        "recordings/gestures/fresh3.toml",
-    ])
+    held_out_trainers(&PROFILE_FILES[..4])
 }
 
 #[test]
@@ -820,13 +822,7 @@ const FRESH4_PROFILES: &str = "recordings/gestures/fresh4.toml";
 /// The fourth fresh held-out set: the held-out profiles of all five profile files, synthesised
 /// with a fifth seed after training copies of other heights were added.
 fn fresh4_trainers() -> Vec<(String, profile::Trainer)> {
-    held_out_trainers(&[
-        profile::DEFAULT_PROFILES,
-        FRESH_PROFILES,
-        "recordings/gestures/fresh2.toml",
-        "recordings/gestures/fresh3.toml",
-        FRESH4_PROFILES,
-    ])
+    held_out_trainers(&PROFILE_FILES[..5])
 }
 
 #[test]
@@ -861,14 +857,7 @@ const FRESH5_PROFILES: &str = "recordings/gestures/fresh5.toml";
 /// The fifth fresh held-out set: the held-out profiles of all six profile files, synthesised
 /// with a sixth seed after sideways and forward lengths were divided by the reach.
 fn fresh5_trainers() -> Vec<(String, profile::Trainer)> {
-    held_out_trainers(&[
-        profile::DEFAULT_PROFILES,
-        FRESH_PROFILES,
-        "recordings/gestures/fresh2.toml",
-        "recordings/gestures/fresh3.toml",
-        FRESH4_PROFILES,
-        FRESH5_PROFILES,
-    ])
+    held_out_trainers(&PROFILE_FILES)
 }
 
 #[test]
