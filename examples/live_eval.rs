@@ -25,6 +25,9 @@ fn main() -> anyhow::Result<()> {
     let (mut right, mut accepted, mut commands, mut rejected, mut unrelated) = (0, 0, 0, 0, 0);
     let mut finish = Vec::with_capacity(items.len());
     let mut empty = 0;
+    // Per utterance: is it a command, is the grammar's label right, ρ and whether the lattice
+    // margin lets it be accepted at all; for the sweep of θρ below.
+    let mut evidence: Vec<(bool, bool, Option<f64>)> = Vec::with_capacity(items.len());
     for item in &items {
         let audio = read_wav(&item.file).with_context(|| item.file.display().to_string())?;
         let mut samples: Vec<f32> = audio.samples.iter().map(|&s| s as f32 / 32768.0).collect();
@@ -37,8 +40,17 @@ fn main() -> anyhow::Result<()> {
         // An empty result (no hypothesis) is no advice: a command missed, an unrelated
         // sentence rejected.
         let (label, advice) = match live.finish() {
-            Ok((r, _)) => (Some(r.label), r.accepted),
+            Ok((r, _)) => {
+                let ratio = r
+                    .verdict
+                    .as_ref()
+                    .filter(|v| v.label.is_some() && !v.margin.is_some_and(|m| m < 0.0))
+                    .map(|v| v.ratio);
+                evidence.push((item.label.is_some(), item.label == Some(r.label), ratio));
+                (Some(r.label), r.accepted)
+            }
             Err(SpeechError::Backend { .. }) => {
+                evidence.push((item.label.is_some(), false, None));
                 empty += 1;
                 (None, false)
             }
@@ -67,5 +79,21 @@ fn main() -> anyhow::Result<()> {
         mean.as_secs_f64() * 1e3,
         max.as_secs_f64() * 1e3
     );
+    // The verified confidence at other thresholds θρ, from the same results (accepted:
+    // ρ ≥ θρ and a non-negative lattice margin).
+    println!("θρ sweep (live decoders): θρ, commands right and accepted, unrelated rejected");
+    for k in -40..=40 {
+        let theta = f64::from(k) * 0.25;
+        let (mut ok, mut rej) = (0, 0);
+        for (command, right, ratio) in &evidence {
+            let accepted = ratio.is_some_and(|r| r >= theta);
+            if *command {
+                ok += usize::from(*right && accepted);
+            } else {
+                rej += usize::from(!accepted);
+            }
+        }
+        println!("{theta:6.2} {ok:4}/{commands} {rej:3}/{unrelated}");
+    }
     Ok(())
 }

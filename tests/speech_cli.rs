@@ -509,3 +509,39 @@ fn decoder_options_from_the_environment_replace_built_in_ones_or_are_refused_cle
                 .and(predicate::str::contains("-bogus")),
         );
 }
+
+#[test]
+fn the_microphones_decoders_verify_with_their_own_ratio_threshold() {
+    // Fed as the microphone feeds it (0.1 s chunks, then the end-pointer's silence), a command
+    // is verified with θρ of the live decoders; the same audio decoded whole, with the files'.
+    let mut ch = SpeechChannel::new(Backend::Pocketsphinx).unwrap();
+    let audio =
+        apprentice::speech::audio::read_wav(&recording("festival-kal/go_right-1.wav")).unwrap();
+    let mut samples: Vec<f32> = audio
+        .samples
+        .iter()
+        .map(|&s| f32::from(s) / 32768.0)
+        .collect();
+    samples.extend(std::iter::repeat_n(0.0, 8_000));
+    let mut live = ch.live(16_000).unwrap();
+    for chunk in samples.chunks(1_600) {
+        live.push(chunk).unwrap();
+    }
+    let (r, _) = live.finish().unwrap();
+    let p = NbestParams::default();
+    assert!(p.live_ratio_threshold > p.ratio_threshold);
+    let v = r.verdict.as_ref().expect("both searches ran");
+    assert_eq!(v.label, Some(Label::GoRight));
+    let at = |theta: f64| 1.0 / (1.0 + (-(v.ratio - theta) / p.ratio_scale).exp());
+    assert!(
+        (r.confidence.value() - at(p.live_ratio_threshold)).abs() < 1e-9,
+        "{} against {} (live θρ) and {} (files' θρ)",
+        r.confidence.value(),
+        at(p.live_ratio_threshold),
+        at(p.ratio_threshold)
+    );
+    let file = ch.recognize_audio(&audio).unwrap();
+    let fv = file.verdict.as_ref().expect("both searches ran");
+    let at_file = 1.0 / (1.0 + (-(fv.ratio - p.ratio_threshold) / p.ratio_scale).exp());
+    assert!((file.confidence.value() - at_file).abs() < 1e-9);
+}

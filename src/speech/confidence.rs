@@ -55,6 +55,11 @@ pub struct NbestParams {
     /// (`recordings/speech/tune-all.tsv`, eleven voices): the most commands right and accepted
     /// with at least 80 % of the unrelated sentences rejected (docs/speech.md).
     pub ratio_threshold: f64,
+    /// θρ for the microphone's decoders (fed while the trainer speaks, without the
+    /// flat-lexicon pass), where ρ sits higher than on files. Chosen by the same rule on the
+    /// same tuning set, through those decoders (`cargo run --release --example live_eval --
+    /// recordings/speech/tune-all.tsv`, docs/speech.md).
+    pub live_ratio_threshold: f64,
     /// S: how fast the verified confidence rises with the ratio around θρ (it only spreads
     /// the confidence, so that thresholds other than ½ sweep ρ's range; not tuned).
     pub ratio_scale: f64,
@@ -178,6 +183,7 @@ impl Default for NbestParams {
             rank_decay: 0.5,
             accept: 0.5,
             ratio_threshold: -0.45,
+            live_ratio_threshold: 2.75,
             ratio_scale: 4.0,
             one_best: OneBestParams::default(),
         }

@@ -340,6 +340,15 @@ impl SpeechChannel {
     /// DOCKS over an N-best list (paper §IV-A), then the channel's confidence rule. An empty
     /// list is an error for the utterance.
     pub fn match_decoded(&self, decoded: Decoded) -> Result<SpeechResult, SpeechError> {
+        self.match_decoded_with(decoded, &self.params)
+    }
+
+    /// [`SpeechChannel::match_decoded`] with other parameters (the live decoders' θρ).
+    fn match_decoded_with(
+        &self,
+        decoded: Decoded,
+        params: &NbestParams,
+    ) -> Result<SpeechResult, SpeechError> {
         let Decoded { nbest, domain } = decoded;
         let mut nbest = dedup_nbest(nbest);
         nbest.truncate(self.limit);
@@ -355,9 +364,9 @@ impl SpeechChannel {
         let verdict = domain
             .as_ref()
             .filter(|_| self.use_domain)
-            .map(|d| Verdict::new(d, &self.lexicon, &self.params));
+            .map(|d| Verdict::new(d, &self.lexicon, params));
         let nbest_rule = {
-            let c = confidence::pooled(&confidence::weights(&nbest, &self.params), &each);
+            let c = confidence::pooled(&confidence::weights(&nbest, params), &each);
             // argmax c(l); ties go to the paper's label, then to the first class.
             let label = Label::ADVICE.into_iter().fold(m.label, |best, l| {
                 if c[l.index()] > c[best.index()] {
@@ -367,7 +376,7 @@ impl SpeechChannel {
                 }
             });
             let value = Confidence::clamped(c[label.index()]);
-            (label, value, c, value.value() >= self.params.accept)
+            (label, value, c, value.value() >= params.accept)
         };
         let (nbest_label, nbest_confidence) = (nbest_rule.0, nbest_rule.1);
         let one_best = OneBestEvidence::new(&each[0], m.label, &nbest[0]);
@@ -379,20 +388,20 @@ impl SpeechChannel {
         let (label, confidence, scores, accepted) = match (rule, &verdict) {
             (ConfidenceRule::Paper, _) => (m.label, m.confidence, m.scores, true),
             (ConfidenceRule::OneBest, _) => {
-                let p = &self.params.one_best;
+                let p = &params.one_best;
                 let value = Confidence::clamped(one_best.confidence(p));
                 let scores = one_best.scores(&each[0], p);
                 (
                     one_best.label,
                     value,
                     scores,
-                    value.value() >= self.params.accept,
+                    value.value() >= params.accept,
                 )
             }
             (ConfidenceRule::Verified, Some(v)) => match v.label {
                 Some(label) => {
                     let value = Confidence::clamped(v.scores[label.index()]);
-                    (label, value, v.scores, value.value() >= self.params.accept)
+                    (label, value, v.scores, value.value() >= params.accept)
                 }
                 // No whole command sentence: nothing to verify, no advice.
                 None => (m.label, Confidence::ZERO, [0.0; 8], false),
@@ -467,11 +476,21 @@ impl Live<'_> {
         let audio = Audio {
             samples: std::mem::take(&mut self.samples),
         };
-        let decoded = match self.stream.take() {
-            Some(s) => s.finish()?,
-            None => self.channel.recognizer.decode(&audio)?,
+        let (decoded, live) = match self.stream.take() {
+            Some(s) => (s.finish()?, true),
+            None => (self.channel.recognizer.decode(&audio)?, false),
         };
-        Ok((self.channel.match_decoded(decoded)?, audio))
+        // The microphone's decoders verify with their own θρ; a recogniser that decoded the
+        // whole audio at the end is verified as a file is.
+        let params = NbestParams {
+            ratio_threshold: if live {
+                self.channel.params.live_ratio_threshold
+            } else {
+                self.channel.params.ratio_threshold
+            },
+            ..self.channel.params
+        };
+        Ok((self.channel.match_decoded_with(decoded, &params)?, audio))
     }
 }
 
