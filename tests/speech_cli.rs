@@ -532,16 +532,16 @@ fn the_microphones_decoders_verify_with_their_own_ratio_threshold() {
     assert!(p.live_ratio_threshold > p.ratio_threshold);
     let v = r.verdict.as_ref().expect("both searches ran");
     assert_eq!(v.label, Some(Label::GoRight));
-    let at = |theta: f64| 1.0 / (1.0 + (-(v.ratio - theta) / p.ratio_scale).exp());
+    // c = 1 / (1 + exp(−(ρ − θρ) / S)), the verified confidence of the grammar's label.
+    let at = |ratio: f64, theta: f64| 1.0 / (1.0 + (-(ratio - theta) / p.ratio_scale).exp());
     assert!(
-        (r.confidence.value() - at(p.live_ratio_threshold)).abs() < 1e-9,
+        (r.confidence.value() - at(v.ratio, p.live_ratio_threshold)).abs() < 1e-9,
         "{} against {} (live θρ) and {} (files' θρ)",
         r.confidence.value(),
-        at(p.live_ratio_threshold),
-        at(p.ratio_threshold)
+        at(v.ratio, p.live_ratio_threshold),
+        at(v.ratio, p.ratio_threshold)
     );
     let file = ch.recognize_audio(&audio).unwrap();
     let fv = file.verdict.as_ref().expect("both searches ran");
-    let at_file = 1.0 / (1.0 + (-(fv.ratio - p.ratio_threshold) / p.ratio_scale).exp());
-    assert!((file.confidence.value() - at_file).abs() < 1e-9);
+    assert!((file.confidence.value() - at(fv.ratio, p.ratio_threshold)).abs() < 1e-9);
 }

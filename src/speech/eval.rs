@@ -33,16 +33,42 @@ pub struct Item {
 /// recording a line; `label` is `ood` for out-of-domain speech; files are relative to the
 /// manifest's folder.
 pub fn read_manifest(path: &Path) -> Result<Vec<Item>, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut items = Vec::new();
+    for (line, f) in read_tsv(path, &["file", "speaker", "label", "text"])? {
+        let label = match f[2].as_str() {
+            "ood" => None,
+            l => Some(
+                l.parse::<Label>()
+                    .map_err(|e| InputError::at_line(path, line, e.to_string()))?,
+            ),
+        };
+        items.push(Item {
+            file: dir.join(&f[0]),
+            speaker: f[1].clone(),
+            label,
+            text: f[3].clone(),
+        });
+    }
+    Ok(items)
+}
+
+/// The rows of a tab-separated file whose first line is `header`, with their line numbers
+/// (from 1), blank lines skipped; every row must have the header's number of fields.
+pub(crate) fn read_tsv(
+    path: &Path,
+    header: &[&str],
+) -> Result<Vec<(usize, Vec<String>)>, InputError> {
+    let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+    let mut rows = Vec::new();
     for (n, line) in text.lines().enumerate() {
+        let f: Vec<&str> = line.split('\t').collect();
         if n == 0 {
-            if line.split('\t').collect::<Vec<_>>() != ["file", "speaker", "label", "text"] {
+            if f != header {
                 return Err(InputError::at_line(
                     path,
                     1,
-                    "expected the header `file\tspeaker\tlabel\ttext`",
+                    format!("expected the header `{}`", header.join("\t")),
                 ));
             }
             continue;
@@ -50,29 +76,20 @@ pub fn read_manifest(path: &Path) -> Result<Vec<Item>, InputError> {
         if line.trim().is_empty() {
             continue;
         }
-        let f: Vec<&str> = line.split('\t').collect();
-        if f.len() != 4 {
+        if f.len() != header.len() {
             return Err(InputError::at_line(
                 path,
                 n + 1,
-                format!("expected 4 tab-separated fields, found {}", f.len()),
+                format!(
+                    "expected {} tab-separated fields, found {}",
+                    header.len(),
+                    f.len()
+                ),
             ));
         }
-        let label = match f[2] {
-            "ood" => None,
-            l => Some(
-                l.parse::<Label>()
-                    .map_err(|e| InputError::at_line(path, n + 1, e.to_string()))?,
-            ),
-        };
-        items.push(Item {
-            file: dir.join(f[0]),
-            speaker: f[1].to_string(),
-            label,
-            text: f[3].to_string(),
-        });
+        rows.push((n + 1, f.into_iter().map(str::to_string).collect()));
     }
-    Ok(items)
+    Ok(rows)
 }
 
 /// The recordings of each advice class (out-of-domain ones left out), in manifest order: what

@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 
 use super::audio::Audio;
+use super::eval::read_tsv;
 use super::recognizer::{Decoded, Hypothesis, Recognizer};
 use super::SpeechError;
 use crate::error::InputError;
@@ -92,44 +93,22 @@ fn number(path: &Path, line: usize, name: &str, field: &str) -> Result<Option<f6
 impl Transcripts {
     /// Reads a transcripts file; a malformed line is an error naming it.
     pub fn read(path: &Path) -> Result<Transcripts, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
         let dir = folder(path);
         let mut entries = BTreeMap::new();
-        for (n, line) in text.lines().enumerate() {
-            let f: Vec<&str> = line.split('\t').collect();
-            if n == 0 {
-                if f != HEADER {
-                    return Err(InputError::at_line(
-                        path,
-                        1,
-                        "expected the header `file\ttext\tavg_logprob\tno_speech_prob`",
-                    ));
-                }
-                continue;
-            }
-            if line.trim().is_empty() {
-                continue;
-            }
-            if f.len() != 4 {
-                return Err(InputError::at_line(
-                    path,
-                    n + 1,
-                    format!("expected 4 tab-separated fields, found {}", f.len()),
-                ));
-            }
+        for (line, f) in read_tsv(path, &HEADER)? {
             let entry = if f[1].trim().is_empty() {
                 None
             } else {
                 Some(Hypothesis {
-                    avg_logprob: number(path, n + 1, "avg_logprob", f[2])?,
-                    no_speech_prob: number(path, n + 1, "no_speech_prob", f[3])?,
+                    avg_logprob: number(path, line, "avg_logprob", &f[2])?,
+                    no_speech_prob: number(path, line, "no_speech_prob", &f[3])?,
                     ..Hypothesis::new(f[1].trim(), None)
                 })
             };
-            if entries.insert(key(&dir.join(f[0])), entry).is_some() {
+            if entries.insert(key(&dir.join(&f[0])), entry).is_some() {
                 return Err(InputError::at_line(
                     path,
-                    n + 1,
+                    line,
                     format!("{} is listed twice", f[0]),
                 ));
             }
