@@ -5,15 +5,15 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use apprentice::speech::eval::{
-    evaluate, read_manifest, sweep_one_best, DEFAULT_MANIFEST, REJECT_BELOW,
+    evaluate, read_manifest, sweep_matching, sweep_one_best, DEFAULT_MANIFEST, REJECT_BELOW,
 };
 use apprentice::speech::lexicon::Lexicon;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
 use apprentice::speech::roc::{self, Which};
 use apprentice::speech::transcripts::Transcripts;
 use apprentice::speech::{
-    mic, Backend, BackendConfig, ConfidenceRule, NbestParams, OneBestParams, SpeechChannel,
-    SpeechResult,
+    mic, Backend, BackendConfig, ConfidenceRule, Margin, Matching, NbestParams, OneBestParams,
+    SpeechChannel, SpeechResult,
 };
 
 fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
@@ -247,10 +247,28 @@ pub struct SpeechEvalArgs {
     /// …and its no_speech_prob at most (1: no gate).
     #[arg(long, default_value_t = OneBestParams::default().max_no_speech)]
     pub max_no_speech: f64,
+    /// The 1-best rule's matching: a phoneme of the text that the sentence lacks costs this
+    /// many quarters of a substitution inside the sentence's span (4 with `--outside-cost 4
+    /// --margin gamma`: the paper's Levenshtein matching)…
+    #[arg(long, default_value_t = OneBestParams::default().matching.quarters().0,
+          value_parser = clap::value_parser!(u8).range(1..=4))]
+    pub insertion_cost: u8,
+    /// …before or after the span (at most the insertion cost)…
+    #[arg(long, default_value_t = OneBestParams::default().matching.quarters().1,
+          value_parser = clap::value_parser!(u8).range(0..=4))]
+    pub outside_cost: u8,
+    /// …and the margin is the difference of γ or the between-class margin.
+    #[arg(long, value_enum, default_value_t = OneBestParams::default().matching.margin)]
+    pub margin: Margin,
     /// Also sweep the 1-best rule's thresholds over these results and print the best settings
     /// (how its defaults were chosen, on the tuning set).
     #[arg(long)]
     pub sweep_one_best: bool,
+    /// Also sweep the 1-best rule's matchings (costs and margin) with its γ and margin
+    /// thresholds and print the best (how the product's matching was chosen, on the tuning
+    /// set).
+    #[arg(long)]
+    pub sweep_matching: bool,
     /// Also store every recording's 1-best (text, avg_logprob, no_speech_prob) in this file,
     /// added to the recordings it already holds, for `--transcripts`.
     #[arg(long)]
@@ -289,6 +307,43 @@ fn print_sweep(report: &apprentice::speech::eval::Report, params: &NbestParams) 
         .find(|(_, p)| p.params == params.one_best)
     {
         row(format!("#{}", i + 1), p);
+    }
+}
+
+/// The best matchings and thresholds of the 1-best rule, and where the given one and the
+/// paper's matching (at the given thresholds) stand.
+fn print_matching_sweep(points: &[apprentice::speech::eval::OneBestPoint], params: &NbestParams) {
+    let row = |rank: String, p: &apprentice::speech::eval::OneBestPoint| {
+        let o = &p.params;
+        let (i, out) = o.matching.quarters();
+        println!(
+            "  {rank:>6}  insertion {i}/4  outside {out}/4  margin {:<7}  γ ≥ {:.2}  \
+             margin ≥ {:.2}  right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
+            format!("{:?}", o.matching.margin).to_lowercase(),
+            o.min_gamma,
+            o.min_margin,
+            p.right,
+            p.total,
+            p.rejected,
+            p.ood_total,
+            p.criterion()
+        );
+    };
+    println!(
+        "1-best matching, {} settings, best first (right and accepted + rejected shares):",
+        points.len()
+    );
+    for (i, p) in points.iter().take(20).enumerate() {
+        row(format!("{}", i + 1), p);
+    }
+    let paper = OneBestParams {
+        matching: Matching::paper(),
+        ..params.one_best
+    };
+    for wanted in [params.one_best, paper] {
+        if let Some((i, p)) = points.iter().enumerate().find(|(_, p)| p.params == wanted) {
+            row(format!("#{}", i + 1), p);
+        }
     }
 }
 
@@ -335,6 +390,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
             min_margin: args.min_margin,
             min_logprob: args.min_logprob,
             max_no_speech: args.max_no_speech,
+            matching: Matching::new(args.insertion_cost, args.outside_cost, args.margin),
         },
         ..NbestParams::default()
     };
@@ -350,6 +406,9 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     if args.one_best {
         // What a 1-best server returns: one text, no domain search to verify it with.
         ch = ch.with_nbest_limit(1).without_domain();
+    }
+    if args.sweep_matching {
+        print_matching_sweep(&sweep_matching(&mut ch, &items, &params), &params);
     }
     let report = evaluate(&mut ch, &items);
     if let Some(path) = &args.save_transcripts {

@@ -16,7 +16,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::lexicon::Lexicon;
+use super::docks::{Costs, Docks};
+use super::lexicon::{Lexicon, Phone};
 use super::recognizer::{DomainDecode, Hypothesis};
 use crate::advice::Label;
 
@@ -78,6 +79,74 @@ pub struct OneBestParams {
     pub min_logprob: f64,
     /// …and its no-speech probability at most this (when it gives one).
     pub max_no_speech: f64,
+    /// How the text is matched for γ and the margin (the paper's Levenshtein distance and
+    /// γ difference, or the spotting costs and the between-class margin).
+    #[serde(default = "Matching::paper")]
+    pub matching: Matching,
+}
+
+/// What the margin of the 1-best rule measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Margin {
+    /// γ of the best class minus γ of the second best.
+    Gamma,
+    /// Where the text sits between its class's nearest sentence and each other class, in the
+    /// phonemes where they differ ([`Docks::between_margin`]).
+    Between,
+}
+
+/// How the 1-best rule matches a text: DOCKS's edit costs and the margin's kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Matching {
+    pub costs: Costs,
+    pub margin: Margin,
+}
+
+impl Matching {
+    /// The paper's matching: the Levenshtein distance, the margin a difference of γ.
+    pub fn paper() -> Matching {
+        Matching {
+            costs: Costs::LEVENSHTEIN,
+            margin: Margin::Gamma,
+        }
+    }
+
+    /// The spotting costs `insertion` and `outside` in quarters of a substitution (4 and 4:
+    /// the Levenshtein distance, which is then the paper's own) with a margin of `margin`.
+    pub fn new(insertion: u8, outside: u8, margin: Margin) -> Matching {
+        let costs = Costs::quarters(insertion, outside);
+        Matching {
+            costs: if costs == Costs::quarters(4, 4) {
+                Costs::LEVENSHTEIN
+            } else {
+                costs
+            },
+            margin,
+        }
+    }
+
+    /// The spotting costs in quarters (insertion, outside): (4, 4) for the Levenshtein
+    /// distance.
+    pub fn quarters(&self) -> (u8, u8) {
+        let scale = 4 / self.costs.unit.max(1);
+        (self.costs.insertion * scale, self.costs.outside * scale)
+    }
+
+    /// The text's γ of every class (DOCKS under these costs) and its 1-best evidence.
+    pub fn evidence(
+        &self,
+        docks: &Docks,
+        h: &Hypothesis,
+        phones: &[Phone],
+    ) -> Option<([f64; 8], OneBestEvidence)> {
+        let (m, each) = docks.analyse_with(&self.costs, &[h.text.as_str()], &[phones.to_vec()])?;
+        let mut e = OneBestEvidence::new(&each[0], m.label, h);
+        if self.margin == Margin::Between && e.gamma > 0.0 {
+            e.margin = docks.between_margin(&self.costs, phones, e.label);
+        }
+        Some((each[0], e))
+    }
 }
 
 impl Default for OneBestParams {
@@ -91,6 +160,7 @@ impl Default for OneBestParams {
             min_margin: 0.1,
             min_logprob: f64::NEG_INFINITY,
             max_no_speech: 1.0,
+            matching: Matching::paper(),
         }
     }
 }
@@ -315,6 +385,7 @@ mod tests {
             min_margin: 0.1,
             min_logprob: -1.0,
             max_no_speech: 0.4,
+            matching: Matching::paper(),
         };
         let mut g = [0.0; 8];
         g[Label::Get.index()] = 0.8;

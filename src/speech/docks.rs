@@ -13,6 +13,80 @@ use crate::advice::{Confidence, Label, Recognition};
 
 use super::lexicon::{Lexicon, Phone};
 
+/// The edit costs of a match, in whole units of a substitution. DOCKS's Levenshtein distance
+/// (the paper's γA) has every cost 1. The **spotting** match of the product's 1-best rule
+/// (docs/speech.md, "Meeting a trainer's own words") makes a hypothesis's extra phonemes
+/// cheaper than a substitution, those inside the sentence's span (`insertion`, filler words)
+/// and those before or after it (`outside`: "could you … now" around "go left"), so that a
+/// phrasing with words the templates lack still matches its command. A sentence's phoneme
+/// that was not heard, or heard as another, costs `unit`; γ = max(0, 1 − L/(unit · |s|)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct Costs {
+    /// A substitution, and a sentence phoneme missing from the hypothesis.
+    pub unit: u8,
+    /// A hypothesis phoneme with no sentence phoneme, inside the aligned span.
+    pub insertion: u8,
+    /// A hypothesis phoneme before the first or after the last aligned one (≤ `insertion`).
+    pub outside: u8,
+}
+
+impl Costs {
+    /// The paper's Levenshtein distance: every edit costs 1.
+    pub const LEVENSHTEIN: Costs = Costs {
+        unit: 1,
+        insertion: 1,
+        outside: 1,
+    };
+
+    /// The spotting costs in quarters of a substitution: `insertion` and `outside` of 4
+    /// (`outside` ≤ `insertion` ≤ 4; 4 and 4 is the Levenshtein distance, scaled).
+    pub fn quarters(insertion: u8, outside: u8) -> Costs {
+        let insertion = insertion.min(4);
+        Costs {
+            unit: 4,
+            insertion,
+            outside: outside.min(insertion),
+        }
+    }
+
+    /// γ = max(0, 1 − L/(unit · |s|)): for unit costs the paper's γA = max(0, 1 − L/|s|).
+    pub fn confidence(&self, distance: usize, sentence_length: usize) -> Confidence {
+        confidence(distance, self.unit as usize * sentence_length)
+    }
+
+    /// The weighted edit distance from a hypothesis to a sentence by the textbook dynamic
+    /// programme (D[k][j]: the first k sentence tokens against the first j hypothesis ones):
+    /// D[0][j] = j·outside, D[k][0] = k·unit,
+    /// D[k][j] = min(D[k−1][j] + unit, D[k−1][j−1] + unit·[s_k ≠ h_j], D[k][j−1] + insertion),
+    /// and L = min_j D[n][j] + (m − j)·outside.
+    pub fn distance(&self, sentence: &[Phone], hypothesis: &[Phone]) -> usize {
+        let (u, i, o) = (
+            self.unit as usize,
+            self.insertion as usize,
+            self.outside as usize,
+        );
+        let m = hypothesis.len();
+        let mut row: Vec<usize> = (0..=m).map(|j| j * o).collect();
+        for (k, s) in sentence.iter().enumerate() {
+            let mut diag = row[0];
+            row[0] = (k + 1) * u;
+            for (j, h) in hypothesis.iter().enumerate() {
+                let up = row[j + 1];
+                let step = (up + u)
+                    .min(diag + if s == h { 0 } else { u })
+                    .min(row[j] + i);
+                diag = up;
+                row[j + 1] = step;
+            }
+        }
+        row.iter()
+            .enumerate()
+            .map(|(j, d)| d + (m - j) * o)
+            .min()
+            .unwrap_or(0)
+    }
+}
+
 /// A command sentence in phonemic form, with its bit masks for the distance computation.
 #[derive(Clone, Debug)]
 struct Sentence {
@@ -46,6 +120,15 @@ impl Sentence {
         match &self.peq {
             Some(peq) => bit_parallel_levenshtein(peq, self.phones.len(), hypothesis),
             None => strsim::generic_levenshtein(&self.phones, &hypothesis.to_vec()),
+        }
+    }
+
+    /// The distance from a hypothesis to this sentence under `costs`.
+    fn distance_with(&self, costs: &Costs, hypothesis: &[Phone]) -> usize {
+        if *costs == Costs::LEVENSHTEIN {
+            self.distance(hypothesis)
+        } else {
+            costs.distance(&self.phones, hypothesis)
         }
     }
 }
@@ -331,12 +414,19 @@ impl Graph {
     /// For up to [`LANES`] hypotheses (index in the list, phonemes) of at most
     /// [`GRAPH_MAX_TOKENS`] tokens, the smallest distance to the sentences of each class and
     /// length, into `table` (as in [`Docks::table`]).
-    fn search(&self, hyps: &[(usize, &[Phone])], stride: usize, table: &mut [usize]) {
+    fn search(
+        &self,
+        costs: &Costs,
+        hyps: &[(usize, &[Phone])],
+        stride: usize,
+        table: &mut [usize],
+    ) {
         debug_assert!(hyps.len() <= LANES);
         // A row holds the cells j = 0..=m of every hypothesis.
         let w = 1 + hyps.iter().map(|(_, h)| h.len()).max().unwrap_or(0);
-        // neq[t * w + j]: 0 in the lanes whose hypothesis has token t at position j − 1.
-        let mut bytes = vec![[1u8; LANES]; Phone::COUNT * w];
+        // neq[t * w + j]: 0 in the lanes whose hypothesis has token t at position j − 1, the
+        // substitution's cost in the others.
+        let mut bytes = vec![[costs.unit; LANES]; Phone::COUNT * w];
         for (lane, (_, h)) in hyps.iter().enumerate() {
             for (j, p) in h.iter().enumerate() {
                 bytes[p.index() * w + j + 1][lane] = 0;
@@ -350,7 +440,7 @@ impl Graph {
                     buffer.resize(self.width * w, Lanes::splat(0));
                 }
             }
-            self.layers_from_root(hyps, w, &neq, prev, cur, stride, table);
+            self.layers_from_root(costs, hyps, w, &neq, prev, cur, stride, table);
         });
     }
 
@@ -358,6 +448,7 @@ impl Graph {
     #[allow(clippy::too_many_arguments)]
     fn layers_from_root(
         &self,
+        costs: &Costs,
         hyps: &[(usize, &[Phone])],
         w: usize,
         neq: &[Lanes],
@@ -366,11 +457,30 @@ impl Graph {
         stride: usize,
         table: &mut [usize],
     ) {
-        let one = Lanes::splat(1);
+        // Costs beyond a byte only saturate: the graph is used where every distance that
+        // gives γ > 0 fits (`Docks::table_with`).
+        let byte = |x: usize| Lanes::splat(x.min(255) as u8);
+        let (del, ins) = (Lanes::splat(costs.unit), Lanes::splat(costs.insertion));
         for (j, cell) in prev[..w].iter_mut().enumerate() {
-            *cell = Lanes::splat(j as u8); // D[0][j] = j
+            *cell = byte(j * costs.outside as usize); // D[0][j] = j · outside
         }
-        self.record(0, prev, w, hyps, stride, table);
+        // Where the outside cost is below the insertion cost, a sentence's distance is the
+        // best of its row's cells plus the hypothesis's tokens left over after it:
+        // tail[j] = (m − j) · outside, none (255) past the hypothesis's end.
+        let tail: Option<Vec<Lanes>> = (costs.outside < costs.insertion).then(|| {
+            (0..w)
+                .map(|j| {
+                    Lanes::from_array(std::array::from_fn(|lane| match hyps.get(lane) {
+                        Some((_, h)) if j <= h.len() => {
+                            ((h.len() - j) * costs.outside as usize).min(255) as u8
+                        }
+                        _ => 255,
+                    }))
+                })
+                .collect()
+        });
+        let tail = tail.as_deref();
+        self.record(0, prev, w, hyps, tail, stride, table);
         for k in 1..self.layers.len() - 1 {
             let (first, last) = (self.layers[k], self.layers[k + 1]);
             for (row, node) in cur.chunks_exact_mut(w).zip(first..last) {
@@ -382,50 +492,62 @@ impl Graph {
                     let (p, ne) = (&prev[parent * w..][..w], &neq[t as usize * w..][..w]);
                     let mut diag = p[0];
                     for j in 1..w {
-                        let step = p[j].add(one).min(diag.add(ne[j]));
+                        let step = p[j].add(del).min(diag.add(ne[j]));
                         row[j] = if e == 0 { step } else { row[j].min(step) };
                         diag = p[j];
                     }
                 }
                 // The last edge, the others' steps and the horizontal one, left to right.
                 let (p, ne) = (&prev[parent * w..][..w], &neq[t as usize * w..][..w]);
-                let mut left = Lanes::splat(k as u8);
+                let mut left = byte(k * costs.unit as usize);
                 row[0] = left;
                 let mut diag = p[0];
                 if others.is_empty() {
                     for j in 1..w {
-                        left = p[j].add(one).min(diag.add(ne[j])).min(left.add(one));
+                        left = p[j].add(del).min(diag.add(ne[j])).min(left.add(ins));
                         row[j] = left;
                         diag = p[j];
                     }
                 } else {
                     for j in 1..w {
-                        left = p[j].add(one).min(diag.add(ne[j])).min(left.add(one));
+                        left = p[j].add(del).min(diag.add(ne[j])).min(left.add(ins));
                         left = left.min(row[j]);
                         row[j] = left;
                         diag = p[j];
                     }
                 }
             }
-            self.record(k, cur, w, hyps, stride, table);
+            self.record(k, cur, w, hyps, tail, stride, table);
             std::mem::swap(prev, cur);
         }
     }
 
-    /// Keeps the distances of the sentences of length `k` (their rows in `rows`).
+    /// Keeps the distances of the sentences of length `k` (their rows in `rows`): each
+    /// hypothesis's last cell, or with `tail` the best of the row's cells plus the tail.
+    #[allow(clippy::too_many_arguments)]
     fn record(
         &self,
         k: usize,
         rows: &[Lanes],
         w: usize,
         hyps: &[(usize, &[Phone])],
+        tail: Option<&[Lanes]>,
         stride: usize,
         table: &mut [usize],
     ) {
         for &(node, ends) in &self.ends[self.ends_at[k]..self.ends_at[k + 1]] {
             let row = &rows[(node - self.layers[k]) * w..][..w];
+            let best = tail.map(|tail| {
+                row.iter()
+                    .zip(tail)
+                    .fold(Lanes::splat(255), |b, (r, t)| b.min(r.add(*t)))
+                    .to_array()
+            });
             for (lane, &(h, phones)) in hyps.iter().enumerate() {
-                let d = row[phones.len()].to_array()[lane] as usize;
+                let d = match best {
+                    Some(b) => b[lane],
+                    None => row[phones.len()].to_array()[lane],
+                } as usize;
                 let mut labels = ends;
                 while labels != 0 {
                     let label = labels.trailing_zeros() as usize;
@@ -477,26 +599,41 @@ impl Docks {
     /// hypothesis to a sentence of that class and length, `usize::MAX` where there is none:
     /// `table[(h * 8 + label) * (max_length + 1) + n]`. The graph matches 16 hypotheses at a
     /// time; one too long for it is compared with every sentence.
-    fn table(&self, phones: &[Vec<Phone>]) -> Vec<usize> {
+    fn table(&self, costs: &Costs, phones: &[Vec<Phone>]) -> Vec<usize> {
         let stride = self.max_length + 1;
         let mut table = vec![usize::MAX; phones.len() * 8 * stride];
-        let (short, long): (Vec<usize>, Vec<usize>) = (0..phones.len())
-            .partition(|&h| self.graph.is_some() && phones[h].len() <= GRAPH_MAX_TOKENS);
+        let limit = self.graph_limit(costs);
+        let (short, long): (Vec<usize>, Vec<usize>) =
+            (0..phones.len()).partition(|&h| self.graph.is_some() && phones[h].len() <= limit);
         if let Some(graph) = &self.graph {
             for chunk in short.chunks(LANES) {
                 let hyps: Vec<(usize, &[Phone])> =
                     chunk.iter().map(|&h| (h, phones[h].as_slice())).collect();
-                graph.search(&hyps, stride, &mut table);
+                graph.search(costs, &hyps, stride, &mut table);
             }
         }
         for h in long {
             for s in &self.sentences {
                 let n = s.phones.len();
                 let cell = &mut table[(h * 8 + s.label.index()) * stride + n];
-                *cell = (*cell).min(s.distance(&phones[h]));
+                *cell = (*cell).min(s.distance_with(costs, &phones[h]));
             }
         }
         table
+    }
+
+    /// The longest hypothesis (in tokens) the graph matches exactly under `costs`: every
+    /// cell of its rows must fit a byte. A Levenshtein cell is at most the longer of the two
+    /// lengths; a weighted one at most unit · (|s| + |h|).
+    fn graph_limit(&self, costs: &Costs) -> usize {
+        let top = costs.unit.max(costs.insertion).max(costs.outside).max(1) as usize;
+        if top == 1 {
+            GRAPH_MAX_TOKENS
+        } else {
+            (255 / top)
+                .saturating_sub(self.max_length)
+                .min(GRAPH_MAX_TOKENS)
+        }
     }
 
     /// [`Docks::best_match`], and for every hypothesis the best γ of each class (indexed by
@@ -512,8 +649,19 @@ impl Docks {
         texts: &[&str],
         phones: &[Vec<Phone>],
     ) -> Option<(DocksMatch, Vec<[f64; 8]>)> {
+        self.analyse_with(&Costs::LEVENSHTEIN, texts, phones)
+    }
+
+    /// [`Docks::analyse`] under other edit costs, γ = max(0, 1 − L/(unit · |s|)): with
+    /// [`Costs::LEVENSHTEIN`] exactly the paper's matching.
+    pub fn analyse_with(
+        &self,
+        costs: &Costs,
+        texts: &[&str],
+        phones: &[Vec<Phone>],
+    ) -> Option<(DocksMatch, Vec<[f64; 8]>)> {
         let stride = self.max_length + 1;
-        let table = self.table(phones);
+        let table = self.table(costs, phones);
         let mut overall = [0.0f64; 8];
         let mut each = Vec::with_capacity(phones.len());
         // (distance, γ reversed, hypothesis) of the best pair so far.
@@ -523,7 +671,7 @@ impl Docks {
             for (label, score) in scores.iter_mut().enumerate() {
                 let row = &table[(h * 8 + label) * stride..(h * 8 + label + 1) * stride];
                 for (n, &d) in row.iter().enumerate().filter(|(_, &d)| d != usize::MAX) {
-                    let gamma = confidence(d, n); // γA
+                    let gamma = costs.confidence(d, n); // γA for unit costs
                     *score = score.max(gamma.value());
                     let key = (d, std::cmp::Reverse(gamma), h);
                     if best.is_none_or(|b| key < b) {
@@ -541,19 +689,69 @@ impl Docks {
         let mut candidates: Vec<usize> = (0..8)
             .flat_map(|label| (0..stride).map(move |n| (label, n)))
             .filter(|&(label, n)| {
-                table[(h * 8 + label) * stride + n] == distance && confidence(distance, n) == gamma
+                table[(h * 8 + label) * stride + n] == distance
+                    && costs.confidence(distance, n) == gamma
             })
             .flat_map(|(label, n)| self.groups[label * stride + n].iter().copied())
             .collect();
         candidates.sort_unstable();
         let s = candidates
             .into_iter()
-            .find(|&s| self.sentences[s].distance(&phones[h]) == distance)
+            .find(|&s| self.sentences[s].distance_with(costs, &phones[h]) == distance)
             .expect("a group's smallest distance is some sentence's");
         Some((
             self.build_match(texts, h, s, distance, gamma, overall),
             each,
         ))
+    }
+
+    /// Where a hypothesis sits between its class `label` and the nearest other class, under
+    /// `costs` (docs/speech.md, "Meeting a trainer's own words"). With L_l the smallest
+    /// distance from the hypothesis to a sentence of class l, s* the first sentence (in file
+    /// order) of `label` at L_label, and G_l the smallest distance from s* itself to a sentence
+    /// of class l:
+    ///
+    /// margin = min over the other classes l of (L_l − L_label) / G_l, in [−1, 1].
+    ///
+    /// So only the phonemes where the classes' sentences differ count: the hypothesis s*
+    /// itself has margin 1 however long the sentence, one halfway to another class 0, one
+    /// nearer another class below 0. 1 when no other class has sentences, 0 when `label` has
+    /// none.
+    pub fn between_margin(&self, costs: &Costs, phones: &[Phone], label: Label) -> f64 {
+        let stride = self.max_length + 1;
+        let nearest = |table: &[usize]| -> [usize; 8] {
+            std::array::from_fn(|l| {
+                table[l * stride..(l + 1) * stride]
+                    .iter()
+                    .copied()
+                    .min()
+                    .unwrap_or(usize::MAX)
+            })
+        };
+        let table = self.table(costs, &[phones.to_vec()]);
+        let near = nearest(&table);
+        let own = near[label.index()];
+        if own == usize::MAX {
+            return 0.0;
+        }
+        let mut candidates: Vec<usize> = (0..stride)
+            .filter(|&n| table[label.index() * stride + n] == own)
+            .flat_map(|n| self.groups[label.index() * stride + n].iter().copied())
+            .filter(|&s| self.sentences[s].distance_with(costs, phones) == own)
+            .collect();
+        candidates.sort_unstable();
+        let Some(&first) = candidates.first() else {
+            return 0.0;
+        };
+        let gaps = nearest(&self.table(costs, &[self.sentences[first].phones.clone()]));
+        Label::ADVICE
+            .into_iter()
+            .filter(|l| *l != label && near[l.index()] != usize::MAX)
+            .map(|l| {
+                let gap = gaps[l.index()].max(1) as f64;
+                ((near[l.index()] as f64 - own as f64) / gap).clamp(-1.0, 1.0)
+            })
+            .fold(1.0, f64::min)
     }
 
     fn build_match(
@@ -802,6 +1000,73 @@ mod tests {
             }
         }
         assert!(lists > 300, "{lists} lists");
+    }
+
+    /// The best pair (distance, γ, hypothesis, sentence) and every hypothesis's class γs.
+    type ByPairs = ((usize, Confidence, usize, String), Vec<[f64; 8]>);
+
+    /// The spotting match by every pair: per hypothesis the best γ of each class, and the
+    /// best pair (smallest distance, then higher γ, then earlier hypothesis and sentence).
+    fn spotting_by_pairs(
+        d: &Docks,
+        costs: &Costs,
+        phones: &[Vec<Phone>],
+    ) -> Option<ByPairs> {
+        let mut each = Vec::new();
+        let mut best: Option<(usize, std::cmp::Reverse<Confidence>, usize, usize)> = None;
+        for (h, hp) in phones.iter().enumerate() {
+            let mut scores = [0.0f64; 8];
+            for (s, sentence) in d.sentences.iter().enumerate() {
+                let distance = costs.distance(&sentence.phones, hp);
+                let gamma = costs.confidence(distance, sentence.phones.len());
+                let slot = &mut scores[sentence.label.index()];
+                *slot = slot.max(gamma.value());
+                let key = (distance, std::cmp::Reverse(gamma), h, s);
+                if best.is_none_or(|b| key < b) {
+                    best = Some(key);
+                }
+            }
+            each.push(scores);
+        }
+        let (distance, std::cmp::Reverse(gamma), h, s) = best?;
+        Some(((distance, gamma, h, d.sentences[s].text.clone()), each))
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(32))]
+        #[test]
+        fn the_weighted_distance_with_unit_costs_is_levenshtein(
+            a in proptest::collection::vec(0u8..6, 0..30),
+            b in proptest::collection::vec(0u8..6, 0..30),
+        ) {
+            let (a, b) = (phones(&a), phones(&b));
+            proptest::prop_assert_eq!(
+                Costs::LEVENSHTEIN.distance(&a, &b),
+                strsim::generic_levenshtein(&a, &b)
+            );
+            proptest::prop_assert_eq!(
+                Costs::quarters(4, 4).distance(&a, &b),
+                4 * strsim::generic_levenshtein(&a, &b)
+            );
+        }
+
+        #[test]
+        fn the_graph_search_equals_every_pair_under_spotting_costs(
+            texts in proptest::collection::vec(words(9), 1..18),
+            insertion in 1u8..=4,
+            outside in 0u8..=4,
+        ) {
+            let (lex, d) = docks();
+            let costs = Costs::quarters(insertion, outside);
+            let texts: Vec<&str> = texts.iter().map(String::as_str).collect();
+            let phones: Vec<Vec<Phone>> = texts.iter().map(|t| lex.phonemes(t)).collect();
+            let fast = d.analyse_with(&costs, &texts, &phones);
+            let slow = spotting_by_pairs(&d, &costs, &phones);
+            let fast = fast.map(|(m, each)| {
+                ((m.distance, m.confidence, m.hypothesis_index, m.sentence), each)
+            });
+            proptest::prop_assert_eq!(fast, slow, "{:?} {:?}", texts, costs);
+        }
     }
 
     #[test]

@@ -11,7 +11,7 @@ use serde::Serialize;
 use crate::advice::Label;
 use crate::error::InputError;
 
-use super::{OneBestParams, SpeechChannel, SpeechResult};
+use super::{Margin, Matching, NbestParams, OneBestParams, SpeechChannel, SpeechResult};
 
 /// The speech recordings' manifest, relative to the working directory.
 pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
@@ -350,6 +350,7 @@ pub fn one_best_grid() -> Vec<OneBestParams> {
                         min_margin: m,
                         min_logprob: l,
                         max_no_speech: n,
+                        matching: super::Matching::paper(),
                     });
                 }
             }
@@ -358,50 +359,111 @@ pub fn one_best_grid() -> Vec<OneBestParams> {
     grid
 }
 
-/// Every setting of [`one_best_grid`] over the 1-best evidence of a report's results, best
-/// first by [`OneBestPoint::criterion`]; ties go to more unrelated sentences rejected, then to
-/// the grid's order. A recording the recogniser failed on is a command missed or an unrelated
-/// sentence rejected, whatever the setting.
-pub fn sweep_one_best(report: &Report, accept: f64) -> Vec<OneBestPoint> {
-    let mut points: Vec<OneBestPoint> = one_best_grid()
-        .into_iter()
-        .map(|params| {
-            let mut p = OneBestPoint {
-                params,
-                right: 0,
-                total: 0,
-                rejected: 0,
-                ood_total: 0,
-            };
-            for (_, actual, r) in &report.results {
-                let got = r
-                    .as_ref()
-                    .and_then(|r| r.one_best.as_deref())
-                    .map(|e| (e.label, e.confidence(&params) >= accept));
-                match actual {
-                    Some(a) => {
-                        p.total += 1;
-                        if got == Some((*a, true)) {
-                            p.right += 1;
-                        }
-                    }
-                    None => {
-                        p.ood_total += 1;
-                        if got.is_none_or(|(_, accepted)| !accepted) {
-                            p.rejected += 1;
-                        }
-                    }
+/// What one setting of the 1-best rule gives over a report's 1-best evidence. A recording
+/// the recogniser failed on is a command missed or an unrelated sentence rejected, whatever
+/// the setting.
+fn one_best_point(report: &Report, params: OneBestParams, accept: f64) -> OneBestPoint {
+    let mut p = OneBestPoint {
+        params,
+        right: 0,
+        total: 0,
+        rejected: 0,
+        ood_total: 0,
+    };
+    for (_, actual, r) in &report.results {
+        let got = r
+            .as_ref()
+            .and_then(|r| r.one_best.as_deref())
+            .map(|e| (e.label, e.confidence(&params) >= accept));
+        match actual {
+            Some(a) => {
+                p.total += 1;
+                if got == Some((*a, true)) {
+                    p.right += 1;
                 }
             }
-            p
-        })
-        .collect();
-    // A stable sort keeps the grid's order among equals.
+            None => {
+                p.ood_total += 1;
+                if got.is_none_or(|(_, accepted)| !accepted) {
+                    p.rejected += 1;
+                }
+            }
+        }
+    }
+    p
+}
+
+/// Best first by [`OneBestPoint::criterion`]; ties go to more unrelated sentences rejected,
+/// then (a stable sort) to the grid's order.
+fn rank(points: &mut [OneBestPoint]) {
     points.sort_by(|a, b| {
         b.criterion()
             .total_cmp(&a.criterion())
             .then(b.rejected.cmp(&a.rejected))
     });
+}
+
+/// Every setting of [`one_best_grid`] over the 1-best evidence of a report's results (its
+/// matching as the report was made), ranked by [`rank`].
+pub fn sweep_one_best(report: &Report, accept: f64) -> Vec<OneBestPoint> {
+    let mut points: Vec<OneBestPoint> = one_best_grid()
+        .into_iter()
+        .map(|params| one_best_point(report, params, accept))
+        .collect();
+    rank(&mut points);
+    points
+}
+
+/// The matchings the product's 1-best matching was chosen from, nearest the paper's first:
+/// the γ-difference margin, then the between-class one; for each, the insertion cost from 4
+/// (a substitution's) down to 1 quarter, and the outside cost from the insertion cost down to
+/// 0. The first is the paper's matching.
+pub fn matching_grid() -> Vec<Matching> {
+    let mut grid = Vec::new();
+    for margin in [Margin::Gamma, Margin::Between] {
+        for insertion in (1..=4u8).rev() {
+            for outside in (0..=insertion).rev() {
+                grid.push(Matching::new(insertion, outside, margin));
+            }
+        }
+    }
+    grid
+}
+
+/// Every matching of [`matching_grid`] with every γ threshold 0.45…0.95 and margin threshold
+/// 0…0.60 (steps of 0.05, looser first; Whisper's own scores as `params` has them), over the
+/// channel's results on `items`, ranked by [`rank`]: how the product's 1-best matching was
+/// chosen, on the tuning set. The channel keeps the parameters it had.
+pub fn sweep_matching(
+    channel: &mut SpeechChannel,
+    items: &[Item],
+    params: &NbestParams,
+) -> Vec<OneBestPoint> {
+    let step = |n: i32| f64::from(n) / 100.0;
+    let mut points = Vec::new();
+    for matching in matching_grid() {
+        let one_best = OneBestParams {
+            matching,
+            ..params.one_best
+        };
+        channel.set_params(NbestParams {
+            one_best,
+            ..*params
+        });
+        let report = evaluate(channel, items);
+        for g in (45..=95).step_by(5).map(step) {
+            for m in (0..=60).step_by(5).map(step) {
+                let p = OneBestParams {
+                    min_gamma: g,
+                    min_margin: m,
+                    ..one_best
+                };
+                points.push(one_best_point(&report, p, params.accept));
+            }
+        }
+    }
+    channel.set_params(*params);
+    rank(&mut points);
     points
 }
 

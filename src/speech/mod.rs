@@ -36,8 +36,10 @@ use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 use crate::error::InputError;
 
 pub use audio::Audio;
-pub use confidence::{ConfidenceRule, NbestParams, OneBestEvidence, OneBestParams, Verdict};
-pub use docks::{Docks, DocksMatch};
+pub use confidence::{
+    ConfidenceRule, Margin, Matching, NbestParams, OneBestEvidence, OneBestParams, Verdict,
+};
+pub use docks::{Costs, Docks, DocksMatch};
 pub use lexicon::Lexicon;
 pub use recognizer::{
     Backend, BackendConfig, Decoded, DomainDecode, Hypothesis, Recognizer, Utterance,
@@ -273,6 +275,11 @@ impl SpeechChannel {
         self
     }
 
+    /// Sets other N-best confidence parameters (as [`SpeechChannel::with_params`]).
+    pub fn set_params(&mut self, params: NbestParams) {
+        self.params = params;
+    }
+
     pub fn rule(&self) -> ConfidenceRule {
         self.rule
     }
@@ -379,7 +386,16 @@ impl SpeechChannel {
             (label, value, c, value.value() >= params.accept)
         };
         let (nbest_label, nbest_confidence) = (nbest_rule.0, nbest_rule.1);
-        let one_best = OneBestEvidence::new(&each[0], m.label, &nbest[0]);
+        // The 1-best rule's evidence under its own matching (the paper's: DOCKS's own).
+        let (gammas, one_best) = if params.one_best.matching == Matching::paper() {
+            (each[0], OneBestEvidence::new(&each[0], m.label, &nbest[0]))
+        } else {
+            params
+                .one_best
+                .matching
+                .evidence(&self.docks, &nbest[0], &phones[0])
+                .expect("a non-empty list has a match")
+        };
         let rule = match (self.rule, &verdict) {
             (ConfidenceRule::Verified, None) if nbest.len() == 1 => ConfidenceRule::OneBest,
             (ConfidenceRule::Verified, None) => ConfidenceRule::Nbest,
@@ -390,7 +406,7 @@ impl SpeechChannel {
             (ConfidenceRule::OneBest, _) => {
                 let p = &params.one_best;
                 let value = Confidence::clamped(one_best.confidence(p));
-                let scores = one_best.scores(&each[0], p);
+                let scores = one_best.scores(&gammas, p);
                 (
                     one_best.label,
                     value,
