@@ -11,8 +11,8 @@ fn apprentice() -> Command {
     c
 }
 
-#[test]
-fn the_stored_transcripts_replay_and_the_one_best_rule_is_swept() {
+/// `speech-eval` of tiny.en's transcripts of the tuning set with one more flag: its output.
+fn tuning_set_through_tiny_en(flag: &str) -> String {
     let out = apprentice()
         .args([
             "speech-eval",
@@ -20,16 +20,21 @@ fn the_stored_transcripts_replay_and_the_one_best_rule_is_swept() {
             "recordings/speech/whisper/tiny.en.tsv",
             "--manifest",
             "recordings/speech/tune.tsv",
-            "--sweep-one-best",
+            flag,
         ])
         .output()
         .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn the_stored_transcripts_replay_and_the_one_best_rule_is_swept() {
+    let text = tuning_set_through_tiny_en("--sweep-one-best");
     assert!(text.contains("backend transcripts"), "{text}");
     // The sweep's best setting on the tuning set is the default (how it was chosen).
     let best = text
@@ -45,6 +50,36 @@ fn the_stored_transcripts_replay_and_the_one_best_rule_is_swept() {
         "{best}"
     );
     assert!(text.contains("by condition"), "{text}");
+}
+
+#[test]
+fn the_one_best_matching_is_the_tuning_sweeps_choice() {
+    let text = tuning_set_through_tiny_en("--sweep-matching");
+    let rows: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("1-best matching"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .collect();
+    let d = apprentice::speech::OneBestParams::default();
+    let (insertion, outside) = d.matching.quarters();
+    let setting = format!(
+        "insertion {insertion}/4  outside {outside}/4  margin {:<7}  γ ≥ {:.2}  margin ≥ {:.2}",
+        format!("{:?}", d.matching.margin).to_lowercase(),
+        d.min_gamma,
+        d.min_margin
+    );
+    // The best setting is the default; the paper's matching at the same thresholds ranks
+    // below it (its rank is printed after the best ones, `#N`).
+    assert!(rows[0].contains(&setting), "{setting}\n{text}");
+    let paper = rows
+        .iter()
+        .filter(|r| r.trim_start().starts_with('#'))
+        .find(|r| r.contains("insertion 4/4  outside 4/4  margin gamma"));
+    assert!(
+        paper.is_some_and(|r| !r.trim_start().starts_with("#1 ")),
+        "{text}"
+    );
 }
 
 #[test]

@@ -154,13 +154,16 @@ impl Default for OneBestParams {
         // Chosen on the tuning set through tiny.en (`speech-eval --transcripts
         // recordings/speech/whisper/tiny.en.tsv --manifest recordings/speech/tune.tsv
         // --sweep-one-best`): 133/168 commands right and accepted, 32/32 unrelated rejected.
-        // Whisper's avg_logprob and no_speech_prob gained nothing there and stay off.
+        // Whisper's avg_logprob and no_speech_prob gained nothing there and stay off. The
+        // matching was chosen afterwards on the same data with the thresholds (`--sweep-matching`):
+        // a hypothesis's extra phonemes at half a substitution, 142/168 and 32/32, with the
+        // same thresholds.
         OneBestParams {
             min_gamma: 0.65,
             min_margin: 0.1,
             min_logprob: f64::NEG_INFINITY,
             max_no_speech: 1.0,
-            matching: Matching::paper(),
+            matching: Matching::new(2, 2, Margin::Gamma),
         }
     }
 }

@@ -623,16 +623,19 @@ impl Docks {
     }
 
     /// The longest hypothesis (in tokens) the graph matches exactly under `costs`: every
-    /// cell of its rows must fit a byte. A Levenshtein cell is at most the longer of the two
-    /// lengths; a weighted one at most unit · (|s| + |h|).
+    /// distance the search keeps must fit a byte. A Levenshtein cell D[k][j] is at most
+    /// max(k, j); a weighted one at most k · unit + j · outside (the path along the first row
+    /// and down), so with m tokens every cell and every kept distance is at most
+    /// unit · max|s| + m · outside.
     fn graph_limit(&self, costs: &Costs) -> usize {
-        let top = costs.unit.max(costs.insertion).max(costs.outside).max(1) as usize;
-        if top == 1 {
-            GRAPH_MAX_TOKENS
-        } else {
-            (255 / top)
-                .saturating_sub(self.max_length)
-                .min(GRAPH_MAX_TOKENS)
+        if *costs == Costs::LEVENSHTEIN {
+            return GRAPH_MAX_TOKENS;
+        }
+        let base = costs.unit as usize * self.max_length;
+        match (255usize.checked_sub(base), costs.outside) {
+            (None, _) => 0,
+            (Some(_), 0) => GRAPH_MAX_TOKENS,
+            (Some(room), o) => (room / o as usize).min(GRAPH_MAX_TOKENS),
         }
     }
 
@@ -1007,11 +1010,7 @@ mod tests {
 
     /// The spotting match by every pair: per hypothesis the best γ of each class, and the
     /// best pair (smallest distance, then higher γ, then earlier hypothesis and sentence).
-    fn spotting_by_pairs(
-        d: &Docks,
-        costs: &Costs,
-        phones: &[Vec<Phone>],
-    ) -> Option<ByPairs> {
+    fn spotting_by_pairs(d: &Docks, costs: &Costs, phones: &[Vec<Phone>]) -> Option<ByPairs> {
         let mut each = Vec::new();
         let mut best: Option<(usize, std::cmp::Reverse<Confidence>, usize, usize)> = None;
         for (h, hp) in phones.iter().enumerate() {

@@ -752,6 +752,84 @@ mod tests {
         assert!(!heard("pick up the cup", 0.7, gated).accepted);
     }
 
+    /// The 1-best rule's result for one text under `matching` (default thresholds).
+    fn one_text(text: &str, matching: Matching) -> SpeechResult {
+        let params = NbestParams {
+            one_best: OneBestParams {
+                matching,
+                ..OneBestParams::default()
+            },
+            ..NbestParams::default()
+        };
+        SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone())
+            .with_params(params)
+            .match_hypotheses(vec![Hypothesis::new(text, None)])
+            .unwrap()
+    }
+
+    #[test]
+    fn a_phrasing_with_words_the_templates_lack_is_matched_and_gamma_a_is_unchanged() {
+        let product = OneBestParams::default().matching;
+        assert_ne!(product, Matching::paper());
+        // No template says "could you", "head over" or "now" after "to the left".
+        let text = "could you head over to the left now";
+        let spotted = one_text(text, product);
+        let paper = one_text(text, Matching::paper());
+        assert!(
+            spotted.accepted && spotted.label == Label::GoLeft,
+            "{spotted:?}"
+        );
+        assert!(!paper.accepted, "{paper:?}");
+        let (s, p) = (spotted.one_best.unwrap(), paper.one_best.unwrap());
+        assert!(s.gamma > p.gamma && s.margin > p.margin, "{s:?} {p:?}");
+        // The paper's γA is DOCKS's Levenshtein γ whatever the 1-best matching.
+        let lex = Lexicon::bundled();
+        let docks = Docks::new(lex).match_texts(lex, &[text]).unwrap();
+        assert_eq!(spotted.paper_confidence, docks.confidence);
+        assert_eq!(paper.paper_confidence, docks.confidence);
+        assert_eq!(spotted.paper_label, docks.label);
+        // Unrelated speech still falls short of a command.
+        for unrelated in ["go get the mail", "what time is it", "take a seat"] {
+            assert!(!one_text(unrelated, product).accepted, "{unrelated}");
+        }
+    }
+
+    #[test]
+    fn the_between_class_margin_lets_one_word_decide_a_long_sentence() {
+        let between = Matching::new(2, 2, Margin::Between);
+        for (text, label) in [
+            ("please head over to your right side now", Label::GoRight),
+            ("please head over to your left side now", Label::GoLeft),
+        ] {
+            let gamma = one_text(text, Matching::new(2, 2, Margin::Gamma));
+            let b = one_text(text, between);
+            let (g, e) = (gamma.one_best.unwrap(), b.one_best.unwrap());
+            assert_eq!((g.label, e.label), (label, label), "{text}");
+            // Left and right differ in 3 of 30-odd phonemes: γ's difference stays small, the
+            // margin where the classes differ is large.
+            assert!(g.margin < 0.15 && e.margin > 0.5, "{text}: {g:?} {e:?}");
+        }
+        // A sentence itself sits at margin 1, whatever its length.
+        let lex = Lexicon::bundled();
+        let docks = Docks::new(lex);
+        let costs = between.costs;
+        for s in [
+            "go left",
+            "move to the left",
+            "can you return to the start please",
+        ] {
+            let l = docks.match_texts(lex, &[s]).unwrap().label;
+            assert_eq!(
+                docks.between_margin(&costs, &lex.phonemes(s), l),
+                1.0,
+                "{s}"
+            );
+        }
+        // Nearer another class than its own: below 0.
+        let far = docks.between_margin(&costs, &lex.phonemes("go right"), Label::GoLeft);
+        assert!(far < 0.0, "{far}");
+    }
+
     #[test]
     fn the_channel_can_move_to_a_worker_thread() {
         fn assert_send<T: Send>() {}
