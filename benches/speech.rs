@@ -8,7 +8,9 @@ use std::path::Path;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
 use apprentice::speech::audio::read_wav;
-use apprentice::speech::{Backend, Docks, Lexicon, SpeechChannel};
+use apprentice::speech::{
+    Backend, Docks, Hypothesis, Lexicon, Margin, Matching, OneBestParams, SpeechChannel,
+};
 
 /// A realistic 10-best list (PocketSphinx's, for "move to the left" with noise).
 const TEN_BEST: [&str; 10] = [
@@ -34,6 +36,25 @@ fn docks(c: &mut Criterion) {
     c.bench_function("docks_10best_phonemes", |b| {
         b.iter(|| docks.best_match(black_box(&TEN_BEST), black_box(&phones)))
     });
+    // The product's 1-best matching (spotting costs): the same 10-best list under them, and
+    // what the 1-best rule does for one text (phonemes, the match, and for the
+    // between-class margin two more searches).
+    let spotting = OneBestParams::default().matching;
+    c.bench_function("docks_10best_spotting", |b| {
+        b.iter(|| docks.analyse_with(&spotting.costs, black_box(&TEN_BEST), black_box(&phones)))
+    });
+    let whisper = Hypothesis::new("Could you head over to the left now?", None);
+    for (name, matching) in [
+        ("docks_1best_spotting", spotting),
+        ("docks_1best_between", Matching::new(2, 2, Margin::Between)),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let h = black_box(&whisper);
+                matching.evidence(&docks, h, &lexicon.phonemes(&h.text))
+            })
+        });
+    }
 }
 
 fn decode(c: &mut Criterion) {
