@@ -34,9 +34,15 @@ fn train(c: &mut Criterion) {
     g.bench_function("both_layers_100_epochs", |b| {
         b.iter(|| GestureModel::train(&train, TrainOptions::default()).expect("trains"))
     });
-    // The same without the depth feature (`--no-depth`): what the tenth descriptor costs,
+    // The same without the sideways extent (`--no-extent`, the model before it) and with the
+    // paper's descriptors only (`--no-depth --no-extent`): what the last two descriptors cost,
     // measured under the same load.
-    let mut paper = TrainOptions::default();
+    let mut before = TrainOptions::default();
+    before.features.extent = false;
+    g.bench_function("without_extent_100_epochs", |b| {
+        b.iter(|| GestureModel::train(&train, before).expect("trains"))
+    });
+    let mut paper = before;
     paper.features.depth = false;
     g.bench_function("paper_descriptors_100_epochs", |b| {
         b.iter(|| GestureModel::train(&train, paper).expect("trains"))

@@ -87,6 +87,10 @@ pub struct GestureTrainArgs {
     /// The paper's descriptors only: no depth of the hand in front of the head
     #[arg(long)]
     pub no_depth: bool,
+    /// No sideways position of the hand within its recent range (the model before it; with
+    /// `--no-depth` too: the paper's descriptors only)
+    #[arg(long)]
+    pub no_extent: bool,
     /// α: sideways and forward lengths are divided by the person's reach, size^α (1: reach
     /// proportional to height, the model before; 0: a reach that does not follow the height)
     #[arg(long, value_name = "ALPHA", value_parser = parse_exponent,
@@ -195,6 +199,7 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
                     body_relative: !a.absolute,
                     depth: !a.no_depth,
                     reach_exponent: a.reach_exponent,
+                    extent: !a.no_extent,
                 },
                 augmentation: Augmentation {
                     mirror: !a.no_mirror,

@@ -5,7 +5,9 @@
 //! reports whose mode is not `still`. Its advice carries the confidence of the gesture as a
 //! whole, as the paper's Fig. 7b does: the label the window reported most often during the
 //! run, with the highest γV it reached. It is emitted
-//! - as soon as the window is unanimous (γV = 1: the confidence cannot rise any further), or
+//! - as soon as the window has been unanimous (γV = 1: the confidence cannot rise any further)
+//!   for [`EmissionRule::unanimous_for`] reports in a row (0.3 s: a slow `abort`, which begins
+//!   as `go_home`, can make the window unanimous on `go_home` for a report or two), or
 //! - when the run ends: at the first `still` prediction (from then on the window needs 5 more
 //!   predictions to become unanimous, so the confidence reached so far is the gesture's), or
 //!   when the window's mode is `still` again; if that confidence is at least
@@ -25,7 +27,7 @@ use serde::{Deserialize, Serialize};
 use super::window::WINDOW;
 use crate::advice::{Label, Recognition};
 
-/// The rule's one parameter.
+/// The rule's parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EmissionRule {
     /// The lowest whole-gesture confidence γV that gives advice when a run ends.
@@ -33,6 +35,9 @@ pub struct EmissionRule {
     /// Still predictions in a row (one every 0.1 s) after which another gesture may give
     /// advice.
     pub rearm_after: u32,
+    /// Window reports in a row that must be unanimous on a label before its advice is given
+    /// at once (one report every 0.1 s).
+    pub unanimous_for: u32,
 }
 
 impl Default for EmissionRule {
@@ -40,6 +45,10 @@ impl Default for EmissionRule {
         EmissionRule {
             min_confidence: 0.6,
             rearm_after: 8,
+            // A slow `abort` starts as `go_home` does (both hands in from the sides) and can make
+            // the window unanimous on `go_home` for a report or two before the hands cross
+            // (docs/gesture.md: *The emission rule's early unanimity*).
+            unanimous_for: 3,
         }
     }
 }
@@ -61,6 +70,8 @@ pub struct Emitter {
     given: bool,
     /// Still predictions in a row.
     still: u32,
+    /// Unanimous window reports in a row.
+    unanimous: u32,
 }
 
 impl Emitter {
@@ -93,14 +104,20 @@ impl Emitter {
             if t.best.is_none_or(|b| window.confidence > b.confidence) {
                 t.best = Some(*window);
             }
+            if usize::from(counts[label.index()]) == WINDOW {
+                self.unanimous += 1;
+            } else {
+                self.unanimous = 0;
+            }
             if prediction.is_advice() {
-                if !self.given && usize::from(counts[label.index()]) == WINDOW {
+                if !self.given && self.unanimous >= self.rule.unanimous_for {
                     self.given = true;
                     return Some(*window);
                 }
                 return None;
             }
         }
+        self.unanimous = 0;
         let advice = self.close();
         if self.still >= self.rule.rearm_after {
             self.given = false;
@@ -168,15 +185,37 @@ mod tests {
         out
     }
 
-    use Label::{Drop as D, Get as G, Still as S};
+    use Label::{Abort as A, Drop as D, Get as G, GoHome as H, Still as S};
 
     #[test]
-    fn a_unanimous_window_gives_advice_at_once_with_full_confidence() {
-        let out = run(&[S, S, S, S, S, G, G, G, G, G, G, G, S, S, S, S, S]);
+    fn a_window_unanimous_for_three_reports_gives_advice_at_once_with_full_confidence() {
+        let out = run(&[S, S, S, S, S, G, G, G, G, G, G, G, G, S, S, S, S, S]);
         assert_eq!(out.len(), 1);
-        assert_eq!(out[0].0, 9, "emitted at the fifth get");
+        assert_eq!(
+            out[0].0, 11,
+            "emitted at the seventh get, the third unanimous report"
+        );
         assert_eq!(out[0].1.label, Label::Get);
         assert_eq!(out[0].1.confidence.value(), 1.0);
+    }
+
+    /// A slow abort that begins as go home: the window is unanimous on go home for two
+    /// reports, then the crossing and the hold are abort. Advice at the first unanimity gave
+    /// go home; the rule waits and gives the run's majority when it ends.
+    #[test]
+    fn a_short_unanimity_gives_way_to_the_runs_majority() {
+        let mut seq = vec![S; 5];
+        seq.extend([H; 6]);
+        seq.extend([A; 8]);
+        seq.extend([S; 8]);
+        let out = run(&seq);
+        assert_eq!(out.len(), 1, "{out:?}");
+        assert_eq!(out[0].1.label, Label::Abort, "{out:?}");
+        assert_eq!(
+            out[0].0,
+            5 + 6 + 4 + 2,
+            "the abort window's third unanimous report"
+        );
     }
 
     #[test]

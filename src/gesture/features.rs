@@ -19,14 +19,26 @@
 //! hanging at rest — both are about 0.85 m from the head at the same image-plane angle — so
 //! without d a `get`'s hold reads as still (docs/gesture.md).
 
+use std::collections::VecDeque;
+
 use serde::{Deserialize, Serialize};
 
 use super::skeleton::{Frame, Point};
 use crate::advice::Label;
 
-/// Length of a feature vector: s one-hot (3), v (3), sin φ, cos φ, h, and the hand's depth in
-/// front of the head d.
-pub const FEATURE_DIM: usize = 10;
+/// Length of a feature vector: s one-hot (3), v (3), sin φ, cos φ, h, the hand's depth in
+/// front of the head d, and its sideways position in its recent range e.
+pub const FEATURE_DIM: usize = 11;
+/// e: the salient hand's sideways offset from the head over the last this many vectors
+/// (1.5 s, about one stroke)...
+const EXTENT_SPAN: usize = 15;
+/// ...measured from the middle of that range and divided by the range, or by this much
+/// (in units of the reach) if the range is smaller, so a hand at rest, whose range is the
+/// tracker's noise, stays near 0 (chosen on tuning files: docs/gesture.md, *Extent*).
+const EXTENT_FLOOR: f64 = 0.3;
+/// Where the feature vector keeps d and e.
+const DEPTH: usize = 9;
+const EXTENT: usize = 10;
 /// Frames per median block (paper: "the median value for each joint every 3 frames").
 pub const BLOCK: usize = 3;
 /// The frame rate the paper's blocks and window assume (Kinect: 30 fps); every recording is
@@ -65,6 +77,9 @@ pub struct FeatureOptions {
     /// height). Absent in models saved before it: 1.
     #[serde(default = "proportional_reach")]
     pub reach_exponent: f64,
+    /// Give the hand's sideways position within its own recent range (false: held at 0, the
+    /// model before it).
+    pub extent: bool,
 }
 
 fn proportional_reach() -> f64 {
@@ -80,6 +95,9 @@ impl Default for FeatureOptions {
             // one proportional to it: the synthesiser's trainers keep the training set's reach,
             // a real one's grows with their arms (docs/gesture.md: *Reach*).
             reach_exponent: 0.5,
+            // Small, quick sweeps of a tall trainer stay short of where the training set's
+            // end (docs/gesture.md: *Extent*).
+            extent: true,
         }
     }
 }
@@ -153,12 +171,13 @@ fn is_raised(hand: Point, head: Point, scale: BodyScale) -> bool {
 }
 
 /// The features of a median skeleton, given the previous one (none at the start: no motion),
-/// for a person of `scale` (1 and 1: the training set's trainer).
+/// for a person of `scale` (1 and 1: the training set's trainer), with the interaction type and
+/// the salient hand (1 left, 2 right); e is left at 0.
 pub fn features(
     prev: Option<&Skeleton>,
     cur: &Skeleton,
     scale: BodyScale,
-) -> ([f64; FEATURE_DIM], Interaction) {
+) -> ([f64; FEATURE_DIM], Interaction, usize) {
     let size = scale.size;
     let [head, left, right] = cur.joints;
     let (lr, rr) = (is_raised(left, head, scale), is_raised(right, head, scale));
@@ -181,19 +200,7 @@ pub fn features(
             _ => [0.0; 3],
         }
     };
-    // The most salient hand: with both hands in the gesture, the right hand (the other mirrors
-    // it or overlaps it); with one raised, that one; at rest, the one that moves more.
-    let salient = match (lr, rr) {
-        (true, true) | (false, true) => 2,
-        (true, false) => 1,
-        (false, false) => {
-            if norm(velocity(1)) > norm(velocity(2)) {
-                1
-            } else {
-                2
-            }
-        }
-    };
+    let salient = salient_hand(lr, rr, &velocity);
     let hand = cur.joints[salient];
     let v = velocity(salient);
     let d = scale.level(sub(hand, head));
@@ -207,9 +214,27 @@ pub fn features(
     };
     let (sin, cos) = phi.sin_cos();
     (
-        [s[0], s[1], s[2], v[0], v[1], v[2], sin, cos, h, depth],
+        // e needs the hand's recent positions: the extractor fills it in.
+        [s[0], s[1], s[2], v[0], v[1], v[2], sin, cos, h, depth, 0.0],
         interaction,
+        salient,
     )
+}
+
+/// The most salient hand: with both hands in the gesture, the right hand (the other mirrors
+/// it or overlaps it); with one raised, that one; at rest, the one that moves more.
+fn salient_hand(lr: bool, rr: bool, velocity: &dyn Fn(usize) -> Point) -> usize {
+    match (lr, rr) {
+        (true, true) | (false, true) => 2,
+        (true, false) => 1,
+        (false, false) => {
+            if norm(velocity(1)) > norm(velocity(2)) {
+                1
+            } else {
+                2
+            }
+        }
+    }
 }
 
 /// Resamples frames, whatever their rate, to [`RATE`] by linear interpolation of the joints
@@ -275,6 +300,9 @@ pub struct FeatureExtractor {
     block: Vec<Block>,
     prev: Option<Skeleton>,
     depth: f64,
+    /// Each hand's sideways offsets from the head over the last [`EXTENT_SPAN`] vectors, in
+    /// units of the reach (left, right).
+    recent: [VecDeque<f64>; 2],
 }
 
 impl FeatureExtractor {
@@ -331,9 +359,19 @@ impl FeatureExtractor {
         };
         let [head, left, right] = cur.joints;
         self.depth = self.depth.max(head[1] - left[1]).max(head[1] - right[1]);
-        let (mut features, interaction) = features(self.prev.as_ref(), &cur, self.scale());
+        let scale = self.scale();
+        let (mut features, interaction, salient) = features(self.prev.as_ref(), &cur, scale);
+        for (recent, hand) in self.recent.iter_mut().zip(&cur.joints[1..]) {
+            if recent.len() == EXTENT_SPAN {
+                recent.pop_front();
+            }
+            recent.push_back(scale.level(sub(*hand, head))[0] / scale.size);
+        }
+        if self.options.extent {
+            features[EXTENT] = extent(&self.recent[salient - 1]);
+        }
         if !self.options.depth {
-            features[FEATURE_DIM - 1] = 0.0;
+            features[DEPTH] = 0.0;
         }
         self.prev = Some(cur);
         Some(Sample {
@@ -343,6 +381,19 @@ impl FeatureExtractor {
             interaction,
         })
     }
+}
+
+/// e: the newest of a hand's recent sideways offsets, from the middle of their range, over the
+/// range or [`EXTENT_FLOOR`] (between −½ and ½: at the range's right or left end). A sweep gives
+/// the same e whatever its amplitude above the floor, so a small `go_right` ends at ½ as a
+/// wide one does.
+fn extent(recent: &VecDeque<f64>) -> f64 {
+    let Some(&x) = recent.back() else {
+        return 0.0;
+    };
+    let lo = recent.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = recent.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (x - 0.5 * (lo + hi)) / (hi - lo).max(EXTENT_FLOOR)
 }
 
 /// The label of a block: the one at least two of its frames carry, else the last frame's.
@@ -423,7 +474,7 @@ mod tests {
             Interaction::OneHand
         );
         let one = skel(0.1, head, [0.2, 0.75, 2.0], [-0.1, 1.2, 1.7]);
-        let (f, i) = features(Some(&rest), &one, BodyScale::uniform(1.0));
+        let (f, i, _) = features(Some(&rest), &one, BodyScale::uniform(1.0));
         assert_eq!(i, Interaction::OneHand);
         assert_eq!(&f[..3], &[1.0, 0.0, 0.0]);
         // the raised right hand is salient: it moved 0.1 m in x in 0.1 s
@@ -444,13 +495,13 @@ mod tests {
     fn angle_and_distance_are_measured_from_the_head() {
         let head = [0.0, 1.6, 2.0];
         let s = skel(0.0, head, [0.2, 0.75, 2.0], [-0.5, 1.6, 2.0]); // right hand level, to −x
-        let (f, _) = features(None, &s, BodyScale::uniform(1.0));
+        let (f, _, _) = features(None, &s, BodyScale::uniform(1.0));
         // right hand raised (at head height): φ = −90°, h = 0.5
         assert!((f[6] + 1.0).abs() < 1e-9 && f[7].abs() < 1e-9);
         assert!((f[8] - 0.5).abs() < 1e-9);
         // the same pose by a person 20 % smaller, closer to the sensor: the same features
         let small = skel(0.0, [0.3, 1.28, 1.5], [0.46, 0.6, 1.5], [-0.1, 1.28, 1.5]);
-        let (g, _) = features(None, &small, BodyScale::uniform(0.8));
+        let (g, _, _) = features(None, &small, BodyScale::uniform(0.8));
         assert!(
             f.iter().zip(&g).all(|(a, b)| (a - b).abs() < 1e-9),
             "{f:?} {g:?}"
@@ -469,15 +520,15 @@ mod tests {
             size: 1.44,
             reach: 1.2,
         };
-        let (f, _) = features(None, &big, scale);
+        let (f, _, _) = features(None, &big, scale);
         let unit = skel(0.0, head, [0.2, 0.75, 1.97], [-0.3, 1.1, 1.5]);
-        let (g, _) = features(None, &unit, BodyScale::uniform(1.0));
+        let (g, _, _) = features(None, &unit, BodyScale::uniform(1.0));
         assert!(
             f.iter().zip(&g).all(|(a, b)| (a - b).abs() < 1e-9),
             "{f:?} {g:?}"
         );
         assert!((f[9] - 0.5).abs() < 1e-9, "depth in front {}", f[9]);
-        let (u, _) = features(None, &big, BodyScale::uniform(1.44));
+        let (u, _, _) = features(None, &big, BodyScale::uniform(1.44));
         assert!((u[9] - 0.6 / 1.44).abs() < 1e-9, "uniform: {}", u[9]);
     }
 
@@ -563,6 +614,43 @@ mod tests {
             "{rest:?} {hold:?}"
         );
         assert!(hold[9] - rest[9] > 0.4, "{rest:?} {hold:?}");
+    }
+
+    /// A raised right hand held at the chest, then swept `by` metres sideways over 0.3 s and
+    /// held there: e at the end of the recording.
+    fn extent_after_a_sweep(by: f64, options: FeatureOptions) -> f64 {
+        let frames: Vec<Frame> = (0..36)
+            .map(|i| {
+                let t = i as f64 / 30.0;
+                let u = ((t - 0.5) / 0.3).clamp(0.0, 1.0);
+                Frame::new(
+                    t,
+                    [0.0, 1.62, 2.0],
+                    [0.2, 0.77, 1.97],
+                    [-0.08 + by * u, 1.22, 1.7],
+                )
+            })
+            .collect();
+        extract(&frames, options).last().unwrap().features[EXTENT]
+    }
+
+    /// e is amplitude-invariant above its floor: a sweep of 60 cm and one of 40 cm both end at
+    /// the right end of their range (½), the other way at the left end (−½); a hand that moves
+    /// less than the floor (the tracker's noise) stays near 0; without the option e is 0.
+    #[test]
+    fn the_sideways_extent_is_relative_to_the_hands_recent_range() {
+        let on = FeatureOptions::default();
+        for by in [0.6, 0.4] {
+            assert!((extent_after_a_sweep(by, on) - 0.5).abs() < 1e-9, "{by}");
+            assert!((extent_after_a_sweep(-by, on) + 0.5).abs() < 1e-9, "{by}");
+        }
+        let still = extent_after_a_sweep(0.02, on);
+        assert!(still > 0.0 && still < 0.04, "{still}");
+        let off = FeatureOptions {
+            extent: false,
+            ..on
+        };
+        assert_eq!(extent_after_a_sweep(0.6, off), 0.0);
     }
 
     #[test]
@@ -666,6 +754,7 @@ mod tests {
                     v / 10.0,
                     5.0,
                     v / 50.0,
+                    v / 200.0 - 0.25,
                 ]
             })
             .collect();

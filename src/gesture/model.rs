@@ -18,7 +18,7 @@ use crate::advice::{Advice, Confidence, Label, Recognition};
 use crate::error::InputError;
 
 /// Bumped whenever the saved layout changes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 /// Where the committed default model lives, relative to the project root.
 pub const DEFAULT_MODEL: &str = "models/gesture.json";
