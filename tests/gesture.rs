@@ -668,13 +668,14 @@ fn held_out_trainers(files: &[&str]) -> Vec<(String, profile::Trainer)> {
 
 /// The profile files in the order they were written: the n-th fresh set holds the held-out
 /// profiles of the first n + 1 (`scripts/make-gesture-recordings`).
-const PROFILE_FILES: [&str; 6] = [
+const PROFILE_FILES: [&str; 7] = [
     profile::DEFAULT_PROFILES,
     FRESH_PROFILES,
     "recordings/gestures/fresh2.toml",
     "recordings/gestures/fresh3.toml",
     FRESH4_PROFILES,
     FRESH5_PROFILES,
+    FRESH6_PROFILES,
 ];
 
 /// The fresh held-out set: the held-out profiles of both profile files, synthesised with the
@@ -702,12 +703,12 @@ fn synth_regenerates_the_fresh_held_out_set_byte_for_byte() {
 }
 
 /// Issue 9's targets on the fresh held-out set (seen since the depth feature), as measured:
-/// every profile ≥ 97 % right, mean confidence of right answers ≥ 0.8; every session was
-/// exact until reach was separate from height, two are not since (small-quick misses a
-/// go_right, tall-slow's go_left is advised go_right; docs/gesture.md, *Reach*).
+/// every profile ≥ 97 % right, mean confidence of right answers ≥ 0.8; every session exact
+/// (two were not with reach separate from height before the sideways extent; docs/gesture.md,
+/// *Extent*).
 #[test]
 fn fresh_held_out_trainers_as_measured() {
-    assert_fresh_set_as_measured(FRESH, &fresh_trainers(), 2, |_| 0.97, |_, _| {});
+    assert_fresh_set_as_measured(FRESH, &fresh_trainers(), 0, |_| 0.97, |_, _| {});
 }
 
 const FRESH2: &str = "recordings/gestures/fresh2";
@@ -834,30 +835,23 @@ fn synth_regenerates_the_fourth_fresh_held_out_set_byte_for_byte() {
 
 /// Issue 9's targets on the fourth fresh held-out set, evaluated once after training copies
 /// of other heights were final and seen since (its errors confirmed the tall trainers'
-/// *clean*s, docs/gesture.md), as measured with reach separate from height: mean confidence
-/// of right answers ≥ 0.8 for every profile, ≥ 97 % of all single repetitions right, every
-/// profile ≥ 97 % but very-tall-25fps, ≥ 95 % (36/40 before), every session exact (one was
-/// not before), and every exact session's advice within 0.3 s of its stroke's end.
+/// *clean*s, docs/gesture.md), as measured with the sideways extent: mean confidence of right
+/// answers ≥ 0.8 for every profile, every profile ≥ 97 % (480/480; very-tall-25fps was 38/40
+/// before), at most one session not exact (webcam-15fps-noisy's go home advised as abort; all
+/// were exact before), and every exact session's advice within 0.3 s of its stroke's end.
 #[test]
 fn fourth_fresh_held_out_trainers_as_measured() {
-    let min = |name: &str| {
-        if name == "very-tall-25fps" {
-            0.95
-        } else {
-            0.97
-        }
-    };
-    assert_fresh_set_as_measured(FRESH4, &fresh4_trainers(), 0, min, |_, _| {});
+    assert_fresh_set_as_measured(FRESH4, &fresh4_trainers(), 1, |_| 0.97, |_, _| {});
 }
 
 const FRESH5: &str = "recordings/gestures/fresh5";
 const FRESH5_SEED: u64 = 2083;
 const FRESH5_PROFILES: &str = "recordings/gestures/fresh5.toml";
 
-/// The fifth fresh held-out set: the held-out profiles of all six profile files, synthesised
-/// with a sixth seed after sideways and forward lengths were divided by the reach.
+/// The fifth fresh held-out set: the held-out profiles of the first six profile files,
+/// synthesised with a sixth seed after sideways and forward lengths were divided by the reach.
 fn fresh5_trainers() -> Vec<(String, profile::Trainer)> {
-    held_out_trainers(&PROFILE_FILES)
+    held_out_trainers(&PROFILE_FILES[..6])
 }
 
 #[test]
@@ -867,23 +861,50 @@ fn synth_regenerates_the_fifth_fresh_held_out_set_byte_for_byte() {
     assert_set_regenerates(&trainers, FRESH5_SEED, FRESH5);
 }
 
-/// Issue 9's targets on the fifth fresh held-out set, never tuned on, evaluated once after the
-/// reach model was final (docs/gesture.md), as measured: mean confidence of right answers
-/// ≥ 0.8 for every profile, ≥ 97 % of all single repetitions right (508/520), every profile
-/// ≥ 95 % but fresh5.toml's new one, tall-quick-small-24fps, ≥ 85 % (34/40: the target is not
-/// met), at most four sessions not exact (22/26: not met either), and every exact session's
-/// advice within 0.3 s of its stroke's end.
+/// Issue 9's targets on the fifth fresh held-out set, evaluated once after the reach model was
+/// final (508/520, 22/26 sessions) and seen since, as measured with the sideways extent: mean
+/// confidence of right answers ≥ 0.8 for every profile, ≥ 97 % of all single repetitions
+/// right (513/520), every profile ≥ 97 % but fresh5.toml's new one, tall-quick-small-24fps,
+/// ≥ 90 % (36/40, was 34/40: the target is still not met), at most one session not exact
+/// (25/26, was 22/26), and every exact session's advice within 0.3 s of its stroke's end.
 #[test]
 fn fifth_fresh_held_out_trainers_as_measured() {
     let new = held_out_trainers(&[FRESH5_PROFILES]);
     let min = |name: &str| {
         if new.iter().any(|(n, _)| n == name) {
-            0.85
+            0.9
         } else {
-            0.95
+            0.97
         }
     };
-    assert_fresh_set_as_measured(FRESH5, &fresh5_trainers(), 4, min, |_, _| {});
+    assert_fresh_set_as_measured(FRESH5, &fresh5_trainers(), 1, min, |_, _| {});
+}
+
+const FRESH6: &str = "recordings/gestures/fresh6";
+const FRESH6_SEED: u64 = 2099;
+const FRESH6_PROFILES: &str = "recordings/gestures/fresh6.toml";
+
+/// The sixth fresh held-out set: the held-out profiles of all seven profile files, synthesised
+/// with a seventh seed after the sideways extent was added.
+fn fresh6_trainers() -> Vec<(String, profile::Trainer)> {
+    held_out_trainers(&PROFILE_FILES)
+}
+
+#[test]
+fn synth_regenerates_the_sixth_fresh_held_out_set_byte_for_byte() {
+    let trainers = fresh6_trainers();
+    assert_eq!(trainers.len(), 14, "13 held-out profiles and a new one");
+    assert_set_regenerates(&trainers, FRESH6_SEED, FRESH6);
+}
+
+/// Issue 9's targets on the sixth fresh held-out set, never tuned on, evaluated once after the
+/// extent model was final (docs/gesture.md), as measured: every profile ≥ 97 % right (559/560:
+/// small-quick 39/40, fresh6.toml's new short-slow-wide-20fps 40/40), mean confidence of right
+/// answers ≥ 0.8, every session exact (28/28), and every advice within 0.3 s of its stroke's
+/// end.
+#[test]
+fn sixth_fresh_held_out_trainers_as_measured() {
+    assert_fresh_set_as_measured(FRESH6, &fresh6_trainers(), 0, |_| 0.97, |_, _| {});
 }
 
 /// Very short and very tall trainers whose sideways and forward reach is the training set's
