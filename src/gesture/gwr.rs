@@ -14,6 +14,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use super::search::{dist2_below, Blocks};
 use crate::advice::Label;
 
 /// How the firing threshold f_T is compared with a best-matching neuron's counter.
@@ -112,27 +113,6 @@ fn dist2(a: &[f64], b: &[f64]) -> f64 {
     dist2_below(a, b, f64::INFINITY)
 }
 
-/// The squared distance, summed in four lanes (so the compiler can vectorise it); stops early,
-/// returning a value at least `bound`, once the partial sum reaches `bound` (the neuron cannot
-/// be the best match then).
-fn dist2_below(a: &[f64], b: &[f64], bound: f64) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    let mut tail: f64 = ra.iter().zip(rb).map(|(x, y)| (x - y) * (x - y)).sum();
-    for (i, (x, y)) in ca.zip(cb).enumerate() {
-        for k in 0..4 {
-            let d = x[k] - y[k];
-            acc[k] += d * d;
-        }
-        if i % 2 == 1 && tail + acc[0] + acc[1] + acc[2] + acc[3] >= bound {
-            return f64::INFINITY;
-        }
-    }
-    tail += (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    tail
-}
-
 impl Gwr {
     /// A network of two neurons at the given weights (Marsland: start with two nodes).
     pub fn new(params: GwrParams, a: &[f64], b: &[f64]) -> Self {
@@ -177,10 +157,11 @@ impl Gwr {
         order: &mut [usize],
         rng: &mut ChaCha8Rng,
     ) {
+        let mut blocks = Blocks::new(self.dim, &self.weights);
         for _ in 0..epochs {
             order.shuffle(rng);
             for &i in order.iter() {
-                self.step(&data[i]);
+                self.step_in(&data[i], &mut blocks);
             }
         }
     }
@@ -257,21 +238,6 @@ impl Gwr {
         best
     }
 
-    /// The best and second-best matching neurons.
-    fn two_best(&self, x: &[f64]) -> (usize, f64, usize) {
-        let (mut s, mut ds, mut t, mut dt) = (0, f64::INFINITY, 0, f64::INFINITY);
-        for (j, w) in self.weights.chunks_exact(self.dim).enumerate() {
-            let d = dist2_below(x, w, dt);
-            if d < ds {
-                (t, dt) = (s, ds);
-                (s, ds) = (j, d);
-            } else if d < dt {
-                (t, dt) = (j, d);
-            }
-        }
-        (s, ds, t)
-    }
-
     fn edge_index(&self, a: usize, b: usize) -> Option<usize> {
         self.edges[a].iter().position(|&(n, _)| n == b)
     }
@@ -292,8 +258,15 @@ impl Gwr {
 
     /// One presentation of input `x` (Marsland 2002, steps 3–9).
     pub fn step(&mut self, x: &[f64]) {
+        let mut blocks = Blocks::new(self.dim, &self.weights);
+        self.step_in(x, &mut blocks);
+    }
+
+    /// [`Gwr::step`] with the training search's copy of the weights, `blocks`, kept equal to
+    /// them (`run_epochs` keeps one for all its steps).
+    fn step_in(&mut self, x: &[f64], blocks: &mut Blocks) {
         let p = self.params;
-        let (s, ds, t) = self.two_best(x);
+        let (s, ds, t) = blocks.two_best(x);
         if s != t {
             self.connect(s, t);
         }
@@ -312,6 +285,7 @@ impl Gwr {
                 .map(|(w, x)| (w + x) / 2.0)
                 .collect();
             self.weights.extend_from_slice(&w);
+            blocks.push(&w);
             self.counters.push(1.0);
             self.edges.push(Vec::new());
             self.histograms.push([0; 8]);
@@ -325,12 +299,14 @@ impl Gwr {
             for (w, xi) in self.weights[s * dim..(s + 1) * dim].iter_mut().zip(x) {
                 *w += rate * (xi - *w);
             }
+            blocks.set(s, self.weight(s));
             for k in 0..self.edges[s].len() {
                 let n = self.edges[s][k].0;
                 let rate = p.epsilon_n * self.counters[n];
                 for (w, xi) in self.weights[n * dim..(n + 1) * dim].iter_mut().zip(x) {
                     *w += rate * (xi - *w);
                 }
+                blocks.set(n, self.weight(n));
             }
         }
         // Age the best match's edges.
@@ -366,16 +342,17 @@ impl Gwr {
         isolated.dedup();
         for n in isolated.into_iter().rev() {
             if self.len() > 2 {
-                self.remove(n);
+                self.remove(n, blocks);
             }
         }
     }
 
     /// Removes neuron `i` (which has no edges): the last neuron takes its index.
-    fn remove(&mut self, i: usize) {
+    fn remove(&mut self, i: usize, blocks: &mut Blocks) {
         debug_assert!(self.edges[i].is_empty());
         let last = self.len() - 1;
         let dim = self.dim;
+        blocks.swap_remove(i, self.weight(last));
         if i != last {
             let (head, tail) = self.weights.split_at_mut(last * dim);
             head[i * dim..(i + 1) * dim].copy_from_slice(&tail[..dim]);
@@ -571,6 +548,34 @@ mod tests {
         assert!((floor - 0.047619).abs() < 1e-5);
         assert!((0..net.len()).all(|i| net.counter(i) >= floor));
         assert!(Gwr::train(params(), &data, 3).len() > 2);
+    }
+
+    #[test]
+    fn the_training_searchs_copy_of_the_weights_follows_every_step() {
+        // Insertions, moves and removals (edges ageing out fast) on inputs of layer 2's width:
+        // after every step the blocks the search reads equal the network's weights.
+        let p = GwrParams {
+            max_edge_age: 4,
+            ..GwrParams::layer2()
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let inputs: Vec<Vec<f64>> = (0..400)
+            .map(|i| {
+                let c = (i % 5) as f64;
+                (0..33).map(|_| c + rng.random_range(-0.2..0.2)).collect()
+            })
+            .collect();
+        let mut net = Gwr::new(p, &inputs[0], &inputs[1]);
+        let mut blocks = Blocks::new(net.dim, &net.weights);
+        let (mut grew, mut shrank) = (false, false);
+        for x in inputs.iter().cycle().take(4000) {
+            let before = net.len();
+            net.step_in(x, &mut blocks);
+            grew |= net.len() > before;
+            shrank |= net.len() < before;
+            assert_eq!(blocks, Blocks::new(net.dim, &net.weights));
+        }
+        assert!(grew && shrank, "the steps inserted and removed neurons");
     }
 
     #[test]

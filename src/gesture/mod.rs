@@ -17,6 +17,7 @@ pub mod hierarchy;
 pub mod import;
 pub mod model;
 pub mod profile;
+mod search;
 pub mod skeleton;
 pub mod synth;
 pub mod window;
