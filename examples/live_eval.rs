@@ -13,8 +13,9 @@ use std::path::Path;
 use std::time::Duration;
 
 use anyhow::Context as _;
+use apprentice::advice::Label;
 use apprentice::speech::audio::read_wav;
-use apprentice::speech::{eval, Backend, SpeechChannel, SpeechError};
+use apprentice::speech::{eval, Backend, NbestParams, SpeechChannel, SpeechError, Verdict};
 
 fn main() -> anyhow::Result<()> {
     let manifest = std::env::args()
@@ -25,9 +26,9 @@ fn main() -> anyhow::Result<()> {
     let (mut right, mut accepted, mut commands, mut rejected, mut unrelated) = (0, 0, 0, 0, 0);
     let mut finish = Vec::with_capacity(items.len());
     let mut empty = 0;
-    // Per utterance: is it a command, is the grammar's label right, ρ and whether the lattice
-    // margin lets it be accepted at all; for the sweep of θρ below.
-    let mut evidence: Vec<(bool, bool, Option<f64>)> = Vec::with_capacity(items.len());
+    // Per utterance: the class spoken and the domain search's verdict (with the spotted
+    // check's evidence), for the sweep of θρ below.
+    let mut evidence: Vec<(Option<Label>, Option<Verdict>)> = Vec::with_capacity(items.len());
     for item in &items {
         let audio = read_wav(&item.file).with_context(|| item.file.display().to_string())?;
         let mut samples: Vec<f32> = audio.samples.iter().map(|&s| s as f32 / 32768.0).collect();
@@ -41,16 +42,11 @@ fn main() -> anyhow::Result<()> {
         // sentence rejected.
         let (label, advice) = match live.finish() {
             Ok((r, _)) => {
-                let ratio = r
-                    .verdict
-                    .as_ref()
-                    .filter(|v| v.label.is_some() && !v.margin.is_some_and(|m| m < 0.0))
-                    .map(|v| v.ratio);
-                evidence.push((item.label.is_some(), item.label == Some(r.label), ratio));
+                evidence.push((item.label, r.verdict.as_deref().cloned()));
                 (Some(r.label), r.accepted)
             }
             Err(SpeechError::Backend { .. }) => {
-                evidence.push((item.label.is_some(), false, None));
+                evidence.push((item.label, None));
                 empty += 1;
                 (None, false)
             }
@@ -79,21 +75,33 @@ fn main() -> anyhow::Result<()> {
         mean.as_secs_f64() * 1e3,
         max.as_secs_f64() * 1e3
     );
-    // The verified confidence at other thresholds θρ, from the same results (accepted:
-    // ρ ≥ θρ and a non-negative lattice margin).
-    println!("θρ sweep (live decoders): θρ, commands right and accepted, unrelated rejected");
+    // The verified confidence at other thresholds θρ (the spotted check's gates move with
+    // it), from the same results, with the files' criterion: the share of commands right and
+    // accepted plus the share of unrelated sentences rejected.
+    println!(
+        "θρ sweep (live decoders): θρ, commands right and accepted, unrelated rejected, criterion"
+    );
+    let defaults = NbestParams::default();
     for k in -40..=40 {
         let theta = f64::from(k) * 0.25;
+        let p = NbestParams {
+            ratio_threshold: theta,
+            ..defaults
+        };
         let (mut ok, mut rej) = (0, 0);
-        for (command, right, ratio) in &evidence {
-            let accepted = ratio.is_some_and(|r| r >= theta);
-            if *command {
-                ok += usize::from(*right && accepted);
-            } else {
-                rej += usize::from(!accepted);
+        for (label, verdict) in &evidence {
+            let decided = verdict
+                .as_ref()
+                .and_then(|v| v.decision_under(&p).0)
+                .filter(|(_, c)| *c >= p.accept)
+                .map(|(l, _)| l);
+            match label {
+                Some(l) => ok += usize::from(decided == Some(*l)),
+                None => rej += usize::from(decided.is_none()),
             }
         }
-        println!("{theta:6.2} {ok:4}/{commands} {rej:3}/{unrelated}");
+        let criterion = ok as f64 / commands.max(1) as f64 + rej as f64 / unrelated.max(1) as f64;
+        println!("{theta:6.2} {ok:4}/{commands} {rej:3}/{unrelated} {criterion:.3}");
     }
     Ok(())
 }

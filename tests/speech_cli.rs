@@ -8,8 +8,13 @@ use predicates::prelude::*;
 use serde_json::Value;
 
 use apprentice::advice::Label;
-use apprentice::speech::eval::{evaluate, read_manifest};
-use apprentice::speech::{pocketsphinx, Backend, ConfidenceRule, NbestParams, SpeechChannel};
+use apprentice::speech::eval::{
+    evaluate, read_manifest, sweep_nbest_costs, verified_point, VerifiedPoint,
+};
+use apprentice::speech::{
+    pocketsphinx, Backend, ConfidenceRule, Costs, Gate, NbestGate, NbestParams, SpeechChannel,
+    SpottedCheck,
+};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -177,9 +182,10 @@ fn the_committed_recordings_meet_the_accuracy_target() {
 }
 
 #[test]
-fn the_ratio_threshold_is_the_whole_tuning_sets_choice() {
-    // θρ: the most commands right and accepted with at least 80 % of the unrelated sentences
-    // rejected, over the whole tuning set (eleven voices, none of them held out).
+fn the_verified_rule_is_the_whole_tuning_sets_choice() {
+    // θρ and the spotted check: the best share of commands right and accepted plus share of
+    // unrelated sentences rejected over the whole tuning set (eleven voices, none of them held
+    // out), against θρ alone and against each gate moved a step.
     let items = read_manifest(&root().join("recordings/speech/tune-all.tsv")).unwrap();
     let voices: std::collections::BTreeSet<&str> =
         items.iter().map(|i| i.speaker.as_str()).collect();
@@ -190,30 +196,88 @@ fn the_ratio_threshold_is_the_whole_tuning_sets_choice() {
             .all(|v| !v.starts_with("flite") && !v.starts_with("piper")),
         "{voices:?}"
     );
-    let at = |theta: f64| {
-        let params = NbestParams {
-            ratio_threshold: theta,
-            ..NbestParams::default()
-        };
-        let mut ch = SpeechChannel::new(Backend::Replay)
-            .unwrap()
-            .with_params(params);
-        let report = evaluate(&mut ch, &items);
-        assert!(report.failures.is_empty(), "{:?}", report.failures);
-        let right: usize = report.conditions().values().map(|c| c.correct).sum();
-        let (rejected, total) = report.ood_rejection();
-        (right, rejected * 5 >= total * 4)
-    };
-    let chosen = NbestParams::default().ratio_threshold;
-    let (right, enough) = at(chosen);
-    assert!(enough, "θρ = {chosen} rejects fewer than 80 %");
-    for theta in [-4.0, -2.0, -1.0, -0.6, -0.5, -0.3, 0.0, 1.0] {
-        let (r, e) = at(theta);
+    let p = NbestParams::default();
+    let mut ch = SpeechChannel::new(Backend::Replay).unwrap();
+    let report = evaluate(&mut ch, &items);
+    assert!(report.failures.is_empty(), "{:?}", report.failures);
+    let at = |theta: f64, check: SpottedCheck| verified_point(&report, &p, theta, check);
+    let chosen = at(p.ratio_threshold, p.check);
+    // What the channel itself decides is what the sweep counts.
+    let right: usize = report.conditions().values().map(|c| c.correct).sum();
+    assert_eq!(
+        (right, report.ood_rejection().0),
+        (chosen.right, chosen.rejected)
+    );
+    assert_eq!((chosen.right, chosen.rejected), (205, 54));
+    let beats = |other: VerifiedPoint, what: &str| {
         assert!(
-            !e || r <= right,
-            "θρ = {theta}: {r} right and accepted against {right} at {chosen}"
+            other.criterion() <= chosen.criterion(),
+            "{what}: {other:?} against {chosen:?}"
+        );
+    };
+    for theta in [-2.0, -1.0, -0.45, 0.0, 1.0, 2.0, 2.5, 3.0, 4.0, 6.0] {
+        beats(at(theta, SpottedCheck::OFF), "θρ alone");
+    }
+    let (agree, list) = (p.check.agree.unwrap(), p.check.nbest_agree.unwrap());
+    for d in [-1.0, 1.0] {
+        beats(at(p.ratio_threshold + d, p.check), "θρ moved");
+        let moved = SpottedCheck {
+            nbest_agree: Some(NbestGate {
+                ratio_below: list.ratio_below + d,
+                ..list
+            }),
+            ..p.check
+        };
+        beats(
+            at(p.ratio_threshold, moved),
+            "the N-best gate's ρ bound moved",
+        );
+        let moved = SpottedCheck {
+            nbest_agree: Some(NbestGate {
+                min_confidence: list.min_confidence + d / 10.0,
+                ..list
+            }),
+            ..p.check
+        };
+        beats(at(p.ratio_threshold, moved), "the N-best gate's c moved");
+        let moved = SpottedCheck {
+            agree: Some(Gate {
+                min_gamma: agree.min_gamma + d / 10.0,
+                ..agree
+            }),
+            ..p.check
+        };
+        beats(at(p.ratio_threshold, moved), "the 1-best gate's γ moved");
+    }
+    for without in [
+        SpottedCheck {
+            agree: None,
+            ..p.check
+        },
+        SpottedCheck {
+            nbest_agree: None,
+            ..p.check
+        },
+    ] {
+        let w = at(p.ratio_threshold, without);
+        assert!(
+            w.criterion() < chosen.criterion(),
+            "{w:?} against {chosen:?}"
         );
     }
+}
+
+#[test]
+fn the_nbest_rules_costs_are_the_whole_tuning_sets_choice() {
+    let items = read_manifest(&root().join("recordings/speech/tune-all.tsv")).unwrap();
+    let p = NbestParams::default();
+    let mut ch = SpeechChannel::new(Backend::Replay).unwrap();
+    let rows = sweep_nbest_costs(&mut ch, &items, &p);
+    assert_eq!(rows[0].0, p.nbest_costs, "{rows:?}");
+    assert_ne!(p.nbest_costs, Costs::LEVENSHTEIN);
+    let lev = rows.iter().find(|r| r.0 == Costs::LEVENSHTEIN).unwrap();
+    // More commands right and accepted than the paper's distance, as many rejected.
+    assert!(rows[0].1 > lev.1 && rows[0].3 >= lev.3, "{rows:?}");
 }
 
 #[test]
@@ -532,16 +596,23 @@ fn the_microphones_decoders_verify_with_their_own_ratio_threshold() {
     assert!(p.live_ratio_threshold > p.ratio_threshold);
     let v = r.verdict.as_ref().expect("both searches ran");
     assert_eq!(v.label, Some(Label::GoRight));
-    // c = 1 / (1 + exp(−(ρ − θρ) / S)), the verified confidence of the grammar's label.
-    let at = |ratio: f64, theta: f64| 1.0 / (1.0 + (-(ratio - theta) / p.ratio_scale).exp());
+    // The verified rule's decision at θρ (its gates move with θρ).
+    let at = |v: &apprentice::speech::Verdict, theta: f64| {
+        let q = NbestParams {
+            ratio_threshold: theta,
+            ..p
+        };
+        v.decision_under(&q).0.map(|(_, c)| c).unwrap()
+    };
     assert!(
-        (r.confidence.value() - at(v.ratio, p.live_ratio_threshold)).abs() < 1e-9,
+        (r.confidence.value() - at(v, p.live_ratio_threshold)).abs() < 1e-9,
         "{} against {} (live θρ) and {} (files' θρ)",
         r.confidence.value(),
-        at(v.ratio, p.live_ratio_threshold),
-        at(v.ratio, p.ratio_threshold)
+        at(v, p.live_ratio_threshold),
+        at(v, p.ratio_threshold)
     );
+    assert!(at(v, p.live_ratio_threshold) != at(v, p.ratio_threshold));
     let file = ch.recognize_audio(&audio).unwrap();
     let fv = file.verdict.as_ref().expect("both searches ran");
-    assert!((file.confidence.value() - at(fv.ratio, p.ratio_threshold)).abs() < 1e-9);
+    assert!((file.confidence.value() - at(fv, p.ratio_threshold)).abs() < 1e-9);
 }

@@ -5,15 +5,16 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use apprentice::speech::eval::{
-    evaluate, read_manifest, sweep_matching, sweep_one_best, DEFAULT_MANIFEST, REJECT_BELOW,
+    evaluate, read_manifest, sweep_matching, sweep_nbest_costs, sweep_one_best, sweep_verified,
+    VerifiedPoint, DEFAULT_MANIFEST, REJECT_BELOW,
 };
 use apprentice::speech::lexicon::Lexicon;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
 use apprentice::speech::roc::{self, Which};
 use apprentice::speech::transcripts::Transcripts;
 use apprentice::speech::{
-    mic, Backend, BackendConfig, ConfidenceRule, Margin, Matching, NbestParams, OneBestParams,
-    SpeechChannel, SpeechResult,
+    mic, Backend, BackendConfig, ConfidenceRule, Costs, Gate, Margin, Matching, NbestGate,
+    NbestParams, OneBestParams, SpeechChannel, SpeechResult, SpottedCheck,
 };
 
 fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
@@ -269,10 +270,145 @@ pub struct SpeechEvalArgs {
     /// set).
     #[arg(long)]
     pub sweep_matching: bool,
+    /// The verified rule's veto: the open vocabulary's 1-best (spotted) must have at least
+    /// this γ for the grammar's class (0: off).
+    #[arg(long, default_value_t = NbestParams::default().check.min_free_gamma)]
+    pub veto_gamma: f64,
+    /// The verified rule's agreement gate, `D:G:M` (the free 1-best of the grammar's class
+    /// accepted by the 1-best rule at γ ≥ G and margin ≥ M, with ρ ≥ θρ − D; D may be `inf`),
+    /// or `off`.
+    #[arg(long, default_value_t = gate_text(NbestParams::default().check.agree))]
+    pub agree: String,
+    /// The verified rule's relabelling gate (the free 1-best of another class), `D:G:M` or
+    /// `off`.
+    #[arg(long, default_value_t = gate_text(NbestParams::default().check.relabel))]
+    pub relabel: String,
+    /// The verified rule's N-best veto: the N-best rule's c(λ) of the grammar's class at
+    /// least this (0: off).
+    #[arg(long, default_value_t = NbestParams::default().check.min_nbest)]
+    pub nbest_veto: f64,
+    /// The verified rule's N-best agreement gate, `D:C` (the N-best rule's label the
+    /// grammar's with c(λ) ≥ C, ρ ≥ θρ − D; D may be `inf`), or `off`.
+    #[arg(long, default_value_t = nbest_gate_text(NbestParams::default().check.nbest_agree))]
+    pub nbest_agree: String,
+    /// The N-best rule's costs, in quarters of a substitution: an extra phoneme of a
+    /// hypothesis inside the sentence's span (4 and `--nbest-outside-cost 4`: Levenshtein)…
+    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs, margin: Margin::Gamma }.quarters().0,
+          value_parser = clap::value_parser!(u8).range(1..=4))]
+    pub nbest_insertion_cost: u8,
+    /// …and outside it.
+    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs, margin: Margin::Gamma }.quarters().1,
+          value_parser = clap::value_parser!(u8).range(0..=4))]
+    pub nbest_outside_cost: u8,
+    /// Also sweep the verified rule's θρ and spotted check over these results and print the
+    /// best (how the product's were chosen, on the whole tuning set).
+    #[arg(long)]
+    pub sweep_verified: bool,
+    /// Also sweep the N-best rule's costs and print them best first.
+    #[arg(long)]
+    pub sweep_nbest_costs: bool,
     /// Also store every recording's 1-best (text, avg_logprob, no_speech_prob) in this file,
     /// added to the recordings it already holds, for `--transcripts`.
     #[arg(long)]
     pub save_transcripts: Option<PathBuf>,
+}
+
+/// `D:G:M` (ρ below θρ, γ, margin) or `off`.
+fn parse_gate(text: &str) -> Result<Option<Gate>, String> {
+    if text == "off" {
+        return Ok(None);
+    }
+    let f: Vec<f64> = text
+        .split(':')
+        .map(|x| x.parse::<f64>().map_err(|e| format!("`{x}`: {e}")))
+        .collect::<Result<_, _>>()?;
+    match f[..] {
+        [ratio_below, min_gamma, min_margin] if ratio_below >= 0.0 => Ok(Some(Gate {
+            ratio_below,
+            min_gamma,
+            min_margin,
+        })),
+        _ => Err("expected `off` or D:G:M with D ≥ 0 (e.g. 4:0.7:0.1, inf:0.8:0.2)".into()),
+    }
+}
+
+fn gate_text(gate: Option<Gate>) -> String {
+    gate.map_or("off".into(), |g| {
+        format!("{}:{}:{}", g.ratio_below, g.min_gamma, g.min_margin)
+    })
+}
+
+fn check_text(theta: f64, c: &SpottedCheck) -> String {
+    format!(
+        "θρ {theta:>5.2}  veto γ ≥ {:.2}  agree {:<14}  relabel {:<14}  N-best veto ≥ {:.2}  \
+         N-best agree {:<9}",
+        c.min_free_gamma,
+        gate_text(c.agree),
+        gate_text(c.relabel),
+        c.min_nbest,
+        nbest_gate_text(c.nbest_agree)
+    )
+}
+
+/// `D:C` (ρ below θρ, the N-best rule's c(λ)) or `off`.
+fn parse_nbest_gate(text: &str) -> Result<Option<NbestGate>, String> {
+    if text == "off" {
+        return Ok(None);
+    }
+    let gate = parse_gate(&format!("{text}:0"))
+        .map_err(|_| "expected `off` or D:C with D ≥ 0 (e.g. 8:0.6, inf:0.7)".to_string())?;
+    Ok(gate.map(|g| NbestGate {
+        ratio_below: g.ratio_below,
+        min_confidence: g.min_gamma,
+    }))
+}
+
+fn nbest_gate_text(gate: Option<NbestGate>) -> String {
+    gate.map_or("off".into(), |g| {
+        format!("{}:{}", g.ratio_below, g.min_confidence)
+    })
+}
+
+/// A sweep's `top` best points (`row` prints one, after its rank), then where each point
+/// `wanted` picks out stands.
+fn print_ranked<P>(
+    title: &str,
+    points: &[P],
+    top: usize,
+    row: impl Fn(String, &P),
+    wanted: &[&dyn Fn(&P) -> bool],
+) {
+    println!(
+        "{title}, {} settings, best first (right and accepted + rejected shares):",
+        points.len()
+    );
+    for (i, p) in points.iter().take(top).enumerate() {
+        row(format!("{}", i + 1), p);
+    }
+    for w in wanted {
+        if let Some((i, p)) = points.iter().enumerate().find(|(_, p)| w(p)) {
+            row(format!("#{}", i + 1), p);
+        }
+    }
+}
+
+/// The best settings of the verified rule, and where the given one and θρ alone stand.
+fn print_verified_sweep(points: &[VerifiedPoint], params: &NbestParams) {
+    let row = |rank: String, p: &VerifiedPoint| {
+        println!(
+            "  {rank:>6}  {}  right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
+            check_text(p.ratio_threshold, &p.check),
+            p.right,
+            p.total,
+            p.rejected,
+            p.ood_total,
+            p.criterion()
+        );
+    };
+    let given =
+        |p: &VerifiedPoint| p.ratio_threshold == params.ratio_threshold && p.check == params.check;
+    let plain = |p: &VerifiedPoint| p.check == SpottedCheck::OFF;
+    print_ranked("verified rule", points, 20, row, &[&given, &plain]);
 }
 
 /// The best settings of the 1-best rule over `report`, and where the given one stands.
@@ -294,20 +430,8 @@ fn print_sweep(report: &apprentice::speech::eval::Report, params: &NbestParams) 
             p.criterion()
         );
     };
-    println!(
-        "1-best rule, {} settings, best first (right and accepted + rejected shares):",
-        points.len()
-    );
-    for (i, p) in points.iter().take(15).enumerate() {
-        row(format!("{}", i + 1), p);
-    }
-    if let Some((i, p)) = points
-        .iter()
-        .enumerate()
-        .find(|(_, p)| p.params == params.one_best)
-    {
-        row(format!("#{}", i + 1), p);
-    }
+    let given = |p: &apprentice::speech::eval::OneBestPoint| p.params == params.one_best;
+    print_ranked("1-best rule", &points, 15, row, &[&given]);
 }
 
 /// The best matchings and thresholds of the 1-best rule, and where the given one and the
@@ -329,22 +453,13 @@ fn print_matching_sweep(points: &[apprentice::speech::eval::OneBestPoint], param
             p.criterion()
         );
     };
-    println!(
-        "1-best matching, {} settings, best first (right and accepted + rejected shares):",
-        points.len()
-    );
-    for (i, p) in points.iter().take(20).enumerate() {
-        row(format!("{}", i + 1), p);
-    }
     let paper = OneBestParams {
         matching: Matching::paper(),
         ..params.one_best
     };
-    for wanted in [params.one_best, paper] {
-        if let Some((i, p)) = points.iter().enumerate().find(|(_, p)| p.params == wanted) {
-            row(format!("#{}", i + 1), p);
-        }
-    }
+    let given = |p: &apprentice::speech::eval::OneBestPoint| p.params == params.one_best;
+    let papers = |p: &apprentice::speech::eval::OneBestPoint| p.params == paper;
+    print_ranked("1-best matching", points, 20, row, &[&given, &papers]);
 }
 
 /// Stores the 1-best of every result of `report` in `path`; a recording the recogniser
@@ -392,6 +507,20 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
             max_no_speech: args.max_no_speech,
             matching: Matching::new(args.insertion_cost, args.outside_cost, args.margin),
         },
+        check: SpottedCheck {
+            min_free_gamma: args.veto_gamma,
+            agree: parse_gate(&args.agree).map_err(|e| anyhow::anyhow!("--agree: {e}"))?,
+            relabel: parse_gate(&args.relabel).map_err(|e| anyhow::anyhow!("--relabel: {e}"))?,
+            min_nbest: args.nbest_veto,
+            nbest_agree: parse_nbest_gate(&args.nbest_agree)
+                .map_err(|e| anyhow::anyhow!("--nbest-agree: {e}"))?,
+        },
+        nbest_costs: Matching::new(
+            args.nbest_insertion_cost,
+            args.nbest_outside_cost,
+            Margin::Gamma,
+        )
+        .costs,
         ..NbestParams::default()
     };
     let mut ch = match &args.transcripts {
@@ -410,7 +539,29 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     if args.sweep_matching {
         print_matching_sweep(&sweep_matching(&mut ch, &items, &params), &params);
     }
+    if args.sweep_nbest_costs {
+        println!("N-best rule's costs, best first (right and accepted + rejected shares):");
+        for (costs, right, total, rejected, ood) in sweep_nbest_costs(&mut ch, &items, &params) {
+            let (i, o) = Matching {
+                costs,
+                margin: Margin::Gamma,
+            }
+            .quarters();
+            let lev = if costs == Costs::LEVENSHTEIN {
+                " (Levenshtein)"
+            } else {
+                ""
+            };
+            println!(
+                "  insertion {i}/4  outside {o}/4{lev}  right and accepted {right}/{total}, \
+                 rejected {rejected}/{ood}"
+            );
+        }
+    }
     let report = evaluate(&mut ch, &items);
+    if args.sweep_verified {
+        print_verified_sweep(&sweep_verified(&report, &params), &params);
+    }
     if let Some(path) = &args.save_transcripts {
         save_transcripts(&report, path)?;
     }

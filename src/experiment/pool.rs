@@ -20,7 +20,7 @@ use crate::gesture::GestureModel;
 use crate::speech::{eval::read_manifest, Backend, ConfidenceRule, SpeechChannel, SpeechError};
 
 /// Bump when what a pool holds, or how it is computed, changes: older caches are then ignored.
-const CACHE_VERSION: u32 = 4;
+const CACHE_VERSION: u32 = 5;
 
 /// Loading a pool failed.
 #[derive(Debug, thiserror::Error)]

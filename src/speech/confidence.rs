@@ -66,6 +66,118 @@ pub struct NbestParams {
     pub ratio_scale: f64,
     /// The 1-best rule's thresholds.
     pub one_best: OneBestParams,
+    /// The verified rule's second piece of evidence: the open vocabulary's 1-best, spotted
+    /// against the templates under the 1-best rule's matching ([`SpottedCheck`]).
+    pub check: SpottedCheck,
+    /// The N-best rule's edit costs for every hypothesis's γ (the paper's Levenshtein
+    /// distance, or spotting costs).
+    pub nbest_costs: Costs,
+}
+
+/// One use of the free search's spotted 1-best by the verified rule: the 1-best rule with
+/// these thresholds must accept it, and ρ must be at most `ratio_below` under θρ
+/// (∞: no bound on ρ).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Gate {
+    pub ratio_below: f64,
+    pub min_gamma: f64,
+    pub min_margin: f64,
+}
+
+impl Gate {
+    /// c = min(σ((ρ − (θρ − d))/S), the 1-best rule's confidence of `free` at these
+    /// thresholds).
+    fn confidence(&self, ratio: f64, free: &OneBestEvidence, params: &NbestParams) -> f64 {
+        let p = OneBestParams {
+            min_gamma: self.min_gamma,
+            min_margin: self.min_margin,
+            ..params.one_best
+        };
+        let floor = params.ratio_threshold - self.ratio_below;
+        let by_ratio = if floor.is_finite() {
+            logistic((ratio - floor) / params.ratio_scale)
+        } else {
+            1.0
+        };
+        by_ratio.min(free.confidence(&p))
+    }
+}
+
+/// How the verified rule uses the open vocabulary's 1-best (its text spotted against the
+/// templates, [`Matching::evidence`]) next to the likelihood ratio ρ (docs/speech.md).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpottedCheck {
+    /// Veto: the free 1-best's γ for the grammar's class at least this, or the ratio's
+    /// acceptance does not count (0: off).
+    pub min_free_gamma: f64,
+    /// Agreement: when the free 1-best's class is the grammar's, the 1-best rule accepting
+    /// it (with ρ not too low) accepts the grammar's label even when ρ < θρ.
+    pub agree: Option<Gate>,
+    /// Disagreement: when the free 1-best's class is another, the 1-best rule accepting it
+    /// more confidently than the grammar's verdict makes it the label.
+    pub relabel: Option<Gate>,
+    /// Veto by the N-best rule (the open vocabulary's whole list, under its costs): its
+    /// c(λ) of the grammar's class at least this, or the ratio's acceptance does not count
+    /// (0: off).
+    #[serde(default)]
+    pub min_nbest: f64,
+    /// Agreement of the N-best rule: its label the grammar's with c(λ) ≥ the gate's
+    /// threshold (and ρ not too low) accepts the grammar's label even when ρ < θρ.
+    #[serde(default)]
+    pub nbest_agree: Option<NbestGate>,
+}
+
+/// The N-best rule's agreement: c(λ) at least `min_confidence`, ρ at least θρ − `ratio_below`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NbestGate {
+    pub ratio_below: f64,
+    pub min_confidence: f64,
+}
+
+impl Default for SpottedCheck {
+    fn default() -> Self {
+        // Chosen with θρ on the whole tuning set (`speech-eval --manifest
+        // recordings/speech/tune-all.tsv --sweep-verified`, docs/speech.md): 205/266 commands
+        // right and accepted, 54/60 unrelated rejected (θρ = −0.45 alone: 221 and 48).
+        SpottedCheck {
+            min_free_gamma: 0.0,
+            agree: Some(Gate {
+                ratio_below: 4.0,
+                min_gamma: 0.5,
+                min_margin: 0.1,
+            }),
+            relabel: None,
+            min_nbest: 0.0,
+            nbest_agree: Some(NbestGate {
+                ratio_below: 2.0,
+                min_confidence: 0.4,
+            }),
+        }
+    }
+}
+
+impl SpottedCheck {
+    /// The check that leaves the likelihood ratio alone.
+    pub const OFF: SpottedCheck = SpottedCheck {
+        min_free_gamma: 0.0,
+        agree: None,
+        relabel: None,
+        min_nbest: 0.0,
+        nbest_agree: None,
+    };
+
+    /// How many pieces of evidence it adds to ρ.
+    pub fn pieces(&self) -> usize {
+        usize::from(self.min_free_gamma > 0.0)
+            + usize::from(self.agree.is_some())
+            + usize::from(self.relabel.is_some())
+            + usize::from(self.min_nbest > 0.0)
+            + usize::from(self.nbest_agree.is_some())
+    }
+}
+
+fn logistic(x: f64) -> f64 {
+    1.0 / (1.0 + (-x).exp())
 }
 
 /// The thresholds of the 1-best rule (chosen on the tuning set only, docs/speech.md).
@@ -255,10 +367,12 @@ impl Default for NbestParams {
             temperature: 400.0,
             rank_decay: 0.5,
             accept: 0.5,
-            ratio_threshold: -0.45,
-            live_ratio_threshold: 2.75,
+            ratio_threshold: 3.0,
+            live_ratio_threshold: 5.75,
             ratio_scale: 4.0,
             one_best: OneBestParams::default(),
+            check: SpottedCheck::default(),
+            nbest_costs: Costs::quarters(3, 3),
         }
     }
 }
@@ -306,9 +420,27 @@ pub struct Verdict {
     /// none when the grammar's list holds one class only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margin: Option<f64>,
+    /// The open vocabulary's 1-best, spotted against the templates (the 1-best rule's
+    /// evidence), when the verified rule looked at it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free: Option<OneBestEvidence>,
+    /// That text's γ (spotted) for the grammar's class.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free_gamma: Option<f64>,
+    /// The N-best rule's c(λ) of the grammar's class, and whether its label is the grammar's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nbest_support: Option<(f64, bool)>,
+    /// The class and confidence the verified rule settles on: the grammar's label, or the
+    /// free 1-best's when [`SpottedCheck::relabel`] takes it; none without a sentence.
+    #[serde(skip)]
+    pub decision: Option<(Label, f64)>,
     /// The verified confidence of every class (indexed by `Label::index`).
     #[serde(skip)]
     pub scores: [f64; 8],
+    /// exp((s_l − s_1)/T) of every class's best grammar sentence (0 for a class not in the
+    /// grammar's list).
+    #[serde(skip)]
+    lattice: [f64; 8],
 }
 
 impl Verdict {
@@ -320,7 +452,6 @@ impl Verdict {
     /// (exp((s_l − s_1) / T), as in the N-best weights).
     pub fn new(domain: &DomainDecode, lexicon: &Lexicon, params: &NbestParams) -> Verdict {
         let ratio = domain.ratio();
-        let logistic = 1.0 / (1.0 + (-(ratio - params.ratio_threshold) / params.ratio_scale).exp());
         let label_of = |text: &str| {
             lexicon
                 .commands
@@ -345,18 +476,13 @@ impl Verdict {
             let other = sentences.iter().find(|(_, l)| l != first)?;
             Some(top - other.0.score.unwrap_or(top))
         });
-        let c = if margin.is_some_and(|m| m < 0.0) {
-            0.0
-        } else {
-            logistic
-        };
-        let mut scores = [0.0f64; 8];
+        let mut lattice = [0.0f64; 8];
         for (h, l) in &sentences {
             let behind = (h.score.unwrap_or(top) - top).min(0.0);
-            let s = c * (behind / params.temperature).exp();
-            scores[l.index()] = scores[l.index()].max(s);
+            let w = (behind / params.temperature).exp();
+            lattice[l.index()] = lattice[l.index()].max(w);
         }
-        Verdict {
+        let mut v = Verdict {
             sentence: sentences
                 .first()
                 .map(|(h, _)| h.text.clone())
@@ -364,8 +490,91 @@ impl Verdict {
             label: sentences.first().map(|(_, l)| *l),
             ratio,
             margin,
-            scores,
+            free: None,
+            free_gamma: None,
+            nbest_support: None,
+            decision: None,
+            scores: [0.0; 8],
+            lattice,
+        };
+        v.decide(params, None);
+        v
+    }
+
+    /// The same verdict with the open vocabulary's 1-best spotted against the templates
+    /// (`free`, its γ of every class `gammas`) as second evidence ([`SpottedCheck`]).
+    /// The N-best rule's label and c(l) are `nbest`.
+    pub fn checked(
+        mut self,
+        free: OneBestEvidence,
+        gammas: &[f64; 8],
+        nbest: (Label, &[f64; 8]),
+        p: &NbestParams,
+    ) -> Self {
+        self.free = Some(free);
+        self.free_gamma = self.label.map(|l| gammas[l.index()]);
+        self.nbest_support = self.label.map(|l| (nbest.1[l.index()], nbest.0 == l));
+        self.decide(p, Some(gammas));
+        self
+    }
+
+    /// The grammar's label with c = σ((ρ − θρ)/S), or 0 when a sentence of another class
+    /// has a better lattice score than the decoder's best (negative margin: the search is
+    /// not sure of the class); then the spotted 1-best's veto, agreement and relabelling
+    /// ([`SpottedCheck`], each only when set). Another class's score is c weighed down by
+    /// how far its best sentence's path score s_l is behind (exp((s_l − s_1)/T), as in the
+    /// N-best weights), or for a relabelled result the 1-best rule's c · γ_l/γ.
+    fn decide(&mut self, p: &NbestParams, gammas: Option<&[f64; 8]>) {
+        let (decision, relabelled) = self.decision_under(p);
+        self.decision = decision;
+        let c = decision.map_or(0.0, |(_, c)| c);
+        self.scores = self.lattice.map(|w| c * w);
+        if let (true, Some(f), Some(gammas)) = (relabelled, &self.free, gammas) {
+            self.scores = gammas.map(|g| c * (g / f.gamma).min(1.0));
+            self.scores[Label::Still.index()] = 0.0;
         }
+    }
+
+    /// The class and confidence under other parameters, and whether the free 1-best's class
+    /// replaced the grammar's ([`Verdict::decide`]).
+    pub fn decision_under(&self, p: &NbestParams) -> (Option<(Label, f64)>, bool) {
+        let check = &p.check;
+        let mut c = match (self.label, self.margin) {
+            (None, _) => 0.0,
+            (Some(_), Some(m)) if m < 0.0 => 0.0,
+            (Some(_), _) => logistic((self.ratio - p.ratio_threshold) / p.ratio_scale),
+        };
+        let free = self.free.as_ref();
+        if let (Some(g), true) = (self.free_gamma, check.min_free_gamma > 0.0) {
+            c = c.min(logistic((g - check.min_free_gamma) / ONE_BEST_SCALES[0]));
+        }
+        if let (Some(support), true) = (self.nbest_support, check.min_nbest > 0.0) {
+            c = c.min(logistic((support.0 - check.min_nbest) / ONE_BEST_SCALES[0]));
+        }
+        if let (Some(gate), Some((support, true))) = (check.nbest_agree, self.nbest_support) {
+            let floor = p.ratio_threshold - gate.ratio_below;
+            let by_ratio = if floor.is_finite() {
+                logistic((self.ratio - floor) / p.ratio_scale)
+            } else {
+                1.0
+            };
+            let by_list = logistic((support - gate.min_confidence) / ONE_BEST_SCALES[0]);
+            c = c.max(by_ratio.min(by_list));
+        }
+        if let (Some(gate), Some(f), Some(l)) = (check.agree, free, self.label) {
+            if f.label == l {
+                c = c.max(gate.confidence(self.ratio, f, p));
+            }
+        }
+        if let (Some(gate), Some(f)) = (check.relabel, free) {
+            if Some(f.label) != self.label {
+                let r = gate.confidence(self.ratio, f, p);
+                if r > c {
+                    return (Some((f.label, r)), true);
+                }
+            }
+        }
+        (self.label.map(|l| (l, c)), false)
     }
 }
 
@@ -467,11 +676,11 @@ mod tests {
     fn the_verdict_takes_the_grammar_label_and_the_likelihood_ratio() {
         let lex = Lexicon::bundled();
         let p = NbestParams::default();
-        // The grammar's path fits as well as the free one: ρ = 0, above θρ (< 0).
+        // The grammar's path fits 5 units a frame better than the free one: ρ = 5 > θρ.
         let v = Verdict::new(
             &domain(
                 &[("go left", -4000.0), ("go right", -4400.0)],
-                -3000.0,
+                -2500.0,
                 -3000.0,
             ),
             lex,
@@ -480,9 +689,9 @@ mod tests {
         assert_eq!(v.label, Some(Label::GoLeft));
         assert_eq!(
             (v.sentence.as_str(), v.ratio, v.margin),
-            ("go left", 0.0, Some(400.0))
+            ("go left", 5.0, Some(400.0))
         );
-        let c = 1.0 / (1.0 + (p.ratio_threshold / p.ratio_scale).exp());
+        let c = 1.0 / (1.0 + ((p.ratio_threshold - 5.0) / p.ratio_scale).exp());
         assert!(c > 0.5);
         assert!((v.scores[Label::GoLeft.index()] - c).abs() < 1e-12);
         // The other class, 400 score units behind: e⁻¹ times less.
@@ -497,6 +706,80 @@ mod tests {
         let at = -3000.0 + 100.0 * p.ratio_threshold;
         let v = Verdict::new(&domain(&[("stop", -4000.0)], at, -3000.0), lex, &p);
         assert!((v.scores[Label::Abort.index()] - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_free_searchs_agreement_accepts_a_grammar_label_the_ratio_alone_rejects() {
+        let lex = Lexicon::bundled();
+        let p = NbestParams::default();
+        let (agree, list) = (p.check.agree.unwrap(), p.check.nbest_agree.unwrap());
+        // ρ one unit a frame under θρ: rejected on the ratio alone.
+        let ratio = p.ratio_threshold - 1.0;
+        let d = domain(&[("go left", -4000.0)], -3000.0 + 100.0 * ratio, -3000.0);
+        let off = NbestParams {
+            check: SpottedCheck::OFF,
+            ..p
+        };
+        let plain = Verdict::new(&d, lex, &off);
+        assert!(plain.decision.unwrap().1 < 0.5);
+        let mut gammas = [0.0; 8];
+        gammas[Label::GoLeft.index()] = 0.9;
+        let free = OneBestEvidence::new(&gammas, Label::GoLeft, &whispered(None, None));
+        let mut c = [0.0; 8];
+        c[Label::GoLeft.index()] = list.min_confidence + 0.2;
+        // The N-best rule agrees (its label, c above its gate): accepted.
+        let v = Verdict::new(&d, lex, &p).checked(free, &gammas, (Label::GoLeft, &c), &p);
+        let (label, conf) = v.decision.unwrap();
+        assert!(label == Label::GoLeft && conf > 0.5, "{v:?}");
+        assert_eq!(v.nbest_support, Some((c[Label::GoLeft.index()], true)));
+        // The same with the check off: the ratio decides alone.
+        let v = Verdict::new(&d, lex, &off).checked(free, &gammas, (Label::GoLeft, &c), &off);
+        assert!(v.decision.unwrap().1 < 0.5);
+        // Neither list agrees (the free 1-best and the N-best hear another class): rejected.
+        let mut other = [0.0; 8];
+        other[Label::Get.index()] = 0.9;
+        let heard = OneBestEvidence::new(&other, Label::Get, &whispered(None, None));
+        let v = Verdict::new(&d, lex, &p).checked(heard, &other, (Label::Get, &other), &p);
+        assert!(v.decision.unwrap().1 < 0.5 && v.decision.unwrap().0 == Label::GoLeft);
+        // ρ far below θρ: neither gate's bound on ρ lets it through.
+        let far = p.ratio_threshold - agree.ratio_below.max(list.ratio_below) - 8.0;
+        let d = domain(&[("go left", -4000.0)], -3000.0 + 100.0 * far, -3000.0);
+        let v = Verdict::new(&d, lex, &p).checked(free, &gammas, (Label::GoLeft, &c), &p);
+        assert!(v.decision.unwrap().1 < 0.5, "{v:?}");
+        // Relabelling (off by default): a confident free 1-best of another class wins.
+        let relabel = NbestParams {
+            check: SpottedCheck {
+                relabel: Some(Gate {
+                    ratio_below: f64::INFINITY,
+                    min_gamma: 0.65,
+                    min_margin: 0.1,
+                }),
+                ..p.check
+            },
+            ..p
+        };
+        let v =
+            Verdict::new(&d, lex, &relabel).checked(heard, &other, (Label::Get, &other), &relabel);
+        let (label, conf) = v.decision.unwrap();
+        assert!(label == Label::Get && conf > 0.5, "{v:?}");
+        assert!((v.scores[Label::Get.index()] - conf).abs() < 1e-12);
+        // A veto on the free 1-best's γ of the grammar's class rejects a ratio that passes.
+        let veto = NbestParams {
+            check: SpottedCheck {
+                min_free_gamma: 0.5,
+                ..SpottedCheck::OFF
+            },
+            ..p
+        };
+        let d = domain(
+            &[("go left", -4000.0)],
+            -3000.0 + 100.0 * (p.ratio_threshold + 2.0),
+            -3000.0,
+        );
+        let v = Verdict::new(&d, lex, &veto).checked(heard, &other, (Label::Get, &other), &veto);
+        assert!(v.decision.unwrap().1 < 0.5, "{v:?}");
+        let v = Verdict::new(&d, lex, &veto).checked(free, &gammas, (Label::GoLeft, &c), &veto);
+        assert!(v.decision.unwrap().1 > 0.5, "{v:?}");
     }
 
     #[test]

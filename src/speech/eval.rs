@@ -11,7 +11,10 @@ use serde::Serialize;
 use crate::advice::Label;
 use crate::error::InputError;
 
-use super::{Margin, Matching, NbestParams, OneBestParams, SpeechChannel, SpeechResult};
+use super::{
+    Costs, Gate, Margin, Matching, NbestGate, NbestParams, OneBestParams, SpeechChannel,
+    SpeechResult, SpottedCheck,
+};
 
 /// The speech recordings' manifest, relative to the working directory.
 pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
@@ -370,27 +373,37 @@ fn one_best_point(report: &Report, params: OneBestParams, accept: f64) -> OneBes
         rejected: 0,
         ood_total: 0,
     };
+    (p.right, p.total, p.rejected, p.ood_total) = count(report, |r| {
+        r.one_best
+            .as_deref()
+            .map(|e| (e.label, e.confidence(&params) >= accept))
+    });
+    p
+}
+
+/// Commands right and accepted, commands, unrelated sentences rejected, unrelated sentences
+/// over a report's results, by what `decide` makes of each (its label and whether it is
+/// accepted; none: no advice). A recording the recogniser failed on is a command missed or
+/// an unrelated sentence rejected.
+fn count(
+    report: &Report,
+    decide: impl Fn(&SpeechResult) -> Option<(Label, bool)>,
+) -> (usize, usize, usize, usize) {
+    let (mut right, mut total, mut rejected, mut ood) = (0, 0, 0, 0);
     for (_, actual, r) in &report.results {
-        let got = r
-            .as_ref()
-            .and_then(|r| r.one_best.as_deref())
-            .map(|e| (e.label, e.confidence(&params) >= accept));
+        let got = r.as_ref().and_then(&decide);
         match actual {
             Some(a) => {
-                p.total += 1;
-                if got == Some((*a, true)) {
-                    p.right += 1;
-                }
+                total += 1;
+                right += usize::from(got == Some((*a, true)));
             }
             None => {
-                p.ood_total += 1;
-                if got.is_none_or(|(_, accepted)| !accepted) {
-                    p.rejected += 1;
-                }
+                ood += 1;
+                rejected += usize::from(got.is_none_or(|(_, accepted)| !accepted));
             }
         }
     }
-    p
+    (right, total, rejected, ood)
 }
 
 /// Best first by [`OneBestPoint::criterion`]; ties go to more unrelated sentences rejected,
@@ -465,6 +478,190 @@ pub fn sweep_matching(
     channel.set_params(*params);
     rank(&mut points);
     points
+}
+
+/// One setting of the verified rule (θρ and the spotted check) and what it gives.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct VerifiedPoint {
+    pub ratio_threshold: f64,
+    pub check: SpottedCheck,
+    /// Commands right and accepted, of `total`.
+    pub right: usize,
+    pub total: usize,
+    /// Unrelated sentences rejected, of `ood_total`.
+    pub rejected: usize,
+    pub ood_total: usize,
+}
+
+impl VerifiedPoint {
+    /// The criterion (declared before the sweep): the share of commands right and accepted
+    /// plus the share of unrelated sentences rejected.
+    pub fn criterion(&self) -> f64 {
+        ratio(self.right, self.total) + ratio(self.rejected, self.ood_total)
+    }
+}
+
+/// The verified rule's settings the product's was chosen from: θρ × the free 1-best's veto ×
+/// agreement gate × relabelling gate ([`SpottedCheck`]), each from off; θρ's alone first.
+pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
+    let thetas = [
+        -0.45, -2.0, -1.5, -1.0, -0.75, -0.25, 0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0,
+    ];
+    let vetoes = [0.0, 0.2, 0.3, 0.4, 0.5, 0.6];
+    let gates = |below: &[f64], gammas: &[f64], margins: &[f64]| {
+        let mut g = vec![None];
+        for &ratio_below in below {
+            for &min_gamma in gammas {
+                for &min_margin in margins {
+                    g.push(Some(Gate {
+                        ratio_below,
+                        min_gamma,
+                        min_margin,
+                    }));
+                }
+            }
+        }
+        g
+    };
+    let agrees = gates(
+        &[f64::INFINITY, 16.0, 8.0, 4.0, 2.0],
+        &[0.5, 0.6, 0.65, 0.7, 0.8, 0.9],
+        &[0.0, 0.1, 0.2],
+    );
+    let relabels = gates(
+        &[f64::INFINITY, 8.0, 4.0],
+        &[0.65, 0.8, 0.9, 1.0],
+        &[0.1, 0.2, 0.3],
+    );
+    let mut nbest_agrees = vec![None];
+    for ratio_below in [f64::INFINITY, 16.0, 8.0, 4.0, 3.0, 2.0, 1.0, 0.0] {
+        for min_confidence in [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8] {
+            nbest_agrees.push(Some(NbestGate {
+                ratio_below,
+                min_confidence,
+            }));
+        }
+    }
+    let mut grid = Vec::new();
+    let mut push = |min_free_gamma, agree, relabel, min_nbest, nbest_agree| {
+        for &theta in &thetas {
+            let check = SpottedCheck {
+                min_free_gamma,
+                agree,
+                relabel,
+                min_nbest,
+                nbest_agree,
+            };
+            grid.push((theta, check));
+        }
+    };
+    // The free 1-best's pieces (the first sweep)…
+    for &min_free_gamma in &vetoes {
+        for &agree in &agrees {
+            for &relabel in &relabels {
+                push(min_free_gamma, agree, relabel, 0.0, None);
+            }
+        }
+    }
+    // …and the N-best rule's with them (the second; relabelling, which changed no count in
+    // the first, off).
+    for min_free_gamma in [0.0, 0.3] {
+        for &agree in &agrees {
+            for min_nbest in [0.0, 0.2, 0.3, 0.4, 0.5] {
+                for &nbest_agree in &nbest_agrees {
+                    if min_nbest > 0.0 || nbest_agree.is_some() {
+                        push(min_free_gamma, agree, None, min_nbest, nbest_agree);
+                    }
+                }
+            }
+        }
+    }
+    grid.sort_by_key(|(_, c)| c.pieces());
+    grid
+}
+
+/// What one setting of the verified rule gives over a report's verdicts (each with the free
+/// 1-best's evidence). A recording without a verdict is a command missed or an unrelated
+/// sentence rejected, whatever the setting.
+pub fn verified_point(
+    report: &Report,
+    params: &NbestParams,
+    theta: f64,
+    check: SpottedCheck,
+) -> VerifiedPoint {
+    let p = NbestParams {
+        ratio_threshold: theta,
+        check,
+        ..*params
+    };
+    let mut point = VerifiedPoint {
+        ratio_threshold: theta,
+        check,
+        right: 0,
+        total: 0,
+        rejected: 0,
+        ood_total: 0,
+    };
+    (point.right, point.total, point.rejected, point.ood_total) = count(report, |r| {
+        r.verdict
+            .as_deref()
+            .and_then(|v| v.decision_under(&p).0)
+            .map(|(l, c)| (l, c >= p.accept))
+    });
+    point
+}
+
+/// Every setting of [`verified_grid`] over a report's verdicts, best first by the criterion;
+/// ties go to more rejected, then to fewer pieces of evidence, then to θρ nearest the
+/// default's, then to the grid's order.
+pub fn sweep_verified(report: &Report, params: &NbestParams) -> Vec<VerifiedPoint> {
+    let mut points: Vec<VerifiedPoint> = verified_grid()
+        .into_iter()
+        .map(|(theta, check)| verified_point(report, params, theta, check))
+        .collect();
+    let base = NbestParams::default().ratio_threshold;
+    points.sort_by(|a, b| {
+        b.criterion()
+            .total_cmp(&a.criterion())
+            .then(b.rejected.cmp(&a.rejected))
+            .then(a.check.pieces().cmp(&b.check.pieces()))
+            .then(
+                (a.ratio_threshold - base)
+                    .abs()
+                    .total_cmp(&(b.ratio_threshold - base).abs()),
+            )
+    });
+    points
+}
+
+/// The N-best rule under every spotting cost of [`matching_grid`]'s γ-margin half (the
+/// Levenshtein distance first) at the acceptance threshold: (costs, right and accepted,
+/// commands, rejected, unrelated), best first by the same criterion, ties to more rejected,
+/// then nearer Levenshtein. The channel keeps the parameters it had.
+pub fn sweep_nbest_costs(
+    channel: &mut SpeechChannel,
+    items: &[Item],
+    params: &NbestParams,
+) -> Vec<(Costs, usize, usize, usize, usize)> {
+    let mut rows = Vec::new();
+    for m in matching_grid()
+        .into_iter()
+        .filter(|m| m.margin == Margin::Gamma)
+    {
+        channel.set_params(NbestParams {
+            nbest_costs: m.costs,
+            ..*params
+        });
+        let report = evaluate(channel, items);
+        let (right, total, rejected, ood) = count(&report, |r| {
+            Some((r.nbest_label, r.nbest_confidence.value() >= params.accept))
+        });
+        rows.push((m.costs, right, total, rejected, ood));
+    }
+    channel.set_params(*params);
+    let score = |r: &(Costs, usize, usize, usize, usize)| ratio(r.1, r.2) + ratio(r.3, r.4);
+    rows.sort_by(|a, b| score(b).total_cmp(&score(a)).then(b.3.cmp(&a.3)));
+    rows
 }
 
 impl fmt::Display for Report {

@@ -37,7 +37,8 @@ use crate::error::InputError;
 
 pub use audio::Audio;
 pub use confidence::{
-    ConfidenceRule, Margin, Matching, NbestParams, OneBestEvidence, OneBestParams, Verdict,
+    ConfidenceRule, Gate, Margin, Matching, NbestGate, NbestParams, OneBestEvidence, OneBestParams,
+    SpottedCheck, Verdict,
 };
 pub use docks::{Costs, Docks, DocksMatch};
 pub use lexicon::Lexicon;
@@ -368,12 +369,20 @@ impl SpeechChannel {
             .ok_or_else(|| {
                 SpeechError::backend(self.recognizer.name(), "empty result: no hypotheses")
             })?;
-        let verdict = domain
-            .as_ref()
-            .filter(|_| self.use_domain)
-            .map(|d| Verdict::new(d, &self.lexicon, params));
+        // The N-best rule's γ of every hypothesis under its own costs (the paper's: DOCKS's own).
+        let spotted_each;
+        let nbest_each = if params.nbest_costs == Costs::LEVENSHTEIN {
+            &each
+        } else {
+            spotted_each = self
+                .docks
+                .analyse_with(&params.nbest_costs, &texts, &phones)
+                .expect("a non-empty list has a match")
+                .1;
+            &spotted_each
+        };
         let nbest_rule = {
-            let c = confidence::pooled(&confidence::weights(&nbest, params), &each);
+            let c = confidence::pooled(&confidence::weights(&nbest, params), nbest_each);
             // argmax c(l); ties go to the paper's label, then to the first class.
             let label = Label::ADVICE.into_iter().fold(m.label, |best, l| {
                 if c[l.index()] > c[best.index()] {
@@ -396,6 +405,11 @@ impl SpeechChannel {
                 .evidence(&self.docks, &nbest[0], &phones[0])
                 .expect("a non-empty list has a match")
         };
+        let verdict = domain
+            .as_ref()
+            .filter(|_| self.use_domain)
+            .map(|d| Verdict::new(d, &self.lexicon, params))
+            .map(|v| v.checked(one_best, &gammas, (nbest_rule.0, &nbest_rule.2), params));
         let rule = match (self.rule, &verdict) {
             (ConfidenceRule::Verified, None) if nbest.len() == 1 => ConfidenceRule::OneBest,
             (ConfidenceRule::Verified, None) => ConfidenceRule::Nbest,
@@ -414,9 +428,9 @@ impl SpeechChannel {
                     value.value() >= params.accept,
                 )
             }
-            (ConfidenceRule::Verified, Some(v)) => match v.label {
-                Some(label) => {
-                    let value = Confidence::clamped(v.scores[label.index()]);
+            (ConfidenceRule::Verified, Some(v)) => match v.decision {
+                Some((label, c)) => {
+                    let value = Confidence::clamped(c);
                     (label, value, v.scores, value.value() >= params.accept)
                 }
                 // No whole command sentence: nothing to verify, no advice.
@@ -662,11 +676,16 @@ mod tests {
             open_acoustic: -3000.0,
             open_frames: 100,
         };
-        // The open vocabulary misheard a command the grammar found, as well as it fits:
-        // the grammar's label, accepted, although DOCKS on the N-best alone finds nothing.
+        // The open vocabulary misheard a command the grammar found, and fits it worse (ρ =
+        // θρ + 1): the grammar's label, accepted, although DOCKS on the N-best alone finds
+        // nothing.
         let heard = vec![("the bed", -26_700.0), ("the dead of", -26_800.0)];
+        let rho = NbestParams::default().ratio_threshold + 1.0;
         let mut ch = SpeechChannel::with_recognizer(
-            Box::new(Verified(heard.clone(), Some(domain("get", -3000.0)))),
+            Box::new(Verified(
+                heard.clone(),
+                Some(domain("get", -3000.0 + 100.0 * rho)),
+            )),
             Lexicon::bundled().clone(),
         );
         let r = ch.recognize_audio(&audio).unwrap();
@@ -676,7 +695,10 @@ mod tests {
         );
         let nbest_alone = r.nbest_label == Label::Get && r.nbest_confidence.value() >= 0.5;
         assert!(!nbest_alone, "{r:?}");
-        assert_eq!(r.verdict.as_ref().map(|v| v.ratio), Some(0.0));
+        assert!(r
+            .verdict
+            .as_ref()
+            .is_some_and(|v| (v.ratio - rho).abs() < 1e-9));
         assert_eq!(r.advice().map(|a| a.label), Some(Label::Get));
         // Unrelated speech the grammar can only force onto a command: far worse acoustically.
         let mut ch = SpeechChannel::with_recognizer(
