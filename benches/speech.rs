@@ -9,7 +9,8 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
 use apprentice::speech::audio::read_wav;
 use apprentice::speech::{
-    Backend, Docks, Hypothesis, Lexicon, Margin, Matching, OneBestParams, SpeechChannel,
+    Backend, Decoded, Docks, DomainDecode, Hypothesis, Lexicon, Margin, Matching, OneBestParams,
+    SpeechChannel,
 };
 
 /// A realistic 10-best list (PocketSphinx's, for "move to the left" with noise).
@@ -55,6 +56,40 @@ fn docks(c: &mut Criterion) {
             })
         });
     }
+}
+
+/// The product's whole matching of one decoded utterance after the decoders are done: the
+/// 10-best list through DOCKS (the paper's γA), again under the N-best rule's costs, its
+/// 1-best spotted, and the verified rule's verdict with the second evidence.
+fn channel_match(c: &mut Criterion) {
+    let channel = SpeechChannel::with_recognizer(
+        Box::new(apprentice::speech::replay::Replay),
+        Lexicon::bundled().clone(),
+    );
+    let nbest: Vec<Hypothesis> = TEN_BEST
+        .iter()
+        .enumerate()
+        .map(|(k, t)| Hypothesis::new(*t, Some(-26_000.0 - 150.0 * k as f64)))
+        .collect();
+    let domain = DomainDecode {
+        nbest: vec![
+            Hypothesis::new("move to the left", Some(-25_000.0)),
+            Hypothesis::new("move to the right", Some(-25_600.0)),
+        ],
+        acoustic: -19_800.0,
+        frames: 130,
+        open_acoustic: -20_000.0,
+        open_frames: 130,
+    };
+    c.bench_function("channel_match_10best_verified", |b| {
+        b.iter(|| {
+            let decoded = Decoded {
+                nbest: nbest.clone(),
+                domain: Some(domain.clone()),
+            };
+            channel.match_decoded(black_box(decoded))
+        })
+    });
 }
 
 fn decode(c: &mut Criterion) {
@@ -148,5 +183,5 @@ fn load(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, docks, load, denoise, decode, live);
+criterion_group!(benches, docks, channel_match, load, denoise, decode, live);
 criterion_main!(benches);
