@@ -66,10 +66,15 @@ impl Blocks {
         self.set(self.len - 1, w);
     }
 
+    /// Where neuron `j`'s first element sits; its element `e` is `e * LANES` further.
+    fn slot(&self, j: usize) -> usize {
+        (j / LANES) * self.dim * LANES + j % LANES
+    }
+
     /// Sets neuron `j`'s weights.
     pub fn set(&mut self, j: usize, w: &[f64]) {
         debug_assert_eq!(w.len(), self.dim);
-        let base = (j / LANES) * self.dim * LANES + j % LANES;
+        let base = self.slot(j);
         for (e, &v) in w.iter().enumerate() {
             self.data[base + e * LANES] = v;
         }
@@ -82,7 +87,10 @@ impl Blocks {
         if i != end {
             self.set(i, last);
         }
-        self.set(end, &vec![0.0; self.dim]);
+        let base = self.slot(end);
+        for e in 0..self.dim {
+            self.data[base + e * LANES] = 0.0;
+        }
         self.len = end;
         if self.len % LANES == 0 {
             self.data.truncate(self.len / LANES * self.dim * LANES);

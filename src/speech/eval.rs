@@ -155,6 +155,12 @@ impl SpeakerScore {
     }
 }
 
+/// The criterion every sweep of a rule was chosen by (declared before the sweeps were run):
+/// the share of commands right and accepted plus the share of unrelated sentences rejected.
+fn criterion(right: usize, total: usize, rejected: usize, ood_total: usize) -> f64 {
+    ratio(right, total) + ratio(rejected, ood_total)
+}
+
 fn ratio(a: usize, b: usize) -> f64 {
     if b == 0 {
         0.0
@@ -323,10 +329,9 @@ pub struct OneBestPoint {
 }
 
 impl OneBestPoint {
-    /// The criterion the 1-best rule was chosen by (declared before the sweep was run): the
-    /// share of commands right and accepted plus the share of unrelated sentences rejected.
+    /// The criterion the 1-best rule was chosen by ([`criterion`]).
     pub fn criterion(&self) -> f64 {
-        ratio(self.right, self.total) + ratio(self.rejected, self.ood_total)
+        criterion(self.right, self.total, self.rejected, self.ood_total)
     }
 }
 
@@ -494,10 +499,9 @@ pub struct VerifiedPoint {
 }
 
 impl VerifiedPoint {
-    /// The criterion (declared before the sweep): the share of commands right and accepted
-    /// plus the share of unrelated sentences rejected.
+    /// The criterion the verified rule was chosen by ([`criterion`]).
     pub fn criterion(&self) -> f64 {
-        ratio(self.right, self.total) + ratio(self.rejected, self.ood_total)
+        criterion(self.right, self.total, self.rejected, self.ood_total)
     }
 }
 
@@ -659,7 +663,7 @@ pub fn sweep_nbest_costs(
         rows.push((m.costs, right, total, rejected, ood));
     }
     channel.set_params(*params);
-    let score = |r: &(Costs, usize, usize, usize, usize)| ratio(r.1, r.2) + ratio(r.3, r.4);
+    let score = |r: &(Costs, usize, usize, usize, usize)| criterion(r.1, r.2, r.3, r.4);
     rows.sort_by(|a, b| score(b).total_cmp(&score(a)).then(b.3.cmp(&a.3)));
     rows
 }
