@@ -50,6 +50,12 @@ fn the_stored_transcripts_replay_and_the_one_best_rule_is_swept() {
         "{best}"
     );
     assert!(text.contains("by condition"), "{text}");
+    assert!(
+        text.contains(
+            "transcripts of the commands (the 1-best against the manifest's text): word error rate"
+        ),
+        "{text}"
+    );
 }
 
 #[test]

@@ -10,6 +10,8 @@ use serde::Serialize;
 
 use crate::advice::Label;
 use crate::error::InputError;
+use crate::speech::lexicon::normalize;
+use crate::stats::wilson;
 
 use super::{
     Costs, Gate, Margin, Matching, NbestGate, NbestParams, OneBestParams, SpeechChannel,
@@ -161,11 +163,67 @@ fn criterion(right: usize, total: usize, rejected: usize, ood_total: usize) -> f
     ratio(right, total) + ratio(rejected, ood_total)
 }
 
+/// `k/n = p% (lo-hi%)`, the share with its 95 % Wilson interval.
+fn share(k: usize, n: usize) -> String {
+    let (lo, hi) = wilson(k, n, 1.96);
+    format!(
+        "{k}/{n} = {:.1}% ({:.1}-{:.1}%)",
+        100.0 * ratio(k, n),
+        100.0 * lo,
+        100.0 * hi
+    )
+}
+
 fn ratio(a: usize, b: usize) -> f64 {
     if b == 0 {
         0.0
     } else {
         a as f64 / b as f64
+    }
+}
+
+/// How well a recogniser's first hypotheses spell what was said: the word error rate of the
+/// 1-best against the manifest's text (both through [`normalize`]), over the commands. What
+/// no rule after the recogniser can repair: a label is only as right as the words it is read
+/// from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Transcription {
+    /// Commands with a result.
+    pub utterances: usize,
+    /// Of those, 1-best word for word the manifest's text.
+    pub exact: usize,
+    /// Words of the manifest's texts.
+    pub words: usize,
+    /// Word substitutions, insertions and deletions from the texts to the 1-bests.
+    pub errors: usize,
+}
+
+impl Transcription {
+    pub fn word_error_rate(&self) -> f64 {
+        ratio(self.errors, self.words)
+    }
+
+    fn add(&mut self, said: &str, heard: &str) {
+        let (said, heard) = (normalize(said), normalize(heard));
+        let errors = strsim::generic_levenshtein(&said, &heard);
+        self.utterances += 1;
+        self.exact += usize::from(errors == 0);
+        self.words += said.len();
+        self.errors += errors;
+    }
+}
+
+impl fmt::Display for Transcription {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "word error rate {:.1}% ({}/{} words), word for word {}/{}",
+            100.0 * self.word_error_rate(),
+            self.errors,
+            self.words,
+            self.exact,
+            self.utterances
+        )
     }
 }
 
@@ -182,6 +240,9 @@ pub struct Report {
     pub failures: Vec<(PathBuf, String)>,
     /// Every result, for inspection.
     pub results: Vec<(PathBuf, Option<Label>, Option<SpeechResult>)>,
+    /// The commands' 1-best transcripts against their texts, by condition (as
+    /// [`Report::conditions`]).
+    pub transcripts: BTreeMap<String, Transcription>,
 }
 
 impl Report {
@@ -239,6 +300,18 @@ impl Report {
         out
     }
 
+    /// The commands' 1-best transcripts over every condition.
+    pub fn transcription(&self) -> Transcription {
+        self.transcripts
+            .values()
+            .fold(Transcription::default(), |a, t| Transcription {
+                utterances: a.utterances + t.utterances,
+                exact: a.exact + t.exact,
+                words: a.words + t.words,
+                errors: a.errors + t.errors,
+            })
+    }
+
     /// Accuracy over the speakers whose name starts with `prefix` (e.g. `festival`).
     pub fn accuracy_of(&self, prefix: &str) -> f64 {
         let (c, t) = self
@@ -279,9 +352,18 @@ pub fn evaluate(channel: &mut SpeechChannel, items: &[Item]) -> Report {
         speakers: BTreeMap::new(),
         failures: Vec::new(),
         results: Vec::new(),
+        transcripts: BTreeMap::new(),
     };
     for item in items {
         let result = channel.recognize_wav(&item.file);
+        if let (Ok(r), Some(_)) = (&result, item.label) {
+            let heard = r.nbest.first().map_or("", |h| h.text.as_str());
+            report
+                .transcripts
+                .entry(condition(&item.file).to_string())
+                .or_default()
+                .add(&item.text, heard);
+        }
         let speaker = report.speakers.entry(item.speaker.clone()).or_default();
         match (&result, item.label) {
             (Ok(r), Some(actual)) => {
@@ -713,6 +795,13 @@ impl fmt::Display for Report {
             self.accepted_in_domain(),
             self.total()
         )?;
+        let accepted_right: usize = self.conditions().values().map(|s| s.correct).sum();
+        writeln!(
+            f,
+            "right and accepted: {}; out-of-domain rejected: {} (95% Wilson intervals)",
+            share(accepted_right, self.total()),
+            share(r, t)
+        )?;
         writeln!(
             f,
             "by condition (right and accepted; labels right; out-of-domain rejected):"
@@ -729,6 +818,14 @@ impl fmt::Display for Report {
                 s.ood_rejected,
                 s.ood_total
             )?;
+        }
+        writeln!(
+            f,
+            "transcripts of the commands (the 1-best against the manifest's text): {}",
+            self.transcription()
+        )?;
+        for (name, t) in &self.transcripts {
+            writeln!(f, "  {name:<10} {t}")?;
         }
         for (file, e) in &self.failures {
             writeln!(f, "failed: {}: {e}", file.display())?;
@@ -754,7 +851,7 @@ mod tests {
                 "b",
                 "clean",
                 "wipe the table",
-                "wipe the table",
+                "Wipe the table.",
             ),
             (
                 "b/ood-1.wav",
@@ -792,8 +889,29 @@ mod tests {
         assert!(exact > 0.99 && exact < 1.0, "{exact}");
         assert_eq!(r.speakers["a"].accuracy(), 0.5);
         assert_eq!(r.ood_rejection().1, 1);
+        // The commands' transcripts: case and punctuation are not errors, "pick it up" heard
+        // as "go home" is three (two substitutions, a deletion); the unrelated one is not counted.
+        let t = r.transcription();
+        let expected = Transcription {
+            utterances: 3,
+            exact: 2,
+            words: 8,
+            errors: 3,
+        };
+        assert_eq!(t, expected);
+        assert_eq!(r.transcripts["original"], expected);
         let text = r.to_string();
         assert!(text.contains("1 (1.00)"), "{text}");
+        assert!(
+            text.contains("word error rate 37.5% (3/8 words), word for word 2/3"),
+            "{text}"
+        );
+        // Two commands right and accepted, the unrelated one rejected, with their Wilson
+        // intervals (by hand: 2/3 gives 0.2076-0.9385, 1/1 gives 0.2065-1).
+        assert!(
+            text.contains("right and accepted: 2/3 = 66.7% (20.8-93.9%); out-of-domain rejected: 1/1 = 100.0% (20.7-100.0%)"),
+            "{text}"
+        );
     }
 
     #[test]
