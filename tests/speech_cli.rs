@@ -203,9 +203,8 @@ fn the_verified_rule_is_the_whole_tuning_sets_choice() {
     let at = |theta: f64, check: SpottedCheck| verified_point(&report, &p, theta, check);
     let chosen = at(p.ratio_threshold, p.check);
     // What the channel itself decides is what the sweep counts.
-    let right: usize = report.conditions().values().map(|c| c.correct).sum();
     assert_eq!(
-        (right, report.ood_rejection().0),
+        (report.right_and_accepted(), report.ood_rejection().0),
         (chosen.right, chosen.rejected)
     );
     assert_eq!((chosen.right, chosen.rejected), (205, 54));
@@ -221,33 +220,41 @@ fn the_verified_rule_is_the_whole_tuning_sets_choice() {
     let (agree, list) = (p.check.agree.unwrap(), p.check.nbest_agree.unwrap());
     for d in [-1.0, 1.0] {
         beats(at(p.ratio_threshold + d, p.check), "θρ moved");
-        let moved = SpottedCheck {
-            nbest_agree: Some(NbestGate {
-                ratio_below: list.ratio_below + d,
-                ..list
-            }),
-            ..p.check
-        };
-        beats(
-            at(p.ratio_threshold, moved),
-            "the N-best gate's ρ bound moved",
-        );
-        let moved = SpottedCheck {
-            nbest_agree: Some(NbestGate {
-                min_confidence: list.min_confidence + d / 10.0,
-                ..list
-            }),
-            ..p.check
-        };
-        beats(at(p.ratio_threshold, moved), "the N-best gate's c moved");
-        let moved = SpottedCheck {
-            agree: Some(Gate {
-                min_gamma: agree.min_gamma + d / 10.0,
-                ..agree
-            }),
-            ..p.check
-        };
-        beats(at(p.ratio_threshold, moved), "the 1-best gate's γ moved");
+        let moves = [
+            (
+                SpottedCheck {
+                    nbest_agree: Some(NbestGate {
+                        ratio_below: list.ratio_below + d,
+                        ..list
+                    }),
+                    ..p.check
+                },
+                "the N-best gate's ρ bound moved",
+            ),
+            (
+                SpottedCheck {
+                    nbest_agree: Some(NbestGate {
+                        min_confidence: list.min_confidence + d / 10.0,
+                        ..list
+                    }),
+                    ..p.check
+                },
+                "the N-best gate's c moved",
+            ),
+            (
+                SpottedCheck {
+                    agree: Some(Gate {
+                        min_gamma: agree.min_gamma + d / 10.0,
+                        ..agree
+                    }),
+                    ..p.check
+                },
+                "the 1-best gate's γ moved",
+            ),
+        ];
+        for (moved, what) in moves {
+            beats(at(p.ratio_threshold, moved), what);
+        }
     }
     for without in [
         SpottedCheck {

@@ -273,6 +273,16 @@ impl Report {
             .count()
     }
 
+    /// In-domain utterances with the right label and not rejected.
+    pub fn right_and_accepted(&self) -> usize {
+        self.results
+            .iter()
+            .filter(
+                |(_, l, r)| matches!((l, r), (Some(a), Some(r)) if r.label == *a && !rejected(r)),
+            )
+            .count()
+    }
+
     /// Scores by recording condition (the last part of a file name: `clean`, `white10`,
     /// `hall`, …; `original` for the first recordings).
     pub fn conditions(&self) -> BTreeMap<String, SpeakerScore> {
@@ -795,11 +805,10 @@ impl fmt::Display for Report {
             self.accepted_in_domain(),
             self.total()
         )?;
-        let accepted_right: usize = self.conditions().values().map(|s| s.correct).sum();
         writeln!(
             f,
             "right and accepted: {}; out-of-domain rejected: {} (95% Wilson intervals)",
-            share(accepted_right, self.total()),
+            share(self.right_and_accepted(), self.total()),
             share(r, t)
         )?;
         writeln!(
