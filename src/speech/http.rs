@@ -1,6 +1,7 @@
 //! What the HTTP backends share: an agent with a timeout, and errors that say what went
 //! wrong (unreachable, timeout, 401, 429, 5xx, malformed JSON) without ever showing the key.
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use super::SpeechError;
@@ -9,10 +10,20 @@ use super::SpeechError;
 /// are returned as responses, so their bodies can be read. Redirects are never followed: the
 /// requests carry a key, which must not travel to another server.
 pub fn agent(timeout: Duration) -> ureq::Agent {
+    // ring, not ureq's default aws-lc (which takes most of a minute to build): rustls marks
+    // ring's provider deprecated only for its lack of post-quantum key exchange, which a
+    // recogniser's request does not need.
+    #[allow(deprecated)]
+    let ring = rustls::crypto::ring::default_provider();
     ureq::Agent::config_builder()
         .timeout_global(Some(timeout))
         .http_status_as_error(false)
         .max_redirects(0)
+        .tls_config(
+            ureq::tls::TlsConfig::builder()
+                .unversioned_rustls_crypto_provider(Arc::new(ring))
+                .build(),
+        )
         .build()
         .into()
 }
