@@ -13,6 +13,7 @@ pub mod fusion;
 pub mod gesture;
 pub mod io;
 pub mod learn;
+pub mod plot;
 pub mod speech;
 pub mod stats;
 pub mod tui;

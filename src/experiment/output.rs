@@ -6,6 +6,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -14,6 +15,7 @@ use super::{report, ConditionRun, Shard};
 use crate::advice::Label;
 use crate::engine::Params;
 use crate::error::InputError;
+use crate::plot::{self, DrawResult};
 
 /// The format of a partial result; merging another is refused.
 const PARTIAL_VERSION: u32 = 1;
@@ -347,17 +349,23 @@ fn labels(channel: Channel) -> &'static [Label] {
     }
 }
 
-/// Draws a confusion matrix: a row per meant class, a column per recognised label, each cell
-/// shaded by its share of the row and labelled with its average confidence and count.
-fn draw_confusion<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    f: &Figure,
-) -> Result<(), String>
+/// A confusion matrix: a row per meant class, a column per recognised label, each cell shaded
+/// by its share of the row and labelled with its average confidence and count.
+struct ConfusionPlot<'a>(&'a Figure);
+
+impl plot::Figure for ConfusionPlot<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        draw_confusion(root, self.0)
+    }
+}
+
+fn draw_confusion<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &Figure) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
-    root.fill(&WHITE).map_err(e)?;
     let labels = labels(f.channel);
     let n = labels.len();
     let title = format!(
@@ -370,13 +378,10 @@ where
         caption(f.channel),
         100.0 * f.confusion.accuracy()
     );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
+    let mut chart = plot::chart(root, &title, 22)
         .x_label_area_size(40)
         .y_label_area_size(80)
-        .build_cartesian_2d((0..n - 1).into_segmented(), (0..n - 1).into_segmented())
-        .map_err(e)?;
+        .build_cartesian_2d((0..n - 1).into_segmented(), (0..n - 1).into_segmented())?;
     // Rows top to bottom in the labels' order: row r is drawn at y = n − 1 − r.
     let name = |v: &SegmentValue<usize>, flip: bool| match v {
         SegmentValue::CenterOf(i) if *i < n => labels[if flip { n - 1 - i } else { *i }]
@@ -393,8 +398,7 @@ where
         .y_labels(n)
         .x_label_formatter(&|v| name(v, false))
         .y_label_formatter(&|v| name(v, true))
-        .draw()
-        .map_err(e)?;
+        .draw()?;
     for (r, &meant) in labels.iter().enumerate() {
         let row: u32 = labels
             .iter()
@@ -407,12 +411,10 @@ where
             let shade = (255.0 * (1.0 - 0.75 * share)) as u8;
             let (x0, x1) = (SegmentValue::Exact(c), SegmentValue::Exact(c + 1));
             let (y0, y1) = (SegmentValue::Exact(y), SegmentValue::Exact(y + 1));
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(x0.clone(), y0.clone()), (x1.clone(), y1.clone())],
-                    RGBColor(shade, shade, 255).filled(),
-                )))
-                .map_err(e)?;
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(x0.clone(), y0.clone()), (x1.clone(), y1.clone())],
+                RGBColor(shade, shade, 255).filled(),
+            )))?;
             if let Some(avg) = f.confusion.average(meant, recognised) {
                 let (px, py) = chart.backend_coord(&(x0, y1));
                 let (qx, qy) = chart.backend_coord(&(x1, y0));
@@ -422,27 +424,21 @@ where
                     format!("{avg:.2}"),
                     (cx - 16, cy - 14),
                     ("sans-serif", 16).into_font().color(&ink),
-                ))
-                .map_err(e)?;
+                ))?;
                 root.draw(&Text::new(
                     format!("({count})"),
                     (cx - 12, cy + 3),
                     ("sans-serif", 13).into_font().color(&ink),
-                ))
-                .map_err(e)?;
+                ))?;
             }
         }
     }
-    root.present().map_err(e)
+    Ok(())
 }
 
 /// Writes `NAME.svg` and `NAME.png` of a figure into `dir`.
 fn confusion_plots(dir: &Path, f: &Figure) -> Result<(), String> {
-    let size = (760, 640);
-    let svg = dir.join(format!("{}.svg", f.name));
-    draw_confusion(SVGBackend::new(&svg, size).into_drawing_area(), f)
-        .map_err(|e| format!("{}: {e}", svg.display()))?;
-    let png = dir.join(format!("{}.png", f.name));
-    draw_confusion(BitMapBackend::new(&png, size).into_drawing_area(), f)
-        .map_err(|e| format!("{}: {e}", png.display()))
+    plot::svg_and_png(&ConfusionPlot(f), &dir.join(&f.name), (760, 640))
+        .map(drop)
+        .map_err(|e| e.to_string())
 }

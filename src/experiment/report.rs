@@ -4,10 +4,12 @@ use crate::stats::moving_average;
 use std::fmt::Write as _;
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;
 
 use super::{AgentRun, ConditionRun};
+use crate::plot::{self, DrawResult};
 use crate::world::Outcome;
 
 /// The two-sided 95% quantile of Student's t with `df` degrees of freedom: exact to three
@@ -317,16 +319,28 @@ pub fn table(rows: &[Summary]) -> String {
 }
 
 /// Draws the smoothed curves with their 95% bands.
+struct Rewards<'a> {
+    curves: &'a [Curve],
+    title: &'a str,
+}
+
+impl plot::Figure for Rewards<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        draw(root, self.curves, self.title)
+    }
+}
+
 fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
+    root: &DrawingArea<DB, Shift>,
     curves: &[Curve],
     title: &str,
-) -> Result<(), String>
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
-    root.fill(&WHITE).map_err(e)?;
     let episodes = curves
         .iter()
         .map(|c| c.mean.len())
@@ -348,21 +362,17 @@ where
     } else {
         (-1.0, 1.0)
     };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
+    let mut chart = plot::chart(root, title, 22)
         .x_label_area_size(40)
         .y_label_area_size(56)
-        .build_cartesian_2d(1..episodes, lo..hi)
-        .map_err(e)?;
+        .build_cartesian_2d(1..episodes, lo..hi)?;
     chart
         .configure_mesh()
         .x_desc("episode")
         .y_desc("reward per episode (smoothed mean)")
         .light_line_style(RGBColor(236, 236, 236))
         .y_label_formatter(&|v| format!("{:.1}", if v.abs() < 1e-9 { 0.0 } else { *v }))
-        .draw()
-        .map_err(e)?;
+        .draw()?;
     for (i, c) in curves.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
         let upper = c.smoothed.iter().zip(&c.smoothed_ci95).map(|(m, h)| m + h);
@@ -372,18 +382,15 @@ where
             .map(|(e, v)| (e + 1, v))
             .chain(lower.enumerate().map(|(e, v)| (e + 1, v)).rev())
             .collect();
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                band,
-                color.mix(0.18).filled(),
-            )))
-            .map_err(e)?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            band,
+            color.mix(0.18).filled(),
+        )))?;
         chart
             .draw_series(LineSeries::new(
                 c.smoothed.iter().enumerate().map(|(e, &v)| (e + 1, v)),
                 color.stroke_width(2),
-            ))
-            .map_err(e)?
+            ))?
             .label(c.condition.clone())
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
@@ -394,27 +401,15 @@ where
         .position(SeriesLabelPosition::LowerRight)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)
+        .draw()?;
+    Ok(())
 }
 
 /// Writes `rewards.svg` and `rewards.png` into `dir`.
 pub fn plots(dir: &Path, curves: &[Curve], title: &str) -> Result<(), String> {
-    let svg = dir.join("rewards.svg");
-    draw(
-        SVGBackend::new(&svg, (960, 600)).into_drawing_area(),
-        curves,
-        title,
-    )
-    .map_err(|e| format!("{}: {e}", svg.display()))?;
-    let png = dir.join("rewards.png");
-    draw(
-        BitMapBackend::new(&png, (960, 600)).into_drawing_area(),
-        curves,
-        title,
-    )
-    .map_err(|e| format!("{}: {e}", png.display()))
+    plot::svg_and_png(&Rewards { curves, title }, &dir.join("rewards"), (960, 600))
+        .map(drop)
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

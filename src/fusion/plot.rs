@@ -9,6 +9,8 @@ use plotters::style::colors::colormaps::ViridisRGB;
 
 use super::model::{model_confidence, Case};
 use super::neuron::FusionNeuron;
+pub use crate::plot::PlotError;
+use crate::plot::{self, DrawResult, Figure};
 
 /// Cells per side of each heat map (the errors themselves are measured on the 100×100 grid).
 pub const CELLS: usize = 50;
@@ -16,74 +18,26 @@ pub const CELLS: usize = 50;
 /// Largest error shown on the error row's colour scale (larger errors saturate).
 const ERROR_SCALE: f64 = 0.04;
 
-/// Writing a figure failed.
-#[derive(Debug, thiserror::Error)]
-#[error("cannot draw {path}: {message}")]
-pub struct PlotError {
-    pub path: PathBuf,
-    pub message: String,
-}
-
 /// Writes `STEM.svg` and `STEM.png` (e.g. `out/fusion/fig6`); returns both paths.
 pub fn heat_maps(neuron: &FusionNeuron, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
-    let size = (1100, 1400);
-    let svg = stem.with_extension("svg");
-    let png = stem.with_extension("png");
-    if let Some(dir) = stem.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| PlotError {
-            path: dir.to_path_buf(),
-            message: e.to_string(),
-        })?;
-    }
-    let fail = |path: &Path| {
-        let path = path.to_path_buf();
-        move |e: Box<dyn std::error::Error>| PlotError {
-            path,
-            message: e.to_string(),
-        }
-    };
-    // Draw into memory, then write atomically like every other output.
-    let mut svg_text = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg_text, size).into_drawing_area();
-        draw(&root, neuron).map_err(fail(&svg))?;
-        root.present().map_err(|e| fail(&svg)(Box::new(e)))?;
-    }
-    write(&svg, svg_text.as_bytes())?;
-    // The bitmap backend writes its own file: draw into a temporary beside it, then rename.
-    let name = png
-        .file_name()
-        .map_or("fig.png".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = png.with_file_name(format!(".{}.tmp{}.png", name, std::process::id()));
-    {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        draw(&root, neuron).map_err(fail(&png))?;
-        root.present().map_err(|e| fail(&png)(Box::new(e)))?;
-    }
-    std::fs::rename(&tmp, &png).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        PlotError {
-            path: png.clone(),
-            message: e.to_string(),
-        }
-    })?;
-    Ok(vec![svg, png])
+    plot::svg_and_png(&HeatMaps(neuron), stem, (1100, 1400))
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
-    crate::io::write_atomic(path, bytes).map_err(|e| PlotError {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })
-}
+struct HeatMaps<'a>(&'a FusionNeuron);
 
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
+impl Figure for HeatMaps<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        draw(root, self.0)
+    }
+}
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, neuron: &FusionNeuron) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE)?;
     let training = *neuron.training();
     let title = format!(
         "Integrated confidence γI (paper Fig. 6): model and quadratic neuron (K = {}, δ = {})",
