@@ -1,14 +1,14 @@
 //! The recognition channels as frontends use them: a recording in, one advice out, with the
-//! evidence the journal keeps (SPEC §8: modality, input, label and confidence).
+//! evidence the journal keeps ([`crate::evidence`]; SPEC §8: modality, input, label and
+//! confidence).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use serde_json::json;
-
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 use crate::engine::script::AdviceChannels;
 use crate::error::InputError;
+use crate::evidence::{Evidence, FusedEvidence, GestureEvidence, SpeechEvidence};
 use crate::fusion::{Fuser, Method};
 use crate::gesture::{GestureModel, GestureResult};
 use crate::speech::{Backend, SpeechChannel, SpeechResult};
@@ -80,44 +80,6 @@ impl RecordingChannels {
     }
 }
 
-/// The journal's evidence for an utterance: the file, the N-best list and the match.
-pub fn speech_evidence(r: &SpeechResult) -> serde_json::Value {
-    json!({
-        "wav": r.file,
-        "backend": r.backend,
-        "nbest": r.nbest,
-        "hypothesis": r.hypothesis,
-        "sentence": r.sentence,
-        "distance": r.distance,
-        "label": r.label,
-        "confidence": r.confidence,
-        "accepted": r.accepted,
-        "paper_label": r.paper_label,
-        "paper_confidence": r.paper_confidence,
-    })
-}
-
-/// The journal's evidence for a gesture file.
-pub fn gesture_evidence(r: &GestureResult) -> serde_json::Value {
-    json!({
-        "gesture": r.file,
-        "label": r.label,
-        "confidence": r.confidence,
-        "windows": r.windows,
-        "scores": r.scores,
-    })
-}
-
-/// The journal's evidence for a fused advice: the method and each channel's own evidence
-/// (`null` for a channel that had none).
-pub fn fused_evidence(
-    method: Method,
-    speech: Option<serde_json::Value>,
-    gesture: Option<serde_json::Value>,
-) -> serde_json::Value {
-    json!({ "method": method, "speech": speech, "gesture": gesture })
-}
-
 /// The gesture model at `path`, or the committed one: what every channel loads on first use.
 pub fn load_gesture_model(path: Option<&Path>) -> Result<GestureModel, InputError> {
     match path {
@@ -133,23 +95,19 @@ fn as_advice(r: &Recognition, modality: Modality) -> Advice {
 }
 
 impl AdviceChannels for RecordingChannels {
-    fn speech(
-        &mut self,
-        wav: &Path,
-        asr: Option<Backend>,
-    ) -> anyhow::Result<(Advice, serde_json::Value)> {
+    fn speech(&mut self, wav: &Path, asr: Option<Backend>) -> anyhow::Result<(Advice, Evidence)> {
         let r = self.recognize(wav, asr)?;
         Ok((
             as_advice(&r.recognition(), Modality::Speech),
-            speech_evidence(&r),
+            Evidence::Speech(Box::new(SpeechEvidence::from(&r))),
         ))
     }
 
-    fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, serde_json::Value)> {
+    fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, Evidence)> {
         let r = self.classify(file)?;
         Ok((
             as_advice(&r.recognition(), Modality::Gesture),
-            gesture_evidence(&r),
+            Evidence::Gesture(GestureEvidence::from(&r)),
         ))
     }
 
@@ -159,7 +117,7 @@ impl AdviceChannels for RecordingChannels {
         asr: Option<Backend>,
         gesture: &Path,
         method: Option<Method>,
-    ) -> anyhow::Result<(Advice, serde_json::Value)> {
+    ) -> anyhow::Result<(Advice, Evidence)> {
         let s = self.recognize(wav, asr)?;
         let g = self.classify(gesture)?;
         let fuser = match method {
@@ -170,11 +128,11 @@ impl AdviceChannels for RecordingChannels {
         let advice = fuser
             .fuse(Some(&sr), Some(&gr))
             .unwrap_or_else(|| Advice::new(Label::Still, Confidence::ZERO, Modality::Fused));
-        let evidence = fused_evidence(
-            fuser.method(),
-            Some(speech_evidence(&s)),
-            Some(gesture_evidence(&g)),
-        );
+        let evidence = Evidence::Fused(Box::new(FusedEvidence {
+            method: fuser.method(),
+            speech: Some(SpeechEvidence::from(&s)),
+            gesture: Some(GestureEvidence::from(&g)),
+        }));
         Ok((advice, evidence))
     }
 }

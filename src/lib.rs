@@ -8,6 +8,7 @@ pub mod bundled;
 pub mod channels;
 pub mod engine;
 pub mod error;
+pub mod evidence;
 pub mod experiment;
 pub mod fusion;
 pub mod gesture;

@@ -229,7 +229,9 @@ fn journals() {
     let mut s = Session::new(3, Params::default(), Some(&path)).unwrap();
     s.handle(Event::Advise {
         advice: apprentice::advice::Advice::keystroke(apprentice::advice::Label::Get),
-        input: Some(serde_json::json!({"key": "g", "said": "ünïcode"})),
+        evidence: Some(apprentice::evidence::Evidence::Keystroke {
+            key: "g ünïcode".into(),
+        }),
     })
     .unwrap();
     for _ in 0..40 {

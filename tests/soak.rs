@@ -36,7 +36,7 @@ fn soak(
             session
                 .handle(Event::Advise {
                     advice: Advice::keystroke(Label::Get),
-                    input: Some(serde_json::json!({"key": "g"})),
+                    evidence: Some(apprentice::evidence::Evidence::Keystroke { key: "g".into() }),
                 })
                 .unwrap();
         }

@@ -367,6 +367,7 @@ fn quit_time(t: &Tmux) -> Duration {
 fn quitting_while_a_gesture_file_plays_returns_within_2_s_live_and_in_replay() {
     use apprentice::advice::{Advice, Confidence, Label, Modality};
     use apprentice::engine::{Event, Params, Session};
+    use apprentice::evidence::{Evidence, FusedEvidence, GestureEvidence};
 
     let dir = tempfile::tempdir().unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -395,11 +396,18 @@ fn quitting_while_a_gesture_file_plays_returns_within_2_s_live_and_in_replay() {
     let mut s = Session::new(1, Params::default(), Some(&journal)).unwrap();
     s.handle(Event::Advise {
         advice: Advice::new(Label::Get, Confidence::new(0.5).unwrap(), Modality::Gesture),
-        input: Some(serde_json::json!({
-            "method": "model", "speech": null,
-            "gesture": {"gesture": gesture, "time": 20.0, "label": "get",
-                        "confidence": 0.5, "counts": [5, 0, 0, 0, 0, 0, 0, 0]},
-        })),
+        evidence: Some(Evidence::Fused(Box::new(FusedEvidence {
+            method: apprentice::fusion::Method::Model,
+            speech: None,
+            gesture: Some(GestureEvidence {
+                file: gesture.clone(),
+                time: Some(20.0),
+                label: Label::Get,
+                confidence: Confidence::new(0.5).unwrap(),
+                counts: [5, 0, 0, 0, 0, 0, 0, 0],
+                windows: None,
+            }),
+        }))),
     })
     .unwrap();
     s.handle(Event::Step).unwrap();

@@ -69,7 +69,9 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         if let Some(advice) = trainer.advise(state, session.engine().episodes(), &mut rng) {
             session.handle(Event::Advise {
                 advice,
-                input: Some(serde_json::json!({"trainer": "oracle"})),
+                evidence: Some(apprentice::evidence::Evidence::Simulated {
+                    trainer: "oracle".into(),
+                }),
             })?;
         }
         for r in session.handle(Event::Step)? {

@@ -21,7 +21,11 @@ use super::{Engine, Event, Params, Record};
 use crate::error::InputError;
 
 pub const FORMAT: &str = "apprentice-journal";
-pub const VERSION: u32 = 2;
+/// 3: advice evidence is typed ([`crate::evidence::Evidence`], key `evidence`).
+pub const VERSION: u32 = 3;
+/// Format 2 kept advice evidence as free JSON (key `input`); it is read into the typed one
+/// (`Evidence::from_format_2`) and replays as before.
+pub const FORMAT_2: u32 = 2;
 
 /// Digests per check line at most: a longer stretch of episodes (more than a second's worth at
 /// full speed) gives each digest to a group of episodes (2, 4, 8, …), so that a line stays
@@ -236,7 +240,19 @@ impl Default for Digests {
 impl Digests {
     /// Feeds one record; returns the episode it ended, if it did.
     fn record(&mut self, r: &Record) -> Option<u32> {
-        self.episode.record(r);
+        self.record_as(r, None)
+    }
+
+    /// [`Digests::record`], with `json` folded in place of the record's own JSON (a format-2
+    /// advice, whose digest was of its free JSON evidence).
+    fn record_as(&mut self, r: &Record, json: Option<&[u8]>) -> Option<u32> {
+        match json {
+            Some(bytes) => {
+                self.episode.word(3);
+                self.episode.bytes(bytes);
+            }
+            None => self.episode.record(r),
+        }
         let Record::EpisodeEnd { episode, .. } = r else {
             return None;
         };
@@ -472,6 +488,10 @@ pub struct JournalReader {
     /// The number of the last line read from the file.
     line_no: usize,
     peeked: Option<(usize, Line)>,
+    /// A format-2 advice event's free JSON evidence: of the peeked line, and of the line
+    /// `next_line` returned last.
+    peeked_format_2: Option<serde_json::Value>,
+    format_2: Option<serde_json::Value>,
     /// The line number of a last line cut off by a crash.
     pub truncated_at: Option<usize>,
     pub header: Header,
@@ -486,6 +506,8 @@ impl JournalReader {
             input: BufReader::new(file),
             line_no: 0,
             peeked: None,
+            peeked_format_2: None,
+            format_2: None,
             truncated_at: None,
             header: Header::new(0, Params::default()),
         };
@@ -514,12 +536,12 @@ impl JournalReader {
                 ),
             ));
         }
-        if header.version != VERSION {
+        if header.version != VERSION && header.version != FORMAT_2 {
             return Err(InputError::at_line(
                 path,
                 n,
                 format!(
-                    "journal version {} is not supported (expected {VERSION})",
+                    "journal version {} is not supported (expected {FORMAT_2} or {VERSION})",
                     header.version
                 ),
             ));
@@ -569,7 +591,12 @@ impl JournalReader {
         }
     }
 
-    fn read_line(&mut self) -> Result<Option<(usize, Line)>, InputError> {
+    /// The next line, and for a format-2 advice event its free JSON evidence.
+    #[allow(clippy::type_complexity)]
+    fn read_line(
+        &mut self,
+    ) -> Result<Option<(usize, Line, Option<serde_json::Value>)>, InputError> {
+        let format_2 = self.header.version == FORMAT_2;
         loop {
             let Some(bytes) = self.raw_line()? else {
                 return Ok(None);
@@ -581,9 +608,14 @@ impl JournalReader {
             // A line cut inside a multi-byte character is not UTF-8: the same as any cut line.
             let parsed = std::str::from_utf8(&bytes)
                 .map_err(|e| e.to_string())
-                .and_then(|text| serde_json::from_str::<Line>(text).map_err(|e| e.to_string()));
+                .and_then(|text| match format_2 {
+                    true => format_2_line(text),
+                    false => serde_json::from_str::<Line>(text)
+                        .map(|l| (l, None))
+                        .map_err(|e| e.to_string()),
+                });
             match parsed {
-                Ok(line) => return Ok(Some((n, line))),
+                Ok((line, input)) => return Ok(Some((n, line, input))),
                 Err(e) => {
                     if self.at_end()? {
                         self.truncated_at = Some(n);
@@ -602,18 +634,87 @@ impl JournalReader {
     /// The next line with its 1-based number.
     pub fn next_line(&mut self) -> Result<Option<(usize, Line)>, InputError> {
         match self.peeked.take() {
-            Some(l) => Ok(Some(l)),
-            None => self.read_line(),
+            Some(l) => {
+                self.format_2 = self.peeked_format_2.take();
+                Ok(Some(l))
+            }
+            None => Ok(self.read_line()?.map(|(n, line, input)| {
+                self.format_2 = input;
+                (n, line)
+            })),
         }
     }
 
     /// The next line, left to be read again.
     pub fn peek(&mut self) -> Result<Option<&(usize, Line)>, InputError> {
         if self.peeked.is_none() {
-            self.peeked = self.read_line()?;
+            if let Some((n, line, input)) = self.read_line()? {
+                self.peeked = Some((n, line));
+                self.peeked_format_2 = input;
+            }
         }
         Ok(self.peeked.as_ref())
     }
+
+    /// The free JSON evidence of the advice event `next_line` returned last, in a format-2
+    /// journal (its digests were of that JSON).
+    pub fn format_2_evidence(&self) -> Option<&serde_json::Value> {
+        self.format_2.as_ref()
+    }
+}
+
+/// A format-2 line: an advice's free JSON `input` is read into the typed `evidence`; for an
+/// event, the JSON is returned too.
+fn format_2_line(text: &str) -> Result<(Line, Option<serde_json::Value>), String> {
+    let mut v: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    let mut event_input = None;
+    for (key, is_event) in [("event", true), ("record", false)] {
+        if let Some(serde_json::Value::Object(m)) = v.get_mut(key) {
+            if let Some(input) = m.remove("input") {
+                let evidence = crate::evidence::Evidence::from_format_2(&input);
+                let typed = serde_json::to_value(evidence).map_err(|e| e.to_string())?;
+                m.insert("evidence".into(), typed);
+                if is_event {
+                    event_input = Some(input);
+                }
+            }
+        }
+    }
+    let line = serde_json::from_value::<Line>(v).map_err(|e| e.to_string())?;
+    Ok((line, event_input))
+}
+
+/// An advice record as a format-2 journal digested it: with its free JSON `input`, in the
+/// order of the fields then.
+fn format_2_advice(r: &Record, input: &serde_json::Value) -> Option<Vec<u8>> {
+    #[derive(Serialize)]
+    struct Advice<'a> {
+        kind: &'static str,
+        episode: u32,
+        step: u32,
+        advice: &'a crate::advice::Advice,
+        input: &'a serde_json::Value,
+        passed: bool,
+    }
+    let Record::Advice {
+        episode,
+        step,
+        advice,
+        passed,
+        ..
+    } = r
+    else {
+        return None;
+    };
+    let json = serde_json::to_vec(&Advice {
+        kind: "advice",
+        episode: *episode,
+        step: *step,
+        advice,
+        input,
+        passed: *passed,
+    });
+    Some(json.expect("an advice always serialises"))
 }
 
 /// A journal read back whole (for small journals and tests; replay streams instead).
@@ -700,6 +801,8 @@ struct Replayer {
     /// The episode the engine is in (for naming where a record differs).
     episode: u32,
     error: Option<InputError>,
+    /// The free JSON evidence of the format-2 advice event being replayed.
+    format_2: Option<serde_json::Value>,
 }
 
 impl Replayer {
@@ -761,7 +864,11 @@ impl Replayer {
                 None => {} // the journal ends here (cut off): nothing more to compare
             }
         }
-        if let Some(ended) = self.digests.record(&r) {
+        let format_2 = self
+            .format_2
+            .as_ref()
+            .and_then(|input| format_2_advice(&r, input));
+        if let Some(ended) = self.digests.record_as(&r, format_2.as_deref()) {
             self.episode = ended + 1;
             if let Some((n, Line::Check(c))) = self.peek() {
                 if c.last() == ended {
@@ -854,6 +961,7 @@ pub fn replay(path: &Path) -> Result<ReplayReport, InputError> {
         },
         episode: 0,
         error: None,
+        format_2: None,
     };
     while let Some((n, line)) = rep.reader.next_line()? {
         match line {
@@ -870,7 +978,9 @@ pub fn replay(path: &Path) -> Result<ReplayReport, InputError> {
             }
             Line::Event(event) => {
                 rep.report.events += 1;
+                rep.format_2 = rep.reader.format_2_evidence().cloned();
                 engine.handle(event, &mut |r| rep.on_record(r));
+                rep.format_2 = None;
             }
             Line::Steps(count) => {
                 rep.report.events += 1;

@@ -16,6 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::advice::Advice;
+use crate::evidence::Evidence;
 use crate::fusion::Method;
 use crate::learn::{InvalidParam, LearnParams, Sarsa};
 use crate::world::{Action, Outcome, State, World, WorldParams};
@@ -64,12 +65,12 @@ pub enum ParamChange {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Event {
-    /// Advice for the next step. `input` is the evidence it was recognised from (a WAV path
-    /// and its N-best list, a gesture file, …), kept in the journal as it came.
+    /// Advice for the next step, with the evidence it was recognised from (the key, the
+    /// utterance and the rule's decision, the gesture, …), kept in the journal.
     Advise {
         advice: Advice,
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        input: Option<serde_json::Value>,
+        evidence: Option<Evidence>,
     },
     /// Perform the robot's next action (the advised one, if advice passed θmin).
     Step,
@@ -101,7 +102,7 @@ pub enum Record {
         step: u32,
         advice: Advice,
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        input: Option<serde_json::Value>,
+        evidence: Option<Evidence>,
         /// Whether its confidence exceeds θmin, so that the next step follows it.
         passed: bool,
     },
@@ -236,14 +237,14 @@ impl Engine {
     /// Carries out one event, passing every record it produces to `sink`, in order.
     pub fn handle<F: FnMut(Record)>(&mut self, event: Event, sink: &mut F) {
         match event {
-            Event::Advise { advice, input } => {
+            Event::Advise { advice, evidence } => {
                 let passed = advice.passes(self.params.learn.theta_min);
                 self.advice = Some(advice);
                 sink(Record::Advice {
                     episode: self.episode,
                     step: self.step,
                     advice,
-                    input,
+                    evidence,
                     passed,
                 });
             }
@@ -408,7 +409,7 @@ mod tests {
         let mut e = engine(1);
         let recs = e.apply(Event::Advise {
             advice: Advice::keystroke(Label::Abort),
-            input: None,
+            evidence: None,
         });
         assert!(matches!(recs[0], Record::Advice { passed: true, .. }));
         let recs = e.apply(Event::Step);
@@ -441,7 +442,7 @@ mod tests {
         );
         let recs = e.apply(Event::Advise {
             advice: weak,
-            input: None,
+            evidence: None,
         });
         assert!(matches!(recs[0], Record::Advice { passed: false, .. }));
         let proposed = e.next_action();
@@ -470,14 +471,14 @@ mod tests {
         let s0 = e.state();
         e.apply(Event::Advise {
             advice: Advice::keystroke(Label::Get),
-            input: None,
+            evidence: None,
         });
         e.apply(Event::Step);
         let s1 = e.state();
         *e.agent.q.get_mut(s1, Action::GoRight) = 0.5;
         e.apply(Event::Advise {
             advice: Advice::keystroke(Label::GoRight),
-            input: None,
+            evidence: None,
         });
         e.apply(Event::Step);
         let expected = -0.01 + 0.9 * 0.5;
@@ -493,7 +494,7 @@ mod tests {
             e.handle(
                 Event::Advise {
                     advice: Advice::keystroke(Label::from(a)),
-                    input: None,
+                    evidence: None,
                 },
                 &mut |r| records.push(r),
             );

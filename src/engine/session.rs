@@ -156,12 +156,13 @@ mod tests {
     use super::*;
     use crate::advice::{Advice, Label};
     use crate::engine::journal::{replay, Journal, Line};
+    use crate::evidence::Evidence;
 
     fn sample_session_with(path: &Path, options: JournalOptions) -> Engine {
         let mut s = Session::with_options(42, Params::default(), Some(path), options).unwrap();
         s.handle(Event::Advise {
             advice: Advice::keystroke(Label::Get),
-            input: Some(serde_json::json!({"key": "g"})),
+            evidence: Some(Evidence::Keystroke { key: "g".into() }),
         })
         .unwrap();
         for _ in 0..30 {
@@ -382,7 +383,9 @@ mod tests {
         let mut s = Session::new(1, Params::default(), Some(&path)).unwrap();
         s.handle(Event::Advise {
             advice: Advice::keystroke(Label::Get),
-            input: Some(serde_json::json!({"said": "café ünïcödé"})),
+            evidence: Some(Evidence::Keystroke {
+                key: "café ünïcödé".into(),
+            }),
         })
         .unwrap();
         drop(s);

@@ -169,7 +169,7 @@ pub fn run_agent(
                 engine.handle(
                     Event::Advise {
                         advice,
-                        input: None,
+                        evidence: None,
                     },
                     &mut sink,
                 );

@@ -12,6 +12,7 @@ use super::keys::{self, Binding, KeyAction};
 use super::msg::{ChannelUpdate, HypothesisMatch, Snapshot, Update};
 use crate::advice::{Advice, Label, Modality, Recognition};
 use crate::engine::{Event, ParamChange, Record};
+use crate::evidence::{Evidence, FusedEvidence, GestureEvidence, SpeechEvidence};
 use crate::fusion::{Fuser, Method};
 use crate::gesture::skeleton::Point;
 use crate::gesture::{Frame, WindowOutput};
@@ -30,10 +31,10 @@ pub const PARAM_STEP: f64 = 0.05;
 
 /// A modality's last advice: what it recognised, when, and the evidence for the journal.
 #[derive(Clone, Debug)]
-pub struct Heard {
+pub struct Heard<E> {
     pub recognition: Recognition,
     pub at: Instant,
-    pub evidence: serde_json::Value,
+    pub evidence: E,
 }
 
 /// What a channel panel shows.
@@ -64,6 +65,8 @@ pub struct SpeechView {
     /// The last utterance's hypotheses, best first, and the one DOCKS chose.
     pub matches: Vec<HypothesisMatch>,
     pub chosen: Option<usize>,
+    /// The confidence rule's decision on the last utterance, in words.
+    pub decision: Option<String>,
 }
 
 /// What the gesture channel's view shows.
@@ -159,8 +162,8 @@ pub struct App {
     pub error: Option<String>,
     pub closed: bool,
     pub fuser: Fuser,
-    pub last_speech: Option<Heard>,
-    pub last_gesture: Option<Heard>,
+    pub last_speech: Option<Heard<SpeechEvidence>>,
+    pub last_gesture: Option<Heard<GestureEvidence>>,
     pub fused: Option<Fused>,
     pub show_help: bool,
     pub show_policy: bool,
@@ -310,7 +313,10 @@ impl App {
                 self.speech_view.partial = None;
                 self.speech = ChannelStatus::Failed(e);
             }
-            ChannelUpdate::Speech { result: r, matches } => {
+            ChannelUpdate::Speech {
+                evidence: r,
+                matches,
+            } => {
                 self.focus = Focus::Speech;
                 let heard = r.nbest.first().map_or("", |h| h.text.as_str());
                 self.speech = ChannelStatus::Result {
@@ -330,11 +336,12 @@ impl App {
                     partial: None,
                     chosen: matches.iter().position(|m| m.text == r.hypothesis),
                     matches,
+                    decision: Some(r.decision()),
                 };
                 self.last_speech = Some(Heard {
                     recognition: r.recognition(),
                     at: now,
-                    evidence: crate::channels::speech_evidence(&r),
+                    evidence: *r,
                 });
                 return self.fuse(now);
             }
@@ -382,13 +389,7 @@ impl App {
                     self.last_gesture = Some(Heard {
                         recognition: output.recognition(),
                         at: now,
-                        evidence: serde_json::json!({
-                            "gesture": file,
-                            "time": output.time,
-                            "label": output.label,
-                            "confidence": output.confidence,
-                            "counts": output.counts,
-                        }),
+                        evidence: GestureEvidence::live(file, &output),
                     });
                     return self.fuse(now);
                 }
@@ -411,12 +412,15 @@ impl App {
     /// Fuses the modalities' latest advice of this moment into one (paper §IV-C). A replay
     /// shows the channels but takes its advice from the journal.
     fn fuse(&mut self, now: Instant) -> Option<Event> {
-        let recent = |h: &Option<Heard>| {
+        fn recent<E: Clone>(h: &Option<Heard<E>>, now: Instant) -> Option<Heard<E>> {
             h.as_ref()
                 .filter(|h| now.duration_since(h.at) <= FUSION_WINDOW)
                 .cloned()
-        };
-        let (speech, gesture) = (recent(&self.last_speech), recent(&self.last_gesture));
+        }
+        let (speech, gesture) = (
+            recent(&self.last_speech, now),
+            recent(&self.last_gesture, now),
+        );
         let advice = self.fuser.fuse(
             speech.as_ref().map(|h| &h.recognition),
             gesture.as_ref().map(|h| &h.recognition),
@@ -433,11 +437,11 @@ impl App {
         }
         Some(Event::Advise {
             advice,
-            input: Some(crate::channels::fused_evidence(
-                self.fuser.method(),
-                speech.map(|h| h.evidence),
-                gesture.map(|h| h.evidence),
-            )),
+            evidence: Some(Evidence::Fused(Box::new(FusedEvidence {
+                method: self.fuser.method(),
+                speech: speech.map(|h| h.evidence),
+                gesture: gesture.map(|h| h.evidence),
+            }))),
         })
     }
 
@@ -637,7 +641,9 @@ impl App {
             KeyAction::PlayGesture => Some(Request::PlayGesture),
             KeyAction::Advise(label) => Some(Request::Engine(vec![Event::Advise {
                 advice: Advice::keystroke(label),
-                input: Some(serde_json::json!({ "key": label_key(label) })),
+                evidence: Some(Evidence::Keystroke {
+                    key: label_key(label),
+                }),
             }])),
         }
     }
@@ -682,28 +688,27 @@ pub(crate) mod tests {
         let m = docks
             .match_texts(&lexicon, &[label.as_str().replace('_', " ").as_str()])
             .unwrap();
-        let mut r = crate::speech::SpeechResult {
-            file: None,
+        let mut scores = [0.0; 8];
+        scores[label.index()] = c;
+        let r = SpeechEvidence {
+            wav: None,
             backend: "test".into(),
             nbest: vec![],
             hypothesis: m.hypothesis.clone(),
             sentence: m.sentence.clone(),
             distance: m.distance,
+            rule: Some(crate::speech::ConfidenceRule::Nbest),
             label,
             confidence: Confidence::new(c).unwrap(),
-            scores: Default::default(),
-            rule: crate::speech::ConfidenceRule::Nbest,
-            verdict: None,
+            accepted: true,
+            scores,
+            verified: None,
             one_best: None,
             paper_label: label,
             paper_confidence: Confidence::new(c).unwrap(),
-            nbest_label: label,
-            nbest_confidence: Confidence::new(c).unwrap(),
-            accepted: true,
         };
-        r.scores.insert(label, c);
         ChannelUpdate::Speech {
-            result: r,
+            evidence: Box::new(r),
             matches: vec![],
         }
     }

@@ -12,8 +12,9 @@ use crossbeam_channel::{Receiver, Sender};
 
 use super::msg::{ChannelUpdate, HypothesisMatch, Update};
 use super::worker::catch;
+use crate::evidence::SpeechEvidence;
 use crate::gesture::{GestureModel, StreamClassifier, WindowOutput};
-use crate::speech::{mic, Backend, Docks, Lexicon, SpeechChannel, SpeechResult};
+use crate::speech::{mic, Backend, Docks, Hypothesis, Lexicon, SpeechChannel, SpeechResult};
 
 enum SpeechJob {
     Wav(PathBuf),
@@ -185,9 +186,9 @@ fn live_utterance(
 pub fn hypothesis_matches(
     docks: &Docks,
     lexicon: &Lexicon,
-    r: &SpeechResult,
+    nbest: &[Hypothesis],
 ) -> Vec<HypothesisMatch> {
-    r.nbest
+    nbest
         .iter()
         .filter_map(|h| {
             let m = docks.match_texts(lexicon, &[h.text.as_str()])?;
@@ -245,8 +246,11 @@ fn speech_thread(
         };
         let ok = match result {
             Ok(result) => {
-                let matches = hypothesis_matches(ch.docks(), ch.lexicon(), &result);
-                send(ChannelUpdate::Speech { result, matches })
+                let matches = hypothesis_matches(ch.docks(), ch.lexicon(), &result.nbest);
+                send(ChannelUpdate::Speech {
+                    evidence: Box::new(SpeechEvidence::from(&result)),
+                    matches,
+                })
             }
             Err(e) => send(ChannelUpdate::SpeechFailed(e.to_string())),
         };

@@ -376,8 +376,14 @@ fn speech_view(frame: &mut Frame, app: &App, area: Rect) {
             Style::default().fg(Color::Cyan),
         )));
     }
-    if v.matches.is_empty() && v.level.is_none() && v.partial.is_none() {
+    if v.matches.is_empty() && v.decision.is_none() && v.level.is_none() && v.partial.is_none() {
         lines.push(Line::from("no utterance yet"));
+    }
+    if let Some(d) = &v.decision {
+        lines.push(Line::from(Span::styled(
+            d.clone(),
+            Style::default().add_modifier(Modifier::BOLD),
+        )));
     }
     for (i, m) in v.matches.iter().enumerate() {
         let chosen = v.chosen == Some(i);
@@ -761,7 +767,7 @@ fn help(frame: &mut Frame, app: &App, area: Rect) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::advice::{Advice, Label};
     use crate::engine::{Engine, Event, Params};
@@ -777,7 +783,7 @@ mod tests {
         screen_of(app, 100, 32)
     }
 
-    fn screen_of(app: &App, width: u16, height: u16) -> String {
+    pub(crate) fn screen_of(app: &App, width: u16, height: u16) -> String {
         let mut t = Terminal::new(TestBackend::new(width, height)).unwrap();
         t.draw(|f| draw(f, app)).unwrap();
         let buf = t.backend().buffer().clone();
@@ -831,7 +837,7 @@ mod tests {
         let mut events = vec![Event::RunEpisodes { count: 12 }];
         events.push(Event::Advise {
             advice: Advice::keystroke(Label::Get),
-            input: None,
+            evidence: None,
         });
         let app = app_after(events);
         let s = screen(&app);
@@ -847,7 +853,7 @@ mod tests {
     fn an_80x24_terminal_still_shows_the_next_action_and_the_advice() {
         let app = app_after(vec![Event::Advise {
             advice: Advice::keystroke(Label::Clean),
-            input: None,
+            evidence: None,
         }]);
         let s = screen_of(&app, 80, 24);
         assert!(s.contains("next action: clean (advised)"), "{s}");
@@ -942,7 +948,8 @@ mod tests {
             app.last_speech.is_none(),
             "a partial hypothesis is no advice"
         );
-        let ChannelUpdate::Speech { result, .. } = crate::tui::app::tests::speech(Label::Get, 1.0)
+        let ChannelUpdate::Speech { evidence, .. } =
+            crate::tui::app::tests::speech(Label::Get, 1.0)
         else {
             unreachable!()
         };
@@ -954,13 +961,13 @@ mod tests {
                 confidence: 0.67,
             },
             HypothesisMatch {
-                text: result.hypothesis.clone(),
-                sentence: result.sentence.clone(),
+                text: evidence.hypothesis.clone(),
+                sentence: evidence.sentence.clone(),
                 distance: 0,
                 confidence: 1.0,
             },
         ];
-        app.update(Update::Channel(ChannelUpdate::Speech { result, matches }));
+        app.update(Update::Channel(ChannelUpdate::Speech { evidence, matches }));
         let s = screen(&app);
         assert!(!s.contains("dBFS"), "{s}");
         assert!(s.contains(" 1. \"get a\" ≈ \"get\" d 1 γ 0.67"), "{s}");

@@ -6,8 +6,8 @@ use std::time::Duration;
 
 use crate::advice::Advice;
 use crate::engine::{Engine, Event, Params, Record};
+use crate::evidence::SpeechEvidence;
 use crate::gesture::{Frame, WindowOutput};
-use crate::speech::SpeechResult;
 use crate::world::{Action, State, StateId};
 
 /// What the screen asks of the learner thread.
@@ -107,7 +107,7 @@ pub enum ChannelUpdate {
     SpeechPartial(String),
     /// A recognised utterance and each hypothesis' own match, best first.
     Speech {
-        result: SpeechResult,
+        evidence: Box<SpeechEvidence>,
         matches: Vec<HypothesisMatch>,
     },
     SpeechFailed(String),

@@ -7,16 +7,16 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
-use serde_json::Value;
 
 use super::channels::hypothesis_matches;
 use super::msg::{ChannelUpdate, Snapshot, ToReplayer, Update};
 use super::worker::catch;
-use crate::advice::{Advice, Confidence, Label, Modality};
+use crate::advice::{Advice, Modality};
 use crate::engine::journal::{self, Journal, Line};
 use crate::engine::{Engine, Event, Params, Record};
+use crate::evidence::{Evidence, GestureEvidence};
 use crate::gesture::WindowOutput;
-use crate::speech::{Docks, Hypothesis, Lexicon, SpeechResult};
+use crate::speech::{Docks, Lexicon};
 
 /// Handle to the replaying thread.
 pub struct Replayer;
@@ -179,10 +179,11 @@ impl Replay {
         self.next += 1;
         if show {
             if let Event::Advise {
-                input: Some(input), ..
+                evidence: Some(evidence),
+                ..
             } = &event
             {
-                self.show_evidence(input);
+                self.show_evidence(evidence);
             }
         }
         match event {
@@ -273,24 +274,23 @@ impl Replay {
 
     /// The evidence an advice was recognised from, sent to the panels as the live channels
     /// would have sent it.
-    fn show_evidence(&mut self, input: &Value) {
-        let speech = if input.get("nbest").is_some() {
-            Some(input)
-        } else {
-            input.get("speech").filter(|s| s.is_object())
-        };
-        let gesture = if input.get("gesture").is_some_and(Value::is_string) {
-            Some(input)
-        } else {
-            input.get("gesture").filter(|g| g.is_object())
-        };
-        if let Some(s) = speech.and_then(speech_result) {
+    fn show_evidence(&mut self, evidence: &Evidence) {
+        let (speech, gesture) = evidence.channels();
+        if let Some(s) = speech {
             let docks = self.docks.get_or_insert_with(|| Docks::new(&self.lexicon));
-            let matches = hypothesis_matches(docks, &self.lexicon, &s);
-            self.send(ChannelUpdate::Speech { result: s, matches });
+            let matches = hypothesis_matches(docks, &self.lexicon, &s.nbest);
+            self.send(ChannelUpdate::Speech {
+                evidence: Box::new(s.clone()),
+                matches,
+            });
         }
         if let Some(g) = gesture {
             self.show_gesture(g);
+        }
+        if let Evidence::NotUnderstood { json } = evidence {
+            self.send(ChannelUpdate::SpeechFailed(format!(
+                "the journal's evidence is not understood (an older format): {json}"
+            )));
         }
     }
 
@@ -298,10 +298,8 @@ impl Replay {
     /// the playback reaches the advice's time. Faster than [`GESTURE_PACE_FROM`] per event,
     /// only the last frame and the label are shown. A command arriving meanwhile ends the
     /// playback (the last frame and the label shown), and is carried out next.
-    fn show_gesture(&mut self, g: &Value) {
-        let Some(file) = g.get("gesture").and_then(Value::as_str).map(PathBuf::from) else {
-            return;
-        };
+    fn show_gesture(&mut self, g: &GestureEvidence) {
+        let file = g.file.clone();
         let output = window_output(g);
         let recording = match crate::gesture::import::read_skeleton(&file) {
             Ok(r) if !r.frames.is_empty() => r,
@@ -315,7 +313,7 @@ impl Replay {
         let last = *frames.last().expect("not empty");
         // A whole-file classification has no time: its window is the file's end.
         let output = WindowOutput {
-            time: g.get("time").and_then(Value::as_f64).unwrap_or(last.t),
+            time: g.time.unwrap_or(last.t),
             ..output
         };
         let live = |output| ChannelUpdate::GestureLive {
@@ -395,78 +393,28 @@ impl Replay {
 }
 
 /// The classifier's window at the advice, as the journal's evidence keeps it.
-fn window_output(g: &Value) -> WindowOutput {
-    let label = label_of(g).unwrap_or(Label::Still);
-    let confidence = confidence_of(g);
-    let mut counts = [0u8; 8];
-    if let Some(c) = g.get("counts").and_then(Value::as_array) {
-        for (slot, v) in counts.iter_mut().zip(c) {
-            *slot = v.as_u64().unwrap_or(0).min(u64::from(u8::MAX)) as u8;
-        }
-    }
+fn window_output(g: &GestureEvidence) -> WindowOutput {
     WindowOutput {
-        time: g.get("time").and_then(Value::as_f64).unwrap_or(0.0),
-        label,
-        confidence,
-        counts,
+        time: g.time.unwrap_or(0.0),
+        label: g.label,
+        confidence: g.confidence,
+        counts: g.counts,
         full: true,
-        advice: label
+        advice: g
+            .label
             .is_advice()
-            .then(|| Advice::new(label, confidence, Modality::Gesture)),
+            .then(|| Advice::new(g.label, g.confidence, Modality::Gesture)),
     }
-}
-
-fn label_of(v: &Value) -> Option<Label> {
-    v.get("label")?.as_str()?.parse().ok()
-}
-
-fn confidence_of(v: &Value) -> Confidence {
-    Confidence::clamped(v.get("confidence").and_then(Value::as_f64).unwrap_or(0.0))
-}
-
-/// An utterance as the journal keeps it (see `channels::speech_evidence`).
-fn speech_result(v: &Value) -> Option<SpeechResult> {
-    let label = label_of(v)?;
-    let confidence = confidence_of(v);
-    let nbest: Vec<Hypothesis> = serde_json::from_value(v.get("nbest")?.clone()).ok()?;
-    let text = |k: &str| v.get(k).and_then(Value::as_str).unwrap_or("").to_string();
-    Some(SpeechResult {
-        file: v.get("wav").and_then(Value::as_str).map(PathBuf::from),
-        backend: text("backend"),
-        nbest,
-        hypothesis: text("hypothesis"),
-        sentence: text("sentence"),
-        distance: v.get("distance").and_then(Value::as_u64).unwrap_or(0) as usize,
-        label,
-        confidence,
-        scores: [(label, confidence.value())].into_iter().collect(),
-        // Journals from before the N-best rule have the paper's label and confidence only.
-        rule: if v.get("paper_label").is_some() {
-            crate::speech::ConfidenceRule::Nbest
-        } else {
-            crate::speech::ConfidenceRule::Paper
-        },
-        verdict: None,
-        one_best: None,
-        paper_label: v
-            .get("paper_label")
-            .and_then(Value::as_str)
-            .and_then(|l| l.parse().ok())
-            .unwrap_or(label),
-        paper_confidence: v
-            .get("paper_confidence")
-            .and_then(Value::as_f64)
-            .map_or(confidence, Confidence::clamped),
-        nbest_label: label,
-        nbest_confidence: confidence,
-        accepted: v.get("accepted").and_then(Value::as_bool).unwrap_or(true),
-    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::advice::{Confidence, Label};
     use crate::engine::Session;
+    use crate::evidence::{FusedEvidence, SpeechEvidence, VerifiedEvidence};
+    use crate::fusion::Method;
+    use crate::speech::{ConfidenceRule, Hypothesis};
 
     fn recv_until(rx: &Receiver<Update>, pred: impl Fn(&Update) -> bool) -> Vec<Update> {
         let mut got = Vec::new();
@@ -510,12 +458,49 @@ mod tests {
     fn gesture_advice(file: &Path, modality: Modality, counts: [u8; 8]) -> Event {
         Event::Advise {
             advice: Advice::new(Label::GoRight, Confidence::new(0.4).unwrap(), modality),
-            input: Some(serde_json::json!({
-                "method": "model",
-                "speech": null,
-                "gesture": {"gesture": file, "time": 1.1, "label": "go_right",
-                            "confidence": 0.4, "counts": counts},
-            })),
+            evidence: Some(Evidence::Fused(Box::new(FusedEvidence {
+                method: Method::Model,
+                speech: None,
+                gesture: Some(GestureEvidence {
+                    file: file.to_path_buf(),
+                    time: Some(1.1),
+                    label: Label::GoRight,
+                    confidence: Confidence::new(0.4).unwrap(),
+                    counts,
+                    windows: None,
+                }),
+            }))),
+        }
+    }
+
+    /// An utterance of "get" that the product's rule (verified) accepted.
+    fn verified_get() -> SpeechEvidence {
+        let mut scores = [0.0; 8];
+        scores[Label::Get.index()] = 0.9;
+        SpeechEvidence {
+            wav: Some("get-1.wav".into()),
+            backend: "pocketsphinx".into(),
+            nbest: vec![
+                Hypothesis::new("get", None),
+                Hypothesis::new("go left", None),
+            ],
+            hypothesis: "get".into(),
+            sentence: "get".into(),
+            distance: 0,
+            rule: Some(ConfidenceRule::Verified),
+            label: Label::Get,
+            confidence: Confidence::new(0.9).unwrap(),
+            accepted: true,
+            scores,
+            verified: Some(VerifiedEvidence {
+                sentence: "get the cup".into(),
+                label: Some(Label::Get),
+                ratio: 2.5,
+                margin: Some(40.0),
+            }),
+            one_best: None,
+            paper_label: Label::Get,
+            paper_confidence: Confidence::ONE,
         }
     }
 
@@ -653,19 +638,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.jsonl");
         let mut s = Session::new(7, Params::default(), Some(&path)).unwrap();
-        let input = serde_json::json!({
-            "method": "model",
-            "speech": {
-                "wav": "get-1.wav", "backend": "replay",
-                "nbest": [{"text": "get"}, {"text": "go left"}],
-                "hypothesis": "get", "sentence": "get", "distance": 0,
-                "label": "get", "confidence": 1.0
-            },
-            "gesture": null
-        });
+        let evidence = Evidence::Fused(Box::new(FusedEvidence {
+            method: Method::Model,
+            speech: Some(verified_get()),
+            gesture: None,
+        }));
         s.handle(Event::Advise {
             advice: Advice::new(Label::Get, Confidence::new(0.63).unwrap(), Modality::Fused),
-            input: Some(input),
+            evidence: Some(evidence),
         })
         .unwrap();
         let gesture = bundled_gesture();
@@ -687,13 +667,34 @@ mod tests {
         r.send(ToReplayer::Step).unwrap();
         let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
         let speech = got.iter().find_map(|u| match u {
-            Update::Channel(ChannelUpdate::Speech { result, matches }) => Some((result, matches)),
+            Update::Channel(ChannelUpdate::Speech { evidence, matches }) => {
+                Some((evidence, matches))
+            }
             _ => None,
         });
-        let (result, matches) = speech.expect("the utterance reaches the speech panel");
-        assert_eq!(result.label, Label::Get);
+        let (evidence, matches) = speech.expect("the utterance reaches the speech panel");
+        assert_eq!(
+            **evidence,
+            verified_get(),
+            "the journal's evidence, as it was written"
+        );
         assert_eq!(matches.len(), 2);
         assert_eq!(matches[1].sentence, "go left");
+        // The speech panel shows the product's rule and what it decided on.
+        let mut app = crate::tui::app::App::new(
+            None,
+            crate::fusion::Fuser::new(Method::Model),
+            crate::tui::app::ChannelHints::default(),
+        );
+        app.mode = crate::tui::app::Mode::Replay;
+        for u in got {
+            app.update(u);
+        }
+        let screen = crate::tui::draw::tests::screen_of(&app, 110, 36);
+        assert!(
+            screen.contains("verified \"get the cup\" ρ 2.50 → get 0.90"),
+            "{screen}"
+        );
         // The gesture's advice: the whole file at its frames' times, the window's label when
         // the playback reaches the advice's time (1.1 s), then the end of the file.
         r.send(ToReplayer::Step).unwrap();

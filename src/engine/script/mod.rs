@@ -37,6 +37,7 @@ pub use expect::{Check, Expect};
 use super::{Event, JournalOptions, ParamChange, Params, Record, Session};
 use crate::advice::{Advice, Confidence, Label, Modality};
 use crate::error::InputError;
+use crate::evidence::Evidence;
 use crate::fusion::Method;
 use crate::speech::Backend;
 
@@ -210,12 +211,8 @@ impl SetSpec {
 /// it; `evidence` is what the journal keeps as the advice's input. `None` for a backend or a
 /// method means the channels' own default.
 pub trait AdviceChannels {
-    fn speech(
-        &mut self,
-        wav: &Path,
-        asr: Option<Backend>,
-    ) -> anyhow::Result<(Advice, serde_json::Value)>;
-    fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, serde_json::Value)>;
+    fn speech(&mut self, wav: &Path, asr: Option<Backend>) -> anyhow::Result<(Advice, Evidence)>;
+    fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, Evidence)>;
     /// An utterance and a gesture of the same moment, fused into one advice.
     fn fused(
         &mut self,
@@ -223,24 +220,20 @@ pub trait AdviceChannels {
         asr: Option<Backend>,
         gesture: &Path,
         method: Option<Method>,
-    ) -> anyhow::Result<(Advice, serde_json::Value)>;
+    ) -> anyhow::Result<(Advice, Evidence)>;
 }
 
 /// Channels for scripts that use keystrokes only.
 pub struct KeysOnly;
 
 impl AdviceChannels for KeysOnly {
-    fn speech(
-        &mut self,
-        wav: &Path,
-        _: Option<Backend>,
-    ) -> anyhow::Result<(Advice, serde_json::Value)> {
+    fn speech(&mut self, wav: &Path, _: Option<Backend>) -> anyhow::Result<(Advice, Evidence)> {
         anyhow::bail!(
             "{}: speech input is not available in this build",
             wav.display()
         )
     }
-    fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, serde_json::Value)> {
+    fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, Evidence)> {
         anyhow::bail!(
             "{}: gesture input is not available in this build",
             file.display()
@@ -252,7 +245,7 @@ impl AdviceChannels for KeysOnly {
         _: Option<Backend>,
         _: &Path,
         _: Option<Method>,
-    ) -> anyhow::Result<(Advice, serde_json::Value)> {
+    ) -> anyhow::Result<(Advice, Evidence)> {
         anyhow::bail!(
             "{}: multimodal input is not available in this build",
             wav.display()
@@ -496,7 +489,7 @@ impl Script {
     ) -> anyhow::Result<Vec<Event>> {
         let at = |e: anyhow::Error| e.context(format!("{}:{}", self.path.display(), line));
         Ok(if let Some(spec) = &c.advise {
-            let (advice, input) = match spec {
+            let (advice, evidence) = match spec {
                 AdviseSpec::Key(label) => (Advice::keystroke(*label), None),
                 AdviseSpec::Given {
                     label,
@@ -523,7 +516,7 @@ impl Script {
                     (a, Some(ev))
                 }
             };
-            vec![Event::Advise { advice, input }]
+            vec![Event::Advise { advice, evidence }]
         } else if let Some(count) = c.episodes {
             vec![Event::RunEpisodes { count }]
         } else if let Some(set) = &c.set {
