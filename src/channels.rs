@@ -3,13 +3,14 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use serde_json::json;
 
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
 use crate::engine::script::AdviceChannels;
 use crate::error::InputError;
-use crate::fusion::{Fuser, Method};
+use crate::fusion::{Fuser, Heard, Method, Window};
 use crate::gesture::{GestureModel, GestureResult};
 use crate::speech::{Backend, SpeechChannel, SpeechResult};
 
@@ -166,10 +167,14 @@ impl AdviceChannels for RecordingChannels {
             Some(m) => Fuser::new(m),
             None => self.fuser.clone(),
         };
-        let (sr, gr) = (s.recognition(), g.recognition());
-        let advice = fuser
-            .fuse(Some(&sr), Some(&gr))
-            .unwrap_or_else(|| Advice::new(Label::Still, Confidence::ZERO, Modality::Fused));
+        // A script's pair is of one moment: both heard at once.
+        let heard = |r: Recognition| Some(Heard::new(r, Duration::ZERO, ()));
+        let advice = Window::new()
+            .hear_both(&fuser, heard(s.recognition()), heard(g.recognition()))
+            .map_or_else(
+                || Advice::new(Label::Still, Confidence::ZERO, Modality::Fused),
+                |m| m.advice,
+            );
         let evidence = fused_evidence(
             fuser.method(),
             Some(speech_evidence(&s)),

@@ -1,12 +1,14 @@
 //! Simulated trainers: who advises the agent in an experiment, and how well (SPEC §2).
 
+use std::time::Duration;
+
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use serde::{Deserialize, Serialize};
 
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
-use crate::fusion::Fuser;
+use crate::fusion::{Fuser, Heard, Window};
 use crate::world::{Oracle, State};
 
 /// A simulated trainer. It holds no state of its own: every draw comes from `rng`, so one
@@ -221,7 +223,7 @@ impl RecordedTrainer {
                     let gs = g.class(l);
                     s.class(l)
                         .iter()
-                        .flat_map(|a| gs.iter().map(|v| fuser.fuse(Some(a), Some(v))))
+                        .flat_map(|a| gs.iter().map(|v| of_one_step(&fuser, Some(a), Some(v))))
                         .collect()
                 })
                 .collect(),
@@ -274,6 +276,19 @@ impl RecordedTrainer {
     }
 }
 
+/// The advice of a speech and a gesture recognition drawn for one step: of one moment, so
+/// heard by the fusion window at once.
+fn of_one_step(
+    fuser: &Fuser,
+    speech: Option<&Recognition>,
+    gesture: Option<&Recognition>,
+) -> Option<Advice> {
+    let heard = |r: Option<&Recognition>| r.map(|r| Heard::new(*r, Duration::ZERO, ()));
+    Window::new()
+        .hear_both(fuser, heard(speech), heard(gesture))
+        .map(|m| m.advice)
+}
+
 impl Trainer for RecordedTrainer {
     fn advise(&self, state: State, episode: u32, rng: &mut ChaCha8Rng) -> Option<Advice> {
         if rng.random::<f64>() >= self.rate.at(episode) {
@@ -306,7 +321,7 @@ impl Trainer for RecordedTrainer {
                 (Some((_, s, _)), Some((_, g, gs))) if !self.fused.is_empty() => {
                     self.fused[meant.index()][s * gs + g]
                 }
-                (s, g) => self.fuser.fuse(s.map(|x| x.0), g.map(|x| x.0)),
+                (s, g) => of_one_step(&self.fuser, s.map(|x| x.0), g.map(|x| x.0)),
             },
         }
     }

@@ -1,12 +1,16 @@
 //! Multimodal fusion (paper §IV-C): the speech and gesture results of one moment become one
 //! advice with modality *fused*, by one of three methods behind one interface, [`Fuser`]:
 //! the paper's mathematical model (eqs. 2–5), its complex-valued quadratic neuron (eqs. 6–8),
-//! or Bayesian opinion pooling (Independent Opinion Pool, beyond the paper).
+//! or Bayesian opinion pooling (Independent Opinion Pool, beyond the paper). Which results are
+//! "of one moment" is decided by the [`Window`], the one 2 s window every frontend uses.
 
 pub mod iop;
 pub mod model;
 pub mod neuron;
 pub mod plot;
+pub mod window;
+
+pub use window::{Heard, Moment, Window, FUSION_WINDOW};
 
 use std::path::Path;
 

@@ -9,15 +9,14 @@ use crossterm::event::KeyEvent;
 
 use super::curve::Curve;
 use super::keys::{self, Binding, KeyAction};
-use super::msg::{ChannelUpdate, HypothesisMatch, Snapshot, Update};
-use crate::advice::{Advice, Label, Modality, Recognition};
+use super::msg::{Snapshot, Update};
+use crate::advice::{Advice, Label, Modality};
 use crate::engine::{Event, ParamChange, Record};
-use crate::fusion::{Fuser, Method};
-use crate::gesture::skeleton::Point;
-use crate::gesture::{Frame, WindowOutput};
+use crate::fusion::{Fuser, Method, Moment, Window};
 
-/// Speech and gesture advice this close in time are fused as one moment.
-pub const FUSION_WINDOW: Duration = Duration::from_secs(2);
+mod panels;
+
+pub use panels::{ChannelStatus, Focus, GestureView, SpeechView};
 
 /// Delays between automatic steps, slowest first; `+` and `-` move along it.
 pub const SPEEDS_MS: [u64; 8] = [1000, 500, 200, 100, 50, 20, 5, 0];
@@ -27,83 +26,6 @@ pub const FAST_FORWARD: u32 = 50;
 
 /// How much `[` `]` change θmin and `e` `E` change ε.
 pub const PARAM_STEP: f64 = 0.05;
-
-/// A modality's last advice: what it recognised, when, and the evidence for the journal.
-#[derive(Clone, Debug)]
-pub struct Heard {
-    pub recognition: Recognition,
-    pub at: Instant,
-    pub evidence: serde_json::Value,
-}
-
-/// What a channel panel shows.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ChannelStatus {
-    /// Not configured in this session.
-    Off,
-    Idle(String),
-    /// Working (listening, decoding, playing a file).
-    Busy(String),
-    /// The channel's last result: a label and confidence, with a line of evidence.
-    Result {
-        label: Label,
-        confidence: f64,
-        detail: String,
-    },
-    /// The channel failed; the rest of the screen keeps working.
-    Failed(String),
-}
-
-/// What the speech channel's view shows.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SpeechView {
-    /// While recording: the last level (dBFS) and the time so far.
-    pub level: Option<(f64, Duration)>,
-    /// While recording: the recogniser's best hypothesis so far.
-    pub partial: Option<String>,
-    /// The last utterance's hypotheses, best first, and the one DOCKS chose.
-    pub matches: Vec<HypothesisMatch>,
-    pub chosen: Option<usize>,
-}
-
-/// What the gesture channel's view shows.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct GestureView {
-    pub file: Option<PathBuf>,
-    pub frame: Option<Frame>,
-    /// Where each joint was last tracked, to mark a lost joint where it was.
-    pub last_seen: Vec<Option<Point>>,
-    pub output: Option<WindowOutput>,
-    pub playing: bool,
-    /// Why the last file could not be played (shown in place of the figure).
-    pub error: Option<String>,
-}
-
-/// The last fused advice: its inputs, where it came from, when.
-#[derive(Clone, Debug)]
-pub struct Fused {
-    pub advice: Advice,
-    pub speech: Option<Recognition>,
-    pub gesture: Option<Recognition>,
-    pub at: Instant,
-}
-
-impl Fused {
-    pub fn from(&self) -> &'static str {
-        match (&self.speech, &self.gesture) {
-            (Some(_), Some(_)) => "speech + gesture",
-            (Some(_), None) => "speech",
-            _ => "gesture",
-        }
-    }
-}
-
-/// Which input view the screen shows when there is room for one only.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Focus {
-    Speech,
-    Gesture,
-}
 
 /// What the screen asks for after a key.
 #[derive(Debug, PartialEq)]
@@ -159,9 +81,9 @@ pub struct App {
     pub error: Option<String>,
     pub closed: bool,
     pub fuser: Fuser,
-    pub last_speech: Option<Heard>,
-    pub last_gesture: Option<Heard>,
-    pub fused: Option<Fused>,
+    /// The channels' last recognitions, with the evidence the journal keeps, and the last
+    /// moment fused from them.
+    pub window: Window<serde_json::Value>,
     pub show_help: bool,
     pub show_policy: bool,
     /// Replay: the verdict at the end, and whether it reproduced.
@@ -170,6 +92,8 @@ pub struct App {
     pub replay_at: Option<(usize, usize, bool)>,
     /// The moment drawn (countdowns); the event loop sets it before each frame.
     pub now: Instant,
+    /// Where the fusion window's clock starts.
+    pub started: Instant,
     /// Where `s` saves and `o` loads the Q-table.
     pub qtable: PathBuf,
 }
@@ -185,6 +109,7 @@ impl App {
                 ChannelStatus::Idle(h)
             }
         };
+        let started = Instant::now();
         App {
             mode: Mode::Train,
             snapshot: None,
@@ -202,14 +127,13 @@ impl App {
             error: None,
             closed: false,
             fuser,
-            last_speech: None,
-            last_gesture: None,
-            fused: None,
+            window: Window::new(),
             show_help: false,
             show_policy: false,
             verdict: None,
             replay_at: None,
-            now: Instant::now(),
+            now: started,
+            started,
             qtable: PathBuf::from("qtable.json"),
         }
     }
@@ -272,7 +196,7 @@ impl App {
                 self.curve = Curve::new();
                 self.successes = 0;
                 self.last_advice = None;
-                self.fused = None;
+                self.window.forget_moment();
                 self.log("replay: back to the start".into());
             }
             Update::Verdict { text, reproduced } => {
@@ -283,176 +207,31 @@ impl App {
         None
     }
 
-    fn channel(&mut self, update: ChannelUpdate, now: Instant) -> Option<Event> {
-        match update {
-            ChannelUpdate::SpeechBusy(t) => {
-                self.focus = Focus::Speech;
-                self.speech_view.level = None;
-                self.speech_view.partial = None;
-                self.speech = ChannelStatus::Busy(t);
-            }
-            ChannelUpdate::SpeechPartial(p) => {
-                self.focus = Focus::Speech;
-                self.speech = ChannelStatus::Busy(format!("hearing \"{p}\"… t to stop"));
-                self.speech_view.partial = Some(p);
-            }
-            ChannelUpdate::SpeechLevel { dbfs, elapsed } => {
-                self.focus = Focus::Speech;
-                self.speech_view.level = Some((dbfs, elapsed));
-                self.speech = ChannelStatus::Busy(format!(
-                    "recording {:.1} s… t to stop",
-                    elapsed.as_secs_f64()
-                ));
-            }
-            ChannelUpdate::SpeechFailed(e) => {
-                self.log(format!("speech: {e}"));
-                self.speech_view.level = None;
-                self.speech_view.partial = None;
-                self.speech = ChannelStatus::Failed(e);
-            }
-            ChannelUpdate::Speech { result: r, matches } => {
-                self.focus = Focus::Speech;
-                let heard = r.nbest.first().map_or("", |h| h.text.as_str());
-                self.speech = ChannelStatus::Result {
-                    label: r.label,
-                    confidence: r.confidence.value(),
-                    detail: format!("heard \"{heard}\" ≈ \"{}\"", r.sentence),
-                };
-                self.log(format!(
-                    "speech: \"{heard}\" matched \"{}\" (distance {}): {} {:.2}",
-                    r.sentence,
-                    r.distance,
-                    r.label,
-                    r.confidence.value()
-                ));
-                self.speech_view = SpeechView {
-                    level: None,
-                    partial: None,
-                    chosen: matches.iter().position(|m| m.text == r.hypothesis),
-                    matches,
-                };
-                self.last_speech = Some(Heard {
-                    recognition: r.recognition(),
-                    at: now,
-                    evidence: crate::channels::speech_evidence(&r),
-                });
-                return self.fuse(now);
-            }
-            ChannelUpdate::GestureBusy(t) => {
-                self.focus = Focus::Gesture;
-                self.gesture_view.playing = true;
-                self.gesture_view.error = None;
-                self.gesture = ChannelStatus::Busy(t);
-            }
-            ChannelUpdate::GestureFrame(frame) => {
-                self.focus = Focus::Gesture;
-                self.gesture_view.error = None;
-                let seen = &mut self.gesture_view.last_seen;
-                seen.resize(frame.joints.len(), None);
-                for (s, j) in seen.iter_mut().zip(frame.joints.iter()) {
-                    if j.is_some() {
-                        *s = *j;
-                    }
-                }
-                self.gesture_view.frame = Some(frame);
-            }
-            ChannelUpdate::GestureFailed(e) => {
-                self.log(format!("gesture: {e}"));
-                self.focus = Focus::Gesture;
-                self.gesture_view.playing = false;
-                self.gesture_view.frame = None;
-                self.gesture_view.error = Some(e.clone());
-                self.gesture = ChannelStatus::Failed(e);
-            }
-            ChannelUpdate::GestureLive { file, output } => {
-                self.gesture_view.output = Some(output);
-                self.gesture_view.file = Some(file.clone());
-                self.gesture = ChannelStatus::Result {
-                    label: output.label,
-                    confidence: output.confidence.value(),
-                    detail: format!("live, t = {:.1} s", output.time),
-                };
-                if let Some(advice) = output.advice {
-                    self.log(format!(
-                        "gesture: {} {:.2} at {:.1} s",
-                        advice.label,
-                        advice.confidence.value(),
-                        output.time
-                    ));
-                    self.last_gesture = Some(Heard {
-                        recognition: output.recognition(),
-                        at: now,
-                        evidence: serde_json::json!({
-                            "gesture": file,
-                            "time": output.time,
-                            "label": output.label,
-                            "confidence": output.confidence,
-                            "counts": output.counts,
-                        }),
-                    });
-                    return self.fuse(now);
-                }
-            }
-            ChannelUpdate::GestureDone(file) => self.gesture_ended(&file, "finished"),
-            ChannelUpdate::GestureCancelled(file) => self.gesture_ended(&file, "stopped"),
-        }
-        None
+    /// The fusion window's time of `t`.
+    fn clock(&self, t: Instant) -> Duration {
+        t.saturating_duration_since(self.started)
     }
 
-    fn gesture_ended(&mut self, file: &std::path::Path, how: &str) {
-        self.gesture_view.playing = false;
-        self.log(format!("gesture: {} {how}", file.display()));
-        match &mut self.gesture {
-            ChannelStatus::Result { detail, .. } => *detail = how.to_string(),
-            other => *other = ChannelStatus::Idle(format!("{} {how}", file.display())),
-        }
-    }
-
-    /// Fuses the modalities' latest advice of this moment into one (paper §IV-C). A replay
-    /// shows the channels but takes its advice from the journal.
-    fn fuse(&mut self, now: Instant) -> Option<Event> {
-        let recent = |h: &Option<Heard>| {
-            h.as_ref()
-                .filter(|h| now.duration_since(h.at) <= FUSION_WINDOW)
-                .cloned()
-        };
-        let (speech, gesture) = (recent(&self.last_speech), recent(&self.last_gesture));
-        let advice = self.fuser.fuse(
-            speech.as_ref().map(|h| &h.recognition),
-            gesture.as_ref().map(|h| &h.recognition),
-        )?;
-        debug_assert_eq!(advice.modality, Modality::Fused);
-        self.fused = Some(Fused {
-            advice,
-            speech: speech.as_ref().map(|h| h.recognition),
-            gesture: gesture.as_ref().map(|h| h.recognition),
-            at: now,
-        });
+    /// The advice of a moment the window fused (paper §IV-C), for the learner. A replay shows
+    /// the channels but takes its advice from the journal.
+    fn advise(&self, moment: Option<Moment<serde_json::Value>>) -> Option<Event> {
+        let m = moment?;
         if self.mode == Mode::Replay {
             return None;
         }
         Some(Event::Advise {
-            advice,
+            advice: m.advice,
             input: Some(crate::channels::fused_evidence(
                 self.fuser.method(),
-                speech.map(|h| h.evidence),
-                gesture.map(|h| h.evidence),
+                m.speech.map(|h| h.evidence),
+                m.gesture.map(|h| h.evidence),
             )),
         })
     }
 
     /// How long the fusion window stays open for the other modality, if one is waited for.
-    pub fn fusion_countdown(&self) -> Option<(Duration, &'static str)> {
-        let f = self.fused.as_ref()?;
-        let missing = match (&f.speech, &f.gesture) {
-            (Some(_), None) => "gesture",
-            (None, Some(_)) => "speech",
-            _ => return None,
-        };
-        FUSION_WINDOW
-            .checked_sub(self.now.saturating_duration_since(f.at))
-            .filter(|d| !d.is_zero())
-            .map(|d| (d, missing))
+    pub fn fusion_countdown(&self) -> Option<(Duration, Modality)> {
+        self.window.waiting(self.clock(self.now))
     }
 
     fn record(&mut self, r: Record) {
@@ -671,204 +450,4 @@ fn describe_change(change: ParamChange) -> String {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
-    use super::*;
-    use crate::advice::{Confidence, Modality};
-    use crossterm::event::{KeyCode, KeyModifiers};
-
-    pub(crate) fn speech(label: Label, c: f64) -> ChannelUpdate {
-        let lexicon = crate::speech::Lexicon::bundled().clone();
-        let docks = crate::speech::Docks::new(&lexicon);
-        let m = docks
-            .match_texts(&lexicon, &[label.as_str().replace('_', " ").as_str()])
-            .unwrap();
-        let mut r = crate::speech::SpeechResult {
-            file: None,
-            backend: "test".into(),
-            nbest: vec![],
-            hypothesis: m.hypothesis.clone(),
-            sentence: m.sentence.clone(),
-            distance: m.distance,
-            label,
-            confidence: Confidence::new(c).unwrap(),
-            scores: Default::default(),
-            rule: crate::speech::ConfidenceRule::Nbest,
-            verdict: None,
-            one_best: None,
-            paper_label: label,
-            paper_confidence: Confidence::new(c).unwrap(),
-            nbest_label: label,
-            nbest_confidence: Confidence::new(c).unwrap(),
-            accepted: true,
-        };
-        r.scores.insert(label, c);
-        ChannelUpdate::Speech {
-            result: r,
-            matches: vec![],
-        }
-    }
-
-    pub(crate) fn gesture(label: Label, c: f64) -> ChannelUpdate {
-        let mut counts = [0u8; 8];
-        counts[label.index()] = (c * 5.0).round() as u8;
-        ChannelUpdate::GestureLive {
-            file: "g.csv".into(),
-            output: WindowOutput {
-                time: 1.0,
-                label,
-                confidence: Confidence::new(c).unwrap(),
-                counts,
-                full: true,
-                advice: Some(Advice::new(
-                    label,
-                    Confidence::new(c).unwrap(),
-                    Modality::Gesture,
-                )),
-            },
-        }
-    }
-
-    fn app() -> App {
-        App::new(None, Fuser::new(Method::Model), ChannelHints::default())
-    }
-
-    fn advised(e: Option<Event>) -> Advice {
-        match e {
-            Some(Event::Advise { advice, .. }) => advice,
-            other => panic!("expected advice, got {other:?}"),
-        }
-    }
-
-    fn key(c: KeyCode) -> KeyEvent {
-        KeyEvent::new(c, KeyModifiers::NONE)
-    }
-
-    #[test]
-    fn speech_and_gesture_of_one_moment_are_fused_and_later_ones_are_not() {
-        let mut app = app();
-        let t0 = Instant::now();
-        let a = advised(app.update_at(Update::Channel(speech(Label::Clean, 0.8)), t0));
-        assert_eq!(a.modality, Modality::Fused);
-        assert!((a.confidence.value() - (1.8f64).ln() / 3f64.ln()).abs() < 1e-9);
-        app.now = t0 + Duration::from_millis(500);
-        let (left, waiting) = app.fusion_countdown().expect("waits for the gesture");
-        assert_eq!((left, waiting), (Duration::from_millis(1500), "gesture"));
-        // Agreeing gesture within the window: both count (eq. 4, φ = γA + γV).
-        let b = advised(app.update_at(
-            Update::Channel(gesture(Label::Clean, 0.6)),
-            t0 + Duration::from_millis(500),
-        ));
-        assert!((b.confidence.value() - (2.4f64).ln() / 3f64.ln()).abs() < 1e-9);
-        assert_eq!(app.fused.as_ref().unwrap().from(), "speech + gesture");
-        assert_eq!(app.fusion_countdown(), None, "both inputs are in");
-        // A gesture long after the utterance is fused alone.
-        let c = advised(app.update_at(
-            Update::Channel(gesture(Label::Get, 0.6)),
-            t0 + Duration::from_secs(5),
-        ));
-        assert_eq!(c.label, Label::Get);
-        assert!((c.confidence.value() - (1.6f64).ln() / 3f64.ln()).abs() < 1e-9);
-    }
-
-    #[test]
-    fn the_partial_hypothesis_shows_while_the_trainer_speaks() {
-        let mut app = app();
-        let partial = ChannelUpdate::SpeechPartial("pick it".into());
-        assert!(app.update(Update::Channel(partial)).is_none());
-        assert_eq!(
-            app.speech,
-            ChannelStatus::Busy("hearing \"pick it\"… t to stop".into())
-        );
-        assert!(
-            app.last_speech.is_none(),
-            "a partial hypothesis is no advice"
-        );
-    }
-
-    #[test]
-    fn a_failing_channel_shows_in_its_panel_only() {
-        let mut app = app();
-        assert!(app
-            .update(Update::Channel(ChannelUpdate::SpeechFailed(
-                "microphone: no input device".into()
-            )))
-            .is_none());
-        assert_eq!(
-            app.speech,
-            ChannelStatus::Failed("microphone: no input device".into())
-        );
-        assert_eq!(app.gesture, ChannelStatus::Off);
-        assert!(app.error.is_none());
-    }
-
-    #[test]
-    fn keys_steer_theta_epsilon_method_and_fast_forward_by_engine_events() {
-        let mut app = app();
-        let set = |r: Option<Request>| match r {
-            Some(Request::Engine(events)) => events,
-            other => panic!("expected engine events, got {other:?}"),
-        };
-        assert_eq!(
-            set(app.key(key(KeyCode::Char(']')))),
-            vec![Event::Set {
-                change: ParamChange::ThetaMin(0.3)
-            }]
-        );
-        assert_eq!(
-            set(app.key(key(KeyCode::Char('e')))),
-            vec![Event::Set {
-                change: ParamChange::Epsilon(0.05)
-            }]
-        );
-        assert_eq!(
-            set(app.key(key(KeyCode::Char('m')))),
-            vec![Event::Set {
-                change: ParamChange::FusionMethod(Method::Neuron)
-            }]
-        );
-        // The method changes when the engine has recorded it, so a replay changes it too.
-        assert_eq!(app.fuser.method(), Method::Model);
-        app.update(Update::Records(vec![Record::ParamSet {
-            change: ParamChange::FusionMethod(Method::Neuron),
-        }]));
-        assert_eq!(app.fuser.method(), Method::Neuron);
-        // Paused: F resumes, runs 50 episodes and pauses again.
-        assert_eq!(
-            set(app.key(key(KeyCode::Char('F')))),
-            vec![
-                Event::Resume,
-                Event::RunEpisodes { count: 50 },
-                Event::Pause
-            ]
-        );
-    }
-
-    #[test]
-    fn help_opens_and_closes_and_esc_stops_a_gesture_before_quitting() {
-        let mut app = app();
-        assert_eq!(app.key(key(KeyCode::Char('?'))), None);
-        assert!(app.show_help);
-        assert_eq!(app.key(key(KeyCode::Esc)), None);
-        assert!(!app.show_help);
-        app.update(Update::Channel(ChannelUpdate::GestureBusy(
-            "playing".into(),
-        )));
-        assert_eq!(app.key(key(KeyCode::Char('f'))), Some(Request::StopGesture));
-        assert_eq!(app.key(key(KeyCode::Esc)), Some(Request::StopGesture));
-        app.update(Update::Channel(ChannelUpdate::GestureCancelled(
-            "g.csv".into(),
-        )));
-        assert_eq!(app.key(key(KeyCode::Esc)), Some(Request::Quit));
-    }
-
-    #[test]
-    fn a_fast_forward_keeps_only_the_lines_it_can_show() {
-        let mut engine = crate::engine::Engine::new(1, Default::default()).unwrap();
-        let records = engine.apply(Event::RunEpisodes { count: 50 });
-        let mut app = app();
-        app.update(Update::Records(records));
-        assert_eq!(app.curve.episodes(), 50);
-        assert_eq!(app.log.len(), LOG_LINES);
-        assert!(app.log.back().unwrap().contains("episode 50 ended"));
-    }
-}
+pub(crate) mod tests;

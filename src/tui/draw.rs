@@ -232,7 +232,7 @@ fn advice(frame: &mut Frame, app: &App, area: Rect) {
         channel_line("gesture", &app.gesture),
     ];
     // Fusion (paper §IV-C): the inputs of one moment, γI against θmin.
-    match &app.fused {
+    match app.window.last() {
         Some(f) => {
             let c = f.advice.confidence.value();
             let fused = vec![
@@ -939,7 +939,7 @@ mod tests {
         let s = screen(&app);
         assert!(s.contains("hearing \"pick it\"…"), "{s}");
         assert!(
-            app.last_speech.is_none(),
+            app.window.speech().is_none(),
             "a partial hypothesis is no advice"
         );
         let ChannelUpdate::Speech { result, .. } = crate::tui::app::tests::speech(Label::Get, 1.0)

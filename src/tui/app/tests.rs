@@ -1,0 +1,206 @@
+//! The screen state's tests; `speech` and `gesture` make the channels' reports for others.
+
+use super::*;
+use crate::advice::{Confidence, Modality};
+use crate::gesture::WindowOutput;
+use crate::tui::msg::ChannelUpdate;
+use crossterm::event::{KeyCode, KeyModifiers};
+
+pub(crate) fn speech(label: Label, c: f64) -> ChannelUpdate {
+    let lexicon = crate::speech::Lexicon::bundled().clone();
+    let docks = crate::speech::Docks::new(&lexicon);
+    let m = docks
+        .match_texts(&lexicon, &[label.as_str().replace('_', " ").as_str()])
+        .unwrap();
+    let mut r = crate::speech::SpeechResult {
+        file: None,
+        backend: "test".into(),
+        nbest: vec![],
+        hypothesis: m.hypothesis.clone(),
+        sentence: m.sentence.clone(),
+        distance: m.distance,
+        label,
+        confidence: Confidence::new(c).unwrap(),
+        scores: Default::default(),
+        rule: crate::speech::ConfidenceRule::Nbest,
+        verdict: None,
+        one_best: None,
+        paper_label: label,
+        paper_confidence: Confidence::new(c).unwrap(),
+        nbest_label: label,
+        nbest_confidence: Confidence::new(c).unwrap(),
+        accepted: true,
+    };
+    r.scores.insert(label, c);
+    ChannelUpdate::Speech {
+        result: r,
+        matches: vec![],
+    }
+}
+
+pub(crate) fn gesture(label: Label, c: f64) -> ChannelUpdate {
+    let mut counts = [0u8; 8];
+    counts[label.index()] = (c * 5.0).round() as u8;
+    ChannelUpdate::GestureLive {
+        file: "g.csv".into(),
+        output: WindowOutput {
+            time: 1.0,
+            label,
+            confidence: Confidence::new(c).unwrap(),
+            counts,
+            full: true,
+            advice: Some(Advice::new(
+                label,
+                Confidence::new(c).unwrap(),
+                Modality::Gesture,
+            )),
+        },
+    }
+}
+
+fn app() -> App {
+    App::new(None, Fuser::new(Method::Model), ChannelHints::default())
+}
+
+fn advised(e: Option<Event>) -> Advice {
+    match e {
+        Some(Event::Advise { advice, .. }) => advice,
+        other => panic!("expected advice, got {other:?}"),
+    }
+}
+
+fn key(c: KeyCode) -> KeyEvent {
+    KeyEvent::new(c, KeyModifiers::NONE)
+}
+
+#[test]
+fn speech_and_gesture_of_one_moment_are_fused_and_later_ones_are_not() {
+    let mut app = app();
+    let t0 = Instant::now();
+    let a = advised(app.update_at(Update::Channel(speech(Label::Clean, 0.8)), t0));
+    assert_eq!(a.modality, Modality::Fused);
+    assert!((a.confidence.value() - (1.8f64).ln() / 3f64.ln()).abs() < 1e-9);
+    app.now = t0 + Duration::from_millis(500);
+    let (left, waiting) = app.fusion_countdown().expect("waits for the gesture");
+    assert_eq!(
+        (left, waiting),
+        (Duration::from_millis(1500), Modality::Gesture)
+    );
+    // Agreeing gesture within the window: both count (eq. 4, φ = γA + γV).
+    let b = advised(app.update_at(
+        Update::Channel(gesture(Label::Clean, 0.6)),
+        t0 + Duration::from_millis(500),
+    ));
+    assert!((b.confidence.value() - (2.4f64).ln() / 3f64.ln()).abs() < 1e-9);
+    assert_eq!(app.window.last().unwrap().from(), "speech + gesture");
+    assert_eq!(app.fusion_countdown(), None, "both inputs are in");
+    // A gesture long after the utterance is fused alone.
+    let c = advised(app.update_at(
+        Update::Channel(gesture(Label::Get, 0.6)),
+        t0 + Duration::from_secs(5),
+    ));
+    assert_eq!(c.label, Label::Get);
+    assert!((c.confidence.value() - (1.6f64).ln() / 3f64.ln()).abs() < 1e-9);
+}
+
+#[test]
+fn the_partial_hypothesis_shows_while_the_trainer_speaks() {
+    let mut app = app();
+    let partial = ChannelUpdate::SpeechPartial("pick it".into());
+    assert!(app.update(Update::Channel(partial)).is_none());
+    assert_eq!(
+        app.speech,
+        ChannelStatus::Busy("hearing \"pick it\"… t to stop".into())
+    );
+    assert!(
+        app.window.speech().is_none(),
+        "a partial hypothesis is no advice"
+    );
+}
+
+#[test]
+fn a_failing_channel_shows_in_its_panel_only() {
+    let mut app = app();
+    assert!(app
+        .update(Update::Channel(ChannelUpdate::SpeechFailed(
+            "microphone: no input device".into()
+        )))
+        .is_none());
+    assert_eq!(
+        app.speech,
+        ChannelStatus::Failed("microphone: no input device".into())
+    );
+    assert_eq!(app.gesture, ChannelStatus::Off);
+    assert!(app.error.is_none());
+}
+
+#[test]
+fn keys_steer_theta_epsilon_method_and_fast_forward_by_engine_events() {
+    let mut app = app();
+    let set = |r: Option<Request>| match r {
+        Some(Request::Engine(events)) => events,
+        other => panic!("expected engine events, got {other:?}"),
+    };
+    assert_eq!(
+        set(app.key(key(KeyCode::Char(']')))),
+        vec![Event::Set {
+            change: ParamChange::ThetaMin(0.3)
+        }]
+    );
+    assert_eq!(
+        set(app.key(key(KeyCode::Char('e')))),
+        vec![Event::Set {
+            change: ParamChange::Epsilon(0.05)
+        }]
+    );
+    assert_eq!(
+        set(app.key(key(KeyCode::Char('m')))),
+        vec![Event::Set {
+            change: ParamChange::FusionMethod(Method::Neuron)
+        }]
+    );
+    // The method changes when the engine has recorded it, so a replay changes it too.
+    assert_eq!(app.fuser.method(), Method::Model);
+    app.update(Update::Records(vec![Record::ParamSet {
+        change: ParamChange::FusionMethod(Method::Neuron),
+    }]));
+    assert_eq!(app.fuser.method(), Method::Neuron);
+    // Paused: F resumes, runs 50 episodes and pauses again.
+    assert_eq!(
+        set(app.key(key(KeyCode::Char('F')))),
+        vec![
+            Event::Resume,
+            Event::RunEpisodes { count: 50 },
+            Event::Pause
+        ]
+    );
+}
+
+#[test]
+fn help_opens_and_closes_and_esc_stops_a_gesture_before_quitting() {
+    let mut app = app();
+    assert_eq!(app.key(key(KeyCode::Char('?'))), None);
+    assert!(app.show_help);
+    assert_eq!(app.key(key(KeyCode::Esc)), None);
+    assert!(!app.show_help);
+    app.update(Update::Channel(ChannelUpdate::GestureBusy(
+        "playing".into(),
+    )));
+    assert_eq!(app.key(key(KeyCode::Char('f'))), Some(Request::StopGesture));
+    assert_eq!(app.key(key(KeyCode::Esc)), Some(Request::StopGesture));
+    app.update(Update::Channel(ChannelUpdate::GestureCancelled(
+        "g.csv".into(),
+    )));
+    assert_eq!(app.key(key(KeyCode::Esc)), Some(Request::Quit));
+}
+
+#[test]
+fn a_fast_forward_keeps_only_the_lines_it_can_show() {
+    let mut engine = crate::engine::Engine::new(1, Default::default()).unwrap();
+    let records = engine.apply(Event::RunEpisodes { count: 50 });
+    let mut app = app();
+    app.update(Update::Records(records));
+    assert_eq!(app.curve.episodes(), 50);
+    assert_eq!(app.log.len(), LOG_LINES);
+    assert!(app.log.back().unwrap().contains("episode 50 ended"));
+}
