@@ -3,7 +3,8 @@
 //!
 //! The learner runs on its own thread and reports through a channel; the input reader is
 //! another thread; this loop only drains both, updates [`App`] and draws. Every message type
-//! that crosses a thread boundary is in [`msg`].
+//! that crosses a thread boundary is in [`msg`]. The loop is generic over the terminal's
+//! backend and the channels the keys steer, so a test runs it in process, without a terminal.
 
 pub mod app;
 pub mod channels;
@@ -21,6 +22,8 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use crossbeam_channel::{select, Receiver, Sender};
 use crossterm::event::{self, Event as TermEvent, KeyEventKind};
+use ratatui::backend::Backend as TermBackend;
+use ratatui::Terminal;
 
 use app::{App, ChannelHints, Request};
 use msg::{ToLearner, Update};
@@ -202,7 +205,15 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
     };
 
     let mut terminal = take_terminal();
-    let result = event_loop(&mut terminal, &mut app, &learner, &updates, &mut inputs);
+    let input = input_thread();
+    let result = event_loop(
+        &mut terminal,
+        &mut app,
+        &learner,
+        &updates,
+        &input,
+        &mut inputs,
+    );
     inputs.channels.stop_all();
     let _ = learner.send(ToLearner::Quit);
     // Wait for the learner to close the journal, but never long.
@@ -239,9 +250,33 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// What the screen's keys ask of the recognition channels: the live threads, or a test's.
+trait Channels {
+    /// Push-to-talk: starts recording, or stops it.
+    fn talk(&mut self);
+    fn say(&mut self, wav: PathBuf);
+    fn play(&mut self, gesture: PathBuf);
+    fn stop_gesture(&mut self);
+}
+
+impl Channels for channels::LiveChannels {
+    fn talk(&mut self) {
+        channels::LiveChannels::talk(self);
+    }
+    fn say(&mut self, wav: PathBuf) {
+        channels::LiveChannels::say(self, wav);
+    }
+    fn play(&mut self, gesture: PathBuf) {
+        channels::LiveChannels::play(self, gesture);
+    }
+    fn stop_gesture(&mut self) {
+        channels::LiveChannels::stop_gesture(self);
+    }
+}
+
 /// The channels and the recordings they replay in turn.
-struct Inputs {
-    channels: channels::LiveChannels,
+struct Inputs<C> {
+    channels: C,
     wavs: Vec<PathBuf>,
     gestures: Vec<PathBuf>,
     next_wav: usize,
@@ -278,7 +313,7 @@ fn wait(input: &Receiver<TermEvent>, updates: &Receiver<Update>) -> Wake {
     }
 }
 
-fn draw(terminal: &mut ratatui::DefaultTerminal, app: &mut App) -> anyhow::Result<()> {
+fn draw<B: TermBackend>(terminal: &mut Terminal<B>, app: &mut App) -> anyhow::Result<()> {
     app.now = Instant::now();
     terminal
         .draw(|f| draw::draw(f, app))
@@ -286,18 +321,20 @@ fn draw(terminal: &mut ratatui::DefaultTerminal, app: &mut App) -> anyhow::Resul
     Ok(())
 }
 
-fn event_loop(
-    terminal: &mut ratatui::DefaultTerminal,
+/// Draws, then waits for a key (from `input`) or reports (from `updates`) and acts on them,
+/// until the trainer quits or the learner stops.
+fn event_loop<B: TermBackend, C: Channels>(
+    terminal: &mut Terminal<B>,
     app: &mut App,
     learner: &Sender<ToLearner>,
     updates: &Receiver<Update>,
-    inputs: &mut Inputs,
+    input: &Receiver<TermEvent>,
+    inputs: &mut Inputs<C>,
 ) -> anyhow::Result<()> {
-    let input = input_thread();
     learner.send(ToLearner::Delay(app.delay())).ok();
     loop {
         draw(terminal, app)?;
-        match wait(&input, updates) {
+        match wait(input, updates) {
             Wake::Gone => return Ok(()),
             Wake::Tick => {}
             Wake::Key(key) => match app.key(key) {
@@ -331,7 +368,7 @@ fn event_loop(
                     }
                 }
                 if app.error.is_some() {
-                    return linger(terminal, app, &input);
+                    return linger(terminal, app, input);
                 }
             }
         }
@@ -343,8 +380,8 @@ const FAILURE_SHOWN: Duration = Duration::from_secs(3);
 
 /// The learner is gone: the screen shows why for a few seconds (a key closes it at once), then
 /// the session ends.
-fn linger(
-    terminal: &mut ratatui::DefaultTerminal,
+fn linger<B: TermBackend>(
+    terminal: &mut Terminal<B>,
     app: &mut App,
     input: &Receiver<TermEvent>,
 ) -> anyhow::Result<()> {
@@ -383,8 +420,8 @@ pub fn replay_in_screen(journal: &Path) -> anyhow::Result<()> {
     result
 }
 
-fn replay_loop(
-    terminal: &mut ratatui::DefaultTerminal,
+fn replay_loop<B: TermBackend>(
+    terminal: &mut Terminal<B>,
     app: &mut App,
     replayer: &Sender<msg::ToReplayer>,
     updates: &Receiver<Update>,
@@ -419,8 +456,135 @@ fn replay_loop(
 
 #[cfg(test)]
 mod tests {
+    use std::path::PathBuf;
+    use std::time::Duration;
+
+    use crossbeam_channel::Sender;
+    use crossterm::event::{Event as TermEvent, KeyCode, KeyEvent, KeyModifiers};
+    use ratatui::backend::TestBackend;
+    use ratatui::Terminal;
+
+    use super::app::{App, ChannelHints};
+    use super::msg::{ToLearner, Update};
+    use super::{event_loop, worker, Channels, Inputs};
+    use crate::advice::{Label, Modality};
     use crate::engine::journal::{Existing, Journal};
-    use crate::engine::{JournalOptions, Params, Session};
+    use crate::engine::{JournalOptions, Params, Record, Session};
+    use crate::fusion::{Fuser, Method};
+
+    /// Channels that only say what the keys asked of them.
+    struct Asked(Sender<&'static str>);
+
+    impl Channels for Asked {
+        fn talk(&mut self) {
+            self.0.send("talk").unwrap();
+        }
+        fn say(&mut self, _: PathBuf) {
+            self.0.send("say").unwrap();
+        }
+        fn play(&mut self, _: PathBuf) {
+            self.0.send("play").unwrap();
+        }
+        fn stop_gesture(&mut self) {
+            self.0.send("stop gesture").unwrap();
+        }
+    }
+
+    fn press(c: char) -> TermEvent {
+        TermEvent::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE))
+    }
+
+    #[test]
+    fn in_process_t_asks_the_microphone_and_the_utterance_reaches_the_learner_as_fused_advice() {
+        let wait = Duration::from_secs(20);
+        let (keys, input) = crossbeam_channel::unbounded();
+        let (to_screen, updates) = crossbeam_channel::unbounded();
+        let (reports, from_learner) = crossbeam_channel::unbounded();
+        let (learner, handle) = worker::spawn(
+            5,
+            Params::default(),
+            None,
+            JournalOptions::default(),
+            vec![],
+            reports,
+        )
+        .unwrap();
+        let (asked_tx, asked) = crossbeam_channel::unbounded();
+        let mut inputs = Inputs {
+            channels: Asked(asked_tx),
+            wavs: vec![],
+            gestures: vec![],
+            next_wav: 0,
+            next_gesture: 0,
+        };
+        let hints = ChannelHints {
+            speech: "t talk".into(),
+            gesture: String::new(),
+        };
+        let mut app = App::new(None, Fuser::new(Method::Model), hints);
+        let mut terminal = Terminal::new(TestBackend::new(100, 32)).unwrap();
+        let (advice, input_kept) = std::thread::scope(|s| {
+            let screen = s.spawn(|| {
+                event_loop(
+                    &mut terminal,
+                    &mut app,
+                    &learner,
+                    &updates,
+                    &input,
+                    &mut inputs,
+                )
+            });
+            keys.send(press('t')).unwrap();
+            assert_eq!(asked.recv_timeout(wait), Ok("talk"), "t is push-to-talk");
+            // The speech thread's report of the utterance, "get" with γA = 0.9.
+            let heard = super::app::tests::speech(Label::Get, 0.9);
+            to_screen.send(Update::Channel(heard)).unwrap();
+            // The learner's reports go on to the screen, until it has recorded the advice.
+            let advice = loop {
+                let u = from_learner
+                    .recv_timeout(wait)
+                    .expect("the learner reports");
+                let advice = match &u {
+                    Update::Records(records) => records.iter().find_map(|r| match r {
+                        Record::Advice { advice, input, .. } => Some((*advice, input.is_some())),
+                        _ => None,
+                    }),
+                    _ => None,
+                };
+                to_screen.send(u).unwrap();
+                if let Some(a) = advice {
+                    break a;
+                }
+            };
+            keys.send(press('q')).unwrap();
+            screen.join().unwrap().unwrap();
+            advice
+        });
+        // Speech alone in the window, agreeing with itself: γI = ln(1 + γA) / ln 3 (eq. 4).
+        assert_eq!(
+            (advice.label, advice.modality),
+            (Label::Get, Modality::Fused)
+        );
+        assert!((advice.confidence.value() - 1.9f64.ln() / 3f64.ln()).abs() < 1e-9);
+        assert!(input_kept, "the journal keeps the utterance's evidence");
+        // Quit as the screen does: the learner closes, and what the loop had not taken in yet
+        // and its last reports reach the screen.
+        learner.send(ToLearner::Quit).unwrap();
+        handle.join().unwrap();
+        for u in updates.try_iter().chain(from_learner.try_iter()) {
+            app.update(u);
+        }
+        assert!(app.closed);
+        assert_eq!(app.last_advice, Some((advice, true)));
+        super::draw(&mut terminal, &mut app).unwrap();
+        let buffer = terminal.backend().buffer();
+        let screen: String = buffer.content().iter().map(|c| c.symbol()).collect();
+        let shown = format!(
+            "advice   get {:.2} followed (fused)",
+            advice.confidence.value()
+        );
+        assert!(screen.contains(&shown), "{screen}");
+    }
 
     #[test]
     fn the_default_journal_takes_a_fresh_name_and_never_overwrites() {
