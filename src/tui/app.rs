@@ -1,5 +1,7 @@
 //! The screen's state: what the learner and the channels last reported, and what keys mean.
-//! It keeps only what it draws: the latest snapshot, the decimated curve, the last log lines.
+//! It keeps only what it draws: the latest snapshot, the decimated curve, the last log lines,
+//! the channel panels (`panels.rs`) and the fusion window's last moment; which recognitions
+//! are of one moment is the [`Window`]'s to decide, not the screen's.
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
