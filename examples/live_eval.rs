@@ -15,13 +15,13 @@ use std::time::Duration;
 use anyhow::Context as _;
 use apprentice::advice::Label;
 use apprentice::speech::audio::read_wav;
-use apprentice::speech::{eval, Backend, NbestParams, SpeechChannel, SpeechError, Verdict};
+use apprentice::speech::{manifest, Backend, NbestParams, SpeechChannel, SpeechError, Verdict};
 
 fn main() -> anyhow::Result<()> {
     let manifest = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "recordings/speech/tune.tsv".into());
-    let items = eval::read_manifest(Path::new(&manifest))?;
+    let items = manifest::read_manifest(Path::new(&manifest))?;
     let mut channel = SpeechChannel::new(Backend::Pocketsphinx)?;
     let (mut right, mut accepted, mut commands, mut rejected, mut unrelated) = (0, 0, 0, 0, 0);
     let mut finish = Vec::with_capacity(items.len());

@@ -15,7 +15,7 @@ pub fn project_path(rel: &str) -> PathBuf {
 
 /// The speech recordings' manifest.
 pub fn speech_manifest() -> PathBuf {
-    project_path(crate::speech::eval::DEFAULT_MANIFEST)
+    project_path(crate::speech::manifest::DEFAULT_MANIFEST)
 }
 
 /// The held-out gesture repetitions.

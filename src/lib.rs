@@ -12,6 +12,7 @@ pub mod experiment;
 pub mod fusion;
 pub mod gesture;
 pub mod io;
+pub mod lab;
 pub mod learn;
 pub mod speech;
 pub mod stats;

@@ -18,8 +18,8 @@ use apprentice::gesture::skeleton::parse_native;
 use apprentice::gesture::GestureModel;
 use apprentice::learn::QTable;
 use apprentice::speech::audio::read_wav;
-use apprentice::speech::eval::read_manifest;
 use apprentice::speech::lexicon::{parse_commands, parse_dictionary};
+use apprentice::speech::manifest::read_manifest;
 use apprentice::speech::replay::read_sidecar;
 
 fn root() -> &'static Path {

@@ -8,9 +8,9 @@ use predicates::prelude::*;
 use serde_json::Value;
 
 use apprentice::advice::Label;
-use apprentice::speech::eval::{
-    evaluate, read_manifest, sweep_nbest_costs, verified_point, VerifiedPoint,
-};
+use apprentice::lab::speech_eval::evaluate;
+use apprentice::lab::sweeps::{sweep_nbest_costs, verified_point, VerifiedPoint};
+use apprentice::speech::manifest::read_manifest;
 use apprentice::speech::{
     pocketsphinx, Backend, ConfidenceRule, Costs, Gate, NbestGate, NbestParams, SpeechChannel,
     SpottedCheck,

@@ -4,14 +4,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use apprentice::speech::eval::{
-    evaluate, read_manifest, sweep_matching, sweep_nbest_costs, sweep_one_best, sweep_verified,
-    VerifiedPoint, DEFAULT_MANIFEST, REJECT_BELOW,
+use apprentice::lab::roc::{self, Which};
+use apprentice::lab::speech_eval::{evaluate, Report, REJECT_BELOW};
+use apprentice::lab::sweeps::{
+    sweep_matching, sweep_nbest_costs, sweep_one_best, sweep_verified, OneBestPoint, VerifiedPoint,
 };
+use apprentice::lab::transcripts::Transcripts;
 use apprentice::speech::lexicon::Lexicon;
+use apprentice::speech::manifest::{read_manifest, DEFAULT_MANIFEST};
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
-use apprentice::speech::roc::{self, Which};
-use apprentice::speech::transcripts::Transcripts;
 use apprentice::speech::{
     mic, Backend, BackendConfig, ConfidenceRule, Costs, Gate, Margin, Matching, NbestGate,
     NbestParams, OneBestParams, SpeechChannel, SpeechResult, SpottedCheck,
@@ -412,9 +413,9 @@ fn print_verified_sweep(points: &[VerifiedPoint], params: &NbestParams) {
 }
 
 /// The best settings of the 1-best rule over `report`, and where the given one stands.
-fn print_sweep(report: &apprentice::speech::eval::Report, params: &NbestParams) {
+fn print_sweep(report: &Report, params: &NbestParams) {
     let points = sweep_one_best(report, params.accept);
-    let row = |rank: String, p: &apprentice::speech::eval::OneBestPoint| {
+    let row = |rank: String, p: &OneBestPoint| {
         let o = &p.params;
         println!(
             "  {rank:>6}  γ ≥ {:.2}  margin ≥ {:.2}  avg_logprob ≥ {:>5.2}  no_speech ≤ {:.1}  \
@@ -430,14 +431,14 @@ fn print_sweep(report: &apprentice::speech::eval::Report, params: &NbestParams) 
             p.criterion()
         );
     };
-    let given = |p: &apprentice::speech::eval::OneBestPoint| p.params == params.one_best;
+    let given = |p: &OneBestPoint| p.params == params.one_best;
     print_ranked("1-best rule", &points, 15, row, &[&given]);
 }
 
 /// The best matchings and thresholds of the 1-best rule, and where the given one and the
 /// paper's matching (at the given thresholds) stand.
-fn print_matching_sweep(points: &[apprentice::speech::eval::OneBestPoint], params: &NbestParams) {
-    let row = |rank: String, p: &apprentice::speech::eval::OneBestPoint| {
+fn print_matching_sweep(points: &[OneBestPoint], params: &NbestParams) {
+    let row = |rank: String, p: &OneBestPoint| {
         let o = &p.params;
         let (i, out) = o.matching.quarters();
         println!(
@@ -457,14 +458,14 @@ fn print_matching_sweep(points: &[apprentice::speech::eval::OneBestPoint], param
         matching: Matching::paper(),
         ..params.one_best
     };
-    let given = |p: &apprentice::speech::eval::OneBestPoint| p.params == params.one_best;
-    let papers = |p: &apprentice::speech::eval::OneBestPoint| p.params == paper;
+    let given = |p: &OneBestPoint| p.params == params.one_best;
+    let papers = |p: &OneBestPoint| p.params == paper;
     print_ranked("1-best matching", points, 20, row, &[&given, &papers]);
 }
 
 /// Stores the 1-best of every result of `report` in `path`; a recording the recogniser
 /// failed on for another reason than an empty result stops it (nothing is written).
-fn save_transcripts(report: &apprentice::speech::eval::Report, path: &Path) -> anyhow::Result<()> {
+fn save_transcripts(report: &Report, path: &Path) -> anyhow::Result<()> {
     let mut t = Transcripts::read_or_empty(path)?;
     for (file, _, result) in &report.results {
         let entry = match result {

@@ -17,7 +17,7 @@ use super::trainer::RecognitionPool;
 use crate::advice::{Label, Recognition};
 use crate::error::InputError;
 use crate::gesture::GestureModel;
-use crate::speech::{eval::read_manifest, Backend, ConfidenceRule, SpeechChannel, SpeechError};
+use crate::speech::{manifest::read_manifest, Backend, ConfidenceRule, SpeechChannel, SpeechError};
 
 /// Bump when what a pool holds, or how it is computed, changes: older caches are then ignored.
 const CACHE_VERSION: u32 = 5;

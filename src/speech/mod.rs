@@ -9,12 +9,12 @@ pub mod audio;
 pub mod confidence;
 pub mod denoise;
 pub mod docks;
-pub mod eval;
 pub mod google;
 pub mod grammar;
-mod http;
+pub(crate) mod http;
 pub mod lexicon;
 pub mod lts;
+pub mod manifest;
 pub mod mic;
 
 pub mod numbers;
@@ -22,9 +22,9 @@ pub mod openai;
 pub mod pocketsphinx;
 pub mod recognizer;
 pub mod replay;
-pub mod roc;
+
 pub mod templates;
-pub mod transcripts;
+
 pub mod trim;
 
 use std::collections::BTreeMap;

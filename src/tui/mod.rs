@@ -35,7 +35,7 @@ const QUIT_WAIT: Duration = Duration::from_secs(2);
 
 /// The bundled recordings a trainer without a microphone or camera can replay.
 fn bundled_inputs() -> (Vec<PathBuf>, Vec<PathBuf>) {
-    let wavs = crate::speech::eval::read_manifest(&crate::bundled::speech_manifest())
+    let wavs = crate::speech::manifest::read_manifest(&crate::bundled::speech_manifest())
         .map(|items| items.into_iter().map(|i| i.file).collect())
         .unwrap_or_default();
     let mut gestures: Vec<PathBuf> = std::fs::read_dir(crate::bundled::gesture_continuous_dir())

@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::Serialize;
 
-use super::eval::Report;
+use super::speech_eval::Report;
 
 /// Which confidence a curve thresholds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

@@ -11,11 +11,11 @@
 use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 
-use super::audio::Audio;
-use super::eval::read_tsv;
-use super::recognizer::{Decoded, Hypothesis, Recognizer};
-use super::SpeechError;
 use crate::error::InputError;
+use crate::speech::audio::Audio;
+use crate::speech::manifest::read_tsv;
+use crate::speech::recognizer::{Decoded, Hypothesis, Recognizer};
+use crate::speech::SpeechError;
 
 const HEADER: [&str; 4] = ["file", "text", "avg_logprob", "no_speech_prob"];
 
@@ -279,8 +279,9 @@ mod tests {
     /// each stored transcript back as `verbose_json`): the figures in docs/speech.md replay.
     #[test]
     fn the_committed_transcripts_replay_to_the_openai_backends_decisions() {
-        use crate::speech::eval::{evaluate, read_manifest};
+        use crate::lab::speech_eval::evaluate;
         use crate::speech::http::test_server::{start, Reply};
+        use crate::speech::manifest::read_manifest;
         use crate::speech::{Backend, BackendConfig, Lexicon, SpeechChannel, SpeechResult};
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/speech");
         let items: Vec<_> = ["tune.tsv", "heldout.tsv"]
