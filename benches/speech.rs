@@ -9,8 +9,7 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
 use apprentice::speech::audio::read_wav;
 use apprentice::speech::{
-    Backend, Decoded, Docks, DomainDecode, Hypothesis, Lexicon, Margin, Matching, OneBestParams,
-    SpeechChannel,
+    Backend, Decoded, Docks, DomainDecode, Hypothesis, Lexicon, OneBestParams, SpeechChannel,
 };
 
 /// A realistic 10-best list (PocketSphinx's, for "move to the left" with noise).
@@ -38,24 +37,18 @@ fn docks(c: &mut Criterion) {
         b.iter(|| docks.best_match(black_box(&TEN_BEST), black_box(&phones)))
     });
     // The product's 1-best matching (spotting costs): the same 10-best list under them, and
-    // what the 1-best rule does for one text (phonemes, the match, and for the
-    // between-class margin two more searches).
+    // what the 1-best rule does for one text (phonemes and the match).
     let spotting = OneBestParams::default().matching;
     c.bench_function("docks_10best_spotting", |b| {
         b.iter(|| docks.analyse_with(&spotting.costs, black_box(&TEN_BEST), black_box(&phones)))
     });
     let whisper = Hypothesis::new("Could you head over to the left now?", None);
-    for (name, matching) in [
-        ("docks_1best_spotting", spotting),
-        ("docks_1best_between", Matching::new(2, 2, Margin::Between)),
-    ] {
-        c.bench_function(name, |b| {
-            b.iter(|| {
-                let h = black_box(&whisper);
-                matching.evidence(&docks, h, &lexicon.phonemes(&h.text))
-            })
-        });
-    }
+    c.bench_function("docks_1best_spotting", |b| {
+        b.iter(|| {
+            let h = black_box(&whisper);
+            spotting.evidence(&docks, h, &lexicon.phonemes(&h.text))
+        })
+    });
 }
 
 /// The product's whole matching of one decoded utterance after the decoders are done: the

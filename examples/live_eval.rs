@@ -92,7 +92,7 @@ fn main() -> anyhow::Result<()> {
         for (label, verdict) in &evidence {
             let decided = verdict
                 .as_ref()
-                .and_then(|v| v.decision_under(&p).0)
+                .and_then(|v| v.decision_under(&p))
                 .filter(|(_, c)| *c >= p.accept)
                 .map(|(l, _)| l);
             match label {

@@ -609,7 +609,7 @@ fn the_microphones_decoders_verify_with_their_own_ratio_threshold() {
             ratio_threshold: theta,
             ..p
         };
-        v.decision_under(&q).0.map(|(_, c)| c).unwrap()
+        v.decision_under(&q).map(|(_, c)| c).unwrap()
     };
     assert!(
         (r.confidence.value() - at(v, p.live_ratio_threshold)).abs() < 1e-9,

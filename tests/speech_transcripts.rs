@@ -70,10 +70,8 @@ fn the_one_best_matching_is_the_tuning_sweeps_choice() {
     let d = apprentice::speech::OneBestParams::default();
     let (insertion, outside) = d.matching.quarters();
     let setting = format!(
-        "insertion {insertion}/4  outside {outside}/4  margin {:<7}  γ ≥ {:.2}  margin ≥ {:.2}",
-        format!("{:?}", d.matching.margin).to_lowercase(),
-        d.min_gamma,
-        d.min_margin
+        "insertion {insertion}/4  outside {outside}/4  γ ≥ {:.2}  margin ≥ {:.2}",
+        d.min_gamma, d.min_margin
     );
     // The best setting is the default; the paper's matching at the same thresholds ranks
     // below it (its rank is printed after the best ones, `#N`).
@@ -81,7 +79,7 @@ fn the_one_best_matching_is_the_tuning_sweeps_choice() {
     let paper = rows
         .iter()
         .filter(|r| r.trim_start().starts_with('#'))
-        .find(|r| r.contains("insertion 4/4  outside 4/4  margin gamma"));
+        .find(|r| r.contains("insertion 4/4  outside 4/4  "));
     assert!(
         paper.is_some_and(|r| !r.trim_start().starts_with("#1 ")),
         "{text}"

@@ -14,8 +14,8 @@ use apprentice::speech::lexicon::Lexicon;
 use apprentice::speech::manifest::{read_manifest, DEFAULT_MANIFEST};
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
 use apprentice::speech::{
-    mic, Backend, BackendConfig, ConfidenceRule, Costs, Gate, Margin, Matching, NbestGate,
-    NbestParams, OneBestParams, SpeechChannel, SpeechResult, SpottedCheck,
+    mic, Backend, BackendConfig, ConfidenceRule, Costs, Gate, Matching, NbestGate, NbestParams,
+    OneBestParams, SpeechChannel, SpeechResult, SpottedCheck,
 };
 
 fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
@@ -250,55 +250,40 @@ pub struct SpeechEvalArgs {
     #[arg(long, default_value_t = OneBestParams::default().max_no_speech)]
     pub max_no_speech: f64,
     /// The 1-best rule's matching: a phoneme of the text that the sentence lacks costs this
-    /// many quarters of a substitution inside the sentence's span (4 with `--outside-cost 4
-    /// --margin gamma`: the paper's Levenshtein matching)…
+    /// many quarters of a substitution inside the sentence's span (4 with `--outside-cost 4`:
+    /// the paper's Levenshtein matching)…
     #[arg(long, default_value_t = OneBestParams::default().matching.quarters().0,
           value_parser = clap::value_parser!(u8).range(1..=4))]
     pub insertion_cost: u8,
-    /// …before or after the span (at most the insertion cost)…
+    /// …and before or after the span (at most the insertion cost).
     #[arg(long, default_value_t = OneBestParams::default().matching.quarters().1,
           value_parser = clap::value_parser!(u8).range(0..=4))]
     pub outside_cost: u8,
-    /// …and the margin is the difference of γ or the between-class margin.
-    #[arg(long, value_enum, default_value_t = OneBestParams::default().matching.margin)]
-    pub margin: Margin,
     /// Also sweep the 1-best rule's thresholds over these results and print the best settings
     /// (how its defaults were chosen, on the tuning set).
     #[arg(long)]
     pub sweep_one_best: bool,
-    /// Also sweep the 1-best rule's matchings (costs and margin) with its γ and margin
+    /// Also sweep the 1-best rule's matchings (costs) with its γ and margin
     /// thresholds and print the best (how the product's matching was chosen, on the tuning
     /// set).
     #[arg(long)]
     pub sweep_matching: bool,
-    /// The verified rule's veto: the open vocabulary's 1-best (spotted) must have at least
-    /// this γ for the grammar's class (0: off).
-    #[arg(long, default_value_t = NbestParams::default().check.min_free_gamma)]
-    pub veto_gamma: f64,
     /// The verified rule's agreement gate, `D:G:M` (the free 1-best of the grammar's class
     /// accepted by the 1-best rule at γ ≥ G and margin ≥ M, with ρ ≥ θρ − D; D may be `inf`),
     /// or `off`.
     #[arg(long, default_value_t = gate_text(NbestParams::default().check.agree))]
     pub agree: String,
-    /// The verified rule's relabelling gate (the free 1-best of another class), `D:G:M` or
-    /// `off`.
-    #[arg(long, default_value_t = gate_text(NbestParams::default().check.relabel))]
-    pub relabel: String,
-    /// The verified rule's N-best veto: the N-best rule's c(λ) of the grammar's class at
-    /// least this (0: off).
-    #[arg(long, default_value_t = NbestParams::default().check.min_nbest)]
-    pub nbest_veto: f64,
     /// The verified rule's N-best agreement gate, `D:C` (the N-best rule's label the
     /// grammar's with c(λ) ≥ C, ρ ≥ θρ − D; D may be `inf`), or `off`.
     #[arg(long, default_value_t = nbest_gate_text(NbestParams::default().check.nbest_agree))]
     pub nbest_agree: String,
     /// The N-best rule's costs, in quarters of a substitution: an extra phoneme of a
     /// hypothesis inside the sentence's span (4 and `--nbest-outside-cost 4`: Levenshtein)…
-    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs, margin: Margin::Gamma }.quarters().0,
+    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs }.quarters().0,
           value_parser = clap::value_parser!(u8).range(1..=4))]
     pub nbest_insertion_cost: u8,
     /// …and outside it.
-    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs, margin: Margin::Gamma }.quarters().1,
+    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs }.quarters().1,
           value_parser = clap::value_parser!(u8).range(0..=4))]
     pub nbest_outside_cost: u8,
     /// Also sweep the verified rule's θρ and spotted check over these results and print the
@@ -341,12 +326,8 @@ fn gate_text(gate: Option<Gate>) -> String {
 
 fn check_text(theta: f64, c: &SpottedCheck) -> String {
     format!(
-        "θρ {theta:>5.2}  veto γ ≥ {:.2}  agree {:<14}  relabel {:<14}  N-best veto ≥ {:.2}  \
-         N-best agree {:<9}",
-        c.min_free_gamma,
+        "θρ {theta:>5.2}  agree {:<14}  N-best agree {:<9}",
         gate_text(c.agree),
-        gate_text(c.relabel),
-        c.min_nbest,
         nbest_gate_text(c.nbest_agree)
     )
 }
@@ -442,9 +423,8 @@ fn print_matching_sweep(points: &[OneBestPoint], params: &NbestParams) {
         let o = &p.params;
         let (i, out) = o.matching.quarters();
         println!(
-            "  {rank:>6}  insertion {i}/4  outside {out}/4  margin {:<7}  γ ≥ {:.2}  \
-             margin ≥ {:.2}  right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
-            format!("{:?}", o.matching.margin).to_lowercase(),
+            "  {rank:>6}  insertion {i}/4  outside {out}/4  γ ≥ {:.2}  margin ≥ {:.2}  \
+             right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
             o.min_gamma,
             o.min_margin,
             p.right,
@@ -506,22 +486,14 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
             min_margin: args.min_margin,
             min_logprob: args.min_logprob,
             max_no_speech: args.max_no_speech,
-            matching: Matching::new(args.insertion_cost, args.outside_cost, args.margin),
+            matching: Matching::new(args.insertion_cost, args.outside_cost),
         },
         check: SpottedCheck {
-            min_free_gamma: args.veto_gamma,
             agree: parse_gate(&args.agree).map_err(|e| anyhow::anyhow!("--agree: {e}"))?,
-            relabel: parse_gate(&args.relabel).map_err(|e| anyhow::anyhow!("--relabel: {e}"))?,
-            min_nbest: args.nbest_veto,
             nbest_agree: parse_nbest_gate(&args.nbest_agree)
                 .map_err(|e| anyhow::anyhow!("--nbest-agree: {e}"))?,
         },
-        nbest_costs: Matching::new(
-            args.nbest_insertion_cost,
-            args.nbest_outside_cost,
-            Margin::Gamma,
-        )
-        .costs,
+        nbest_costs: Matching::new(args.nbest_insertion_cost, args.nbest_outside_cost).costs,
         ..NbestParams::default()
     };
     let mut ch = match &args.transcripts {
@@ -543,11 +515,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     if args.sweep_nbest_costs {
         println!("N-best rule's costs, best first (right and accepted + rejected shares):");
         for (costs, right, total, rejected, ood) in sweep_nbest_costs(&mut ch, &items, &params) {
-            let (i, o) = Matching {
-                costs,
-                margin: Margin::Gamma,
-            }
-            .quarters();
+            let (i, o) = Matching { costs }.quarters();
             let lev = if costs == Costs::LEVENSHTEIN {
                 " (Levenshtein)"
             } else {

@@ -8,8 +8,8 @@ use super::speech_eval::{criterion, evaluate, Report};
 use crate::advice::Label;
 use crate::speech::manifest::Item;
 use crate::speech::{
-    Costs, Gate, Margin, Matching, NbestGate, NbestParams, OneBestParams, SpeechChannel,
-    SpeechResult, SpottedCheck,
+    Costs, Gate, Matching, NbestGate, NbestParams, OneBestParams, SpeechChannel, SpeechResult,
+    SpottedCheck,
 };
 
 /// One setting of the 1-best rule and what it gives over a report's results.
@@ -129,16 +129,13 @@ pub fn sweep_one_best(report: &Report, accept: f64) -> Vec<OneBestPoint> {
 }
 
 /// The matchings the product's 1-best matching was chosen from, nearest the paper's first:
-/// the γ-difference margin, then the between-class one; for each, the insertion cost from 4
-/// (a substitution's) down to 1 quarter, and the outside cost from the insertion cost down to
-/// 0. The first is the paper's matching.
+/// the insertion cost from 4 (a substitution's) down to 1 quarter, and the outside cost from
+/// the insertion cost down to 0. The first is the paper's matching.
 pub fn matching_grid() -> Vec<Matching> {
     let mut grid = Vec::new();
-    for margin in [Margin::Gamma, Margin::Between] {
-        for insertion in (1..=4u8).rev() {
-            for outside in (0..=insertion).rev() {
-                grid.push(Matching::new(insertion, outside, margin));
-            }
+    for insertion in (1..=4u8).rev() {
+        for outside in (0..=insertion).rev() {
+            grid.push(Matching::new(insertion, outside));
         }
     }
     grid
@@ -201,13 +198,13 @@ impl VerifiedPoint {
     }
 }
 
-/// The verified rule's settings the product's was chosen from: θρ × the free 1-best's veto ×
-/// agreement gate × relabelling gate ([`SpottedCheck`]), each from off; θρ's alone first.
+/// The verified rule's settings the product's was chosen from: θρ × the free 1-best's
+/// agreement gate × the N-best rule's agreement gate ([`SpottedCheck`]), each from off; θρ's
+/// alone first.
 pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
     let thetas = [
         -0.45, -2.0, -1.5, -1.0, -0.75, -0.25, 0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0,
     ];
-    let vetoes = [0.0, 0.2, 0.3, 0.4, 0.5, 0.6];
     let gates = |below: &[f64], gammas: &[f64], margins: &[f64]| {
         let mut g = vec![None];
         for &ratio_below in below {
@@ -228,11 +225,6 @@ pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
         &[0.5, 0.6, 0.65, 0.7, 0.8, 0.9],
         &[0.0, 0.1, 0.2],
     );
-    let relabels = gates(
-        &[f64::INFINITY, 8.0, 4.0],
-        &[0.65, 0.8, 0.9, 1.0],
-        &[0.1, 0.2, 0.3],
-    );
     let mut nbest_agrees = vec![None];
     for ratio_below in [f64::INFINITY, 16.0, 8.0, 4.0, 3.0, 2.0, 1.0, 0.0] {
         for min_confidence in [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8] {
@@ -243,36 +235,10 @@ pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
         }
     }
     let mut grid = Vec::new();
-    let mut push = |min_free_gamma, agree, relabel, min_nbest, nbest_agree| {
-        for &theta in &thetas {
-            let check = SpottedCheck {
-                min_free_gamma,
-                agree,
-                relabel,
-                min_nbest,
-                nbest_agree,
-            };
-            grid.push((theta, check));
-        }
-    };
-    // The free 1-best's pieces (the first sweep)…
-    for &min_free_gamma in &vetoes {
-        for &agree in &agrees {
-            for &relabel in &relabels {
-                push(min_free_gamma, agree, relabel, 0.0, None);
-            }
-        }
-    }
-    // …and the N-best rule's with them (the second; relabelling, which changed no count in
-    // the first, off).
-    for min_free_gamma in [0.0, 0.3] {
-        for &agree in &agrees {
-            for min_nbest in [0.0, 0.2, 0.3, 0.4, 0.5] {
-                for &nbest_agree in &nbest_agrees {
-                    if min_nbest > 0.0 || nbest_agree.is_some() {
-                        push(min_free_gamma, agree, None, min_nbest, nbest_agree);
-                    }
-                }
+    for &agree in &agrees {
+        for &nbest_agree in &nbest_agrees {
+            for &theta in &thetas {
+                grid.push((theta, SpottedCheck { agree, nbest_agree }));
             }
         }
     }
@@ -305,7 +271,7 @@ pub fn verified_point(
     (point.right, point.total, point.rejected, point.ood_total) = count(report, |r| {
         r.verdict
             .as_deref()
-            .and_then(|v| v.decision_under(&p).0)
+            .and_then(|v| v.decision_under(&p))
             .map(|(l, c)| (l, c >= p.accept))
     });
     point
@@ -334,8 +300,8 @@ pub fn sweep_verified(report: &Report, params: &NbestParams) -> Vec<VerifiedPoin
     points
 }
 
-/// The N-best rule under every spotting cost of [`matching_grid`]'s γ-margin half (the
-/// Levenshtein distance first) at the acceptance threshold: (costs, right and accepted,
+/// The N-best rule under every spotting cost of [`matching_grid`] (the Levenshtein distance
+/// first) at the acceptance threshold: (costs, right and accepted,
 /// commands, rejected, unrelated), best first by the same criterion, ties to more rejected,
 /// then nearer Levenshtein. The channel keeps the parameters it had.
 pub fn sweep_nbest_costs(
@@ -344,10 +310,7 @@ pub fn sweep_nbest_costs(
     params: &NbestParams,
 ) -> Vec<(Costs, usize, usize, usize, usize)> {
     let mut rows = Vec::new();
-    for m in matching_grid()
-        .into_iter()
-        .filter(|m| m.margin == Margin::Gamma)
-    {
+    for m in matching_grid() {
         channel.set_params(NbestParams {
             nbest_costs: m.costs,
             ..*params

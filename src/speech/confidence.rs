@@ -104,23 +104,13 @@ impl Gate {
 }
 
 /// How the verified rule uses the open vocabulary's 1-best (its text spotted against the
-/// templates, [`Matching::evidence`]) next to the likelihood ratio ρ (docs/speech.md).
+/// templates, [`Matching::evidence`]) and N-best list next to the likelihood ratio ρ
+/// (docs/speech.md).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SpottedCheck {
-    /// Veto: the free 1-best's γ for the grammar's class at least this, or the ratio's
-    /// acceptance does not count (0: off).
-    pub min_free_gamma: f64,
     /// Agreement: when the free 1-best's class is the grammar's, the 1-best rule accepting
     /// it (with ρ not too low) accepts the grammar's label even when ρ < θρ.
     pub agree: Option<Gate>,
-    /// Disagreement: when the free 1-best's class is another, the 1-best rule accepting it
-    /// more confidently than the grammar's verdict makes it the label.
-    pub relabel: Option<Gate>,
-    /// Veto by the N-best rule (the open vocabulary's whole list, under its costs): its
-    /// c(λ) of the grammar's class at least this, or the ratio's acceptance does not count
-    /// (0: off).
-    #[serde(default)]
-    pub min_nbest: f64,
     /// Agreement of the N-best rule: its label the grammar's with c(λ) ≥ the gate's
     /// threshold (and ρ not too low) accepts the grammar's label even when ρ < θρ.
     #[serde(default)]
@@ -140,14 +130,11 @@ impl Default for SpottedCheck {
         // recordings/speech/tune-all.tsv --sweep-verified`, docs/speech.md): 205/266 commands
         // right and accepted, 54/60 unrelated rejected (θρ = −0.45 alone: 221 and 48).
         SpottedCheck {
-            min_free_gamma: 0.0,
             agree: Some(Gate {
                 ratio_below: 4.0,
                 min_gamma: 0.5,
                 min_margin: 0.1,
             }),
-            relabel: None,
-            min_nbest: 0.0,
             nbest_agree: Some(NbestGate {
                 ratio_below: 2.0,
                 min_confidence: 0.4,
@@ -159,20 +146,13 @@ impl Default for SpottedCheck {
 impl SpottedCheck {
     /// The check that leaves the likelihood ratio alone.
     pub const OFF: SpottedCheck = SpottedCheck {
-        min_free_gamma: 0.0,
         agree: None,
-        relabel: None,
-        min_nbest: 0.0,
         nbest_agree: None,
     };
 
     /// How many pieces of evidence it adds to ρ.
     pub fn pieces(&self) -> usize {
-        usize::from(self.min_free_gamma > 0.0)
-            + usize::from(self.agree.is_some())
-            + usize::from(self.relabel.is_some())
-            + usize::from(self.min_nbest > 0.0)
-            + usize::from(self.nbest_agree.is_some())
+        usize::from(self.agree.is_some()) + usize::from(self.nbest_agree.is_some())
     }
 }
 
@@ -191,42 +171,30 @@ pub struct OneBestParams {
     pub min_logprob: f64,
     /// …and its no-speech probability at most this (when it gives one).
     pub max_no_speech: f64,
-    /// How the text is matched for γ and the margin (the paper's Levenshtein distance and
-    /// γ difference, or the spotting costs and the between-class margin).
+    /// How the text is matched for γ and the margin (the paper's Levenshtein distance, or the
+    /// spotting costs).
     #[serde(default = "Matching::paper")]
     pub matching: Matching,
 }
 
-/// What the margin of the 1-best rule measures.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Margin {
-    /// γ of the best class minus γ of the second best.
-    Gamma,
-    /// Where the text sits between its class's nearest sentence and each other class, in the
-    /// phonemes where they differ ([`Docks::between_margin`]).
-    Between,
-}
-
-/// How the 1-best rule matches a text: DOCKS's edit costs and the margin's kind.
+/// How the 1-best rule matches a text: DOCKS's edit costs (its margin is the difference of
+/// the two best classes' γ).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Matching {
     pub costs: Costs,
-    pub margin: Margin,
 }
 
 impl Matching {
-    /// The paper's matching: the Levenshtein distance, the margin a difference of γ.
+    /// The paper's matching: the Levenshtein distance.
     pub fn paper() -> Matching {
         Matching {
             costs: Costs::LEVENSHTEIN,
-            margin: Margin::Gamma,
         }
     }
 
     /// The spotting costs `insertion` and `outside` in quarters of a substitution (4 and 4:
-    /// the Levenshtein distance, which is then the paper's own) with a margin of `margin`.
-    pub fn new(insertion: u8, outside: u8, margin: Margin) -> Matching {
+    /// the Levenshtein distance, which is then the paper's own).
+    pub fn new(insertion: u8, outside: u8) -> Matching {
         let costs = Costs::quarters(insertion, outside);
         Matching {
             costs: if costs == Costs::quarters(4, 4) {
@@ -234,7 +202,6 @@ impl Matching {
             } else {
                 costs
             },
-            margin,
         }
     }
 
@@ -253,11 +220,7 @@ impl Matching {
         phones: &[Phone],
     ) -> Option<([f64; 8], OneBestEvidence)> {
         let (m, each) = docks.analyse_with(&self.costs, &[h.text.as_str()], &[phones.to_vec()])?;
-        let mut e = OneBestEvidence::new(&each[0], m.label, h);
-        if self.margin == Margin::Between && e.gamma > 0.0 {
-            e.margin = docks.between_margin(&self.costs, phones, e.label);
-        }
-        Some((each[0], e))
+        Some((each[0], OneBestEvidence::new(&each[0], m.label, h)))
     }
 }
 
@@ -275,7 +238,7 @@ impl Default for OneBestParams {
             min_margin: 0.1,
             min_logprob: f64::NEG_INFINITY,
             max_no_speech: 1.0,
-            matching: Matching::new(2, 2, Margin::Gamma),
+            matching: Matching::new(2, 2),
         }
     }
 }
@@ -424,14 +387,11 @@ pub struct Verdict {
     /// evidence), when the verified rule looked at it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free: Option<OneBestEvidence>,
-    /// That text's γ (spotted) for the grammar's class.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub free_gamma: Option<f64>,
     /// The N-best rule's c(λ) of the grammar's class, and whether its label is the grammar's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nbest_support: Option<(f64, bool)>,
-    /// The class and confidence the verified rule settles on: the grammar's label, or the
-    /// free 1-best's when [`SpottedCheck::relabel`] takes it; none without a sentence.
+    /// The class and confidence the verified rule settles on: the grammar's label; none
+    /// without a sentence.
     #[serde(skip)]
     pub decision: Option<(Label, f64)>,
     /// The verified confidence of every class (indexed by `Label::index`).
@@ -491,53 +451,44 @@ impl Verdict {
             ratio,
             margin,
             free: None,
-            free_gamma: None,
             nbest_support: None,
             decision: None,
             scores: [0.0; 8],
             lattice,
         };
-        v.decide(params, None);
+        v.decide(params);
         v
     }
 
     /// The same verdict with the open vocabulary's 1-best spotted against the templates
-    /// (`free`, its γ of every class `gammas`) as second evidence ([`SpottedCheck`]).
-    /// The N-best rule's label and c(l) are `nbest`.
+    /// (`free`) as second evidence ([`SpottedCheck`]). The N-best rule's label and c(l) are
+    /// `nbest`.
     pub fn checked(
         mut self,
         free: OneBestEvidence,
-        gammas: &[f64; 8],
         nbest: (Label, &[f64; 8]),
         p: &NbestParams,
     ) -> Self {
         self.free = Some(free);
-        self.free_gamma = self.label.map(|l| gammas[l.index()]);
         self.nbest_support = self.label.map(|l| (nbest.1[l.index()], nbest.0 == l));
-        self.decide(p, Some(gammas));
+        self.decide(p);
         self
     }
 
     /// The grammar's label with c = σ((ρ − θρ)/S), or 0 when a sentence of another class
     /// has a better lattice score than the decoder's best (negative margin: the search is
-    /// not sure of the class); then the spotted 1-best's veto, agreement and relabelling
-    /// ([`SpottedCheck`], each only when set). Another class's score is c weighed down by
-    /// how far its best sentence's path score s_l is behind (exp((s_l − s_1)/T), as in the
-    /// N-best weights), or for a relabelled result the 1-best rule's c · γ_l/γ.
-    fn decide(&mut self, p: &NbestParams, gammas: Option<&[f64; 8]>) {
-        let (decision, relabelled) = self.decision_under(p);
-        self.decision = decision;
-        let c = decision.map_or(0.0, |(_, c)| c);
+    /// not sure of the class); then the agreement of the spotted 1-best and of the N-best
+    /// rule ([`SpottedCheck`], each only when set). Another class's score is c weighed down
+    /// by how far its best sentence's path score s_l is behind (exp((s_l − s_1)/T), as in
+    /// the N-best weights).
+    fn decide(&mut self, p: &NbestParams) {
+        self.decision = self.decision_under(p);
+        let c = self.decision.map_or(0.0, |(_, c)| c);
         self.scores = self.lattice.map(|w| c * w);
-        if let (true, Some(f), Some(gammas)) = (relabelled, &self.free, gammas) {
-            self.scores = gammas.map(|g| c * (g / f.gamma).min(1.0));
-            self.scores[Label::Still.index()] = 0.0;
-        }
     }
 
-    /// The class and confidence under other parameters, and whether the free 1-best's class
-    /// replaced the grammar's ([`Verdict::decide`]).
-    pub fn decision_under(&self, p: &NbestParams) -> (Option<(Label, f64)>, bool) {
+    /// The class and confidence under other parameters ([`Verdict::decide`]).
+    pub fn decision_under(&self, p: &NbestParams) -> Option<(Label, f64)> {
         let check = &p.check;
         let mut c = match (self.label, self.margin) {
             (None, _) => 0.0,
@@ -545,12 +496,6 @@ impl Verdict {
             (Some(_), _) => logistic((self.ratio - p.ratio_threshold) / p.ratio_scale),
         };
         let free = self.free.as_ref();
-        if let (Some(g), true) = (self.free_gamma, check.min_free_gamma > 0.0) {
-            c = c.min(logistic((g - check.min_free_gamma) / ONE_BEST_SCALES[0]));
-        }
-        if let (Some(support), true) = (self.nbest_support, check.min_nbest > 0.0) {
-            c = c.min(logistic((support.0 - check.min_nbest) / ONE_BEST_SCALES[0]));
-        }
         if let (Some(gate), Some((support, true))) = (check.nbest_agree, self.nbest_support) {
             let floor = p.ratio_threshold - gate.ratio_below;
             let by_ratio = if floor.is_finite() {
@@ -566,15 +511,7 @@ impl Verdict {
                 c = c.max(gate.confidence(self.ratio, f, p));
             }
         }
-        if let (Some(gate), Some(f)) = (check.relabel, free) {
-            if Some(f.label) != self.label {
-                let r = gate.confidence(self.ratio, f, p);
-                if r > c {
-                    return (Some((f.label, r)), true);
-                }
-            }
-        }
-        (self.label.map(|l| (l, c)), false)
+        self.label.map(|l| (l, c))
     }
 }
 
@@ -728,58 +665,24 @@ mod tests {
         let mut c = [0.0; 8];
         c[Label::GoLeft.index()] = list.min_confidence + 0.2;
         // The N-best rule agrees (its label, c above its gate): accepted.
-        let v = Verdict::new(&d, lex, &p).checked(free, &gammas, (Label::GoLeft, &c), &p);
+        let v = Verdict::new(&d, lex, &p).checked(free, (Label::GoLeft, &c), &p);
         let (label, conf) = v.decision.unwrap();
         assert!(label == Label::GoLeft && conf > 0.5, "{v:?}");
         assert_eq!(v.nbest_support, Some((c[Label::GoLeft.index()], true)));
         // The same with the check off: the ratio decides alone.
-        let v = Verdict::new(&d, lex, &off).checked(free, &gammas, (Label::GoLeft, &c), &off);
+        let v = Verdict::new(&d, lex, &off).checked(free, (Label::GoLeft, &c), &off);
         assert!(v.decision.unwrap().1 < 0.5);
         // Neither list agrees (the free 1-best and the N-best hear another class): rejected.
         let mut other = [0.0; 8];
         other[Label::Get.index()] = 0.9;
         let heard = OneBestEvidence::new(&other, Label::Get, &whispered(None, None));
-        let v = Verdict::new(&d, lex, &p).checked(heard, &other, (Label::Get, &other), &p);
+        let v = Verdict::new(&d, lex, &p).checked(heard, (Label::Get, &other), &p);
         assert!(v.decision.unwrap().1 < 0.5 && v.decision.unwrap().0 == Label::GoLeft);
         // ρ far below θρ: neither gate's bound on ρ lets it through.
         let far = p.ratio_threshold - agree.ratio_below.max(list.ratio_below) - 8.0;
         let d = domain(&[("go left", -4000.0)], -3000.0 + 100.0 * far, -3000.0);
-        let v = Verdict::new(&d, lex, &p).checked(free, &gammas, (Label::GoLeft, &c), &p);
+        let v = Verdict::new(&d, lex, &p).checked(free, (Label::GoLeft, &c), &p);
         assert!(v.decision.unwrap().1 < 0.5, "{v:?}");
-        // Relabelling (off by default): a confident free 1-best of another class wins.
-        let relabel = NbestParams {
-            check: SpottedCheck {
-                relabel: Some(Gate {
-                    ratio_below: f64::INFINITY,
-                    min_gamma: 0.65,
-                    min_margin: 0.1,
-                }),
-                ..p.check
-            },
-            ..p
-        };
-        let v =
-            Verdict::new(&d, lex, &relabel).checked(heard, &other, (Label::Get, &other), &relabel);
-        let (label, conf) = v.decision.unwrap();
-        assert!(label == Label::Get && conf > 0.5, "{v:?}");
-        assert!((v.scores[Label::Get.index()] - conf).abs() < 1e-12);
-        // A veto on the free 1-best's γ of the grammar's class rejects a ratio that passes.
-        let veto = NbestParams {
-            check: SpottedCheck {
-                min_free_gamma: 0.5,
-                ..SpottedCheck::OFF
-            },
-            ..p
-        };
-        let d = domain(
-            &[("go left", -4000.0)],
-            -3000.0 + 100.0 * (p.ratio_threshold + 2.0),
-            -3000.0,
-        );
-        let v = Verdict::new(&d, lex, &veto).checked(heard, &other, (Label::Get, &other), &veto);
-        assert!(v.decision.unwrap().1 < 0.5, "{v:?}");
-        let v = Verdict::new(&d, lex, &veto).checked(free, &gammas, (Label::GoLeft, &c), &veto);
-        assert!(v.decision.unwrap().1 > 0.5, "{v:?}");
     }
 
     #[test]

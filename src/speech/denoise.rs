@@ -21,7 +21,6 @@ use rustfft::{Fft, FftPlannerScalar};
 
 use super::audio::Audio;
 use super::recognizer::{Decoded, Hypothesis, Recognizer, Utterance};
-use super::trim::{TrimParams, Trimmer};
 use super::SpeechError;
 
 /// Frame length in samples (32 ms at 16 kHz).
@@ -74,17 +73,6 @@ pub struct DenoiseParams {
     /// capped at 0.99 where it has stayed high): it lets the estimate creep into long
     /// stretches of speech.
     pub stagnation_guard: bool,
-    /// Trim leading and trailing non-speech before the decoder ([`super::trim`]), from the
-    /// band SNR over the noise estimate the enhancer tracks (off: it measured no better on
-    /// the tuning set, docs/speech.md).
-    pub trim: bool,
-    /// Non-speech kept before the first and after the last speech, in ms.
-    pub trim_pad_ms: f32,
-    /// A frame is speech when its a-posteriori SNR over 300–3400 Hz (its power over the
-    /// enhancer's noise estimate, in dB) is at least this.
-    pub trim_snr_db: f32,
-    /// Speech frames in a row that count as speech (shorter bursts are noise), in frames.
-    pub trim_run: usize,
 }
 
 impl Default for DenoiseParams {
@@ -99,10 +87,6 @@ impl Default for DenoiseParams {
             spp_xi_db: 15.0,
             noise_alpha: 0.8,
             stagnation_guard: false,
-            trim: false,
-            trim_pad_ms: 200.0,
-            trim_snr_db: 3.0,
-            trim_run: 3,
         }
     }
 }
@@ -139,14 +123,6 @@ impl DenoiseParams {
                         "spp" => p.spp_xi_db = num(value)?,
                         "noise" => p.noise_alpha = num(value)?,
                         "guard" => p.stagnation_guard = num(value)? != 0.0,
-                        "trim" => p.trim = num(value)? != 0.0,
-                        "pad" => p.trim_pad_ms = num(value)?.max(0.0),
-                        "vad" => p.trim_snr_db = num(value)?,
-                        "run" => {
-                            p.trim_run = value
-                                .parse()
-                                .map_err(|_| format!("run={value}: not a count"))?
-                        }
                         _ => return Err(format!("unknown setting {key:?}")),
                     }
                 }
@@ -261,14 +237,7 @@ pub struct Enhancer {
     emitted: usize,
     buf: Vec<Complex32>,
     scratch: Vec<Complex32>,
-    /// The last frame's a-posteriori SNR over [`SPEECH_BAND`], in dB.
-    frame_snr_db: f32,
-    /// That SNR for every block of [`HOP`] output samples emitted and not yet taken.
-    band_snr: Vec<f32>,
 }
-
-/// The frequency bins of a frame's band SNR (300–3400 Hz).
-pub const SPEECH_BAND: std::ops::Range<usize> = 10..110;
 
 impl Enhancer {
     pub fn new(params: DenoiseParams) -> Enhancer {
@@ -304,19 +273,7 @@ impl Enhancer {
             emitted: 0,
             buf: vec![Complex32::new(0.0, 0.0); FRAME],
             scratch: vec![Complex32::new(0.0, 0.0); scratch_len],
-            frame_snr_db: f32::NEG_INFINITY,
-            band_snr: Vec::new(),
         }
-    }
-
-    /// The a-posteriori SNR over 300–3400 Hz (dB: the frame's power over the noise estimate
-    /// the speech presence probability tracks) of each block of [`HOP`] output samples
-    /// emitted since the last call. Block k is output samples k·HOP … (k+1)·HOP, its value
-    /// that of the frame centred on its end, which covers it; −∞ for the first frames, which
-    /// start the noise estimate. The last block can be shorter than a hop, and any block past
-    /// the end of the input has no samples.
-    pub fn take_band_snr(&mut self, into: &mut Vec<f32>) {
-        into.append(&mut self.band_snr);
     }
 
     /// Feeds samples; appends the enhanced samples that are complete to `out` (the output
@@ -353,9 +310,6 @@ impl Enhancer {
                 out.push((x * 32768.0).round().clamp(-32768.0, 32767.0) as i16);
                 self.emitted += 1;
             }
-            if drop < HOP {
-                self.band_snr.push(self.frame_snr_db);
-            }
             self.acc.resize(FRAME, 0.0);
         }
         self.pending.drain(..at);
@@ -376,7 +330,6 @@ impl Enhancer {
         let (xi_h1, xi_min, g_min) = self.limits;
         let starting = self.frames < p.init_frames;
         let n = self.frames as f32;
-        let (mut band_power, mut band_noise) = (0.0f32, 0.0f32);
         for k in 0..BINS {
             let power = self.buf[k].norm_sqr();
             if starting {
@@ -398,10 +351,6 @@ impl Enhancer {
             }
             let lambda = self.noise[k].max(1e-20);
             let gamma = power / lambda;
-            if SPEECH_BAND.contains(&k) {
-                band_power += power;
-                band_noise += lambda;
-            }
             // Decision-directed a-priori SNR (Ephraim & Malah 1984, eq. 51).
             let xi = (p.dd_alpha * self.prev_clean_snr[k]
                 + (1.0 - p.dd_alpha) * (gamma - 1.0).max(0.0))
@@ -418,10 +367,6 @@ impl Enhancer {
                 self.buf[FRAME - k] = self.buf[k].conj();
             }
         }
-        self.frame_snr_db = match starting {
-            true => f32::NEG_INFINITY,
-            false => 10.0 * (band_power / band_noise).log10(),
-        };
         self.frames += 1;
         self.inverse
             .process_with_scratch(&mut self.buf, &mut self.scratch);
@@ -438,72 +383,6 @@ pub fn enhance(samples: &[i16], params: &DenoiseParams) -> Vec<i16> {
     let mut out = Vec::with_capacity(samples.len());
     e.push(samples, &mut out);
     e.finish(&mut out);
-    out
-}
-
-/// What the decoder hears: the enhanced audio, trimmed when the settings say so.
-pub struct FrontEnd {
-    enhancer: Enhancer,
-    trimmer: Option<Trimmer>,
-    enhanced: Vec<i16>,
-    band_snr: Vec<f32>,
-}
-
-impl FrontEnd {
-    pub fn new(params: &DenoiseParams) -> FrontEnd {
-        let trimmer = params.trim.then(|| {
-            let hop_ms = 1000.0 * HOP as f32 / 16_000.0;
-            let params = TrimParams {
-                threshold: params.trim_snr_db,
-                run: params.trim_run,
-                pad: (params.trim_pad_ms / hop_ms).round() as usize,
-            };
-            Trimmer::new(params, HOP)
-        });
-        FrontEnd {
-            enhancer: Enhancer::new(params.clone()),
-            trimmer,
-            enhanced: Vec::new(),
-            band_snr: Vec::new(),
-        }
-    }
-
-    /// Feeds 16 kHz samples; appends what the decoder can hear already to `out`.
-    pub fn push(&mut self, samples: &[i16], out: &mut Vec<i16>) {
-        match &mut self.trimmer {
-            None => self.enhancer.push(samples, out),
-            Some(t) => {
-                self.enhanced.clear();
-                self.enhancer.push(samples, &mut self.enhanced);
-                self.band_snr.clear();
-                self.enhancer.take_band_snr(&mut self.band_snr);
-                t.push(&self.enhanced, &self.band_snr, out);
-            }
-        }
-    }
-
-    /// Ends the utterance: the rest.
-    pub fn finish(&mut self, out: &mut Vec<i16>) {
-        match &mut self.trimmer {
-            None => self.enhancer.finish(out),
-            Some(t) => {
-                self.enhanced.clear();
-                self.enhancer.finish(&mut self.enhanced);
-                self.band_snr.clear();
-                self.enhancer.take_band_snr(&mut self.band_snr);
-                t.push(&self.enhanced, &self.band_snr, out);
-                t.finish(out);
-            }
-        }
-    }
-}
-
-/// What the decoder hears of a whole utterance ([`FrontEnd`] in one push).
-pub fn front_end(samples: &[i16], params: &DenoiseParams) -> Vec<i16> {
-    let mut f = FrontEnd::new(params);
-    let mut out = Vec::with_capacity(samples.len());
-    f.push(samples, &mut out);
-    f.finish(&mut out);
     out
 }
 
@@ -532,12 +411,12 @@ impl Recognizer for Denoised {
     }
 
     fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
-        let samples = front_end(&audio.samples, &self.params);
+        let samples = enhance(&audio.samples, &self.params);
         self.inner.recognize(&Audio { samples })
     }
 
     fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
-        let samples = front_end(&audio.samples, &self.params);
+        let samples = enhance(&audio.samples, &self.params);
         self.inner.decode(&Audio { samples })
     }
 
@@ -545,7 +424,7 @@ impl Recognizer for Denoised {
         Ok(self.inner.start_utterance()?.map(|inner| {
             Box::new(DenoisedUtterance {
                 inner,
-                front: FrontEnd::new(&self.params),
+                front: Enhancer::new(self.params.clone()),
                 out: Vec::new(),
             }) as Box<dyn Utterance>
         }))
@@ -555,7 +434,7 @@ impl Recognizer for Denoised {
 /// An utterance decoded while spoken, fed through the enhancer.
 struct DenoisedUtterance {
     inner: Box<dyn Utterance>,
-    front: FrontEnd,
+    front: Enhancer,
     out: Vec<i16>,
 }
 
@@ -789,81 +668,6 @@ mod tests {
         }
     }
 
-    /// A vowel-like sound (harmonics of 150 Hz up to 3.4 kHz) from 0.8 s to 1.6 s of 2.4 s,
-    /// in white noise at `snr_db` over the vowel's RMS.
-    fn noisy_vowel(snr_db: f64, seed: u64) -> Vec<i16> {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let n = 38_400;
-        let vowel: Vec<f64> = (0..n)
-            .map(|i| match (12_800..25_600).contains(&i) {
-                true => (1..=22)
-                    .map(|k| {
-                        let t = i as f64 / 16e3;
-                        (2.0 * std::f64::consts::PI * 150.0 * k as f64 * t).sin() / k as f64
-                    })
-                    .sum::<f64>(),
-                false => 0.0,
-            })
-            .collect();
-        let on = &vowel[12_800..25_600];
-        let scale = 3000.0 / (on.iter().map(|x| x * x).sum::<f64>() / on.len() as f64).sqrt();
-        let noise_rms = 3000.0 / 10f64.powf(snr_db / 20.0);
-        vowel
-            .iter()
-            .map(|v| {
-                let w: f64 = rng.random_range(-1.0..1.0) * noise_rms * 3f64.sqrt();
-                (v * scale + w).round() as i16
-            })
-            .collect()
-    }
-
-    #[test]
-    fn trimming_keeps_the_speech_and_its_padding_in_noise_chunked_or_whole() {
-        let trim = DenoiseParams::parse("trim=1").unwrap();
-        let pad = (trim.trim_pad_ms / 1000.0 * 16e3) as usize;
-        for snr in [20.0, 5.0] {
-            let noisy = noisy_vowel(snr, 7);
-            let enhanced = enhance(&noisy, &trim);
-            let out = front_end(&noisy, &trim);
-            // A contiguous part of the enhanced audio: from about `pad` before the vowel to
-            // about `pad` after it (within three hops: a frame straddles each edge, and at 5 dB
-            // the vowel's last frames sink into the noise).
-            let start = (0..=enhanced.len() - out.len())
-                .find(|&a| enhanced[a..a + out.len()] == out[..])
-                .expect("a slice of the enhanced audio");
-            let end = start + out.len();
-            for (got, want) in [(start, 12_800 - pad), (end, 25_600 + pad)] {
-                assert!(
-                    got.abs_diff(want) <= 3 * HOP,
-                    "{snr} dB: {got} not near {want}"
-                );
-            }
-            // Fed to the recogniser whole or as the microphone feeds it: the same samples.
-            let heard = Heard::default();
-            let mut r = Denoised::wrap(Box::new(heard.clone()), &trim);
-            r.decode(&Audio {
-                samples: noisy.clone(),
-            })
-            .unwrap();
-            assert_eq!(*heard.0.lock().unwrap(), out);
-            let mut u = r.start_utterance().unwrap().expect("incremental");
-            for chunk in noisy.chunks(333) {
-                u.feed(chunk).unwrap();
-            }
-            u.finish().unwrap();
-            assert_eq!(*heard.0.lock().unwrap(), out);
-        }
-        // Noise alone has nothing to trim to: it comes out whole, as without trimming.
-        let (_, noise) = noisy_tone(1.0, -60.0, 8);
-        assert_eq!(front_end(&noise, &trim), enhance(&noise, &trim));
-        // Off (the default) nothing is trimmed.
-        let noisy = noisy_vowel(20.0, 7);
-        assert_eq!(
-            front_end(&noisy, &DenoiseParams::default()).len(),
-            noisy.len()
-        );
-    }
-
     #[test]
     fn settings_parse_over_the_defaults_and_bad_ones_are_named() {
         assert!(!DenoiseParams::parse("off").unwrap().enabled);
@@ -877,7 +681,7 @@ mod tests {
             ("floor=x", "floor=x: not a number"),
             ("dd=1.5", "must be in [0, 1)"),
             ("init=0", "1 to 1000"),
-            ("run=-1", "run=-1: not a count"),
+            ("trim=1", "unknown setting"),
             ("colour=blue", "unknown setting"),
         ] {
             let e = DenoiseParams::parse(text).unwrap_err();

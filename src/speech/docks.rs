@@ -708,55 +708,6 @@ impl Docks {
         ))
     }
 
-    /// Where a hypothesis sits between its class `label` and the nearest other class, under
-    /// `costs` (docs/speech.md, "Meeting a trainer's own words"). With L_l the smallest
-    /// distance from the hypothesis to a sentence of class l, s* the first sentence (in file
-    /// order) of `label` at L_label, and G_l the smallest distance from s* itself to a sentence
-    /// of class l:
-    ///
-    /// margin = min over the other classes l of (L_l − L_label) / G_l, in [−1, 1].
-    ///
-    /// So only the phonemes where the classes' sentences differ count: the hypothesis s*
-    /// itself has margin 1 however long the sentence, one halfway to another class 0, one
-    /// nearer another class below 0. 1 when no other class has sentences, 0 when `label` has
-    /// none.
-    pub fn between_margin(&self, costs: &Costs, phones: &[Phone], label: Label) -> f64 {
-        let stride = self.max_length + 1;
-        let nearest = |table: &[usize]| -> [usize; 8] {
-            std::array::from_fn(|l| {
-                table[l * stride..(l + 1) * stride]
-                    .iter()
-                    .copied()
-                    .min()
-                    .unwrap_or(usize::MAX)
-            })
-        };
-        let table = self.table(costs, &[phones.to_vec()]);
-        let near = nearest(&table);
-        let own = near[label.index()];
-        if own == usize::MAX {
-            return 0.0;
-        }
-        let mut candidates: Vec<usize> = (0..stride)
-            .filter(|&n| table[label.index() * stride + n] == own)
-            .flat_map(|n| self.groups[label.index() * stride + n].iter().copied())
-            .filter(|&s| self.sentences[s].distance_with(costs, phones) == own)
-            .collect();
-        candidates.sort_unstable();
-        let Some(&first) = candidates.first() else {
-            return 0.0;
-        };
-        let gaps = nearest(&self.table(costs, &[self.sentences[first].phones.clone()]));
-        Label::ADVICE
-            .into_iter()
-            .filter(|l| *l != label && near[l.index()] != usize::MAX)
-            .map(|l| {
-                let gap = gaps[l.index()].max(1) as f64;
-                ((near[l.index()] as f64 - own as f64) / gap).clamp(-1.0, 1.0)
-            })
-            .fold(1.0, f64::min)
-    }
-
     fn build_match(
         &self,
         texts: &[&str],
@@ -992,11 +943,8 @@ mod tests {
                     .unwrap();
                     let texts: Vec<&str> = sidecar.nbest.iter().map(|h| h.text.as_str()).collect();
                     let phones: Vec<Vec<Phone>> = texts.iter().map(|t| lex.phonemes(t)).collect();
-                    let t0 = std::time::Instant::now();
                     let fast = d.analyse(&texts, &phones);
-                    let t1 = t0.elapsed();
                     let r = analyse_by_pairs(&d, &texts, &phones);
-                    eprintln!("TIMING {t1:?} {:?}", t0.elapsed() - t1);
                     assert_eq!(fast, r, "{}", path.display());
                     lists += 1;
                 }

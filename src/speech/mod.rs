@@ -25,8 +25,6 @@ pub mod replay;
 
 pub mod templates;
 
-pub mod trim;
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -37,7 +35,7 @@ use crate::error::InputError;
 
 pub use audio::Audio;
 pub use confidence::{
-    ConfidenceRule, Gate, Margin, Matching, NbestGate, NbestParams, OneBestEvidence, OneBestParams,
+    ConfidenceRule, Gate, Matching, NbestGate, NbestParams, OneBestEvidence, OneBestParams,
     SpottedCheck, Verdict,
 };
 pub use docks::{Costs, Docks, DocksMatch};
@@ -409,7 +407,7 @@ impl SpeechChannel {
             .as_ref()
             .filter(|_| self.use_domain)
             .map(|d| Verdict::new(d, &self.lexicon, params))
-            .map(|v| v.checked(one_best, &gammas, (nbest_rule.0, &nbest_rule.2), params));
+            .map(|v| v.checked(one_best, (nbest_rule.0, &nbest_rule.2), params));
         let rule = match (self.rule, &verdict) {
             (ConfidenceRule::Verified, None) if nbest.len() == 1 => ConfidenceRule::OneBest,
             (ConfidenceRule::Verified, None) => ConfidenceRule::Nbest,
@@ -814,42 +812,6 @@ mod tests {
         for unrelated in ["go get the mail", "what time is it", "take a seat"] {
             assert!(!one_text(unrelated, product).accepted, "{unrelated}");
         }
-    }
-
-    #[test]
-    fn the_between_class_margin_lets_one_word_decide_a_long_sentence() {
-        let between = Matching::new(2, 2, Margin::Between);
-        for (text, label) in [
-            ("please head over to your right side now", Label::GoRight),
-            ("please head over to your left side now", Label::GoLeft),
-        ] {
-            let gamma = one_text(text, Matching::new(2, 2, Margin::Gamma));
-            let b = one_text(text, between);
-            let (g, e) = (gamma.one_best.unwrap(), b.one_best.unwrap());
-            assert_eq!((g.label, e.label), (label, label), "{text}");
-            // Left and right differ in 3 of 30-odd phonemes: γ's difference stays small, the
-            // margin where the classes differ is large.
-            assert!(g.margin < 0.15 && e.margin > 0.5, "{text}: {g:?} {e:?}");
-        }
-        // A sentence itself sits at margin 1, whatever its length.
-        let lex = Lexicon::bundled();
-        let docks = Docks::new(lex);
-        let costs = between.costs;
-        for s in [
-            "go left",
-            "move to the left",
-            "can you return to the start please",
-        ] {
-            let l = docks.match_texts(lex, &[s]).unwrap().label;
-            assert_eq!(
-                docks.between_margin(&costs, &lex.phonemes(s), l),
-                1.0,
-                "{s}"
-            );
-        }
-        // Nearer another class than its own: below 0.
-        let far = docks.between_margin(&costs, &lex.phonemes("go right"), Label::GoLeft);
-        assert!(far < 0.0, "{far}");
     }
 
     #[test]
