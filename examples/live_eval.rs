@@ -15,14 +15,24 @@ use std::time::Duration;
 use anyhow::Context as _;
 use apprentice::advice::Label;
 use apprentice::speech::audio::read_wav;
-use apprentice::speech::{manifest, Backend, NbestParams, SpeechChannel, SpeechError, Verdict};
+use apprentice::speech::{
+    manifest, Backend, BackendConfig, Lexicon, NbestParams, SpeechChannel, SpeechError, Verdict,
+};
 
 fn main() -> anyhow::Result<()> {
     let manifest = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "recordings/speech/tune.tsv".into());
     let items = manifest::read_manifest(Path::new(&manifest))?;
-    let mut channel = SpeechChannel::new(Backend::Pocketsphinx)?;
+    // Decoder options to try, as `apprentice` takes them (the library reads no environment).
+    let config = BackendConfig {
+        pocketsphinx_args: std::env::var("APPRENTICE_POCKETSPHINX_ARGS")
+            .map(|a| a.split_whitespace().map(str::to_string).collect())
+            .unwrap_or_default(),
+        ..BackendConfig::default()
+    };
+    let mut channel =
+        SpeechChannel::with_config(Backend::Pocketsphinx, &config, Lexicon::bundled().clone())?;
     let (mut right, mut accepted, mut commands, mut rejected, mut unrelated) = (0, 0, 0, 0, 0);
     let mut finish = Vec::with_capacity(items.len());
     let mut empty = 0;

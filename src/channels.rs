@@ -11,7 +11,7 @@ use crate::engine::script::AdviceChannels;
 use crate::error::InputError;
 use crate::fusion::{Fuser, Method};
 use crate::gesture::{GestureModel, GestureResult};
-use crate::speech::{Backend, SpeechChannel, SpeechResult};
+use crate::speech::{Backend, BackendConfig, Lexicon, SpeechChannel, SpeechResult};
 
 /// How recordings become advice: the speech recogniser, the gesture model, the fusion method.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -22,6 +22,8 @@ pub struct ChannelOptions {
     pub fusion: Method,
     /// The gesture model; `None` is the committed one.
     pub gesture_model: Option<PathBuf>,
+    /// Where the speech recognisers are and how to reach them (built by the command line).
+    pub speech_config: BackendConfig,
 }
 
 impl Default for ChannelOptions {
@@ -30,6 +32,7 @@ impl Default for ChannelOptions {
             asr: Backend::Pocketsphinx,
             fusion: Method::Model,
             gesture_model: None,
+            speech_config: BackendConfig::default(),
         }
     }
 }
@@ -37,6 +40,7 @@ impl Default for ChannelOptions {
 /// Speech channels (one per backend, each built once), the gesture model and the fuser.
 pub struct RecordingChannels {
     default_backend: Backend,
+    speech_config: BackendConfig,
     speech: HashMap<Backend, SpeechChannel>,
     gesture_model: Option<PathBuf>,
     gesture: Option<GestureModel>,
@@ -48,6 +52,7 @@ impl RecordingChannels {
     pub fn new(options: &ChannelOptions) -> RecordingChannels {
         RecordingChannels {
             default_backend: options.asr,
+            speech_config: options.speech_config.clone(),
             speech: HashMap::new(),
             gesture_model: options.gesture_model.clone(),
             gesture: None,
@@ -60,7 +65,11 @@ impl RecordingChannels {
         match self.speech.entry(backend) {
             std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
             std::collections::hash_map::Entry::Vacant(e) => {
-                Ok(e.insert(SpeechChannel::new(backend)?))
+                Ok(e.insert(SpeechChannel::with_config(
+                    backend,
+                    &self.speech_config,
+                    Lexicon::bundled().clone(),
+                )?))
             }
         }
     }

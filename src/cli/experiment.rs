@@ -134,6 +134,9 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
     for f in profile::files(&args.profiles)? {
         conditions.push(profile::load(&f, &pools)?);
     }
+    for note in pools.take_notes() {
+        eprintln!("apprentice: {note}");
+    }
     if let Some(dup) = conditions
         .iter()
         .enumerate()

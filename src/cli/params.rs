@@ -79,6 +79,7 @@ impl ChannelArgs {
             asr: self.asr,
             fusion: self.fusion,
             gesture_model: self.gesture_model.clone(),
+            speech_config: super::speech::backend_config(),
         }
     }
 }

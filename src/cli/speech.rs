@@ -12,6 +12,7 @@ use apprentice::lab::sweeps::{
 use apprentice::lab::transcripts::Transcripts;
 use apprentice::speech::lexicon::Lexicon;
 use apprentice::speech::manifest::{read_manifest, DEFAULT_MANIFEST};
+use apprentice::speech::recognizer::timeout_from;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
 use apprentice::speech::{
     mic, Backend, BackendConfig, ConfidenceRule, Costs, Gate, Matching, NbestGate, NbestParams,
@@ -25,12 +26,50 @@ fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
     })
 }
 
+/// The recognisers' configuration from the environment: `APPRENTICE_GOOGLE_ENDPOINT`,
+/// `APPRENTICE_GOOGLE_API_KEY` (or `GOOGLE_API_KEY`), `APPRENTICE_OPENAI_BASE_URL`,
+/// `APPRENTICE_OPENAI_API_KEY` (or `OPENAI_API_KEY`), `APPRENTICE_OPENAI_MODEL`,
+/// `APPRENTICE_SPEECH_LANGUAGE`, `APPRENTICE_SPEECH_TIMEOUT` (seconds),
+/// `APPRENTICE_POCKETSPHINX_MODEL`, `APPRENTICE_POCKETSPHINX_LOG`,
+/// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options), `APPRENTICE_DENOISE`.
+/// A timeout that is not usable as given is said on stderr.
+pub fn backend_config() -> BackendConfig {
+    let var = |names: &[&str]| {
+        names
+            .iter()
+            .find_map(|n| std::env::var(n).ok().filter(|v| !v.trim().is_empty()))
+    };
+    BackendConfig {
+        google_endpoint: var(&["APPRENTICE_GOOGLE_ENDPOINT"]),
+        google_api_key: var(&["APPRENTICE_GOOGLE_API_KEY"]),
+        google_generic_key: var(&["GOOGLE_API_KEY"]),
+        openai_base_url: var(&["APPRENTICE_OPENAI_BASE_URL"]),
+        openai_api_key: var(&["APPRENTICE_OPENAI_API_KEY"]),
+        openai_generic_key: var(&["OPENAI_API_KEY"]),
+        openai_model: var(&["APPRENTICE_OPENAI_MODEL"]),
+        language: var(&["APPRENTICE_SPEECH_LANGUAGE"]),
+        timeout: var(&["APPRENTICE_SPEECH_TIMEOUT"]).map(|v| {
+            let (timeout, note) = timeout_from(&v);
+            if let Some(note) = note {
+                eprintln!("apprentice: APPRENTICE_SPEECH_TIMEOUT={v}: {note}");
+            }
+            timeout
+        }),
+        pocketsphinx_model: var(&["APPRENTICE_POCKETSPHINX_MODEL"]).map(Into::into),
+        pocketsphinx_log: var(&["APPRENTICE_POCKETSPHINX_LOG"]).map(Into::into),
+        pocketsphinx_args: var(&["APPRENTICE_POCKETSPHINX_ARGS"])
+            .map(|a| a.split_whitespace().map(str::to_string).collect())
+            .unwrap_or_default(),
+        denoise: var(&["APPRENTICE_DENOISE"]),
+    }
+}
+
 fn channel(
     asr: Backend,
     sentences: Option<&Path>,
     rule: ConfidenceRule,
 ) -> anyhow::Result<SpeechChannel> {
-    let ch = SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon(sentences)?)
+    let ch = SpeechChannel::with_config(asr, &backend_config(), lexicon(sentences)?)
         .with_context(|| format!("cannot start the {asr} recogniser"))?;
     Ok(ch.with_rule(rule))
 }

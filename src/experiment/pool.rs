@@ -57,6 +57,10 @@ pub struct Pool {
     /// The manifest or folder the pool was made from, as given.
     pub source: PathBuf,
     pub items: Vec<Item>,
+    /// Why the pool could not be cached, for the caller to say (the pool is good; only the
+    /// speed-up is lost).
+    #[serde(skip)]
+    pub cache_note: Option<String>,
 }
 
 /// What the cache file holds: the key it was made under and the pool.
@@ -139,7 +143,8 @@ fn hex(h: Sha256) -> String {
 }
 
 /// Returns the cached pool at `cache` if it was made under `key`, else computes, caches and
-/// returns it. A cache that cannot be written is only a lost speed-up: the pool is still used.
+/// returns it. A cache that cannot be written is only a lost speed-up: the pool is still used,
+/// with the reason in [`Pool::cache_note`].
 fn cached_or(
     cache: &Path,
     key: &str,
@@ -159,13 +164,11 @@ fn cached_or(
         pool,
     };
     let json = serde_json::to_vec(&c).expect("a pool always serialises");
+    let mut pool = c.pool;
     if let Err(e) = crate::io::write_atomic(cache, &json) {
-        eprintln!(
-            "apprentice: {}: cannot cache the pool: {e}",
-            cache.display()
-        );
+        pool.cache_note = Some(format!("{}: cannot cache the pool: {e}", cache.display()));
     }
-    Ok(c.pool)
+    Ok(pool)
 }
 
 /// The speech pool of a manifest (in-domain utterances only: a trainer advising does not say
@@ -212,6 +215,7 @@ pub fn speech(manifest: &Path, rule: ConfidenceRule) -> Result<Pool, PoolError> 
             channel: Channel::Speech,
             source: manifest.to_path_buf(),
             items: pool,
+            cache_note: None,
         })
     })
 }
@@ -261,6 +265,7 @@ pub fn gesture(dir: &Path, model: Option<&Path>) -> Result<Pool, PoolError> {
             channel: Channel::Gesture,
             source: dir.to_path_buf(),
             items,
+            cache_note: None,
         })
     })
 }
@@ -278,6 +283,7 @@ pub struct Pools {
     /// The speech channel's confidence (default: the paper's γA).
     pub speech_rule: ConfidenceRule,
     loaded: Mutex<Vec<Arc<Pool>>>,
+    notes: Mutex<Vec<String>>,
 }
 
 impl Pools {
@@ -319,6 +325,12 @@ impl Pools {
         // A cache made from another working directory names the recordings its own way.
         pool.source = source.to_path_buf();
         pool.check_complete()?;
+        if let Some(note) = pool.cache_note.take() {
+            self.notes
+                .lock()
+                .expect("pool loading does not panic")
+                .push(note);
+        }
         let pool = Arc::new(pool);
         loaded.push(Arc::clone(&pool));
         Ok(pool)
@@ -332,6 +344,12 @@ impl Pools {
     /// The gesture pool of `dir` (default: [`Pools::gesture_dir`]).
     pub fn gesture(&self, dir: Option<&Path>) -> Result<Arc<Pool>, PoolError> {
         self.pool(Channel::Gesture, dir)
+    }
+
+    /// What loading the pools had to say (a cache that could not be written), once: the
+    /// caller shows it.
+    pub fn take_notes(&self) -> Vec<String> {
+        std::mem::take(&mut *self.notes.lock().expect("pool loading does not panic"))
     }
 
     /// The pools loaded so far, in the order they were first asked for.

@@ -215,12 +215,12 @@ pub struct SpeechChannel {
 }
 
 impl SpeechChannel {
-    /// A channel with the bundled command sentences and the backend configured from the
-    /// environment (see [`BackendConfig::from_env`]).
+    /// A channel with the bundled command sentences and the backend's built-in configuration
+    /// (the command line builds another from the environment: [`SpeechChannel::with_config`]).
     pub fn new(backend: Backend) -> Result<SpeechChannel, SpeechError> {
         Self::with_config(
             backend,
-            &BackendConfig::from_env(),
+            &BackendConfig::default(),
             Lexicon::bundled().clone(),
         )
     }

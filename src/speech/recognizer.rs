@@ -153,7 +153,7 @@ impl std::fmt::Display for Backend {
 
 /// Where the cloud backends are and how to reach them. The API keys are never printed:
 /// `Debug` hides them.
-#[derive(Clone, Default)]
+#[derive(Clone, Default, PartialEq, Eq)]
 pub struct BackendConfig {
     /// Google `speech:recognize` URL (default: Google's v1 endpoint).
     pub google_endpoint: Option<String>,
@@ -210,8 +210,8 @@ pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(15);
 pub const TIMEOUTS: std::ops::RangeInclusive<Duration> =
     Duration::from_millis(100)..=Duration::from_secs(600);
 
-/// A timeout in seconds from the environment, and what was done with it if it was not usable
-/// as given: not a number (or not above 0) gives the default, a value out of [`TIMEOUTS`]
+/// A timeout in seconds as configured (`APPRENTICE_SPEECH_TIMEOUT`, read by the command line),
+/// and what was done with it if it was not usable as given, for the caller to say: not a number (or not above 0) gives the default, a value out of [`TIMEOUTS`]
 /// (`inf`, `1e20`) is clamped.
 pub fn timeout_from(text: &str) -> (Duration, Option<String>) {
     let (lo, hi) = (*TIMEOUTS.start(), *TIMEOUTS.end());
@@ -236,43 +236,6 @@ pub fn timeout_from(text: &str) -> (Duration, Option<String>) {
 }
 
 impl BackendConfig {
-    /// Configuration from the environment: `APPRENTICE_GOOGLE_ENDPOINT`,
-    /// `APPRENTICE_GOOGLE_API_KEY` (or `GOOGLE_API_KEY`), `APPRENTICE_OPENAI_BASE_URL`,
-    /// `APPRENTICE_OPENAI_API_KEY` (or `OPENAI_API_KEY`), `APPRENTICE_OPENAI_MODEL`,
-    /// `APPRENTICE_SPEECH_LANGUAGE`, `APPRENTICE_SPEECH_TIMEOUT` (seconds),
-    /// `APPRENTICE_POCKETSPHINX_MODEL`, `APPRENTICE_POCKETSPHINX_LOG`,
-    /// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options), `APPRENTICE_DENOISE`.
-    pub fn from_env() -> BackendConfig {
-        let var = |names: &[&str]| {
-            names
-                .iter()
-                .find_map(|n| std::env::var(n).ok().filter(|v| !v.trim().is_empty()))
-        };
-        BackendConfig {
-            google_endpoint: var(&["APPRENTICE_GOOGLE_ENDPOINT"]),
-            google_api_key: var(&["APPRENTICE_GOOGLE_API_KEY"]),
-            google_generic_key: var(&["GOOGLE_API_KEY"]),
-            openai_base_url: var(&["APPRENTICE_OPENAI_BASE_URL"]),
-            openai_api_key: var(&["APPRENTICE_OPENAI_API_KEY"]),
-            openai_generic_key: var(&["OPENAI_API_KEY"]),
-            openai_model: var(&["APPRENTICE_OPENAI_MODEL"]),
-            language: var(&["APPRENTICE_SPEECH_LANGUAGE"]),
-            timeout: var(&["APPRENTICE_SPEECH_TIMEOUT"]).map(|v| {
-                let (timeout, note) = timeout_from(&v);
-                if let Some(note) = note {
-                    eprintln!("apprentice: APPRENTICE_SPEECH_TIMEOUT={v}: {note}");
-                }
-                timeout
-            }),
-            pocketsphinx_model: var(&["APPRENTICE_POCKETSPHINX_MODEL"]).map(Into::into),
-            pocketsphinx_log: var(&["APPRENTICE_POCKETSPHINX_LOG"]).map(Into::into),
-            pocketsphinx_args: var(&["APPRENTICE_POCKETSPHINX_ARGS"])
-                .map(|a| a.split_whitespace().map(str::to_string).collect())
-                .unwrap_or_default(),
-            denoise: var(&["APPRENTICE_DENOISE"]),
-        }
-    }
-
     /// The speech enhancer's settings; a setting it does not understand is a setup error.
     pub fn denoise(&self) -> Result<super::denoise::DenoiseParams, SpeechError> {
         match &self.denoise {

@@ -13,7 +13,7 @@ use crossbeam_channel::{Receiver, Sender};
 use super::msg::{ChannelUpdate, HypothesisMatch, Update};
 use super::worker::catch;
 use crate::gesture::{GestureModel, StreamClassifier, WindowOutput};
-use crate::speech::{mic, Backend, Docks, Lexicon, SpeechChannel, SpeechResult};
+use crate::speech::{mic, Backend, BackendConfig, Docks, Lexicon, SpeechChannel, SpeechResult};
 
 enum SpeechJob {
     Wav(PathBuf),
@@ -44,6 +44,7 @@ impl LiveChannels {
     /// before the screen took the terminal) or loads at once; the gesture model on first use.
     pub fn start(
         asr: Backend,
+        speech_config: BackendConfig,
         preloaded: Option<Result<SpeechChannel, String>>,
         gesture_model: Option<PathBuf>,
         utterance_stem: PathBuf,
@@ -52,7 +53,7 @@ impl LiveChannels {
         let (speech_tx, speech_rx) = crossbeam_channel::unbounded();
         spawn("speech", updates.clone(), ChannelUpdate::SpeechFailed, {
             let u = updates.clone();
-            move || speech_thread(asr, preloaded, speech_rx, u)
+            move || speech_thread(asr, &speech_config, preloaded, speech_rx, u)
         });
         let (gesture_tx, gesture_rx) = crossbeam_channel::unbounded();
         let stop_gesture = Arc::new(AtomicBool::new(false));
@@ -203,6 +204,7 @@ pub fn hypothesis_matches(
 
 fn speech_thread(
     asr: Backend,
+    config: &BackendConfig,
     preloaded: Option<Result<SpeechChannel, String>>,
     jobs: Receiver<SpeechJob>,
     updates: Sender<Update>,
@@ -210,7 +212,7 @@ fn speech_thread(
     let send = |u: ChannelUpdate| updates.send(Update::Channel(u)).is_ok();
     // The recogniser is ready before the first utterance; a failure shows in the panel and
     // loading is tried again at the next job.
-    let load = || match SpeechChannel::new(asr) {
+    let load = || match SpeechChannel::with_config(asr, config, Lexicon::bundled().clone()) {
         Ok(c) => Some(c),
         Err(e) => {
             send(ChannelUpdate::SpeechFailed(e.to_string()));
@@ -364,7 +366,14 @@ mod tests {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let file = root.join("recordings/gestures/continuous/session-1.csv");
         let (tx, rx) = crossbeam_channel::unbounded();
-        let channels = LiveChannels::start(Backend::Replay, None, None, "unused".into(), tx);
+        let channels = LiveChannels::start(
+            Backend::Replay,
+            BackendConfig::default(),
+            None,
+            None,
+            "unused".into(),
+            tx,
+        );
         channels.play(file.clone());
         let mut frames = 0;
         loop {

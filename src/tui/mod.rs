@@ -185,11 +185,19 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
     app.qtable = save_path;
     // PocketSphinx loads its model now, before the screen takes the terminal: the library
     // writes to the terminal or exits on a bad model. A failure shows in the speech panel.
-    let preloaded = matches!(args.channels.asr, Backend::Pocketsphinx | Backend::Grammar)
-        .then(|| crate::speech::SpeechChannel::new(args.channels.asr).map_err(|e| e.to_string()));
+    let preloaded =
+        matches!(args.channels.asr, Backend::Pocketsphinx | Backend::Grammar).then(|| {
+            crate::speech::SpeechChannel::with_config(
+                args.channels.asr,
+                &args.channels.speech_config,
+                crate::speech::Lexicon::bundled().clone(),
+            )
+            .map_err(|e| e.to_string())
+        });
     let mut inputs = Inputs {
         channels: channels::LiveChannels::start(
             args.channels.asr,
+            args.channels.speech_config.clone(),
             preloaded,
             args.channels.gesture_model.clone(),
             journal.with_extension(""),
