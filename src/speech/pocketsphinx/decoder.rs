@@ -1,124 +1,22 @@
-//! Offline recognition with PocketSphinx (Debian's 5prealpha library and its US-English model),
-//! through a small hand-written FFI.
-//!
-//! The decoder is loaded once per process and shared (behind a mutex) by the open-vocabulary
-//! and the grammar backend, which only switch its search. Its log goes to a file or nowhere.
+//! One loaded PocketSphinx decoder (the C objects it owns), the checks of a model folder before
+//! it is loaded, and what a search makes of an utterance.
 
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Mutex, MutexGuard};
 
-use super::audio::Audio;
-use super::recognizer::{BackendConfig, Decoded, DomainDecode, Hypothesis, Recognizer, Utterance};
-use super::{SpeechError, NBEST};
-
-/// Debian's location of the US-English model (package `pocketsphinx-en-us`).
-pub const DEFAULT_MODEL: &str = "/usr/share/pocketsphinx/model/en-us";
-
-#[allow(non_camel_case_types)]
-mod ffi {
-    use std::ffi::{c_char, c_int, c_void};
-
-    #[repr(C)]
-    pub struct ps_decoder_t {
-        _private: [u8; 0],
-    }
-    #[repr(C)]
-    pub struct cmd_ln_t {
-        _private: [u8; 0],
-    }
-    #[repr(C)]
-    pub struct arg_t {
-        _private: [u8; 0],
-    }
-    #[repr(C)]
-    pub struct ps_nbest_t {
-        _private: [u8; 0],
-    }
-    #[repr(C)]
-    pub struct ps_seg_t {
-        _private: [u8; 0],
-    }
-
-    // pocketsphinx.h, ps_search.h (pocketsphinx 5prealpha)
-    #[link(name = "pocketsphinx")]
-    extern "C" {
-        pub fn ps_args() -> *const arg_t;
-        pub fn ps_init(config: *mut cmd_ln_t) -> *mut ps_decoder_t;
-        pub fn ps_free(ps: *mut ps_decoder_t) -> c_int;
-        pub fn ps_start_stream(ps: *mut ps_decoder_t) -> c_int;
-        pub fn ps_start_utt(ps: *mut ps_decoder_t) -> c_int;
-        pub fn ps_process_raw(
-            ps: *mut ps_decoder_t,
-            data: *const i16,
-            n_samples: usize,
-            no_search: c_int,
-            full_utt: c_int,
-        ) -> c_int;
-        pub fn ps_end_utt(ps: *mut ps_decoder_t) -> c_int;
-        pub fn ps_get_hyp(ps: *mut ps_decoder_t, out_best_score: *mut i32) -> *const c_char;
-        pub fn ps_nbest(ps: *mut ps_decoder_t) -> *mut ps_nbest_t;
-        pub fn ps_nbest_next(nbest: *mut ps_nbest_t) -> *mut ps_nbest_t;
-        pub fn ps_nbest_hyp(nbest: *mut ps_nbest_t, out_score: *mut i32) -> *const c_char;
-        pub fn ps_nbest_free(nbest: *mut ps_nbest_t);
-        pub fn ps_set_jsgf_string(
-            ps: *mut ps_decoder_t,
-            name: *const c_char,
-            jsgf: *const c_char,
-        ) -> c_int;
-        pub fn ps_set_search(ps: *mut ps_decoder_t, name: *const c_char) -> c_int;
-        pub fn ps_get_search(ps: *mut ps_decoder_t) -> *const c_char;
-        pub fn ps_seg_iter(ps: *mut ps_decoder_t) -> *mut ps_seg_t;
-        pub fn ps_seg_next(seg: *mut ps_seg_t) -> *mut ps_seg_t;
-        pub fn ps_seg_prob(
-            seg: *mut ps_seg_t,
-            out_ascr: *mut i32,
-            out_lscr: *mut i32,
-            out_lback: *mut i32,
-        ) -> i32;
-        pub fn ps_seg_frames(seg: *mut ps_seg_t, out_sf: *mut c_int, out_ef: *mut c_int);
-    }
-
-    // cmd_ln.h, err.h (sphinxbase 5prealpha)
-    #[link(name = "sphinxbase")]
-    extern "C" {
-        pub fn cmd_ln_parse_r(
-            inout: *mut cmd_ln_t,
-            defn: *const arg_t,
-            argc: i32,
-            argv: *mut *mut c_char,
-            strict: i32,
-        ) -> *mut cmd_ln_t;
-        pub fn cmd_ln_free_r(cmdln: *mut cmd_ln_t) -> c_int;
-        pub fn err_set_logfp(stream: *mut c_void);
-        pub fn err_set_logfile(path: *const c_char) -> c_int;
-    }
-
-    // stdio.h: the library's log is a buffered FILE.
-    extern "C" {
-        pub fn fflush(stream: *mut c_void) -> c_int;
-    }
-}
-
-/// Which search the shared decoder runs for an utterance.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Search {
-    /// The model's trigram language model (open vocabulary).
-    LanguageModel,
-    /// A JSGF grammar, registered under this name.
-    Grammar { name: String, jsgf: String },
-}
+use super::{ffi, Search};
+use crate::speech::recognizer::{Decoded, DomainDecode, Hypothesis};
+use crate::speech::{SpeechError, NBEST};
 
 /// One loaded PocketSphinx decoder. The C objects are owned here and freed on drop.
-struct Decoder {
-    ps: *mut ffi::ps_decoder_t,
+pub(super) struct Decoder {
+    pub(super) ps: *mut ffi::ps_decoder_t,
     config: *mut ffi::cmd_ln_t,
     /// The strings the configuration points into (sphinxbase keeps the pointers).
     _argv: Vec<CString>,
     default_search: CString,
     grammars: Vec<String>,
-    model: PathBuf,
+    pub(super) model: PathBuf,
 }
 
 // The decoder is only ever used behind `DECODER`'s mutex, by one thread at a time.
@@ -134,29 +32,16 @@ impl Drop for Decoder {
     }
 }
 
-static DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
-/// The microphone's decoder (running cepstral mean), used while the trainer speaks.
-static LIVE_DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
-/// The microphone's second decoder, for the domain search (fed at the same time).
-static LIVE_DOMAIN_DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
-static LOADS: AtomicUsize = AtomicUsize::new(0);
-
-/// How many times this process has loaded a PocketSphinx model for files (once, normally;
-/// the microphone's decoder is loaded once more, on first use).
-pub fn model_loads() -> usize {
-    LOADS.load(Ordering::SeqCst)
-}
-
-fn setup_err(m: impl Into<String>) -> SpeechError {
+pub(super) fn setup_err(m: impl Into<String>) -> SpeechError {
     SpeechError::Setup(m.into())
 }
 
-fn cstring(s: &str) -> Result<CString, SpeechError> {
+pub(super) fn cstring(s: &str) -> Result<CString, SpeechError> {
     CString::new(s).map_err(|_| setup_err(format!("a NUL byte in {s:?}")))
 }
 
 /// Sends the library's log to `log` (appended) or nowhere.
-fn silence_log(log: Option<&Path>) -> Result<(), SpeechError> {
+pub(super) fn silence_log(log: Option<&Path>) -> Result<(), SpeechError> {
     match log {
         Some(path) => {
             let p = cstring(&path.to_string_lossy())?;
@@ -272,7 +157,7 @@ pub fn check_model(model: &Path) -> Result<(), SpeechError> {
 }
 
 /// What the decoder's log says went wrong (its errors, else its last lines), for a message.
-fn log_tail(path: &Path) -> String {
+pub(super) fn log_tail(path: &Path) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let mut lines: Vec<&str> = text
         .lines()
@@ -289,7 +174,7 @@ fn log_tail(path: &Path) -> String {
 }
 
 impl Decoder {
-    fn load(
+    pub(super) fn load(
         model: &Path,
         log: Option<&Path>,
         extra: &[String],
@@ -321,7 +206,11 @@ impl Decoder {
         Ok(decoder)
     }
 
-    fn load_logged(model: &Path, extra: &[String], live: bool) -> Result<Decoder, SpeechError> {
+    pub(super) fn load_logged(
+        model: &Path,
+        extra: &[String],
+        live: bool,
+    ) -> Result<Decoder, SpeechError> {
         let hmm = model.join("en-us");
         let lm = model.join("en-us.lm.bin");
         let dict = model.join("cmudict-en-us.dict");
@@ -426,7 +315,7 @@ impl Decoder {
         })
     }
 
-    fn select(&mut self, search: &Search) -> Result<(), SpeechError> {
+    pub(super) fn select(&mut self, search: &Search) -> Result<(), SpeechError> {
         let name = match search {
             Search::LanguageModel => self.default_search.clone(),
             Search::Grammar { name, jsgf } => {
@@ -455,7 +344,7 @@ impl Decoder {
 
     /// Decodes one utterance: the best hypothesis, then the lattice's N-best, deduplicated and
     /// sorted by score (best first), at most `NBEST`, and the best path's acoustic score.
-    fn decode(&mut self, samples: &[i16]) -> Result<Searched, SpeechError> {
+    pub(super) fn decode(&mut self, samples: &[i16]) -> Result<Searched, SpeechError> {
         self.start()?;
         if let Err(e) = self.process(samples, true) {
             // SAFETY: valid decoder with an utterance started.
@@ -467,7 +356,7 @@ impl Decoder {
 
     /// Starts an utterance on a fresh stream: the noise estimate starts afresh, so a file's
     /// result never depends on what was decoded before.
-    fn start(&mut self) -> Result<(), SpeechError> {
+    pub(super) fn start(&mut self) -> Result<(), SpeechError> {
         // SAFETY: valid decoder.
         let ok = unsafe { ffi::ps_start_stream(self.ps) >= 0 && ffi::ps_start_utt(self.ps) >= 0 };
         ok.then_some(())
@@ -475,7 +364,7 @@ impl Decoder {
     }
 
     /// Feeds samples of the current utterance (`whole`: they are all of it).
-    fn process(&mut self, samples: &[i16], whole: bool) -> Result<(), SpeechError> {
+    pub(super) fn process(&mut self, samples: &[i16], whole: bool) -> Result<(), SpeechError> {
         // SAFETY: valid decoder; samples is a live slice of n samples.
         let r = unsafe {
             ffi::ps_process_raw(self.ps, samples.as_ptr(), samples.len(), 0, whole as c_int)
@@ -486,7 +375,7 @@ impl Decoder {
     }
 
     /// The best hypothesis so far (during an utterance: the partial one).
-    fn hypothesis(&mut self) -> Option<(String, i32)> {
+    pub(super) fn hypothesis(&mut self) -> Option<(String, i32)> {
         let mut score = 0i32;
         // SAFETY: the hypothesis string is owned by the decoder and copied at once.
         let best = unsafe { ffi::ps_get_hyp(self.ps, &mut score) };
@@ -509,7 +398,7 @@ impl Decoder {
     /// the search never applied, and the acoustic score as the rest of what the search did
     /// add (+18,813). Such a segment counts with that sum, its path score over those frames
     /// (−395 there), at most 0.
-    fn best_path(&mut self) -> (f64, u32) {
+    pub(super) fn best_path(&mut self) -> (f64, u32) {
         let (mut acoustic, mut frames) = (0.0, 0u32);
         // SAFETY: the iterator is used per the header: prob and frames, then next (which
         // frees it at the end); valid decoder.
@@ -532,7 +421,7 @@ impl Decoder {
     }
 
     /// Ends the utterance and reads its N-best list and its best path's acoustic score.
-    fn end(&mut self) -> Result<Searched, SpeechError> {
+    pub(super) fn end(&mut self) -> Result<Searched, SpeechError> {
         // SAFETY: valid decoder with an utterance started.
         if unsafe { ffi::ps_end_utt(self.ps) } < 0 {
             return Err(SpeechError::backend(
@@ -573,8 +462,8 @@ impl Decoder {
 }
 
 /// What one search made of an utterance.
-struct Searched {
-    nbest: Vec<Hypothesis>,
+pub(super) struct Searched {
+    pub(super) nbest: Vec<Hypothesis>,
     /// The best path's acoustic log-likelihood, and the frames it covers.
     acoustic: f64,
     frames: u32,
@@ -582,7 +471,7 @@ struct Searched {
 
 impl Searched {
     /// Joins the open-vocabulary search's result with the domain search's, when it ran.
-    fn with_domain(self, domain: Option<Searched>) -> Decoded {
+    pub(super) fn with_domain(self, domain: Option<Searched>) -> Decoded {
         Decoded {
             domain: domain.map(|d| DomainDecode {
                 nbest: d.nbest,
@@ -597,8 +486,8 @@ impl Searched {
 }
 
 /// Text of a decoder hypothesis without sentence markers and fillers.
-fn clean(text: &str) -> String {
-    super::lexicon::normalize(text).join(" ")
+pub(super) fn clean(text: &str) -> String {
+    crate::speech::lexicon::normalize(text).join(" ")
 }
 
 /// The decoder's best hypothesis first, then the lattice's paths: deduplicated (by cleaned
@@ -606,7 +495,10 @@ fn clean(text: &str) -> String {
 /// empty hypotheses (silence) dropped. Every score is a lattice path score, so scores are
 /// comparable within a list: the best hypothesis takes its path's score, or the best path's
 /// when the lattice lacks it (`ps_get_hyp`'s own score is on another scale).
-fn tidy_nbest(best: Option<(String, i32)>, lattice: Vec<(String, i32)>) -> Vec<Hypothesis> {
+pub(super) fn tidy_nbest(
+    best: Option<(String, i32)>,
+    lattice: Vec<(String, i32)>,
+) -> Vec<Hypothesis> {
     let mut paths: Vec<(String, i32)> = Vec::new();
     for (text, score) in lattice {
         let text = clean(&text);
@@ -634,328 +526,4 @@ fn tidy_nbest(best: Option<(String, i32)>, lattice: Vec<(String, i32)>) -> Vec<H
         .into_iter()
         .map(|(t, s)| Hypothesis::new(t, Some(s as f64)))
         .collect()
-}
-
-/// Which of the process's decoders: files share one (it switches searches), the microphone
-/// has one per search so both can be fed while the trainer speaks.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    Files,
-    Live,
-    LiveDomain,
-}
-
-/// The process's decoder of a kind, loaded first if needed.
-fn lock_decoder(
-    config: &BackendConfig,
-    kind: Kind,
-) -> Result<MutexGuard<'static, Option<Decoder>>, SpeechError> {
-    let model = config
-        .pocketsphinx_model
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
-    let cell = match kind {
-        Kind::Files => &DECODER,
-        Kind::Live => &LIVE_DECODER,
-        Kind::LiveDomain => &LIVE_DOMAIN_DECODER,
-    };
-    let mut guard = cell.lock().unwrap_or_else(|e| e.into_inner());
-    if guard.as_ref().is_none_or(|d| d.model != model) {
-        // A failed load keeps the decoder already loaded.
-        *guard = Some(Decoder::load(
-            &model,
-            config.pocketsphinx_log.as_deref(),
-            &config.pocketsphinx_args,
-            kind != Kind::Files,
-        )?);
-        if kind == Kind::Files {
-            LOADS.fetch_add(1, Ordering::SeqCst);
-        }
-    }
-    Ok(guard)
-}
-
-/// Runs `f` on the process's decoder for files, loading it first if needed.
-fn with_decoder<T>(
-    config: &BackendConfig,
-    f: impl FnOnce(&mut Decoder) -> Result<T, SpeechError>,
-) -> Result<T, SpeechError> {
-    let mut guard = lock_decoder(config, Kind::Files)?;
-    f(guard.as_mut().expect("loaded by lock_decoder"))
-}
-
-/// One search of an utterance decoded while it is spoken, on a microphone decoder (held for
-/// the whole utterance). Dropping it unfinished ends the utterance.
-struct LiveSearch {
-    guard: MutexGuard<'static, Option<Decoder>>,
-    open: bool,
-}
-
-impl LiveSearch {
-    fn start(config: &BackendConfig, kind: Kind, search: &Search) -> Result<Self, SpeechError> {
-        let mut guard = lock_decoder(config, kind)?;
-        let d = guard.as_mut().expect("loaded by lock_decoder");
-        d.select(search)?;
-        d.start()?;
-        Ok(LiveSearch { guard, open: true })
-    }
-
-    fn decoder(&mut self) -> &mut Decoder {
-        self.guard.as_mut().expect("loaded by lock_decoder")
-    }
-
-    fn end(&mut self) -> Result<Searched, SpeechError> {
-        self.open = false;
-        self.decoder().end()
-    }
-}
-
-impl Drop for LiveSearch {
-    fn drop(&mut self) {
-        if self.open {
-            // SAFETY: valid decoder with an utterance started.
-            unsafe { ffi::ps_end_utt(self.decoder().ps) };
-        }
-    }
-}
-
-/// An utterance decoded while it is spoken: the open-vocabulary search and, for the product's
-/// recogniser, the domain search on a second decoder, both fed every chunk as it comes.
-pub struct Stream {
-    open: LiveSearch,
-    domain: Option<LiveSearch>,
-}
-
-impl Utterance for Stream {
-    fn feed(&mut self, samples: &[i16]) -> Result<(), SpeechError> {
-        self.open.decoder().process(samples, false)?;
-        match &mut self.domain {
-            Some(d) => d.decoder().process(samples, false),
-            None => Ok(()),
-        }
-    }
-
-    fn partial(&mut self) -> Option<String> {
-        self.open
-            .decoder()
-            .hypothesis()
-            .map(|(t, _)| clean(&t))
-            .filter(|t| !t.is_empty())
-    }
-
-    /// Both searches' final passes run at once, one per thread (the end-of-speech latency is
-    /// the slower of the two, not their sum).
-    fn finish(mut self: Box<Self>) -> Result<Decoded, SpeechError> {
-        let Stream { open, domain } = &mut *self;
-        let (open, domain) = std::thread::scope(|s| {
-            let domain = domain.as_mut().map(|d| {
-                d.open = false;
-                let decoder: &mut Decoder = d.decoder();
-                s.spawn(move || decoder.end())
-            });
-            let open = open.end();
-            let domain = domain.map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(SpeechError::backend(
-                        "pocketsphinx",
-                        "the domain search failed",
-                    ))
-                })
-            });
-            (open, domain)
-        });
-        Ok(open?.with_domain(domain.transpose()?))
-    }
-}
-
-/// The PocketSphinx recogniser, with the search it runs and, optionally, the domain search it
-/// runs next to it (a second pass over the same audio).
-pub struct PocketSphinx {
-    config: BackendConfig,
-    search: Search,
-    domain: Option<Search>,
-    name: &'static str,
-}
-
-impl PocketSphinx {
-    /// Open vocabulary: the model's language model. Loads the model now (once per process).
-    pub fn open_vocabulary(config: &BackendConfig) -> Result<PocketSphinx, SpeechError> {
-        Self::with_search(config, Search::LanguageModel, "pocketsphinx")
-    }
-
-    /// Open vocabulary, and every utterance also decoded by the domain search (the grammar
-    /// of the command sentences), whose scores the product's confidence compares.
-    pub fn verified(config: &BackendConfig, domain: Search) -> Result<PocketSphinx, SpeechError> {
-        with_decoder(config, |d| d.select(&domain))?;
-        let mut p = Self::open_vocabulary(config)?;
-        p.domain = Some(domain);
-        Ok(p)
-    }
-
-    /// The decoder running `search`, reported under `name`.
-    pub fn with_search(
-        config: &BackendConfig,
-        search: Search,
-        name: &'static str,
-    ) -> Result<PocketSphinx, SpeechError> {
-        with_decoder(config, |d| d.select(&search))?;
-        Ok(PocketSphinx {
-            config: config.clone(),
-            search,
-            domain: None,
-            name,
-        })
-    }
-}
-
-impl Recognizer for PocketSphinx {
-    fn name(&self) -> &'static str {
-        self.name
-    }
-
-    fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
-        with_decoder(&self.config, |d| {
-            d.select(&self.search)?;
-            Ok(d.decode(&audio.samples)?.nbest)
-        })
-    }
-
-    fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
-        with_decoder(&self.config, |d| {
-            d.select(&self.search)?;
-            let open = d.decode(&audio.samples)?;
-            let domain = match &self.domain {
-                Some(search) => {
-                    d.select(search)?;
-                    Some(d.decode(&audio.samples)?)
-                }
-                None => None,
-            };
-            Ok(open.with_domain(domain))
-        })
-    }
-
-    fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
-        let open = LiveSearch::start(&self.config, Kind::Live, &self.search)?;
-        let domain = match &self.domain {
-            Some(search) => Some(LiveSearch::start(&self.config, Kind::LiveDomain, search)?),
-            None => None,
-        };
-        Ok(Some(Box::new(Stream { open, domain })))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn nbest_is_deduplicated_sorted_and_cut_at_ten() {
-        let mut lattice = vec![
-            ("<s> go lift </s>".to_string(), -300),
-            ("go lift".to_string(), -290),
-            ("<sil>".to_string(), -10),
-            ("go left".to_string(), -250),
-        ];
-        for i in 0..20 {
-            lattice.push((format!("word{i}"), -400 - i));
-        }
-        // The decoder's best comes first with its lattice score, not its own.
-        let n = tidy_nbest(Some(("<s> go left </s>".into(), -6000)), lattice.clone());
-        assert_eq!(n.len(), NBEST);
-        assert_eq!(n[0], Hypothesis::new("go left", Some(-250.0)));
-        assert_eq!(n[1], Hypothesis::new("go lift", Some(-290.0)));
-        assert!(n[1..].windows(2).all(|w| w[0].score >= w[1].score));
-        // A best hypothesis the lattice lacks takes the best path's score.
-        let n = tidy_nbest(Some(("go right".into(), -6000)), lattice);
-        assert_eq!(n[0], Hypothesis::new("go right", Some(-250.0)));
-        assert_eq!(n[1].text, "go left");
-        assert!(tidy_nbest(Some(("<sil>".into(), -1)), vec![]).is_empty());
-    }
-
-    /// A copy of the installed model with `damage` done to it (links for the untouched files).
-    fn damaged_model(dir: &Path, damage: &dyn Fn(&Path)) -> PathBuf {
-        let model = dir.join("model");
-        std::fs::create_dir_all(model.join("en-us")).unwrap();
-        let from = Path::new(DEFAULT_MODEL);
-        for rel in ["en-us.lm.bin", "cmudict-en-us.dict"] {
-            std::os::unix::fs::symlink(from.join(rel), model.join(rel)).unwrap();
-        }
-        for entry in std::fs::read_dir(from.join("en-us")).unwrap() {
-            let p = entry.unwrap().path();
-            std::fs::copy(&p, model.join("en-us").join(p.file_name().unwrap())).unwrap();
-        }
-        damage(&model.join("en-us"));
-        model
-    }
-
-    #[test]
-    fn the_installed_model_passes_its_check() {
-        check_model(Path::new(DEFAULT_MODEL)).unwrap();
-    }
-
-    #[test]
-    fn truncated_or_missing_model_files_are_named_before_the_library_sees_them() {
-        let dir = tempfile::tempdir().unwrap();
-        let cut = |name: &'static str| {
-            move |hmm: &Path| {
-                let p = hmm.join(name);
-                let b = std::fs::read(&p).unwrap();
-                std::fs::write(&p, &b[..b.len() / 2]).unwrap();
-            }
-        };
-        for (i, (damage, file, what)) in [
-            (
-                Box::new(cut("means")) as Box<dyn Fn(&Path)>,
-                "means",
-                "truncated",
-            ),
-            (
-                Box::new(cut("transition_matrices")),
-                "transition_matrices",
-                "truncated",
-            ),
-            (
-                Box::new(|hmm: &Path| std::fs::remove_file(hmm.join("mdef")).unwrap()),
-                "mdef",
-                "missing",
-            ),
-            (
-                Box::new(|hmm: &Path| std::fs::write(hmm.join("variances"), b"").unwrap()),
-                "variances",
-                "empty",
-            ),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let model = damaged_model(&dir.path().join(i.to_string()), &*damage);
-            let e = check_model(&model).unwrap_err().to_string();
-            assert!(
-                e.contains(&format!("en-us/{file}: ")) && e.contains(what),
-                "{e}"
-            );
-            // The recogniser refuses it the same way, without the library ever exiting.
-            let config = BackendConfig {
-                pocketsphinx_model: Some(model),
-                ..BackendConfig::default()
-            };
-            let e = PocketSphinx::open_vocabulary(&config)
-                .err()
-                .expect("refused");
-            assert!(e.to_string().contains(file), "{e}");
-        }
-    }
-
-    #[test]
-    fn a_missing_model_is_a_clear_setup_error() {
-        let config = BackendConfig {
-            pocketsphinx_model: Some("/nonexistent/model".into()),
-            ..BackendConfig::default()
-        };
-        let e = PocketSphinx::open_vocabulary(&config)
-            .err()
-            .expect("no model there");
-        assert!(e.to_string().contains("pocketsphinx-en-us"), "{e}");
-    }
 }
