@@ -9,6 +9,7 @@ pub mod audio;
 pub mod confidence;
 pub mod denoise;
 pub mod docks;
+pub mod evidence;
 pub mod google;
 pub mod grammar;
 pub(crate) mod http;
@@ -38,7 +39,8 @@ pub use confidence::{
     ConfidenceRule, Gate, Matching, NbestGate, NbestParams, OneBestEvidence, OneBestParams,
     SpottedCheck, Verdict,
 };
-pub use docks::{Costs, Docks, DocksMatch};
+pub use docks::{Costs, Docks, DocksMatch, HypothesisMatch};
+pub use evidence::{Decision, Evidence};
 pub use lexicon::Lexicon;
 pub use recognizer::{
     Backend, BackendConfig, Decoded, DomainDecode, Hypothesis, Recognizer, Utterance,
@@ -212,6 +214,9 @@ pub struct SpeechChannel {
     limit: usize,
     /// Whether the domain search's result (when the recogniser has one) is used.
     use_domain: bool,
+    /// Every hypothesis of the last utterance with its own closest sentence, from the
+    /// utterance's own DOCKS search (the screen's panel shows them).
+    last_matches: std::cell::RefCell<Vec<HypothesisMatch>>,
 }
 
 impl SpeechChannel {
@@ -246,6 +251,7 @@ impl SpeechChannel {
             params: NbestParams::default(),
             limit: NBEST,
             use_domain: true,
+            last_matches: Default::default(),
         }
     }
 
@@ -295,6 +301,12 @@ impl SpeechChannel {
 
     pub fn lexicon(&self) -> &Lexicon {
         &self.lexicon
+    }
+
+    /// Every hypothesis of the last utterance recognised with the sentence DOCKS matches it
+    /// to on its own (taken: empty until the next utterance).
+    pub fn take_matches(&self) -> Vec<HypothesisMatch> {
+        self.last_matches.take()
     }
 
     /// The DOCKS index over the lexicon's sentences, built once with the channel.
@@ -358,107 +370,42 @@ impl SpeechChannel {
         let Decoded { nbest, domain } = decoded;
         let mut nbest = dedup_nbest(nbest);
         nbest.truncate(self.limit);
-        let texts: Vec<&str> = nbest.iter().map(|h| h.text.as_str()).collect();
-        let phones: Vec<_> = texts.iter().map(|t| self.lexicon.phonemes(t)).collect();
-        let (m, each) = self
-            .docks
-            .analyse(&texts, &phones)
-            .filter(|_| !nbest.is_empty())
+        let domain = domain.as_ref().filter(|_| self.use_domain);
+        let one_best = self.rule == ConfidenceRule::OneBest || nbest.len() == 1;
+        let e = Evidence::gather(&self.docks, &self.lexicon, &nbest, domain, one_best, params)
             .ok_or_else(|| {
                 SpeechError::backend(self.recognizer.name(), "empty result: no hypotheses")
             })?;
-        // The N-best rule's γ of every hypothesis under its own costs (the paper's: DOCKS's own).
-        let spotted_each;
-        let nbest_each = if params.nbest_costs == Costs::LEVENSHTEIN {
-            &each
-        } else {
-            spotted_each = self
-                .docks
-                .analyse_with(&params.nbest_costs, &texts, &phones)
-                .expect("a non-empty list has a match")
-                .1;
-            &spotted_each
-        };
-        let nbest_rule = {
-            let c = confidence::pooled(&confidence::weights(&nbest, params), nbest_each);
-            // argmax c(l); ties go to the paper's label, then to the first class.
-            let label = Label::ADVICE.into_iter().fold(m.label, |best, l| {
-                if c[l.index()] > c[best.index()] {
-                    l
-                } else {
-                    best
-                }
-            });
-            let value = Confidence::clamped(c[label.index()]);
-            (label, value, c, value.value() >= params.accept)
-        };
-        let (nbest_label, nbest_confidence) = (nbest_rule.0, nbest_rule.1);
-        // The 1-best rule's evidence under its own matching (the paper's: DOCKS's own).
-        let (gammas, one_best) = if params.one_best.matching == Matching::paper() {
-            (each[0], OneBestEvidence::new(&each[0], m.label, &nbest[0]))
-        } else {
-            params
-                .one_best
-                .matching
-                .evidence(&self.docks, &nbest[0], &phones[0])
-                .expect("a non-empty list has a match")
-        };
-        let verdict = domain
-            .as_ref()
-            .filter(|_| self.use_domain)
-            .map(|d| Verdict::new(d, &self.lexicon, params))
-            .map(|v| v.checked(one_best, (nbest_rule.0, &nbest_rule.2), params));
-        let rule = match (self.rule, &verdict) {
-            (ConfidenceRule::Verified, None) if nbest.len() == 1 => ConfidenceRule::OneBest,
-            (ConfidenceRule::Verified, None) => ConfidenceRule::Nbest,
-            (rule, _) => rule,
-        };
-        let (label, confidence, scores, accepted) = match (rule, &verdict) {
-            (ConfidenceRule::Paper, _) => (m.label, m.confidence, m.scores, true),
-            (ConfidenceRule::OneBest, _) => {
-                let p = &params.one_best;
-                let value = Confidence::clamped(one_best.confidence(p));
-                let scores = one_best.scores(&gammas, p);
-                (
-                    one_best.label,
-                    value,
-                    scores,
-                    value.value() >= params.accept,
-                )
-            }
-            (ConfidenceRule::Verified, Some(v)) => match v.decision {
-                Some((label, c)) => {
-                    let value = Confidence::clamped(c);
-                    (label, value, v.scores, value.value() >= params.accept)
-                }
-                // No whole command sentence: nothing to verify, no advice.
-                None => (m.label, Confidence::ZERO, [0.0; 8], false),
-            },
-            _ => nbest_rule,
-        };
-        Ok(SpeechResult {
+        let rule = evidence::effective_rule(self.rule, &e, nbest.len());
+        let decision = evidence::decide(rule, &e, params);
+        let nbest_decision = evidence::nbest_rule(&e, params);
+        let result = Ok(SpeechResult {
             file: None,
             backend: self.recognizer.name().to_string(),
-            hypothesis: m.hypothesis.clone(),
-            sentence: m.sentence.clone(),
-            distance: m.distance,
-            label,
-            confidence,
+            hypothesis: e.paper.hypothesis.clone(),
+            sentence: e.paper.sentence.clone(),
+            distance: e.paper.distance,
+            label: decision.label,
+            confidence: decision.confidence,
             scores: Label::ADVICE
                 .into_iter()
-                .map(|l| (l, scores[l.index()]))
+                .map(|l| (l, decision.scores[l.index()]))
                 .collect(),
             rule,
-            verdict: verdict.map(Box::new),
-            one_best: (nbest.len() == 1 || rule == ConfidenceRule::OneBest)
-                .then(|| Box::new(one_best)),
-            paper_label: m.label,
-            paper_confidence: m.confidence,
-            nbest_label,
-            nbest_confidence,
-            accepted,
+            one_best: e
+                .one_best
+                .filter(|_| nbest.len() == 1 || rule == ConfidenceRule::OneBest)
+                .map(|(_, o)| Box::new(o)),
+            verdict: e.verdict.map(Box::new),
+            paper_label: e.paper.label,
+            paper_confidence: e.paper.confidence,
+            nbest_label: nbest_decision.label,
+            nbest_confidence: nbest_decision.confidence,
+            accepted: decision.accepted,
             nbest,
-        })
+        });
+        *self.last_matches.borrow_mut() = e.matches;
+        result
     }
 }
 

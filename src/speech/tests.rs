@@ -313,3 +313,66 @@ fn duplicates_are_removed_after_normalisation() {
     assert_eq!(n.len(), 2);
     assert_eq!(n[1].text, "go lift");
 }
+
+/// DOCKS searches run on this thread since the last call.
+fn passes() -> usize {
+    docks::PASSES.with(|p| p.replace(0))
+}
+
+#[test]
+fn an_utterance_runs_each_docks_search_once_and_the_panel_none() {
+    let audio = Audio {
+        samples: vec![0; 160],
+    };
+    let list = vec![
+        "go write",
+        "go right",
+        "go white",
+        "go ride",
+        "the right",
+        "go rate",
+        "no right",
+        "go bright",
+        "go write it",
+        "go riot",
+    ];
+    let mut ch =
+        SpeechChannel::with_recognizer(Box::new(Fixed(list.clone())), Lexicon::bundled().clone());
+    passes();
+    let r = ch.recognize_audio(&audio).unwrap();
+    // A 10-best list without a domain search: the paper's search (which also gives every
+    // hypothesis's own match) and the N-best rule's; the panel reads the evidence.
+    let shown = ch.take_matches();
+    assert!(passes() <= 2, "more than two DOCKS searches");
+    assert_eq!(r.nbest.len(), list.len());
+    // The panel shows what DOCKS matches each hypothesis to on its own.
+    assert_eq!(shown.len(), list.len());
+    for (m, text) in shown.iter().zip(&list) {
+        let alone = ch.docks().match_texts(ch.lexicon(), &[text]).unwrap();
+        assert_eq!(
+            (m.text.as_str(), m.sentence.as_str(), m.distance),
+            (*text, alone.sentence.as_str(), alone.distance),
+        );
+        assert_eq!(m.confidence, alone.confidence.value());
+    }
+    passes();
+    // With a domain search to check (or one text), the 1-best rule's search over the first
+    // hypothesis too: each search once, the panel none.
+    let domain = DomainDecode {
+        nbest: vec![Hypothesis::new("go right", Some(-4000.0))],
+        acoustic: -2900.0,
+        frames: 100,
+        open_acoustic: -3000.0,
+        open_frames: 100,
+    };
+    let scored: Vec<(&'static str, f64)> = list.iter().map(|t| (*t, -26_000.0)).collect();
+    let mut ch = SpeechChannel::with_recognizer(
+        Box::new(Verified(scored, Some(domain))),
+        Lexicon::bundled().clone(),
+    );
+    passes();
+    let r = ch.recognize_audio(&audio).unwrap();
+    assert_eq!(ch.take_matches().len(), list.len());
+    assert_eq!(r.rule, ConfidenceRule::Verified);
+    assert!(passes() <= 3);
+}

@@ -182,7 +182,8 @@ fn live_utterance(
     Ok(outcome.result)
 }
 
-/// Each hypothesis of an utterance with the sentence DOCKS matches it to on its own.
+/// Each hypothesis of an utterance with the sentence DOCKS matches it to on its own (for a
+/// journal's utterance; the channel keeps them from its own search, [`SpeechChannel::take_matches`]).
 pub fn hypothesis_matches(
     docks: &Docks,
     lexicon: &Lexicon,
@@ -247,7 +248,7 @@ fn speech_thread(
         };
         let ok = match result {
             Ok(result) => {
-                let matches = hypothesis_matches(ch.docks(), ch.lexicon(), &result);
+                let matches = ch.take_matches();
                 send(ChannelUpdate::Speech { result, matches })
             }
             Err(e) => send(ChannelUpdate::SpeechFailed(e.to_string())),

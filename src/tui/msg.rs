@@ -85,14 +85,7 @@ pub fn greedy_index(row: &[f64]) -> Option<usize> {
     (0..row.len()).max_by(|&a, &b| row[a].total_cmp(&row[b]).then(b.cmp(&a)))
 }
 
-/// One hypothesis of an N-best list with what DOCKS matched it to.
-#[derive(Clone, Debug, PartialEq)]
-pub struct HypothesisMatch {
-    pub text: String,
-    pub sentence: String,
-    pub distance: usize,
-    pub confidence: f64,
-}
+pub use crate::speech::HypothesisMatch;
 
 /// What a recognition channel reports to the screen.
 #[derive(Debug)]

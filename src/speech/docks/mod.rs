@@ -85,6 +85,24 @@ impl Costs {
     }
 }
 
+/// One hypothesis of an N-best list with the sentence DOCKS matches it to on its own (the
+/// screen's speech panel lists them).
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct HypothesisMatch {
+    pub text: String,
+    pub sentence: String,
+    /// L in phonemes.
+    pub distance: usize,
+    /// γA of the pair.
+    pub confidence: f64,
+}
+
+#[cfg(test)]
+thread_local! {
+    /// How many DOCKS searches (tables over a list of hypotheses) this thread ran.
+    pub(crate) static PASSES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
 /// A command sentence in phonemic form, with its bit masks for the distance computation.
 #[derive(Clone, Debug)]
 struct Sentence {
@@ -251,6 +269,8 @@ impl Docks {
     /// `table[(h * 8 + label) * (max_length + 1) + n]`. The graph matches 16 hypotheses at a
     /// time; one too long for it is compared with every sentence.
     fn table(&self, costs: &Costs, phones: &[Vec<Phone>]) -> Vec<usize> {
+        #[cfg(test)]
+        PASSES.with(|p| p.set(p.get() + 1));
         let stride = self.max_length + 1;
         let mut table = vec![usize::MAX; phones.len() * 8 * stride];
         let limit = self.graph_limit(costs);
@@ -314,23 +334,51 @@ impl Docks {
         texts: &[&str],
         phones: &[Vec<Phone>],
     ) -> Option<(DocksMatch, Vec<[f64; 8]>)> {
-        let stride = self.max_length + 1;
         let table = self.table(costs, phones);
+        self.analyse_table(costs, texts, phones, &table)
+    }
+
+    /// [`Docks::analyse`], and each hypothesis's own closest sentence (what DOCKS would match
+    /// it to alone: [`Docks::match_texts`] of that text), all from the same search.
+    pub fn analyse_each(
+        &self,
+        texts: &[&str],
+        phones: &[Vec<Phone>],
+    ) -> Option<(DocksMatch, Vec<[f64; 8]>, Vec<HypothesisMatch>)> {
+        let costs = &Costs::LEVENSHTEIN;
+        let table = self.table(costs, phones);
+        let (m, each) = self.analyse_table(costs, texts, phones, &table)?;
+        let own = (0..phones.len())
+            .filter_map(|h| {
+                let (distance, gamma, _, s) = self.closest(costs, phones, &table, h..h + 1)?;
+                Some(HypothesisMatch {
+                    text: texts.get(h).map(|t| t.to_string()).unwrap_or_default(),
+                    sentence: self.sentences[s].text.clone(),
+                    distance,
+                    confidence: gamma.value(),
+                })
+            })
+            .collect();
+        Some((m, each, own))
+    }
+
+    /// The best γ of each class for every hypothesis, and the best pair, from a search's table.
+    fn analyse_table(
+        &self,
+        costs: &Costs,
+        texts: &[&str],
+        phones: &[Vec<Phone>],
+        table: &[usize],
+    ) -> Option<(DocksMatch, Vec<[f64; 8]>)> {
+        let stride = self.max_length + 1;
         let mut overall = [0.0f64; 8];
         let mut each = Vec::with_capacity(phones.len());
-        // (distance, γ reversed, hypothesis) of the best pair so far.
-        let mut best: Option<(usize, std::cmp::Reverse<Confidence>, usize)> = None;
         for h in 0..phones.len() {
             let mut scores = [0.0f64; 8];
             for (label, score) in scores.iter_mut().enumerate() {
                 let row = &table[(h * 8 + label) * stride..(h * 8 + label + 1) * stride];
                 for (n, &d) in row.iter().enumerate().filter(|(_, &d)| d != usize::MAX) {
-                    let gamma = costs.confidence(d, n); // γA for unit costs
-                    *score = score.max(gamma.value());
-                    let key = (d, std::cmp::Reverse(gamma), h);
-                    if best.is_none_or(|b| key < b) {
-                        best = Some(key);
-                    }
+                    *score = score.max(costs.confidence(d, n).value()); // γA for unit costs
                 }
             }
             for (o, s) in overall.iter_mut().zip(scores) {
@@ -338,8 +386,39 @@ impl Docks {
             }
             each.push(scores);
         }
+        let (distance, gamma, h, s) = self.closest(costs, phones, table, 0..phones.len())?;
+        Some((
+            self.build_match(texts, h, s, distance, gamma, overall),
+            each,
+        ))
+    }
+
+    /// The closest (hypothesis, sentence) pair among the hypotheses `hs`: (distance, γ,
+    /// hypothesis, sentence). Ties in distance go to the higher γ (the longer sentence), then
+    /// to the earlier hypothesis; its sentence is the first, in file order, at that distance
+    /// with that γ.
+    fn closest(
+        &self,
+        costs: &Costs,
+        phones: &[Vec<Phone>],
+        table: &[usize],
+        hs: std::ops::Range<usize>,
+    ) -> Option<(usize, Confidence, usize, usize)> {
+        let stride = self.max_length + 1;
+        // (distance, γ reversed, hypothesis) of the best pair so far.
+        let mut best: Option<(usize, std::cmp::Reverse<Confidence>, usize)> = None;
+        for h in hs {
+            for label in 0..8 {
+                let row = &table[(h * 8 + label) * stride..(h * 8 + label + 1) * stride];
+                for (n, &d) in row.iter().enumerate().filter(|(_, &d)| d != usize::MAX) {
+                    let key = (d, std::cmp::Reverse(costs.confidence(d, n)), h);
+                    if best.is_none_or(|b| key < b) {
+                        best = Some(key);
+                    }
+                }
+            }
+        }
         let (distance, std::cmp::Reverse(gamma), h) = best?;
-        // The first sentence in file order at that distance with that γ.
         let mut candidates: Vec<usize> = (0..8)
             .flat_map(|label| (0..stride).map(move |n| (label, n)))
             .filter(|&(label, n)| {
@@ -353,10 +432,7 @@ impl Docks {
             .into_iter()
             .find(|&s| self.sentences[s].distance_with(costs, &phones[h]) == distance)
             .expect("a group's smallest distance is some sentence's");
-        Some((
-            self.build_match(texts, h, s, distance, gamma, overall),
-            each,
-        ))
+        Some((distance, gamma, h, s))
     }
 
     fn build_match(
