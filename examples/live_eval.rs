@@ -16,7 +16,8 @@ use anyhow::Context as _;
 use apprentice::advice::Label;
 use apprentice::speech::audio::read_wav;
 use apprentice::speech::{
-    manifest, Backend, BackendConfig, Lexicon, NbestParams, SpeechChannel, SpeechError, Verdict,
+    manifest, Backend, BackendConfig, ConfidenceParams, Lexicon, SpeechChannel, SpeechError,
+    Verdict,
 };
 
 fn main() -> anyhow::Result<()> {
@@ -91,10 +92,10 @@ fn main() -> anyhow::Result<()> {
     println!(
         "θρ sweep (live decoders): θρ, commands right and accepted, unrelated rejected, criterion"
     );
-    let defaults = NbestParams::default();
+    let defaults = ConfidenceParams::default();
     for k in -40..=40 {
         let theta = f64::from(k) * 0.25;
-        let p = NbestParams {
+        let p = ConfidenceParams {
             ratio_threshold: theta,
             ..defaults
         };

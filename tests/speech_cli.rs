@@ -12,7 +12,7 @@ use apprentice::lab::speech_eval::evaluate;
 use apprentice::lab::sweeps::{sweep_nbest_costs, verified_point, VerifiedPoint};
 use apprentice::speech::manifest::read_manifest;
 use apprentice::speech::{
-    pocketsphinx, Backend, ConfidenceRule, Costs, Gate, NbestGate, NbestParams, SpeechChannel,
+    pocketsphinx, Backend, ConfidenceParams, ConfidenceRule, Costs, Gate, NbestGate, SpeechChannel,
     SpottedCheck,
 };
 
@@ -196,7 +196,7 @@ fn the_verified_rule_is_the_whole_tuning_sets_choice() {
             .all(|v| !v.starts_with("flite") && !v.starts_with("piper")),
         "{voices:?}"
     );
-    let p = NbestParams::default();
+    let p = ConfidenceParams::default();
     let mut ch = SpeechChannel::new(Backend::Replay).unwrap();
     let report = evaluate(&mut ch, &items);
     assert!(report.failures.is_empty(), "{:?}", report.failures);
@@ -224,7 +224,7 @@ fn the_verified_rule_is_the_whole_tuning_sets_choice() {
             (
                 SpottedCheck {
                     nbest_agree: Some(NbestGate {
-                        ratio_below: list.ratio_below + d,
+                        ratio_below: list.ratio_below.map(|b| b + d),
                         ..list
                     }),
                     ..p.check
@@ -277,7 +277,7 @@ fn the_verified_rule_is_the_whole_tuning_sets_choice() {
 #[test]
 fn the_nbest_rules_costs_are_the_whole_tuning_sets_choice() {
     let items = read_manifest(&root().join("recordings/speech/tune-all.tsv")).unwrap();
-    let p = NbestParams::default();
+    let p = ConfidenceParams::default();
     let mut ch = SpeechChannel::new(Backend::Replay).unwrap();
     let rows = sweep_nbest_costs(&mut ch, &items, &p);
     assert_eq!(rows[0].0, p.nbest_costs, "{rows:?}");
@@ -394,7 +394,7 @@ fn the_product_rule_rejects_unrelated_speech_the_grammar_forces_onto_a_command()
         (Label::GoRight, true),
         "{right:?}"
     );
-    let theta = apprentice::speech::NbestParams::default().ratio_threshold;
+    let theta = apprentice::speech::ConfidenceParams::default().ratio_threshold;
     assert!(right.verdict.as_deref().is_some_and(|v| v.ratio > theta));
 }
 
@@ -599,13 +599,13 @@ fn the_microphones_decoders_verify_with_their_own_ratio_threshold() {
         live.push(chunk).unwrap();
     }
     let (r, _) = live.finish().unwrap();
-    let p = NbestParams::default();
+    let p = ConfidenceParams::default();
     assert!(p.live_ratio_threshold > p.ratio_threshold);
     let v = r.verdict.as_ref().expect("both searches ran");
     assert_eq!(v.label, Some(Label::GoRight));
     // The verified rule's decision at θρ (its gates move with θρ).
     let at = |v: &apprentice::speech::Verdict, theta: f64| {
-        let q = NbestParams {
+        let q = ConfidenceParams {
             ratio_threshold: theta,
             ..p
         };

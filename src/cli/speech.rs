@@ -15,8 +15,8 @@ use apprentice::speech::manifest::{read_manifest, DEFAULT_MANIFEST};
 use apprentice::speech::recognizer::timeout_from;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
 use apprentice::speech::{
-    mic, Backend, BackendConfig, ConfidenceRule, Costs, Gate, Matching, NbestGate, NbestParams,
-    OneBestParams, SpeechChannel, SpeechResult, SpottedCheck,
+    mic, Backend, BackendConfig, ConfidenceParams, ConfidenceRule, Costs, Gate, Matching,
+    NbestGate, OneBestParams, SpeechChannel, SpeechResult, SpottedCheck,
 };
 
 fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
@@ -260,13 +260,13 @@ pub struct SpeechEvalArgs {
     #[arg(long)]
     pub one_best: bool,
     /// The N-best confidence's acceptance threshold.
-    #[arg(long, default_value_t = NbestParams::default().accept)]
+    #[arg(long, default_value_t = ConfidenceParams::default().accept)]
     pub accept: f64,
     /// The N-best confidence's temperature T (recogniser score units).
-    #[arg(long, default_value_t = NbestParams::default().temperature)]
+    #[arg(long, default_value_t = ConfidenceParams::default().temperature)]
     pub temperature: f64,
     /// The verified confidence's θρ: the per-frame log-likelihood ratio where it is ½.
-    #[arg(long, default_value_t = NbestParams::default().ratio_threshold, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ConfidenceParams::default().ratio_threshold, allow_negative_numbers = true)]
     pub ratio_threshold: f64,
     /// Also draw accuracy against rejection over the threshold, both confidences, as a PNG.
     #[arg(long)]
@@ -282,12 +282,12 @@ pub struct SpeechEvalArgs {
     /// …its margin over the second-best class's γ at least…
     #[arg(long, default_value_t = OneBestParams::default().min_margin)]
     pub min_margin: f64,
-    /// …the recogniser's avg_logprob at least (`-inf`: no gate)…
-    #[arg(long, default_value_t = OneBestParams::default().min_logprob, allow_negative_numbers = true)]
-    pub min_logprob: f64,
-    /// …and its no_speech_prob at most (1: no gate).
-    #[arg(long, default_value_t = OneBestParams::default().max_no_speech)]
-    pub max_no_speech: f64,
+    /// …the recogniser's avg_logprob at least (no gate unless given)…
+    #[arg(long, allow_negative_numbers = true)]
+    pub min_logprob: Option<f64>,
+    /// …and its no_speech_prob at most (no gate unless given).
+    #[arg(long)]
+    pub max_no_speech: Option<f64>,
     /// The 1-best rule's matching: a phoneme of the text that the sentence lacks costs this
     /// many quarters of a substitution inside the sentence's span (4 with `--outside-cost 4`:
     /// the paper's Levenshtein matching)…
@@ -310,19 +310,19 @@ pub struct SpeechEvalArgs {
     /// The verified rule's agreement gate, `D:G:M` (the free 1-best of the grammar's class
     /// accepted by the 1-best rule at γ ≥ G and margin ≥ M, with ρ ≥ θρ − D; D may be `inf`),
     /// or `off`.
-    #[arg(long, default_value_t = gate_text(NbestParams::default().check.agree))]
+    #[arg(long, default_value_t = gate_text(ConfidenceParams::default().check.agree))]
     pub agree: String,
     /// The verified rule's N-best agreement gate, `D:C` (the N-best rule's label the
     /// grammar's with c(λ) ≥ C, ρ ≥ θρ − D; D may be `inf`), or `off`.
-    #[arg(long, default_value_t = nbest_gate_text(NbestParams::default().check.nbest_agree))]
+    #[arg(long, default_value_t = nbest_gate_text(ConfidenceParams::default().check.nbest_agree))]
     pub nbest_agree: String,
     /// The N-best rule's costs, in quarters of a substitution: an extra phoneme of a
     /// hypothesis inside the sentence's span (4 and `--nbest-outside-cost 4`: Levenshtein)…
-    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs }.quarters().0,
+    #[arg(long, default_value_t = Matching { costs: ConfidenceParams::default().nbest_costs }.quarters().0,
           value_parser = clap::value_parser!(u8).range(1..=4))]
     pub nbest_insertion_cost: u8,
     /// …and outside it.
-    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs }.quarters().1,
+    #[arg(long, default_value_t = Matching { costs: ConfidenceParams::default().nbest_costs }.quarters().1,
           value_parser = clap::value_parser!(u8).range(0..=4))]
     pub nbest_outside_cost: u8,
     /// Also sweep the verified rule's θρ and spotted check over these results and print the
@@ -349,7 +349,7 @@ fn parse_gate(text: &str) -> Result<Option<Gate>, String> {
         .collect::<Result<_, _>>()?;
     match f[..] {
         [ratio_below, min_gamma, min_margin] if ratio_below >= 0.0 => Ok(Some(Gate {
-            ratio_below,
+            ratio_below: Some(ratio_below).filter(|d| d.is_finite()),
             min_gamma,
             min_margin,
         })),
@@ -357,9 +357,19 @@ fn parse_gate(text: &str) -> Result<Option<Gate>, String> {
     }
 }
 
+/// A gate's bound below θρ as `D:…` says it: `inf` for none.
+fn bound_text(below: Option<f64>) -> String {
+    below.map_or("inf".into(), |d| d.to_string())
+}
+
 fn gate_text(gate: Option<Gate>) -> String {
     gate.map_or("off".into(), |g| {
-        format!("{}:{}:{}", g.ratio_below, g.min_gamma, g.min_margin)
+        format!(
+            "{}:{}:{}",
+            bound_text(g.ratio_below),
+            g.min_gamma,
+            g.min_margin
+        )
     })
 }
 
@@ -386,7 +396,7 @@ fn parse_nbest_gate(text: &str) -> Result<Option<NbestGate>, String> {
 
 fn nbest_gate_text(gate: Option<NbestGate>) -> String {
     gate.map_or("off".into(), |g| {
-        format!("{}:{}", g.ratio_below, g.min_confidence)
+        format!("{}:{}", bound_text(g.ratio_below), g.min_confidence)
     })
 }
 
@@ -414,7 +424,7 @@ fn print_ranked<P>(
 }
 
 /// The best settings of the verified rule, and where the given one and θρ alone stand.
-fn print_verified_sweep(points: &[VerifiedPoint], params: &NbestParams) {
+fn print_verified_sweep(points: &[VerifiedPoint], params: &ConfidenceParams) {
     let row = |rank: String, p: &VerifiedPoint| {
         println!(
             "  {rank:>6}  {}  right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
@@ -433,17 +443,17 @@ fn print_verified_sweep(points: &[VerifiedPoint], params: &NbestParams) {
 }
 
 /// The best settings of the 1-best rule over `report`, and where the given one stands.
-fn print_sweep(report: &Report, params: &NbestParams) {
+fn print_sweep(report: &Report, params: &ConfidenceParams) {
     let points = sweep_one_best(report, params.accept);
     let row = |rank: String, p: &OneBestPoint| {
         let o = &p.params;
         println!(
-            "  {rank:>6}  γ ≥ {:.2}  margin ≥ {:.2}  avg_logprob ≥ {:>5.2}  no_speech ≤ {:.1}  \
+            "  {rank:>6}  γ ≥ {:.2}  margin ≥ {:.2}  avg_logprob ≥ {:>5}  no_speech ≤ {:>3}  \
              right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
             o.min_gamma,
             o.min_margin,
-            o.min_logprob,
-            o.max_no_speech,
+            o.min_logprob.map_or("off".into(), |x| format!("{x:.2}")),
+            o.max_no_speech.map_or("off".into(), |x| format!("{x:.1}")),
             p.right,
             p.total,
             p.rejected,
@@ -457,7 +467,7 @@ fn print_sweep(report: &Report, params: &NbestParams) {
 
 /// The best matchings and thresholds of the 1-best rule, and where the given one and the
 /// paper's matching (at the given thresholds) stand.
-fn print_matching_sweep(points: &[OneBestPoint], params: &NbestParams) {
+fn print_matching_sweep(points: &[OneBestPoint], params: &ConfidenceParams) {
     let row = |rank: String, p: &OneBestPoint| {
         let o = &p.params;
         let (i, out) = o.matching.quarters();
@@ -516,7 +526,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     if let Some(s) = &args.speaker {
         items.retain(|i| i.speaker.contains(s.as_str()));
     }
-    let params = NbestParams {
+    let params = ConfidenceParams {
         accept: args.accept,
         temperature: args.temperature,
         ratio_threshold: args.ratio_threshold,
@@ -533,7 +543,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
                 .map_err(|e| anyhow::anyhow!("--nbest-agree: {e}"))?,
         },
         nbest_costs: Matching::new(args.nbest_insertion_cost, args.nbest_outside_cost).costs,
-        ..NbestParams::default()
+        ..ConfidenceParams::default()
     };
     let mut ch = match &args.transcripts {
         Some(t) => SpeechChannel::with_recognizer(

@@ -8,7 +8,7 @@ use super::speech_eval::{criterion, evaluate, Report};
 use crate::advice::Label;
 use crate::speech::manifest::Item;
 use crate::speech::{
-    Costs, Gate, Matching, NbestGate, NbestParams, OneBestParams, SpeechChannel, SpeechResult,
+    ConfidenceParams, Costs, Gate, Matching, NbestGate, OneBestParams, SpeechChannel, SpeechResult,
     SpottedCheck,
 };
 
@@ -38,11 +38,11 @@ pub fn one_best_grid() -> Vec<OneBestParams> {
     let step = |n: i32| f64::from(n) / 100.0;
     let gammas = (45..=95).step_by(5).map(step);
     let margins: Vec<f64> = (0..=40).step_by(5).map(step).collect();
-    let logprobs: Vec<f64> = std::iter::once(f64::NEG_INFINITY)
-        .chain((-150..=-30).step_by(10).map(step))
+    let logprobs: Vec<Option<f64>> = std::iter::once(None)
+        .chain((-150..=-30).step_by(10).map(step).map(Some))
         .collect();
-    let no_speech: Vec<f64> = std::iter::once(1.0)
-        .chain((10..=90).rev().step_by(10).map(step))
+    let no_speech: Vec<Option<f64>> = std::iter::once(None)
+        .chain((10..=90).rev().step_by(10).map(step).map(Some))
         .collect();
     let mut grid = Vec::new();
     for g in gammas {
@@ -148,7 +148,7 @@ pub fn matching_grid() -> Vec<Matching> {
 pub fn sweep_matching(
     channel: &mut SpeechChannel,
     items: &[Item],
-    params: &NbestParams,
+    params: &ConfidenceParams,
 ) -> Vec<OneBestPoint> {
     let step = |n: i32| f64::from(n) / 100.0;
     let mut points = Vec::new();
@@ -157,7 +157,7 @@ pub fn sweep_matching(
             matching,
             ..params.one_best
         };
-        channel.set_params(NbestParams {
+        channel.set_params(ConfidenceParams {
             one_best,
             ..*params
         });
@@ -208,6 +208,7 @@ pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
     let gates = |below: &[f64], gammas: &[f64], margins: &[f64]| {
         let mut g = vec![None];
         for &ratio_below in below {
+            let ratio_below = Some(ratio_below).filter(|d: &f64| d.is_finite());
             for &min_gamma in gammas {
                 for &min_margin in margins {
                     g.push(Some(Gate {
@@ -226,7 +227,16 @@ pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
         &[0.0, 0.1, 0.2],
     );
     let mut nbest_agrees = vec![None];
-    for ratio_below in [f64::INFINITY, 16.0, 8.0, 4.0, 3.0, 2.0, 1.0, 0.0] {
+    for ratio_below in [
+        None,
+        Some(16.0),
+        Some(8.0),
+        Some(4.0),
+        Some(3.0),
+        Some(2.0),
+        Some(1.0),
+        Some(0.0),
+    ] {
         for min_confidence in [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8] {
             nbest_agrees.push(Some(NbestGate {
                 ratio_below,
@@ -251,11 +261,11 @@ pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
 /// sentence rejected, whatever the setting.
 pub fn verified_point(
     report: &Report,
-    params: &NbestParams,
+    params: &ConfidenceParams,
     theta: f64,
     check: SpottedCheck,
 ) -> VerifiedPoint {
-    let p = NbestParams {
+    let p = ConfidenceParams {
         ratio_threshold: theta,
         check,
         ..*params
@@ -280,12 +290,12 @@ pub fn verified_point(
 /// Every setting of [`verified_grid`] over a report's verdicts, best first by the criterion;
 /// ties go to more rejected, then to fewer pieces of evidence, then to θρ nearest the
 /// default's, then to the grid's order.
-pub fn sweep_verified(report: &Report, params: &NbestParams) -> Vec<VerifiedPoint> {
+pub fn sweep_verified(report: &Report, params: &ConfidenceParams) -> Vec<VerifiedPoint> {
     let mut points: Vec<VerifiedPoint> = verified_grid()
         .into_iter()
         .map(|(theta, check)| verified_point(report, params, theta, check))
         .collect();
-    let base = NbestParams::default().ratio_threshold;
+    let base = ConfidenceParams::default().ratio_threshold;
     points.sort_by(|a, b| {
         b.criterion()
             .total_cmp(&a.criterion())
@@ -307,11 +317,11 @@ pub fn sweep_verified(report: &Report, params: &NbestParams) -> Vec<VerifiedPoin
 pub fn sweep_nbest_costs(
     channel: &mut SpeechChannel,
     items: &[Item],
-    params: &NbestParams,
+    params: &ConfidenceParams,
 ) -> Vec<(Costs, usize, usize, usize, usize)> {
     let mut rows = Vec::new();
     for m in matching_grid() {
-        channel.set_params(NbestParams {
+        channel.set_params(ConfidenceParams {
             nbest_costs: m.costs,
             ..*params
         });

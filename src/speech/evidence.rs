@@ -4,7 +4,7 @@
 
 use crate::advice::{Confidence, Label};
 
-use super::confidence::{self, ConfidenceRule, NbestParams, OneBestEvidence, Verdict};
+use super::confidence::{self, ConfidenceParams, ConfidenceRule, OneBestEvidence, Verdict};
 use super::docks::{Costs, Docks, DocksMatch, HypothesisMatch};
 use super::lexicon::Lexicon;
 use super::recognizer::{DomainDecode, Hypothesis};
@@ -48,7 +48,7 @@ impl Evidence {
         nbest: &[Hypothesis],
         domain: Option<&DomainDecode>,
         one_best: bool,
-        params: &NbestParams,
+        params: &ConfidenceParams,
     ) -> Option<Evidence> {
         let texts: Vec<&str> = nbest.iter().map(|h| h.text.as_str()).collect();
         let phones: Vec<_> = texts.iter().map(|t| lexicon.phonemes(t)).collect();
@@ -110,7 +110,7 @@ pub fn paper_rule(e: &Evidence) -> Decision {
 
 /// The N-best rule: argmax c(l) (ties to the paper's label, then to the first class), c(λ),
 /// rejected below the acceptance threshold.
-pub fn nbest_rule(e: &Evidence, params: &NbestParams) -> Decision {
+pub fn nbest_rule(e: &Evidence, params: &ConfidenceParams) -> Decision {
     let c = e.nbest_scores;
     let label = Label::ADVICE.into_iter().fold(e.paper.label, |best, l| {
         if c[l.index()] > c[best.index()] {
@@ -129,7 +129,7 @@ pub fn nbest_rule(e: &Evidence, params: &NbestParams) -> Decision {
 }
 
 /// The 1-best rule over the first hypothesis's evidence (gathered for it).
-pub fn one_best_rule(e: &Evidence, params: &NbestParams) -> Decision {
+pub fn one_best_rule(e: &Evidence, params: &ConfidenceParams) -> Decision {
     let (gammas, one_best) = e.one_best.expect("gathered for the 1-best rule");
     let p = &params.one_best;
     let confidence = Confidence::clamped(one_best.confidence(p));
@@ -143,7 +143,7 @@ pub fn one_best_rule(e: &Evidence, params: &NbestParams) -> Decision {
 
 /// The product's verified rule over the domain search's verdict: without a whole command
 /// sentence, nothing to verify and no advice.
-pub fn verified_rule(e: &Evidence, verdict: &Verdict, params: &NbestParams) -> Decision {
+pub fn verified_rule(e: &Evidence, verdict: &Verdict, params: &ConfidenceParams) -> Decision {
     match verdict.decision {
         Some((label, c)) => {
             let confidence = Confidence::clamped(c);
@@ -174,7 +174,7 @@ pub fn effective_rule(rule: ConfidenceRule, e: &Evidence, hypotheses: usize) -> 
 }
 
 /// The decision of `rule` (as [`effective_rule`] gives it).
-pub fn decide(rule: ConfidenceRule, e: &Evidence, params: &NbestParams) -> Decision {
+pub fn decide(rule: ConfidenceRule, e: &Evidence, params: &ConfidenceParams) -> Decision {
     match (rule, &e.verdict) {
         (ConfidenceRule::Paper, _) => paper_rule(e),
         (ConfidenceRule::OneBest, _) => one_best_rule(e, params),

@@ -36,7 +36,7 @@ use crate::error::InputError;
 
 pub use audio::Audio;
 pub use confidence::{
-    ConfidenceRule, Gate, Matching, NbestGate, NbestParams, OneBestEvidence, OneBestParams,
+    ConfidenceParams, ConfidenceRule, Gate, Matching, NbestGate, OneBestEvidence, OneBestParams,
     SpottedCheck, Verdict,
 };
 pub use docks::{Costs, Docks, DocksMatch, HypothesisMatch};
@@ -209,7 +209,7 @@ pub struct SpeechChannel {
     lexicon: Lexicon,
     docks: Docks,
     rule: ConfidenceRule,
-    params: NbestParams,
+    params: ConfidenceParams,
     /// How many hypotheses of a list DOCKS looks at (1: a 1-best recogniser's view).
     limit: usize,
     /// Whether the domain search's result (when the recogniser has one) is used.
@@ -248,7 +248,7 @@ impl SpeechChannel {
             lexicon,
             docks,
             rule: ConfidenceRule::default(),
-            params: NbestParams::default(),
+            params: ConfidenceParams::default(),
             limit: NBEST,
             use_domain: true,
             last_matches: Default::default(),
@@ -275,13 +275,13 @@ impl SpeechChannel {
     }
 
     /// The same channel with other N-best confidence parameters.
-    pub fn with_params(mut self, params: NbestParams) -> SpeechChannel {
+    pub fn with_params(mut self, params: ConfidenceParams) -> SpeechChannel {
         self.params = params;
         self
     }
 
     /// Sets other N-best confidence parameters (as [`SpeechChannel::with_params`]).
-    pub fn set_params(&mut self, params: NbestParams) {
+    pub fn set_params(&mut self, params: ConfidenceParams) {
         self.params = params;
     }
 
@@ -365,7 +365,7 @@ impl SpeechChannel {
     fn match_decoded_with(
         &self,
         decoded: Decoded,
-        params: &NbestParams,
+        params: &ConfidenceParams,
     ) -> Result<SpeechResult, SpeechError> {
         let Decoded { nbest, domain } = decoded;
         let mut nbest = dedup_nbest(nbest);
@@ -457,7 +457,7 @@ impl Live<'_> {
         };
         // The microphone's decoders verify with their own θρ; a recogniser that decoded the
         // whole audio at the end is verified as a file is.
-        let params = NbestParams {
+        let params = ConfidenceParams {
             ratio_threshold: if live {
                 self.channel.params.live_ratio_threshold
             } else {

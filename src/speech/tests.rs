@@ -102,7 +102,7 @@ fn a_command_word_deep_in_the_list_of_unrelated_speech_is_rejected() {
     let mut product = SpeechChannel::with_recognizer(Box::new(Scored(heard)), lexicon());
     let r = product.recognize_audio(&audio).unwrap();
     assert!(!r.accepted, "{r:?}");
-    assert!(r.confidence.value() < NbestParams::default().accept);
+    assert!(r.confidence.value() < ConfidenceParams::default().accept);
     assert_eq!(r.advice(), None);
     assert_eq!(r.recognition().label, Label::Still);
     assert_eq!(r.recognition().scores, [0.0; 8]);
@@ -152,7 +152,7 @@ fn the_product_rule_verifies_the_grammar_sentence_against_the_open_vocabulary() 
     // θρ + 1): the grammar's label, accepted, although DOCKS on the N-best alone finds
     // nothing.
     let heard = vec![("the bed", -26_700.0), ("the dead of", -26_800.0)];
-    let rho = NbestParams::default().ratio_threshold + 1.0;
+    let rho = ConfidenceParams::default().ratio_threshold + 1.0;
     let mut ch = SpeechChannel::with_recognizer(
         Box::new(Verified(
             heard.clone(),
@@ -219,9 +219,9 @@ fn a_single_text_unsure_of_speech_or_far_from_every_command_is_rejected() {
             avg_logprob: Some(-0.4),
             ..Hypothesis::new(text, None)
         };
-        let params = NbestParams {
+        let params = ConfidenceParams {
             one_best,
-            ..NbestParams::default()
+            ..ConfidenceParams::default()
         };
         SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone())
             .with_params(params)
@@ -239,7 +239,7 @@ fn a_single_text_unsure_of_speech_or_far_from_every_command_is_rejected() {
     // With a no-speech gate (off by default), a text the recogniser thinks was likely
     // not speech is rejected.
     let gated = OneBestParams {
-        max_no_speech: 0.4,
+        max_no_speech: Some(0.4),
         ..defaults
     };
     assert!(heard("pick up the cup", 0.05, gated).accepted);
@@ -248,12 +248,12 @@ fn a_single_text_unsure_of_speech_or_far_from_every_command_is_rejected() {
 
 /// The 1-best rule's result for one text under `matching` (default thresholds).
 fn one_text(text: &str, matching: Matching) -> SpeechResult {
-    let params = NbestParams {
+    let params = ConfidenceParams {
         one_best: OneBestParams {
             matching,
             ..OneBestParams::default()
         },
-        ..NbestParams::default()
+        ..ConfidenceParams::default()
     };
     SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone())
         .with_params(params)

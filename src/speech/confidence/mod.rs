@@ -48,7 +48,7 @@ pub enum ConfidenceRule {
 
 /// The parameters of the N-best confidence (chosen on the tuning recordings only).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct NbestParams {
+pub struct ConfidenceParams {
     /// T: the score difference (recogniser units) that weighs a hypothesis e⁻¹ times less.
     pub temperature: f64,
     /// ρ: the weight ratio of consecutive hypotheses when the list has no scores.
@@ -82,9 +82,9 @@ fn logistic(x: f64) -> f64 {
     1.0 / (1.0 + (-x).exp())
 }
 
-impl Default for NbestParams {
+impl Default for ConfidenceParams {
     fn default() -> Self {
-        NbestParams {
+        ConfidenceParams {
             temperature: 400.0,
             rank_decay: 0.5,
             accept: 0.5,
@@ -99,7 +99,7 @@ impl Default for NbestParams {
 }
 
 /// The weight of every hypothesis, summing to 1 (empty for an empty list).
-pub fn weights(nbest: &[Hypothesis], params: &NbestParams) -> Vec<f64> {
+pub fn weights(nbest: &[Hypothesis], params: &ConfidenceParams) -> Vec<f64> {
     let scores: Option<Vec<f64>> = nbest.iter().map(|h| h.score).collect();
     let raw: Vec<f64> = match scores {
         Some(s) if !s.is_empty() && params.temperature > 0.0 => {

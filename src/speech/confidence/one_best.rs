@@ -15,10 +15,11 @@ pub struct OneBestParams {
     pub min_gamma: f64,
     /// …at least this far above the second-best class's γ…
     pub min_margin: f64,
-    /// …the recogniser's mean token log-probability at least this (when it gives one)…
-    pub min_logprob: f64,
-    /// …and its no-speech probability at most this (when it gives one).
-    pub max_no_speech: f64,
+    /// …the recogniser's mean token log-probability at least this (when it gives one; `None`:
+    /// no gate)…
+    pub min_logprob: Option<f64>,
+    /// …and its no-speech probability at most this (when it gives one; `None`: no gate).
+    pub max_no_speech: Option<f64>,
     /// How the text is matched for γ and the margin (the paper's Levenshtein distance, or the
     /// spotting costs).
     #[serde(default = "Matching::paper")]
@@ -84,8 +85,8 @@ impl Default for OneBestParams {
         OneBestParams {
             min_gamma: 0.65,
             min_margin: 0.1,
-            min_logprob: f64::NEG_INFINITY,
-            max_no_speech: 1.0,
+            min_logprob: None,
+            max_no_speech: None,
             matching: Matching::new(2, 2),
         }
     }
@@ -145,11 +146,11 @@ impl OneBestEvidence {
         let [sg, sm, sl, sn] = ONE_BEST_SCALES;
         let mut c =
             logistic(self.gamma, p.min_gamma, sg).min(logistic(self.margin, p.min_margin, sm));
-        if let Some(x) = self.avg_logprob.filter(|_| p.min_logprob.is_finite()) {
-            c = c.min(logistic(x, p.min_logprob, sl));
+        if let (Some(x), Some(t)) = (self.avg_logprob, p.min_logprob) {
+            c = c.min(logistic(x, t, sl));
         }
-        if let Some(x) = self.no_speech_prob.filter(|_| p.max_no_speech < 1.0) {
-            c = c.min(logistic(p.max_no_speech, x, sn));
+        if let (Some(x), Some(t)) = (self.no_speech_prob, p.max_no_speech) {
+            c = c.min(logistic(t, x, sn));
         }
         // γ = 0 (nothing alike) is no evidence for any class at all.
         if self.gamma <= 0.0 {

@@ -16,8 +16,8 @@ fn the_one_best_rule_accepts_only_when_every_piece_of_evidence_passes() {
     let p = OneBestParams {
         min_gamma: 0.6,
         min_margin: 0.1,
-        min_logprob: -1.0,
-        max_no_speech: 0.4,
+        min_logprob: Some(-1.0),
+        max_no_speech: Some(0.4),
         matching: Matching::paper(),
     };
     let mut g = [0.0; 8];
@@ -58,7 +58,7 @@ fn the_one_best_rule_accepts_only_when_every_piece_of_evidence_passes() {
 
 #[test]
 fn weights_follow_the_scores_or_the_rank() {
-    let p = NbestParams::default();
+    let p = ConfidenceParams::default();
     let h = |s: Option<f64>| Hypothesis::new("x", s);
     let w = weights(&[h(Some(-1000.0)), h(Some(-1400.0))], &p);
     // e^0 : e^-1, normalised.
@@ -96,7 +96,7 @@ fn domain(nbest: &[(&str, f64)], acoustic: f64, open: f64) -> DomainDecode {
 #[test]
 fn the_verdict_takes_the_grammar_label_and_the_likelihood_ratio() {
     let lex = Lexicon::bundled();
-    let p = NbestParams::default();
+    let p = ConfidenceParams::default();
     // The grammar's path fits 5 units a frame better than the free one: ρ = 5 > θρ.
     let v = Verdict::new(
         &domain(
@@ -132,12 +132,12 @@ fn the_verdict_takes_the_grammar_label_and_the_likelihood_ratio() {
 #[test]
 fn the_free_searchs_agreement_accepts_a_grammar_label_the_ratio_alone_rejects() {
     let lex = Lexicon::bundled();
-    let p = NbestParams::default();
+    let p = ConfidenceParams::default();
     let (agree, list) = (p.check.agree.unwrap(), p.check.nbest_agree.unwrap());
     // ρ one unit a frame under θρ: rejected on the ratio alone.
     let ratio = p.ratio_threshold - 1.0;
     let d = domain(&[("go left", -4000.0)], -3000.0 + 100.0 * ratio, -3000.0);
-    let off = NbestParams {
+    let off = ConfidenceParams {
         check: SpottedCheck::OFF,
         ..p
     };
@@ -163,7 +163,7 @@ fn the_free_searchs_agreement_accepts_a_grammar_label_the_ratio_alone_rejects() 
     let v = Verdict::new(&d, lex, &p).checked(heard, (Label::Get, &other), &p);
     assert!(v.decision.unwrap().1 < 0.5 && v.decision.unwrap().0 == Label::GoLeft);
     // ρ far below θρ: neither gate's bound on ρ lets it through.
-    let far = p.ratio_threshold - agree.ratio_below.max(list.ratio_below) - 8.0;
+    let far = p.ratio_threshold - agree.ratio_below.unwrap().max(list.ratio_below.unwrap()) - 8.0;
     let d = domain(&[("go left", -4000.0)], -3000.0 + 100.0 * far, -3000.0);
     let v = Verdict::new(&d, lex, &p).checked(free, (Label::GoLeft, &c), &p);
     assert!(v.decision.unwrap().1 < 0.5, "{v:?}");
@@ -172,7 +172,7 @@ fn the_free_searchs_agreement_accepts_a_grammar_label_the_ratio_alone_rejects() 
 #[test]
 fn no_whole_sentence_or_a_better_other_class_gives_no_confidence() {
     let lex = Lexicon::bundled();
-    let p = NbestParams::default();
+    let p = ConfidenceParams::default();
     // The best path stopped inside a sentence: no label at all.
     let v = Verdict::new(
         &domain(

@@ -5,17 +5,17 @@
 use serde::{Deserialize, Serialize};
 
 use super::one_best::{OneBestEvidence, OneBestParams, ONE_BEST_SCALES};
-use super::{logistic, NbestParams};
+use super::{logistic, ConfidenceParams};
 use crate::advice::Label;
 use crate::speech::lexicon::Lexicon;
 use crate::speech::recognizer::{DomainDecode, Hypothesis};
 
 /// One use of the free search's spotted 1-best by the verified rule: the 1-best rule with
 /// these thresholds must accept it, and ρ must be at most `ratio_below` under θρ
-/// (∞: no bound on ρ).
+/// (`None`: no bound on ρ).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Gate {
-    pub ratio_below: f64,
+    pub ratio_below: Option<f64>,
     pub min_gamma: f64,
     pub min_margin: f64,
 }
@@ -23,18 +23,15 @@ pub struct Gate {
 impl Gate {
     /// c = min(σ((ρ − (θρ − d))/S), the 1-best rule's confidence of `free` at these
     /// thresholds).
-    fn confidence(&self, ratio: f64, free: &OneBestEvidence, params: &NbestParams) -> f64 {
+    fn confidence(&self, ratio: f64, free: &OneBestEvidence, params: &ConfidenceParams) -> f64 {
         let p = OneBestParams {
             min_gamma: self.min_gamma,
             min_margin: self.min_margin,
             ..params.one_best
         };
-        let floor = params.ratio_threshold - self.ratio_below;
-        let by_ratio = if floor.is_finite() {
-            logistic((ratio - floor) / params.ratio_scale)
-        } else {
-            1.0
-        };
+        let by_ratio = self.ratio_below.map_or(1.0, |below| {
+            logistic((ratio - (params.ratio_threshold - below)) / params.ratio_scale)
+        });
         by_ratio.min(free.confidence(&p))
     }
 }
@@ -53,10 +50,11 @@ pub struct SpottedCheck {
     pub nbest_agree: Option<NbestGate>,
 }
 
-/// The N-best rule's agreement: c(λ) at least `min_confidence`, ρ at least θρ − `ratio_below`.
+/// The N-best rule's agreement: c(λ) at least `min_confidence`, ρ at least θρ − `ratio_below`
+/// (`None`: no bound on ρ).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NbestGate {
-    pub ratio_below: f64,
+    pub ratio_below: Option<f64>,
     pub min_confidence: f64,
 }
 
@@ -67,12 +65,12 @@ impl Default for SpottedCheck {
         // right and accepted, 54/60 unrelated rejected (θρ = −0.45 alone: 221 and 48).
         SpottedCheck {
             agree: Some(Gate {
-                ratio_below: 4.0,
+                ratio_below: Some(4.0),
                 min_gamma: 0.5,
                 min_margin: 0.1,
             }),
             nbest_agree: Some(NbestGate {
-                ratio_below: 2.0,
+                ratio_below: Some(2.0),
                 min_confidence: 0.4,
             }),
         }
@@ -133,7 +131,7 @@ impl Verdict {
     /// decoder's best (negative margin: the search is not sure of the class). Another class's
     /// score is c weighed down by how far its best sentence's path score s_l is behind
     /// (exp((s_l − s_1) / T), as in the N-best weights).
-    pub fn new(domain: &DomainDecode, lexicon: &Lexicon, params: &NbestParams) -> Verdict {
+    pub fn new(domain: &DomainDecode, lexicon: &Lexicon, params: &ConfidenceParams) -> Verdict {
         let ratio = domain.ratio();
         let label_of = |text: &str| {
             lexicon
@@ -190,7 +188,7 @@ impl Verdict {
         mut self,
         free: OneBestEvidence,
         nbest: (Label, &[f64; 8]),
-        p: &NbestParams,
+        p: &ConfidenceParams,
     ) -> Self {
         self.free = Some(free);
         self.nbest_support = self.label.map(|l| (nbest.1[l.index()], nbest.0 == l));
@@ -204,14 +202,14 @@ impl Verdict {
     /// rule ([`SpottedCheck`], each only when set). Another class's score is c weighed down
     /// by how far its best sentence's path score s_l is behind (exp((s_l − s_1)/T), as in
     /// the N-best weights).
-    fn decide(&mut self, p: &NbestParams) {
+    fn decide(&mut self, p: &ConfidenceParams) {
         self.decision = self.decision_under(p);
         let c = self.decision.map_or(0.0, |(_, c)| c);
         self.scores = self.lattice.map(|w| c * w);
     }
 
     /// The class and confidence under other parameters ([`Verdict::decide`]).
-    pub fn decision_under(&self, p: &NbestParams) -> Option<(Label, f64)> {
+    pub fn decision_under(&self, p: &ConfidenceParams) -> Option<(Label, f64)> {
         let check = &p.check;
         let mut c = match (self.label, self.margin) {
             (None, _) => 0.0,
@@ -220,12 +218,9 @@ impl Verdict {
         };
         let free = self.free.as_ref();
         if let (Some(gate), Some((support, true))) = (check.nbest_agree, self.nbest_support) {
-            let floor = p.ratio_threshold - gate.ratio_below;
-            let by_ratio = if floor.is_finite() {
-                logistic((self.ratio - floor) / p.ratio_scale)
-            } else {
-                1.0
-            };
+            let by_ratio = gate.ratio_below.map_or(1.0, |below| {
+                logistic((self.ratio - (p.ratio_threshold - below)) / p.ratio_scale)
+            });
             let by_list = logistic((support - gate.min_confidence) / ONE_BEST_SCALES[0]);
             c = c.max(by_ratio.min(by_list));
         }
