@@ -15,14 +15,25 @@ use std::time::Duration;
 use anyhow::Context as _;
 use apprentice::advice::Label;
 use apprentice::speech::audio::read_wav;
-use apprentice::speech::{eval, Backend, NbestParams, SpeechChannel, SpeechError, Verdict};
+use apprentice::speech::{
+    manifest, Backend, BackendConfig, ConfidenceParams, Lexicon, SpeechChannel, SpeechError,
+    Verdict,
+};
 
 fn main() -> anyhow::Result<()> {
     let manifest = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "recordings/speech/tune.tsv".into());
-    let items = eval::read_manifest(Path::new(&manifest))?;
-    let mut channel = SpeechChannel::new(Backend::Pocketsphinx)?;
+    let items = manifest::read_manifest(Path::new(&manifest))?;
+    // Decoder options to try, as `apprentice` takes them (the library reads no environment).
+    let config = BackendConfig {
+        pocketsphinx_args: std::env::var("APPRENTICE_POCKETSPHINX_ARGS")
+            .map(|a| a.split_whitespace().map(str::to_string).collect())
+            .unwrap_or_default(),
+        ..BackendConfig::default()
+    };
+    let mut channel =
+        SpeechChannel::with_config(Backend::Pocketsphinx, &config, Lexicon::bundled().clone())?;
     let (mut right, mut accepted, mut commands, mut rejected, mut unrelated) = (0, 0, 0, 0, 0);
     let mut finish = Vec::with_capacity(items.len());
     let mut empty = 0;
@@ -81,10 +92,10 @@ fn main() -> anyhow::Result<()> {
     println!(
         "θρ sweep (live decoders): θρ, commands right and accepted, unrelated rejected, criterion"
     );
-    let defaults = NbestParams::default();
+    let defaults = ConfidenceParams::default();
     for k in -40..=40 {
         let theta = f64::from(k) * 0.25;
-        let p = NbestParams {
+        let p = ConfidenceParams {
             ratio_threshold: theta,
             ..defaults
         };
@@ -92,7 +103,7 @@ fn main() -> anyhow::Result<()> {
         for (label, verdict) in &evidence {
             let decided = verdict
                 .as_ref()
-                .and_then(|v| v.decision_under(&p).0)
+                .and_then(|v| v.decision_under(&p))
                 .filter(|(_, c)| *c >= p.accept)
                 .map(|(l, _)| l);
             match label {

@@ -13,6 +13,7 @@ pub mod experiment;
 pub mod fusion;
 pub mod gesture;
 pub mod io;
+pub mod lab;
 pub mod learn;
 pub mod plot;
 pub mod speech;

@@ -4,17 +4,19 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use apprentice::speech::eval::{
-    evaluate, read_manifest, sweep_matching, sweep_nbest_costs, sweep_one_best, sweep_verified,
-    VerifiedPoint, DEFAULT_MANIFEST, REJECT_BELOW,
+use apprentice::lab::roc::{self, Which};
+use apprentice::lab::speech_eval::{evaluate, Report, REJECT_BELOW};
+use apprentice::lab::sweeps::{
+    sweep_matching, sweep_nbest_costs, sweep_one_best, sweep_verified, OneBestPoint, VerifiedPoint,
 };
+use apprentice::lab::transcripts::Transcripts;
 use apprentice::speech::lexicon::Lexicon;
+use apprentice::speech::manifest::{read_manifest, DEFAULT_MANIFEST};
+use apprentice::speech::recognizer::timeout_from;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
-use apprentice::speech::roc::{self, Which};
-use apprentice::speech::transcripts::Transcripts;
 use apprentice::speech::{
-    mic, Backend, BackendConfig, ConfidenceRule, Costs, Gate, Margin, Matching, NbestGate,
-    NbestParams, OneBestParams, SpeechChannel, SpeechResult, SpottedCheck,
+    mic, Backend, BackendConfig, ConfidenceParams, ConfidenceRule, Costs, Gate, Matching,
+    NbestGate, OneBestParams, SpeechChannel, SpeechResult, SpottedCheck,
 };
 
 fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
@@ -24,12 +26,50 @@ fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
     })
 }
 
+/// The recognisers' configuration from the environment: `APPRENTICE_GOOGLE_ENDPOINT`,
+/// `APPRENTICE_GOOGLE_API_KEY` (or `GOOGLE_API_KEY`), `APPRENTICE_OPENAI_BASE_URL`,
+/// `APPRENTICE_OPENAI_API_KEY` (or `OPENAI_API_KEY`), `APPRENTICE_OPENAI_MODEL`,
+/// `APPRENTICE_SPEECH_LANGUAGE`, `APPRENTICE_SPEECH_TIMEOUT` (seconds),
+/// `APPRENTICE_POCKETSPHINX_MODEL`, `APPRENTICE_POCKETSPHINX_LOG`,
+/// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options), `APPRENTICE_DENOISE`.
+/// A timeout that is not usable as given is said on stderr.
+pub fn backend_config() -> BackendConfig {
+    let var = |names: &[&str]| {
+        names
+            .iter()
+            .find_map(|n| std::env::var(n).ok().filter(|v| !v.trim().is_empty()))
+    };
+    BackendConfig {
+        google_endpoint: var(&["APPRENTICE_GOOGLE_ENDPOINT"]),
+        google_api_key: var(&["APPRENTICE_GOOGLE_API_KEY"]),
+        google_generic_key: var(&["GOOGLE_API_KEY"]),
+        openai_base_url: var(&["APPRENTICE_OPENAI_BASE_URL"]),
+        openai_api_key: var(&["APPRENTICE_OPENAI_API_KEY"]),
+        openai_generic_key: var(&["OPENAI_API_KEY"]),
+        openai_model: var(&["APPRENTICE_OPENAI_MODEL"]),
+        language: var(&["APPRENTICE_SPEECH_LANGUAGE"]),
+        timeout: var(&["APPRENTICE_SPEECH_TIMEOUT"]).map(|v| {
+            let (timeout, note) = timeout_from(&v);
+            if let Some(note) = note {
+                eprintln!("apprentice: APPRENTICE_SPEECH_TIMEOUT={v}: {note}");
+            }
+            timeout
+        }),
+        pocketsphinx_model: var(&["APPRENTICE_POCKETSPHINX_MODEL"]).map(Into::into),
+        pocketsphinx_log: var(&["APPRENTICE_POCKETSPHINX_LOG"]).map(Into::into),
+        pocketsphinx_args: var(&["APPRENTICE_POCKETSPHINX_ARGS"])
+            .map(|a| a.split_whitespace().map(str::to_string).collect())
+            .unwrap_or_default(),
+        denoise: var(&["APPRENTICE_DENOISE"]),
+    }
+}
+
 fn channel(
     asr: Backend,
     sentences: Option<&Path>,
     rule: ConfidenceRule,
 ) -> anyhow::Result<SpeechChannel> {
-    let ch = SpeechChannel::with_config(asr, &BackendConfig::from_env(), lexicon(sentences)?)
+    let ch = SpeechChannel::with_config(asr, &backend_config(), lexicon(sentences)?)
         .with_context(|| format!("cannot start the {asr} recogniser"))?;
     Ok(ch.with_rule(rule))
 }
@@ -220,13 +260,13 @@ pub struct SpeechEvalArgs {
     #[arg(long)]
     pub one_best: bool,
     /// The N-best confidence's acceptance threshold.
-    #[arg(long, default_value_t = NbestParams::default().accept)]
+    #[arg(long, default_value_t = ConfidenceParams::default().accept)]
     pub accept: f64,
     /// The N-best confidence's temperature T (recogniser score units).
-    #[arg(long, default_value_t = NbestParams::default().temperature)]
+    #[arg(long, default_value_t = ConfidenceParams::default().temperature)]
     pub temperature: f64,
     /// The verified confidence's θρ: the per-frame log-likelihood ratio where it is ½.
-    #[arg(long, default_value_t = NbestParams::default().ratio_threshold, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ConfidenceParams::default().ratio_threshold, allow_negative_numbers = true)]
     pub ratio_threshold: f64,
     /// Also draw accuracy against rejection over the threshold, both confidences, as a PNG.
     #[arg(long)]
@@ -242,62 +282,47 @@ pub struct SpeechEvalArgs {
     /// …its margin over the second-best class's γ at least…
     #[arg(long, default_value_t = OneBestParams::default().min_margin)]
     pub min_margin: f64,
-    /// …the recogniser's avg_logprob at least (`-inf`: no gate)…
-    #[arg(long, default_value_t = OneBestParams::default().min_logprob, allow_negative_numbers = true)]
-    pub min_logprob: f64,
-    /// …and its no_speech_prob at most (1: no gate).
-    #[arg(long, default_value_t = OneBestParams::default().max_no_speech)]
-    pub max_no_speech: f64,
+    /// …the recogniser's avg_logprob at least (no gate unless given)…
+    #[arg(long, allow_negative_numbers = true)]
+    pub min_logprob: Option<f64>,
+    /// …and its no_speech_prob at most (no gate unless given).
+    #[arg(long)]
+    pub max_no_speech: Option<f64>,
     /// The 1-best rule's matching: a phoneme of the text that the sentence lacks costs this
-    /// many quarters of a substitution inside the sentence's span (4 with `--outside-cost 4
-    /// --margin gamma`: the paper's Levenshtein matching)…
+    /// many quarters of a substitution inside the sentence's span (4 with `--outside-cost 4`:
+    /// the paper's Levenshtein matching)…
     #[arg(long, default_value_t = OneBestParams::default().matching.quarters().0,
           value_parser = clap::value_parser!(u8).range(1..=4))]
     pub insertion_cost: u8,
-    /// …before or after the span (at most the insertion cost)…
+    /// …and before or after the span (at most the insertion cost).
     #[arg(long, default_value_t = OneBestParams::default().matching.quarters().1,
           value_parser = clap::value_parser!(u8).range(0..=4))]
     pub outside_cost: u8,
-    /// …and the margin is the difference of γ or the between-class margin.
-    #[arg(long, value_enum, default_value_t = OneBestParams::default().matching.margin)]
-    pub margin: Margin,
     /// Also sweep the 1-best rule's thresholds over these results and print the best settings
     /// (how its defaults were chosen, on the tuning set).
     #[arg(long)]
     pub sweep_one_best: bool,
-    /// Also sweep the 1-best rule's matchings (costs and margin) with its γ and margin
+    /// Also sweep the 1-best rule's matchings (costs) with its γ and margin
     /// thresholds and print the best (how the product's matching was chosen, on the tuning
     /// set).
     #[arg(long)]
     pub sweep_matching: bool,
-    /// The verified rule's veto: the open vocabulary's 1-best (spotted) must have at least
-    /// this γ for the grammar's class (0: off).
-    #[arg(long, default_value_t = NbestParams::default().check.min_free_gamma)]
-    pub veto_gamma: f64,
     /// The verified rule's agreement gate, `D:G:M` (the free 1-best of the grammar's class
     /// accepted by the 1-best rule at γ ≥ G and margin ≥ M, with ρ ≥ θρ − D; D may be `inf`),
     /// or `off`.
-    #[arg(long, default_value_t = gate_text(NbestParams::default().check.agree))]
+    #[arg(long, default_value_t = gate_text(ConfidenceParams::default().check.agree))]
     pub agree: String,
-    /// The verified rule's relabelling gate (the free 1-best of another class), `D:G:M` or
-    /// `off`.
-    #[arg(long, default_value_t = gate_text(NbestParams::default().check.relabel))]
-    pub relabel: String,
-    /// The verified rule's N-best veto: the N-best rule's c(λ) of the grammar's class at
-    /// least this (0: off).
-    #[arg(long, default_value_t = NbestParams::default().check.min_nbest)]
-    pub nbest_veto: f64,
     /// The verified rule's N-best agreement gate, `D:C` (the N-best rule's label the
     /// grammar's with c(λ) ≥ C, ρ ≥ θρ − D; D may be `inf`), or `off`.
-    #[arg(long, default_value_t = nbest_gate_text(NbestParams::default().check.nbest_agree))]
+    #[arg(long, default_value_t = nbest_gate_text(ConfidenceParams::default().check.nbest_agree))]
     pub nbest_agree: String,
     /// The N-best rule's costs, in quarters of a substitution: an extra phoneme of a
     /// hypothesis inside the sentence's span (4 and `--nbest-outside-cost 4`: Levenshtein)…
-    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs, margin: Margin::Gamma }.quarters().0,
+    #[arg(long, default_value_t = Matching { costs: ConfidenceParams::default().nbest_costs }.quarters().0,
           value_parser = clap::value_parser!(u8).range(1..=4))]
     pub nbest_insertion_cost: u8,
     /// …and outside it.
-    #[arg(long, default_value_t = Matching { costs: NbestParams::default().nbest_costs, margin: Margin::Gamma }.quarters().1,
+    #[arg(long, default_value_t = Matching { costs: ConfidenceParams::default().nbest_costs }.quarters().1,
           value_parser = clap::value_parser!(u8).range(0..=4))]
     pub nbest_outside_cost: u8,
     /// Also sweep the verified rule's θρ and spotted check over these results and print the
@@ -324,7 +349,7 @@ fn parse_gate(text: &str) -> Result<Option<Gate>, String> {
         .collect::<Result<_, _>>()?;
     match f[..] {
         [ratio_below, min_gamma, min_margin] if ratio_below >= 0.0 => Ok(Some(Gate {
-            ratio_below,
+            ratio_below: Some(ratio_below).filter(|d| d.is_finite()),
             min_gamma,
             min_margin,
         })),
@@ -332,20 +357,26 @@ fn parse_gate(text: &str) -> Result<Option<Gate>, String> {
     }
 }
 
+/// A gate's bound below θρ as `D:…` says it: `inf` for none.
+fn bound_text(below: Option<f64>) -> String {
+    below.map_or("inf".into(), |d| d.to_string())
+}
+
 fn gate_text(gate: Option<Gate>) -> String {
     gate.map_or("off".into(), |g| {
-        format!("{}:{}:{}", g.ratio_below, g.min_gamma, g.min_margin)
+        format!(
+            "{}:{}:{}",
+            bound_text(g.ratio_below),
+            g.min_gamma,
+            g.min_margin
+        )
     })
 }
 
 fn check_text(theta: f64, c: &SpottedCheck) -> String {
     format!(
-        "θρ {theta:>5.2}  veto γ ≥ {:.2}  agree {:<14}  relabel {:<14}  N-best veto ≥ {:.2}  \
-         N-best agree {:<9}",
-        c.min_free_gamma,
+        "θρ {theta:>5.2}  agree {:<14}  N-best agree {:<9}",
         gate_text(c.agree),
-        gate_text(c.relabel),
-        c.min_nbest,
         nbest_gate_text(c.nbest_agree)
     )
 }
@@ -365,7 +396,7 @@ fn parse_nbest_gate(text: &str) -> Result<Option<NbestGate>, String> {
 
 fn nbest_gate_text(gate: Option<NbestGate>) -> String {
     gate.map_or("off".into(), |g| {
-        format!("{}:{}", g.ratio_below, g.min_confidence)
+        format!("{}:{}", bound_text(g.ratio_below), g.min_confidence)
     })
 }
 
@@ -393,7 +424,7 @@ fn print_ranked<P>(
 }
 
 /// The best settings of the verified rule, and where the given one and θρ alone stand.
-fn print_verified_sweep(points: &[VerifiedPoint], params: &NbestParams) {
+fn print_verified_sweep(points: &[VerifiedPoint], params: &ConfidenceParams) {
     let row = |rank: String, p: &VerifiedPoint| {
         println!(
             "  {rank:>6}  {}  right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
@@ -412,17 +443,17 @@ fn print_verified_sweep(points: &[VerifiedPoint], params: &NbestParams) {
 }
 
 /// The best settings of the 1-best rule over `report`, and where the given one stands.
-fn print_sweep(report: &apprentice::speech::eval::Report, params: &NbestParams) {
+fn print_sweep(report: &Report, params: &ConfidenceParams) {
     let points = sweep_one_best(report, params.accept);
-    let row = |rank: String, p: &apprentice::speech::eval::OneBestPoint| {
+    let row = |rank: String, p: &OneBestPoint| {
         let o = &p.params;
         println!(
-            "  {rank:>6}  γ ≥ {:.2}  margin ≥ {:.2}  avg_logprob ≥ {:>5.2}  no_speech ≤ {:.1}  \
+            "  {rank:>6}  γ ≥ {:.2}  margin ≥ {:.2}  avg_logprob ≥ {:>5}  no_speech ≤ {:>3}  \
              right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
             o.min_gamma,
             o.min_margin,
-            o.min_logprob,
-            o.max_no_speech,
+            o.min_logprob.map_or("off".into(), |x| format!("{x:.2}")),
+            o.max_no_speech.map_or("off".into(), |x| format!("{x:.1}")),
             p.right,
             p.total,
             p.rejected,
@@ -430,20 +461,19 @@ fn print_sweep(report: &apprentice::speech::eval::Report, params: &NbestParams) 
             p.criterion()
         );
     };
-    let given = |p: &apprentice::speech::eval::OneBestPoint| p.params == params.one_best;
+    let given = |p: &OneBestPoint| p.params == params.one_best;
     print_ranked("1-best rule", &points, 15, row, &[&given]);
 }
 
 /// The best matchings and thresholds of the 1-best rule, and where the given one and the
 /// paper's matching (at the given thresholds) stand.
-fn print_matching_sweep(points: &[apprentice::speech::eval::OneBestPoint], params: &NbestParams) {
-    let row = |rank: String, p: &apprentice::speech::eval::OneBestPoint| {
+fn print_matching_sweep(points: &[OneBestPoint], params: &ConfidenceParams) {
+    let row = |rank: String, p: &OneBestPoint| {
         let o = &p.params;
         let (i, out) = o.matching.quarters();
         println!(
-            "  {rank:>6}  insertion {i}/4  outside {out}/4  margin {:<7}  γ ≥ {:.2}  \
-             margin ≥ {:.2}  right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
-            format!("{:?}", o.matching.margin).to_lowercase(),
+            "  {rank:>6}  insertion {i}/4  outside {out}/4  γ ≥ {:.2}  margin ≥ {:.2}  \
+             right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
             o.min_gamma,
             o.min_margin,
             p.right,
@@ -457,14 +487,14 @@ fn print_matching_sweep(points: &[apprentice::speech::eval::OneBestPoint], param
         matching: Matching::paper(),
         ..params.one_best
     };
-    let given = |p: &apprentice::speech::eval::OneBestPoint| p.params == params.one_best;
-    let papers = |p: &apprentice::speech::eval::OneBestPoint| p.params == paper;
+    let given = |p: &OneBestPoint| p.params == params.one_best;
+    let papers = |p: &OneBestPoint| p.params == paper;
     print_ranked("1-best matching", points, 20, row, &[&given, &papers]);
 }
 
 /// Stores the 1-best of every result of `report` in `path`; a recording the recogniser
 /// failed on for another reason than an empty result stops it (nothing is written).
-fn save_transcripts(report: &apprentice::speech::eval::Report, path: &Path) -> anyhow::Result<()> {
+fn save_transcripts(report: &Report, path: &Path) -> anyhow::Result<()> {
     let mut t = Transcripts::read_or_empty(path)?;
     for (file, _, result) in &report.results {
         let entry = match result {
@@ -496,7 +526,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     if let Some(s) = &args.speaker {
         items.retain(|i| i.speaker.contains(s.as_str()));
     }
-    let params = NbestParams {
+    let params = ConfidenceParams {
         accept: args.accept,
         temperature: args.temperature,
         ratio_threshold: args.ratio_threshold,
@@ -505,23 +535,15 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
             min_margin: args.min_margin,
             min_logprob: args.min_logprob,
             max_no_speech: args.max_no_speech,
-            matching: Matching::new(args.insertion_cost, args.outside_cost, args.margin),
+            matching: Matching::new(args.insertion_cost, args.outside_cost),
         },
         check: SpottedCheck {
-            min_free_gamma: args.veto_gamma,
             agree: parse_gate(&args.agree).map_err(|e| anyhow::anyhow!("--agree: {e}"))?,
-            relabel: parse_gate(&args.relabel).map_err(|e| anyhow::anyhow!("--relabel: {e}"))?,
-            min_nbest: args.nbest_veto,
             nbest_agree: parse_nbest_gate(&args.nbest_agree)
                 .map_err(|e| anyhow::anyhow!("--nbest-agree: {e}"))?,
         },
-        nbest_costs: Matching::new(
-            args.nbest_insertion_cost,
-            args.nbest_outside_cost,
-            Margin::Gamma,
-        )
-        .costs,
-        ..NbestParams::default()
+        nbest_costs: Matching::new(args.nbest_insertion_cost, args.nbest_outside_cost).costs,
+        ..ConfidenceParams::default()
     };
     let mut ch = match &args.transcripts {
         Some(t) => SpeechChannel::with_recognizer(
@@ -542,11 +564,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     if args.sweep_nbest_costs {
         println!("N-best rule's costs, best first (right and accepted + rejected shares):");
         for (costs, right, total, rejected, ood) in sweep_nbest_costs(&mut ch, &items, &params) {
-            let (i, o) = Matching {
-                costs,
-                margin: Margin::Gamma,
-            }
-            .quarters();
+            let (i, o) = Matching { costs }.quarters();
             let lev = if costs == Costs::LEVENSHTEIN {
                 " (Levenshtein)"
             } else {

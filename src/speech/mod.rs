@@ -9,12 +9,13 @@ pub mod audio;
 pub mod confidence;
 pub mod denoise;
 pub mod docks;
-pub mod eval;
+pub mod evidence;
 pub mod google;
 pub mod grammar;
-mod http;
+pub(crate) mod http;
 pub mod lexicon;
 pub mod lts;
+pub mod manifest;
 pub mod mic;
 
 pub mod numbers;
@@ -22,10 +23,8 @@ pub mod openai;
 pub mod pocketsphinx;
 pub mod recognizer;
 pub mod replay;
-pub mod roc;
+
 pub mod templates;
-pub mod transcripts;
-pub mod trim;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -37,10 +36,11 @@ use crate::error::InputError;
 
 pub use audio::Audio;
 pub use confidence::{
-    ConfidenceRule, Gate, Margin, Matching, NbestGate, NbestParams, OneBestEvidence, OneBestParams,
+    ConfidenceParams, ConfidenceRule, Gate, Matching, NbestGate, OneBestEvidence, OneBestParams,
     SpottedCheck, Verdict,
 };
-pub use docks::{Costs, Docks, DocksMatch};
+pub use docks::{Costs, Docks, DocksMatch, HypothesisMatch};
+pub use evidence::{Decision, Evidence};
 pub use lexicon::Lexicon;
 pub use recognizer::{
     Backend, BackendConfig, Decoded, DomainDecode, Hypothesis, Recognizer, Utterance,
@@ -209,20 +209,23 @@ pub struct SpeechChannel {
     lexicon: Lexicon,
     docks: Docks,
     rule: ConfidenceRule,
-    params: NbestParams,
+    params: ConfidenceParams,
     /// How many hypotheses of a list DOCKS looks at (1: a 1-best recogniser's view).
     limit: usize,
     /// Whether the domain search's result (when the recogniser has one) is used.
     use_domain: bool,
+    /// Every hypothesis of the last utterance with its own closest sentence, from the
+    /// utterance's own DOCKS search (the screen's panel shows them).
+    last_matches: std::cell::RefCell<Vec<HypothesisMatch>>,
 }
 
 impl SpeechChannel {
-    /// A channel with the bundled command sentences and the backend configured from the
-    /// environment (see [`BackendConfig::from_env`]).
+    /// A channel with the bundled command sentences and the backend's built-in configuration
+    /// (the command line builds another from the environment: [`SpeechChannel::with_config`]).
     pub fn new(backend: Backend) -> Result<SpeechChannel, SpeechError> {
         Self::with_config(
             backend,
-            &BackendConfig::from_env(),
+            &BackendConfig::default(),
             Lexicon::bundled().clone(),
         )
     }
@@ -245,9 +248,10 @@ impl SpeechChannel {
             lexicon,
             docks,
             rule: ConfidenceRule::default(),
-            params: NbestParams::default(),
+            params: ConfidenceParams::default(),
             limit: NBEST,
             use_domain: true,
+            last_matches: Default::default(),
         }
     }
 
@@ -271,13 +275,13 @@ impl SpeechChannel {
     }
 
     /// The same channel with other N-best confidence parameters.
-    pub fn with_params(mut self, params: NbestParams) -> SpeechChannel {
+    pub fn with_params(mut self, params: ConfidenceParams) -> SpeechChannel {
         self.params = params;
         self
     }
 
     /// Sets other N-best confidence parameters (as [`SpeechChannel::with_params`]).
-    pub fn set_params(&mut self, params: NbestParams) {
+    pub fn set_params(&mut self, params: ConfidenceParams) {
         self.params = params;
     }
 
@@ -297,6 +301,12 @@ impl SpeechChannel {
 
     pub fn lexicon(&self) -> &Lexicon {
         &self.lexicon
+    }
+
+    /// Every hypothesis of the last utterance recognised with the sentence DOCKS matches it
+    /// to on its own (taken: empty until the next utterance).
+    pub fn take_matches(&self) -> Vec<HypothesisMatch> {
+        self.last_matches.take()
     }
 
     /// The DOCKS index over the lexicon's sentences, built once with the channel.
@@ -355,112 +365,47 @@ impl SpeechChannel {
     fn match_decoded_with(
         &self,
         decoded: Decoded,
-        params: &NbestParams,
+        params: &ConfidenceParams,
     ) -> Result<SpeechResult, SpeechError> {
         let Decoded { nbest, domain } = decoded;
         let mut nbest = dedup_nbest(nbest);
         nbest.truncate(self.limit);
-        let texts: Vec<&str> = nbest.iter().map(|h| h.text.as_str()).collect();
-        let phones: Vec<_> = texts.iter().map(|t| self.lexicon.phonemes(t)).collect();
-        let (m, each) = self
-            .docks
-            .analyse(&texts, &phones)
-            .filter(|_| !nbest.is_empty())
+        let domain = domain.as_ref().filter(|_| self.use_domain);
+        let one_best = self.rule == ConfidenceRule::OneBest || nbest.len() == 1;
+        let e = Evidence::gather(&self.docks, &self.lexicon, &nbest, domain, one_best, params)
             .ok_or_else(|| {
                 SpeechError::backend(self.recognizer.name(), "empty result: no hypotheses")
             })?;
-        // The N-best rule's γ of every hypothesis under its own costs (the paper's: DOCKS's own).
-        let spotted_each;
-        let nbest_each = if params.nbest_costs == Costs::LEVENSHTEIN {
-            &each
-        } else {
-            spotted_each = self
-                .docks
-                .analyse_with(&params.nbest_costs, &texts, &phones)
-                .expect("a non-empty list has a match")
-                .1;
-            &spotted_each
-        };
-        let nbest_rule = {
-            let c = confidence::pooled(&confidence::weights(&nbest, params), nbest_each);
-            // argmax c(l); ties go to the paper's label, then to the first class.
-            let label = Label::ADVICE.into_iter().fold(m.label, |best, l| {
-                if c[l.index()] > c[best.index()] {
-                    l
-                } else {
-                    best
-                }
-            });
-            let value = Confidence::clamped(c[label.index()]);
-            (label, value, c, value.value() >= params.accept)
-        };
-        let (nbest_label, nbest_confidence) = (nbest_rule.0, nbest_rule.1);
-        // The 1-best rule's evidence under its own matching (the paper's: DOCKS's own).
-        let (gammas, one_best) = if params.one_best.matching == Matching::paper() {
-            (each[0], OneBestEvidence::new(&each[0], m.label, &nbest[0]))
-        } else {
-            params
-                .one_best
-                .matching
-                .evidence(&self.docks, &nbest[0], &phones[0])
-                .expect("a non-empty list has a match")
-        };
-        let verdict = domain
-            .as_ref()
-            .filter(|_| self.use_domain)
-            .map(|d| Verdict::new(d, &self.lexicon, params))
-            .map(|v| v.checked(one_best, &gammas, (nbest_rule.0, &nbest_rule.2), params));
-        let rule = match (self.rule, &verdict) {
-            (ConfidenceRule::Verified, None) if nbest.len() == 1 => ConfidenceRule::OneBest,
-            (ConfidenceRule::Verified, None) => ConfidenceRule::Nbest,
-            (rule, _) => rule,
-        };
-        let (label, confidence, scores, accepted) = match (rule, &verdict) {
-            (ConfidenceRule::Paper, _) => (m.label, m.confidence, m.scores, true),
-            (ConfidenceRule::OneBest, _) => {
-                let p = &params.one_best;
-                let value = Confidence::clamped(one_best.confidence(p));
-                let scores = one_best.scores(&gammas, p);
-                (
-                    one_best.label,
-                    value,
-                    scores,
-                    value.value() >= params.accept,
-                )
-            }
-            (ConfidenceRule::Verified, Some(v)) => match v.decision {
-                Some((label, c)) => {
-                    let value = Confidence::clamped(c);
-                    (label, value, v.scores, value.value() >= params.accept)
-                }
-                // No whole command sentence: nothing to verify, no advice.
-                None => (m.label, Confidence::ZERO, [0.0; 8], false),
-            },
-            _ => nbest_rule,
-        };
-        Ok(SpeechResult {
+        let rule = evidence::effective_rule(self.rule, &e, nbest.len());
+        let decision = evidence::decide(rule, &e, params);
+        let nbest_decision = evidence::nbest_rule(&e, params);
+        let result = Ok(SpeechResult {
             file: None,
             backend: self.recognizer.name().to_string(),
-            hypothesis: m.hypothesis.clone(),
-            sentence: m.sentence.clone(),
-            distance: m.distance,
-            label,
-            confidence,
+            hypothesis: e.paper.hypothesis.clone(),
+            sentence: e.paper.sentence.clone(),
+            distance: e.paper.distance,
+            label: decision.label,
+            confidence: decision.confidence,
             scores: Label::ADVICE
                 .into_iter()
-                .map(|l| (l, scores[l.index()]))
+                .map(|l| (l, decision.scores[l.index()]))
                 .collect(),
             rule,
-            verdict: verdict.map(Box::new),
-            one_best: (nbest.len() == 1 || rule == ConfidenceRule::OneBest)
-                .then(|| Box::new(one_best)),
-            paper_label: m.label,
-            paper_confidence: m.confidence,
-            nbest_label,
-            nbest_confidence,
-            accepted,
+            one_best: e
+                .one_best
+                .filter(|_| nbest.len() == 1 || rule == ConfidenceRule::OneBest)
+                .map(|(_, o)| Box::new(o)),
+            verdict: e.verdict.map(Box::new),
+            paper_label: e.paper.label,
+            paper_confidence: e.paper.confidence,
+            nbest_label: nbest_decision.label,
+            nbest_confidence: nbest_decision.confidence,
+            accepted: decision.accepted,
             nbest,
-        })
+        });
+        *self.last_matches.borrow_mut() = e.matches;
+        result
     }
 }
 
@@ -512,7 +457,7 @@ impl Live<'_> {
         };
         // The microphone's decoders verify with their own θρ; a recogniser that decoded the
         // whole audio at the end is verified as a file is.
-        let params = NbestParams {
+        let params = ConfidenceParams {
             ratio_threshold: if live {
                 self.channel.params.live_ratio_threshold
             } else {
@@ -525,356 +470,4 @@ impl Live<'_> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    struct Fixed(Vec<&'static str>);
-
-    impl Recognizer for Fixed {
-        fn name(&self) -> &'static str {
-            "fixed"
-        }
-        fn recognize(&mut self, _audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
-            Ok(self.0.iter().map(|t| Hypothesis::new(*t, None)).collect())
-        }
-    }
-
-    #[test]
-    fn the_channel_keeps_the_evidence_and_fills_the_recognition() {
-        let mut ch = SpeechChannel::with_recognizer(
-            Box::new(Fixed(vec!["go write", "go right", "go white"])),
-            Lexicon::bundled().clone(),
-        );
-        let r = ch
-            .recognize_audio(&Audio {
-                samples: vec![0; 160],
-            })
-            .unwrap();
-        assert_eq!(r.label, Label::GoRight);
-        assert_eq!(r.nbest.len(), 3);
-        assert_eq!(
-            r.hypothesis, "go write",
-            "the first of two equal matches wins"
-        );
-        let rec = r.recognition();
-        assert_eq!(rec.label, Label::GoRight);
-        // N-best rule, no scores: rank weights 4/7, 2/7, 1/7 over γ 1, 1 and the lower γ
-        // of "go white", so just below 1.
-        let pooled = rec.scores[Label::GoRight.index()];
-        assert!(pooled > 6.0 / 7.0 && pooled < 1.0, "{pooled}");
-        assert_eq!(rec.scores[Label::Still.index()], 0.0);
-        assert_eq!(
-            (r.paper_label, r.paper_confidence),
-            (Label::GoRight, Confidence::ONE)
-        );
-        let mut paper = SpeechChannel::with_recognizer(
-            Box::new(Fixed(vec!["go write", "go right", "go white"])),
-            Lexicon::bundled().clone(),
-        )
-        .with_rule(ConfidenceRule::Paper);
-        let p = paper
-            .recognize_audio(&Audio {
-                samples: vec![0; 160],
-            })
-            .unwrap();
-        assert_eq!(p.recognition().scores[Label::GoRight.index()], 1.0);
-        let json = serde_json::to_value(&r).unwrap();
-        for key in [
-            "file",
-            "nbest",
-            "sentence",
-            "distance",
-            "label",
-            "confidence",
-        ] {
-            assert!(json.get(key).is_some(), "{key}");
-        }
-    }
-
-    struct Scored(Vec<(&'static str, f64)>);
-
-    impl Recognizer for Scored {
-        fn name(&self) -> &'static str {
-            "scored"
-        }
-        fn recognize(&mut self, _audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
-            Ok(self
-                .0
-                .iter()
-                .map(|(t, s)| Hypothesis::new(*t, Some(*s)))
-                .collect())
-        }
-    }
-
-    #[test]
-    fn a_command_word_deep_in_the_list_of_unrelated_speech_is_rejected() {
-        // Lattice scores as PocketSphinx gives them: the recogniser is sure of "what time is
-        // it"; far down the list is "get", an exact sentence. The paper's rule takes it
-        // (γA = 1); the N-best confidence weighs it by its score and rejects the utterance.
-        let heard = vec![
-            ("what time is it", -27_000.0),
-            ("what time is a", -27_040.0),
-            ("what time is", -27_100.0),
-            ("what's time is it", -27_150.0),
-            ("get", -27_900.0),
-        ];
-        let audio = Audio {
-            samples: vec![0; 160],
-        };
-        let lexicon = || Lexicon::bundled().clone();
-        let mut paper = SpeechChannel::with_recognizer(Box::new(Scored(heard.clone())), lexicon())
-            .with_rule(ConfidenceRule::Paper);
-        let p = paper.recognize_audio(&audio).unwrap();
-        assert_eq!((p.label, p.confidence), (Label::Get, Confidence::ONE));
-        assert!(p.accepted && p.advice().is_some());
-        let mut product = SpeechChannel::with_recognizer(Box::new(Scored(heard)), lexicon());
-        let r = product.recognize_audio(&audio).unwrap();
-        assert!(!r.accepted, "{r:?}");
-        assert!(r.confidence.value() < NbestParams::default().accept);
-        assert_eq!(r.advice(), None);
-        assert_eq!(r.recognition().label, Label::Still);
-        assert_eq!(r.recognition().scores, [0.0; 8]);
-        assert_eq!(
-            (r.paper_label, r.paper_confidence),
-            (Label::Get, Confidence::ONE)
-        );
-        // The same list, the command first and sure: accepted by both.
-        let sure = vec![("pick it up", -26_000.0), ("pick it", -26_500.0)];
-        let r = SpeechChannel::with_recognizer(Box::new(Scored(sure)), lexicon())
-            .recognize_audio(&audio)
-            .unwrap();
-        assert!(r.accepted && r.label == Label::Get, "{r:?}");
-    }
-
-    /// A recogniser that also ran the domain search, with fixed results.
-    struct Verified(Vec<(&'static str, f64)>, Option<DomainDecode>);
-
-    impl Recognizer for Verified {
-        fn name(&self) -> &'static str {
-            "verified"
-        }
-        fn recognize(&mut self, _audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
-            Scored(self.0.clone()).recognize(_audio)
-        }
-        fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
-            Ok(Decoded {
-                nbest: self.recognize(audio)?,
-                domain: self.1.clone(),
-            })
-        }
-    }
-
-    #[test]
-    fn the_product_rule_verifies_the_grammar_sentence_against_the_open_vocabulary() {
-        let audio = Audio {
-            samples: vec![0; 160],
-        };
-        let domain = |sentence: &str, acoustic: f64| DomainDecode {
-            nbest: vec![Hypothesis::new(sentence, Some(-4000.0))],
-            acoustic,
-            frames: 100,
-            open_acoustic: -3000.0,
-            open_frames: 100,
-        };
-        // The open vocabulary misheard a command the grammar found, and fits it worse (ρ =
-        // θρ + 1): the grammar's label, accepted, although DOCKS on the N-best alone finds
-        // nothing.
-        let heard = vec![("the bed", -26_700.0), ("the dead of", -26_800.0)];
-        let rho = NbestParams::default().ratio_threshold + 1.0;
-        let mut ch = SpeechChannel::with_recognizer(
-            Box::new(Verified(
-                heard.clone(),
-                Some(domain("get", -3000.0 + 100.0 * rho)),
-            )),
-            Lexicon::bundled().clone(),
-        );
-        let r = ch.recognize_audio(&audio).unwrap();
-        assert_eq!(
-            (r.rule, r.label, r.accepted),
-            (ConfidenceRule::Verified, Label::Get, true)
-        );
-        let nbest_alone = r.nbest_label == Label::Get && r.nbest_confidence.value() >= 0.5;
-        assert!(!nbest_alone, "{r:?}");
-        assert!(r
-            .verdict
-            .as_ref()
-            .is_some_and(|v| (v.ratio - rho).abs() < 1e-9));
-        assert_eq!(r.advice().map(|a| a.label), Some(Label::Get));
-        // Unrelated speech the grammar can only force onto a command: far worse acoustically.
-        let mut ch = SpeechChannel::with_recognizer(
-            Box::new(Verified(
-                vec![("go get the mail", -26_000.0)],
-                Some(domain("go get the cup", -3900.0)),
-            )),
-            Lexicon::bundled().clone(),
-        );
-        let r = ch.recognize_audio(&audio).unwrap();
-        assert!(!r.accepted && r.advice().is_none(), "{r:?}");
-        assert_eq!(r.label, Label::Get);
-        // Without a domain search (a cloud recogniser) the rule is the N-best confidence…
-        let mut ch = SpeechChannel::with_recognizer(
-            Box::new(Verified(
-                vec![("go left", -26_000.0), ("go lift", -26_300.0)],
-                None,
-            )),
-            Lexicon::bundled().clone(),
-        );
-        let r = ch.recognize_audio(&audio).unwrap();
-        assert_eq!(
-            (r.rule, r.label, r.accepted),
-            (ConfidenceRule::Nbest, Label::GoLeft, true)
-        );
-        assert_eq!((r.nbest_label, r.nbest_confidence), (r.label, r.confidence));
-        assert_eq!(r.one_best, None);
-        // …and for a single text (a Whisper server) the 1-best rule.
-        let mut ch = SpeechChannel::with_recognizer(
-            Box::new(Verified(vec![("go left", -26_000.0)], None)),
-            Lexicon::bundled().clone(),
-        );
-        let r = ch.recognize_audio(&audio).unwrap();
-        assert_eq!(
-            (r.rule, r.label, r.accepted),
-            (ConfidenceRule::OneBest, Label::GoLeft, true)
-        );
-        assert_eq!(r.one_best.as_ref().map(|e| e.gamma), Some(1.0));
-    }
-
-    #[test]
-    fn a_single_text_unsure_of_speech_or_far_from_every_command_is_rejected() {
-        let heard = |text: &str, ns: f64, one_best: OneBestParams| {
-            let h = Hypothesis {
-                no_speech_prob: Some(ns),
-                avg_logprob: Some(-0.4),
-                ..Hypothesis::new(text, None)
-            };
-            let params = NbestParams {
-                one_best,
-                ..NbestParams::default()
-            };
-            SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone())
-                .with_params(params)
-                .match_hypotheses(vec![h])
-                .unwrap()
-        };
-        let defaults = OneBestParams::default();
-        let sure = heard("pick up the cup", 0.05, defaults);
-        assert!(sure.accepted && sure.label == Label::Get, "{sure:?}");
-        // Unrelated speech sharing a word with a command: γ of its best class is low.
-        let mail = heard("go get the mail", 0.05, defaults);
-        assert!(!mail.accepted && mail.advice().is_none(), "{mail:?}");
-        // The paper's rule on the same text would accept it as advice.
-        assert!(mail.paper_confidence.value() >= 0.5, "{mail:?}");
-        // With a no-speech gate (off by default), a text the recogniser thinks was likely
-        // not speech is rejected.
-        let gated = OneBestParams {
-            max_no_speech: 0.4,
-            ..defaults
-        };
-        assert!(heard("pick up the cup", 0.05, gated).accepted);
-        assert!(!heard("pick up the cup", 0.7, gated).accepted);
-    }
-
-    /// The 1-best rule's result for one text under `matching` (default thresholds).
-    fn one_text(text: &str, matching: Matching) -> SpeechResult {
-        let params = NbestParams {
-            one_best: OneBestParams {
-                matching,
-                ..OneBestParams::default()
-            },
-            ..NbestParams::default()
-        };
-        SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone())
-            .with_params(params)
-            .match_hypotheses(vec![Hypothesis::new(text, None)])
-            .unwrap()
-    }
-
-    #[test]
-    fn a_phrasing_with_words_the_templates_lack_is_matched_and_gamma_a_is_unchanged() {
-        let product = OneBestParams::default().matching;
-        assert_ne!(product, Matching::paper());
-        // No template says "could you", "head over" or "now" after "to the left".
-        let text = "could you head over to the left now";
-        let spotted = one_text(text, product);
-        let paper = one_text(text, Matching::paper());
-        assert!(
-            spotted.accepted && spotted.label == Label::GoLeft,
-            "{spotted:?}"
-        );
-        assert!(!paper.accepted, "{paper:?}");
-        let (s, p) = (spotted.one_best.unwrap(), paper.one_best.unwrap());
-        assert!(s.gamma > p.gamma && s.margin > p.margin, "{s:?} {p:?}");
-        // The paper's γA is DOCKS's Levenshtein γ whatever the 1-best matching.
-        let lex = Lexicon::bundled();
-        let docks = Docks::new(lex).match_texts(lex, &[text]).unwrap();
-        assert_eq!(spotted.paper_confidence, docks.confidence);
-        assert_eq!(paper.paper_confidence, docks.confidence);
-        assert_eq!(spotted.paper_label, docks.label);
-        // Unrelated speech still falls short of a command.
-        for unrelated in ["go get the mail", "what time is it", "take a seat"] {
-            assert!(!one_text(unrelated, product).accepted, "{unrelated}");
-        }
-    }
-
-    #[test]
-    fn the_between_class_margin_lets_one_word_decide_a_long_sentence() {
-        let between = Matching::new(2, 2, Margin::Between);
-        for (text, label) in [
-            ("please head over to your right side now", Label::GoRight),
-            ("please head over to your left side now", Label::GoLeft),
-        ] {
-            let gamma = one_text(text, Matching::new(2, 2, Margin::Gamma));
-            let b = one_text(text, between);
-            let (g, e) = (gamma.one_best.unwrap(), b.one_best.unwrap());
-            assert_eq!((g.label, e.label), (label, label), "{text}");
-            // Left and right differ in 3 of 30-odd phonemes: γ's difference stays small, the
-            // margin where the classes differ is large.
-            assert!(g.margin < 0.15 && e.margin > 0.5, "{text}: {g:?} {e:?}");
-        }
-        // A sentence itself sits at margin 1, whatever its length.
-        let lex = Lexicon::bundled();
-        let docks = Docks::new(lex);
-        let costs = between.costs;
-        for s in [
-            "go left",
-            "move to the left",
-            "can you return to the start please",
-        ] {
-            let l = docks.match_texts(lex, &[s]).unwrap().label;
-            assert_eq!(
-                docks.between_margin(&costs, &lex.phonemes(s), l),
-                1.0,
-                "{s}"
-            );
-        }
-        // Nearer another class than its own: below 0.
-        let far = docks.between_margin(&costs, &lex.phonemes("go right"), Label::GoLeft);
-        assert!(far < 0.0, "{far}");
-    }
-
-    #[test]
-    fn the_channel_can_move_to_a_worker_thread() {
-        fn assert_send<T: Send>() {}
-        assert_send::<SpeechChannel>();
-        assert_send::<SpeechResult>();
-    }
-
-    #[test]
-    fn an_empty_result_is_an_error_not_a_panic() {
-        let mut ch =
-            SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone());
-        let e = ch.recognize_audio(&Audio { samples: vec![] }).unwrap_err();
-        assert_eq!(e.to_string(), "fixed: empty result: no hypotheses");
-    }
-
-    #[test]
-    fn duplicates_are_removed_after_normalisation() {
-        let n = dedup_nbest(vec![
-            Hypothesis::new("go left", Some(-1.0)),
-            Hypothesis::new("<s> go left </s>", Some(-2.0)),
-            Hypothesis::new("go lift", Some(-3.0)),
-        ]);
-        assert_eq!(n.len(), 2);
-        assert_eq!(n[1].text, "go lift");
-    }
-}
+mod tests;

@@ -21,7 +21,6 @@ use rustfft::{Fft, FftPlannerScalar};
 
 use super::audio::Audio;
 use super::recognizer::{Decoded, Hypothesis, Recognizer, Utterance};
-use super::trim::{TrimParams, Trimmer};
 use super::SpeechError;
 
 /// Frame length in samples (32 ms at 16 kHz).
@@ -74,17 +73,6 @@ pub struct DenoiseParams {
     /// capped at 0.99 where it has stayed high): it lets the estimate creep into long
     /// stretches of speech.
     pub stagnation_guard: bool,
-    /// Trim leading and trailing non-speech before the decoder ([`super::trim`]), from the
-    /// band SNR over the noise estimate the enhancer tracks (off: it measured no better on
-    /// the tuning set, docs/speech.md).
-    pub trim: bool,
-    /// Non-speech kept before the first and after the last speech, in ms.
-    pub trim_pad_ms: f32,
-    /// A frame is speech when its a-posteriori SNR over 300–3400 Hz (its power over the
-    /// enhancer's noise estimate, in dB) is at least this.
-    pub trim_snr_db: f32,
-    /// Speech frames in a row that count as speech (shorter bursts are noise), in frames.
-    pub trim_run: usize,
 }
 
 impl Default for DenoiseParams {
@@ -99,10 +87,6 @@ impl Default for DenoiseParams {
             spp_xi_db: 15.0,
             noise_alpha: 0.8,
             stagnation_guard: false,
-            trim: false,
-            trim_pad_ms: 200.0,
-            trim_snr_db: 3.0,
-            trim_run: 3,
         }
     }
 }
@@ -139,14 +123,6 @@ impl DenoiseParams {
                         "spp" => p.spp_xi_db = num(value)?,
                         "noise" => p.noise_alpha = num(value)?,
                         "guard" => p.stagnation_guard = num(value)? != 0.0,
-                        "trim" => p.trim = num(value)? != 0.0,
-                        "pad" => p.trim_pad_ms = num(value)?.max(0.0),
-                        "vad" => p.trim_snr_db = num(value)?,
-                        "run" => {
-                            p.trim_run = value
-                                .parse()
-                                .map_err(|_| format!("run={value}: not a count"))?
-                        }
                         _ => return Err(format!("unknown setting {key:?}")),
                     }
                 }
@@ -261,14 +237,7 @@ pub struct Enhancer {
     emitted: usize,
     buf: Vec<Complex32>,
     scratch: Vec<Complex32>,
-    /// The last frame's a-posteriori SNR over [`SPEECH_BAND`], in dB.
-    frame_snr_db: f32,
-    /// That SNR for every block of [`HOP`] output samples emitted and not yet taken.
-    band_snr: Vec<f32>,
 }
-
-/// The frequency bins of a frame's band SNR (300–3400 Hz).
-pub const SPEECH_BAND: std::ops::Range<usize> = 10..110;
 
 impl Enhancer {
     pub fn new(params: DenoiseParams) -> Enhancer {
@@ -304,19 +273,7 @@ impl Enhancer {
             emitted: 0,
             buf: vec![Complex32::new(0.0, 0.0); FRAME],
             scratch: vec![Complex32::new(0.0, 0.0); scratch_len],
-            frame_snr_db: f32::NEG_INFINITY,
-            band_snr: Vec::new(),
         }
-    }
-
-    /// The a-posteriori SNR over 300–3400 Hz (dB: the frame's power over the noise estimate
-    /// the speech presence probability tracks) of each block of [`HOP`] output samples
-    /// emitted since the last call. Block k is output samples k·HOP … (k+1)·HOP, its value
-    /// that of the frame centred on its end, which covers it; −∞ for the first frames, which
-    /// start the noise estimate. The last block can be shorter than a hop, and any block past
-    /// the end of the input has no samples.
-    pub fn take_band_snr(&mut self, into: &mut Vec<f32>) {
-        into.append(&mut self.band_snr);
     }
 
     /// Feeds samples; appends the enhanced samples that are complete to `out` (the output
@@ -353,9 +310,6 @@ impl Enhancer {
                 out.push((x * 32768.0).round().clamp(-32768.0, 32767.0) as i16);
                 self.emitted += 1;
             }
-            if drop < HOP {
-                self.band_snr.push(self.frame_snr_db);
-            }
             self.acc.resize(FRAME, 0.0);
         }
         self.pending.drain(..at);
@@ -376,7 +330,6 @@ impl Enhancer {
         let (xi_h1, xi_min, g_min) = self.limits;
         let starting = self.frames < p.init_frames;
         let n = self.frames as f32;
-        let (mut band_power, mut band_noise) = (0.0f32, 0.0f32);
         for k in 0..BINS {
             let power = self.buf[k].norm_sqr();
             if starting {
@@ -398,10 +351,6 @@ impl Enhancer {
             }
             let lambda = self.noise[k].max(1e-20);
             let gamma = power / lambda;
-            if SPEECH_BAND.contains(&k) {
-                band_power += power;
-                band_noise += lambda;
-            }
             // Decision-directed a-priori SNR (Ephraim & Malah 1984, eq. 51).
             let xi = (p.dd_alpha * self.prev_clean_snr[k]
                 + (1.0 - p.dd_alpha) * (gamma - 1.0).max(0.0))
@@ -418,10 +367,6 @@ impl Enhancer {
                 self.buf[FRAME - k] = self.buf[k].conj();
             }
         }
-        self.frame_snr_db = match starting {
-            true => f32::NEG_INFINITY,
-            false => 10.0 * (band_power / band_noise).log10(),
-        };
         self.frames += 1;
         self.inverse
             .process_with_scratch(&mut self.buf, &mut self.scratch);
@@ -438,72 +383,6 @@ pub fn enhance(samples: &[i16], params: &DenoiseParams) -> Vec<i16> {
     let mut out = Vec::with_capacity(samples.len());
     e.push(samples, &mut out);
     e.finish(&mut out);
-    out
-}
-
-/// What the decoder hears: the enhanced audio, trimmed when the settings say so.
-pub struct FrontEnd {
-    enhancer: Enhancer,
-    trimmer: Option<Trimmer>,
-    enhanced: Vec<i16>,
-    band_snr: Vec<f32>,
-}
-
-impl FrontEnd {
-    pub fn new(params: &DenoiseParams) -> FrontEnd {
-        let trimmer = params.trim.then(|| {
-            let hop_ms = 1000.0 * HOP as f32 / 16_000.0;
-            let params = TrimParams {
-                threshold: params.trim_snr_db,
-                run: params.trim_run,
-                pad: (params.trim_pad_ms / hop_ms).round() as usize,
-            };
-            Trimmer::new(params, HOP)
-        });
-        FrontEnd {
-            enhancer: Enhancer::new(params.clone()),
-            trimmer,
-            enhanced: Vec::new(),
-            band_snr: Vec::new(),
-        }
-    }
-
-    /// Feeds 16 kHz samples; appends what the decoder can hear already to `out`.
-    pub fn push(&mut self, samples: &[i16], out: &mut Vec<i16>) {
-        match &mut self.trimmer {
-            None => self.enhancer.push(samples, out),
-            Some(t) => {
-                self.enhanced.clear();
-                self.enhancer.push(samples, &mut self.enhanced);
-                self.band_snr.clear();
-                self.enhancer.take_band_snr(&mut self.band_snr);
-                t.push(&self.enhanced, &self.band_snr, out);
-            }
-        }
-    }
-
-    /// Ends the utterance: the rest.
-    pub fn finish(&mut self, out: &mut Vec<i16>) {
-        match &mut self.trimmer {
-            None => self.enhancer.finish(out),
-            Some(t) => {
-                self.enhanced.clear();
-                self.enhancer.finish(&mut self.enhanced);
-                self.band_snr.clear();
-                self.enhancer.take_band_snr(&mut self.band_snr);
-                t.push(&self.enhanced, &self.band_snr, out);
-                t.finish(out);
-            }
-        }
-    }
-}
-
-/// What the decoder hears of a whole utterance ([`FrontEnd`] in one push).
-pub fn front_end(samples: &[i16], params: &DenoiseParams) -> Vec<i16> {
-    let mut f = FrontEnd::new(params);
-    let mut out = Vec::with_capacity(samples.len());
-    f.push(samples, &mut out);
-    f.finish(&mut out);
     out
 }
 
@@ -532,12 +411,12 @@ impl Recognizer for Denoised {
     }
 
     fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
-        let samples = front_end(&audio.samples, &self.params);
+        let samples = enhance(&audio.samples, &self.params);
         self.inner.recognize(&Audio { samples })
     }
 
     fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
-        let samples = front_end(&audio.samples, &self.params);
+        let samples = enhance(&audio.samples, &self.params);
         self.inner.decode(&Audio { samples })
     }
 
@@ -545,7 +424,7 @@ impl Recognizer for Denoised {
         Ok(self.inner.start_utterance()?.map(|inner| {
             Box::new(DenoisedUtterance {
                 inner,
-                front: FrontEnd::new(&self.params),
+                front: Enhancer::new(self.params.clone()),
                 out: Vec::new(),
             }) as Box<dyn Utterance>
         }))
@@ -555,7 +434,7 @@ impl Recognizer for Denoised {
 /// An utterance decoded while spoken, fed through the enhancer.
 struct DenoisedUtterance {
     inner: Box<dyn Utterance>,
-    front: FrontEnd,
+    front: Enhancer,
     out: Vec<i16>,
 }
 
@@ -584,304 +463,4 @@ impl Utterance for DenoisedUtterance {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::{Rng, SeedableRng};
-
-    /// A 440 Hz tone in the middle of white noise, as 16-bit samples.
-    fn noisy_tone(seconds: f64, snr_db: f64, seed: u64) -> (Vec<i16>, Vec<i16>) {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let n = (seconds * 16_000.0) as usize;
-        let noise_rms = 3000.0 / 10f64.powf(snr_db / 20.0);
-        let mut clean = vec![0i16; n];
-        let mut noisy = vec![0i16; n];
-        for i in 0..n {
-            let on = i > n / 3 && i < 2 * n / 3;
-            let s = if on {
-                3000.0 * 2f64.sqrt() * (2.0 * std::f64::consts::PI * 440.0 * i as f64 / 16e3).sin()
-            } else {
-                0.0
-            };
-            let w: f64 = rng.random_range(-1.0..1.0) * noise_rms * 3f64.sqrt();
-            clean[i] = s as i16;
-            noisy[i] = (s + w).round() as i16;
-        }
-        (clean, noisy)
-    }
-
-    fn rms(x: &[i16]) -> f64 {
-        (x.iter().map(|&s| (s as f64).powi(2)).sum::<f64>() / x.len().max(1) as f64).sqrt()
-    }
-
-    #[test]
-    fn the_exponential_integral_matches_known_values() {
-        for (x, e1) in [
-            (0.01, 4.037_929_576_538_1),
-            (0.5, 0.559_773_594_776_16),
-            (1.0, 0.219_383_934_395_52),
-            (2.0, 0.048_900_510_708_06),
-            (10.0, 4.156_968_929_685_3e-6),
-        ] {
-            let got = expint_e1(x);
-            assert!(
-                (got - e1).abs() < 1e-9 * e1.max(1.0),
-                "E1({x}) = {got}, not {e1}"
-            );
-        }
-    }
-
-    #[test]
-    fn the_fast_gain_is_the_exact_one_once_floored() {
-        let g_min = 10f32.powf(DenoiseParams::default().gain_floor_db / 20.0);
-        for i in 0..=120 {
-            let xi = 10f32.powf((i as f32 - 40.0) / 10.0); // −40 … +80 dB
-            for j in 0..=120 {
-                let gamma = 10f32.powf((j as f32 - 40.0) / 10.0);
-                let wiener = xi / (1.0 + xi);
-                assert_eq!(
-                    lsa_gain(wiener, gamma, g_min).max(g_min),
-                    lsa_gain_exact(wiener, gamma).max(g_min),
-                    "ξ {xi}, γ {gamma}"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn noise_is_suppressed_and_the_tone_kept() {
-        let (clean, noisy) = noisy_tone(3.0, 5.0, 1);
-        let out = enhance(&noisy, &DenoiseParams::parse("floor=-30").unwrap());
-        assert_eq!(out.len(), noisy.len());
-        let n = noisy.len();
-        let (quiet, tone) = (n / 6..n / 3 - FRAME, n / 3 + FRAME..2 * n / 3 - FRAME);
-        // The noise alone drops by more than 10 dB…
-        assert!(
-            rms(&out[quiet.clone()]) < rms(&noisy[quiet.clone()]) / 3.0,
-            "{} against {}",
-            rms(&out[quiet.clone()]),
-            rms(&noisy[quiet])
-        );
-        // …and the error against the clean tone shrinks.
-        let err = |x: &[i16]| {
-            let d: Vec<i16> = x[tone.clone()]
-                .iter()
-                .zip(&clean[tone.clone()])
-                .map(|(a, b)| a.saturating_sub(*b))
-                .collect();
-            rms(&d)
-        };
-        assert!(
-            err(&out) < 0.7 * err(&noisy),
-            "{} against {}",
-            err(&out),
-            err(&noisy)
-        );
-        // The default's shallower floor still takes the noise down by more than 6 dB.
-        let out = enhance(&noisy, &DenoiseParams::default());
-        let quiet = n / 6..n / 3 - FRAME;
-        assert!(rms(&out[quiet.clone()]) < rms(&noisy[quiet]) / 2.0);
-    }
-
-    /// A recogniser that keeps the samples it was given, whole or fed while spoken.
-    #[derive(Clone, Default)]
-    struct Heard(std::sync::Arc<std::sync::Mutex<Vec<i16>>>);
-
-    impl Recognizer for Heard {
-        fn name(&self) -> &'static str {
-            "heard"
-        }
-        fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
-            *self.0.lock().unwrap() = audio.samples.clone();
-            Ok(vec![Hypothesis::new("go left", None)])
-        }
-        fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
-            self.0.lock().unwrap().clear();
-            Ok(Some(Box::new(self.clone())))
-        }
-    }
-
-    impl Utterance for Heard {
-        fn feed(&mut self, samples: &[i16]) -> Result<(), SpeechError> {
-            self.0.lock().unwrap().extend_from_slice(samples);
-            Ok(())
-        }
-        fn partial(&mut self) -> Option<String> {
-            None
-        }
-        fn finish(self: Box<Self>) -> Result<Decoded, SpeechError> {
-            Ok(vec![Hypothesis::new("go left", None)].into())
-        }
-    }
-
-    #[test]
-    fn the_decoder_hears_the_same_enhanced_audio_from_a_file_and_from_the_microphone() {
-        let (_, noisy) = noisy_tone(1.5, 10.0, 4);
-        let params = DenoiseParams::default();
-        let heard = Heard::default();
-        let mut r = Denoised::wrap(Box::new(heard.clone()), &params);
-        r.recognize(&Audio {
-            samples: noisy.clone(),
-        })
-        .unwrap();
-        let whole = heard.0.lock().unwrap().clone();
-        assert_eq!(whole, enhance(&noisy, &params));
-        assert_ne!(whole, noisy);
-        // The channel asks for the whole decoding (both searches): the same enhanced audio.
-        heard.0.lock().unwrap().clear();
-        r.decode(&Audio {
-            samples: noisy.clone(),
-        })
-        .unwrap();
-        assert_eq!(*heard.0.lock().unwrap(), whole);
-        let mut u = r.start_utterance().unwrap().expect("incremental");
-        for chunk in noisy.chunks(700) {
-            u.feed(chunk).unwrap();
-        }
-        u.finish().unwrap();
-        assert_eq!(*heard.0.lock().unwrap(), whole);
-        // Off, the recogniser hears the audio as it came.
-        let mut off = Denoised::wrap(
-            Box::new(heard.clone()),
-            &DenoiseParams::parse("off").unwrap(),
-        );
-        off.recognize(&Audio {
-            samples: noisy.clone(),
-        })
-        .unwrap();
-        assert_eq!(*heard.0.lock().unwrap(), noisy);
-    }
-
-    #[test]
-    fn off_or_at_unit_gain_the_audio_comes_back_unchanged() {
-        let (_, noisy) = noisy_tone(1.0, 10.0, 2);
-        // A gain floor of 0 dB passes every bin whole: analysis + synthesis alone.
-        let p = DenoiseParams::parse("floor=0").unwrap();
-        let out = enhance(&noisy, &p);
-        let worst = out
-            .iter()
-            .zip(&noisy)
-            .map(|(a, b)| (*a as i32 - *b as i32).abs())
-            .max();
-        assert!(worst <= Some(1), "{worst:?}");
-    }
-
-    #[test]
-    fn chunk_by_chunk_equals_the_whole_file() {
-        let (_, noisy) = noisy_tone(2.0, 10.0, 3);
-        let whole = enhance(&noisy, &DenoiseParams::default());
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        for _ in 0..5 {
-            let mut e = Enhancer::new(DenoiseParams::default());
-            let mut out = Vec::new();
-            let mut at = 0;
-            while at < noisy.len() {
-                let n = rng.random_range(0..=1500).min(noisy.len() - at);
-                e.push(&noisy[at..at + n], &mut out);
-                assert!(out.len() <= at + n, "never ahead of the input");
-                at += n;
-            }
-            e.finish(&mut out);
-            assert_eq!(out, whole);
-        }
-        // Short and empty inputs keep their length too.
-        for n in [0, 1, HOP - 1, HOP, FRAME + 3] {
-            assert_eq!(enhance(&noisy[..n], &DenoiseParams::default()).len(), n);
-        }
-    }
-
-    /// A vowel-like sound (harmonics of 150 Hz up to 3.4 kHz) from 0.8 s to 1.6 s of 2.4 s,
-    /// in white noise at `snr_db` over the vowel's RMS.
-    fn noisy_vowel(snr_db: f64, seed: u64) -> Vec<i16> {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let n = 38_400;
-        let vowel: Vec<f64> = (0..n)
-            .map(|i| match (12_800..25_600).contains(&i) {
-                true => (1..=22)
-                    .map(|k| {
-                        let t = i as f64 / 16e3;
-                        (2.0 * std::f64::consts::PI * 150.0 * k as f64 * t).sin() / k as f64
-                    })
-                    .sum::<f64>(),
-                false => 0.0,
-            })
-            .collect();
-        let on = &vowel[12_800..25_600];
-        let scale = 3000.0 / (on.iter().map(|x| x * x).sum::<f64>() / on.len() as f64).sqrt();
-        let noise_rms = 3000.0 / 10f64.powf(snr_db / 20.0);
-        vowel
-            .iter()
-            .map(|v| {
-                let w: f64 = rng.random_range(-1.0..1.0) * noise_rms * 3f64.sqrt();
-                (v * scale + w).round() as i16
-            })
-            .collect()
-    }
-
-    #[test]
-    fn trimming_keeps_the_speech_and_its_padding_in_noise_chunked_or_whole() {
-        let trim = DenoiseParams::parse("trim=1").unwrap();
-        let pad = (trim.trim_pad_ms / 1000.0 * 16e3) as usize;
-        for snr in [20.0, 5.0] {
-            let noisy = noisy_vowel(snr, 7);
-            let enhanced = enhance(&noisy, &trim);
-            let out = front_end(&noisy, &trim);
-            // A contiguous part of the enhanced audio: from about `pad` before the vowel to
-            // about `pad` after it (within three hops: a frame straddles each edge, and at 5 dB
-            // the vowel's last frames sink into the noise).
-            let start = (0..=enhanced.len() - out.len())
-                .find(|&a| enhanced[a..a + out.len()] == out[..])
-                .expect("a slice of the enhanced audio");
-            let end = start + out.len();
-            for (got, want) in [(start, 12_800 - pad), (end, 25_600 + pad)] {
-                assert!(
-                    got.abs_diff(want) <= 3 * HOP,
-                    "{snr} dB: {got} not near {want}"
-                );
-            }
-            // Fed to the recogniser whole or as the microphone feeds it: the same samples.
-            let heard = Heard::default();
-            let mut r = Denoised::wrap(Box::new(heard.clone()), &trim);
-            r.decode(&Audio {
-                samples: noisy.clone(),
-            })
-            .unwrap();
-            assert_eq!(*heard.0.lock().unwrap(), out);
-            let mut u = r.start_utterance().unwrap().expect("incremental");
-            for chunk in noisy.chunks(333) {
-                u.feed(chunk).unwrap();
-            }
-            u.finish().unwrap();
-            assert_eq!(*heard.0.lock().unwrap(), out);
-        }
-        // Noise alone has nothing to trim to: it comes out whole, as without trimming.
-        let (_, noise) = noisy_tone(1.0, -60.0, 8);
-        assert_eq!(front_end(&noise, &trim), enhance(&noise, &trim));
-        // Off (the default) nothing is trimmed.
-        let noisy = noisy_vowel(20.0, 7);
-        assert_eq!(
-            front_end(&noisy, &DenoiseParams::default()).len(),
-            noisy.len()
-        );
-    }
-
-    #[test]
-    fn settings_parse_over_the_defaults_and_bad_ones_are_named() {
-        assert!(!DenoiseParams::parse("off").unwrap().enabled);
-        let p = DenoiseParams::parse("rule=wiener, floor=-12").unwrap();
-        assert_eq!(p.rule, GainRule::Wiener);
-        assert_eq!(p.gain_floor_db, -12.0);
-        assert_eq!(p.dd_alpha, DenoiseParams::default().dd_alpha);
-        for (text, says) in [
-            ("loud", "not off, on"),
-            ("rule=magic", "unknown gain rule"),
-            ("floor=x", "floor=x: not a number"),
-            ("dd=1.5", "must be in [0, 1)"),
-            ("init=0", "1 to 1000"),
-            ("run=-1", "run=-1: not a count"),
-            ("colour=blue", "unknown setting"),
-        ] {
-            let e = DenoiseParams::parse(text).unwrap_err();
-            assert!(e.contains(says), "{text}: {e}");
-        }
-    }
-}
+mod tests;
