@@ -64,6 +64,14 @@ pub fn is_input_error(err: &anyhow::Error) -> bool {
         .any(|e| e.downcast_ref::<InputError>().is_some())
 }
 
+/// Whether an error comes from writing to a closed pipe (the reader, e.g. `head`, has exited).
+pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|e| {
+        e.downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,6 +10,8 @@ use clap::Parser;
 fn main() -> ExitCode {
     match cli::Cli::parse().run() {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of our output has gone (`| head`): nothing more to say, as ripgrep does.
+        Err(err) if apprentice::error::is_broken_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("apprentice: {}", apprentice::error::report(&err));
             if apprentice::error::is_input_error(&err) {

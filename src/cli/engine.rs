@@ -56,12 +56,12 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
     let journal = session.journal_path().unwrap_or(&journal).to_path_buf();
     let trainer = OracleTrainer { p: args.advice };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed ^ 0x7EAC_4E55);
-    println!(
+    outln!(
         "Teaching the robot to clean the table: {} episodes, a simulated trainer advising {:.0}% of the steps.",
         args.episodes,
         100.0 * args.advice
     );
-    println!("{}\n", session.engine().state().render());
+    outln!("{}\n", session.engine().state().render());
     let block = 25.max(args.episodes / 12);
     let (mut sum, mut n, mut successes) = (0.0, 0, 0);
     while session.engine().episodes() < args.episodes {
@@ -86,7 +86,7 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
                 if n == block || episode + 1 == args.episodes {
                     let mean = sum / n as f64;
                     let bar = "█".repeat(((mean + 1.0) * 20.0).round().max(0.0) as usize);
-                    println!(
+                    outln!(
                         "episodes {:>4}-{:<4} mean reward {:>6.3} success {:>3.0}%  {bar}",
                         episode + 2 - n,
                         episode + 1,
@@ -102,12 +102,12 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         session.handle(Event::Save { path: path.clone() })?;
     }
     let engine = session.finish()?;
-    println!("\nWhat the robot does now, greedily, from the cup on the left:");
-    println!(
+    outln!("\nWhat the robot does now, greedily, from the cup on the left:");
+    outln!(
         "{}",
         describe_rollout(&engine.learner().q, params.world, Side::Left)
     );
-    println!("journal: {}", journal.display());
+    outln!("journal: {}", journal.display());
     Ok(())
 }
 
@@ -160,10 +160,10 @@ pub struct PolicyArgs {
 
 pub fn policy(args: PolicyArgs) -> anyhow::Result<()> {
     let q = QTable::load(&args.q_table)?;
-    println!("{}: Q-table {}", args.q_table.display(), q.hash());
+    outln!("{}: Q-table {}", args.q_table.display(), q.hash());
     for cup in [Side::Left, Side::Right] {
         let side = format!("{cup:?}").to_lowercase();
-        println!(
+        outln!(
             "cup {side}: {}",
             describe_rollout(&q, WorldParams::default(), cup)
         );
@@ -221,7 +221,7 @@ pub fn run_script(args: ScriptArgs, channels: &mut dyn AdviceChannels) -> anyhow
     }
     .with_context(|| format!("{}: cannot write", transcript_path.display()))?;
     let checks: usize = transcript.entries.iter().map(|e| e.checks.len()).sum();
-    println!(
+    outln!(
         "{}: {} commands, {} expectations, {} failed; {} episodes; Q-table {}",
         args.file.display(),
         transcript.entries.len(),
@@ -230,7 +230,7 @@ pub fn run_script(args: ScriptArgs, channels: &mut dyn AdviceChannels) -> anyhow
         transcript.episodes,
         transcript.q_hash
     );
-    println!(
+    outln!(
         "journal: {}\ntranscript: {}",
         journal.display(),
         transcript_path.display()
@@ -272,9 +272,9 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
         );
     }
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        outln!("{}", serde_json::to_string(&report)?);
     } else {
-        println!(
+        outln!(
             "{}: {} events, {} records, {} steps, {} episodes",
             args.journal.display(),
             report.events,
@@ -283,14 +283,14 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
             report.episodes
         );
         match &report.journal_q_hash {
-            Some(h) => println!("Q-table {} (journal: {h})", report.q_hash),
-            None => println!("Q-table {} (the journal has no final hash)", report.q_hash),
+            Some(h) => outln!("Q-table {} (journal: {h})", report.q_hash),
+            None => outln!("Q-table {} (the journal has no final hash)", report.q_hash),
         }
     }
     match (&report.mismatch, report.reproduced()) {
         (_, true) => {
             if !args.json {
-                println!("reproduced: same records and the same Q-table");
+                outln!("reproduced: same records and the same Q-table");
             }
             Ok(())
         }

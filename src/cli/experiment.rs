@@ -11,7 +11,8 @@ use super::params::ParamArgs;
 use apprentice::error::InputError;
 use apprentice::experiment::output::{self, Meta, Results};
 use apprentice::experiment::{
-    parse_conditions, profile, run, Pools, Settings, Shard, DEFAULT_CONDITIONS,
+    parse_conditions, profile, run, Pools, Settings, Shard, DEFAULT_CONDITIONS, MAX_AGENTS,
+    MAX_THREADS,
 };
 use apprentice::speech::ConfidenceRule;
 
@@ -100,6 +101,7 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
         .split_once('/')
         .ok_or_else(|| format!("{s:?}: expected K/N, e.g. 2/8"))?;
     match (k.trim().parse::<usize>(), n.trim().parse::<usize>()) {
+        (_, Ok(n)) if n > MAX_AGENTS => Err(format!("{s:?}: at most {MAX_AGENTS} shards")),
         (Ok(k), Ok(n)) if 1 <= k && k <= n => Ok(Shard {
             index: k - 1,
             count: n,
@@ -131,6 +133,7 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
         Some(l) => parse_conditions(l, &pools).map_err(|e| bad(format!("--conditions: {e}")))?,
         None => Vec::new(),
     };
+    let shard = args.shard.unwrap_or_default();
     for f in profile::files(&args.profiles)? {
         conditions.push(profile::load(&f, &pools)?);
     }
@@ -144,7 +147,19 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
     if args.agents == 0 || args.episodes == 0 {
         return Err(bad("--agents and --episodes must be at least 1".into()));
     }
-    let shard = args.shard.unwrap_or_default();
+    apprentice::experiment::check_sizes(args.agents, args.episodes)
+        .map_err(|e| bad(format!("--agents, --episodes: {e}")))?;
+    if let Some(n) = args.threads {
+        if !(1..=MAX_THREADS).contains(&n) {
+            return Err(bad(format!("--threads {n}: expected 1 to {MAX_THREADS}")));
+        }
+    }
+    if !args.level.is_finite() {
+        return Err(bad(format!(
+            "--level {}: expected a finite reward",
+            args.level
+        )));
+    }
     let settings = Settings {
         agents: args.agents,
         episodes: args.episodes,
@@ -201,7 +216,7 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
     };
     if args.shard.is_some() {
         let p = output::write_partial(&out, shard, results)?;
-        println!(
+        outln!(
             "shard {}/{}: {} conditions × {} of {} agents × {} episodes in {:.2} s; wrote {}",
             shard.index + 1,
             shard.count,
@@ -215,8 +230,8 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let written = output::write_all(&out, &results)?;
-    print!("{}\n{}", written.table, written.paired);
-    println!(
+    out!("{}\n{}", written.table, written.paired);
+    outln!(
         "{} conditions × {} agents × {} episodes in {:.2} s; wrote {} files to {}",
         conditions.len(),
         args.agents,
@@ -233,8 +248,8 @@ fn merge(args: MergeArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("{}: cannot create", args.out.display()))?;
     let written = output::write_all(&args.out, &results)?;
-    print!("{}\n{}", written.table, written.paired);
-    println!(
+    out!("{}\n{}", written.table, written.paired);
+    outln!(
         "merged {} conditions × {} agents; wrote {} files to {}",
         results.runs.len(),
         results.meta.agents,

@@ -130,8 +130,8 @@ fn pair(args: PairArgs) -> anyhow::Result<()> {
         m => Fuser::new(m),
     };
     match fuser.fuse_pair(la, ca, lv, cv) {
-        Some(advice) => println!("{} {:.4}", advice.label, advice.confidence.value()),
-        None => println!("none"),
+        Some(advice) => outln!("{} {:.4}", advice.label, advice.confidence.value()),
+        None => outln!("none"),
     }
     Ok(())
 }
@@ -202,23 +202,23 @@ fn train(args: NeuronTrainArgs) -> anyhow::Result<()> {
     };
     let neuron = FusionNeuron::train(&training);
     neuron.save(&out)?;
-    println!("saved {}", out.display());
-    print_errors(&neuron);
+    outln!("saved {}", out.display());
+    print_errors(&neuron)?;
     Ok(())
 }
 
 fn eval(args: NeuronEvalArgs) -> anyhow::Result<()> {
     let neuron = load(args.neuron.as_ref())?;
-    print_errors(&neuron);
+    print_errors(&neuron)?;
     for path in plot::heat_maps(&neuron, &args.out.join("fig6"))? {
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
     }
     Ok(())
 }
 
-fn print_errors(neuron: &FusionNeuron) {
+fn print_errors(neuron: &FusionNeuron) -> anyhow::Result<()> {
     let t = *neuron.training();
-    println!(
+    outln!(
         "quadratic neuron: K = {} harmonics (n = {}), ω = {}, δ = {} (grid lines {} apart), \
          α = {:.3e}, {} epochs, seed {}",
         t.encoding.harmonics,
@@ -230,11 +230,11 @@ fn print_errors(neuron: &FusionNeuron) {
         t.epochs,
         t.seed
     );
-    println!("case     grid      mean |error|  max |error|");
+    outln!("case     grid      mean |error|  max |error|");
     for case in Case::ALL {
         for (name, points) in [("train", t.grid), ("valid", 100)] {
             let e = neuron.errors(case, points);
-            println!(
+            outln!(
                 "{:<8} {name} {points:>3}² {:>12.5} {:>12.5}",
                 case.as_str(),
                 e.mean,
@@ -246,11 +246,12 @@ fn print_errors(neuron: &FusionNeuron) {
         .iter()
         .map(|&c| neuron.quantisation_error(c, t.grid, 100))
         .collect();
-    println!(
+    outln!(
         "quantisation error e_q (validation 100² against the nearest training {}² point): agree {:.5}, differ {:.5}, average {:.5} (paper: 0.05984)",
         t.grid,
         eq[0],
         eq[1],
         eq.iter().sum::<f64>() / eq.len() as f64
     );
+    Ok(())
 }

@@ -17,13 +17,6 @@ use apprentice::gesture::profile::Profiles;
 use apprentice::gesture::skeleton::to_native_csv;
 use apprentice::gesture::synth;
 
-/// `println!` that returns an error instead of panicking when stdout is closed (`| head`).
-macro_rules! outln {
-    ($($arg:tt)*) => {
-        writeln!(std::io::stdout(), $($arg)*)?
-    };
-}
-
 /// Gesture files: synthesise, train, classify.
 #[derive(Debug, clap::Args)]
 pub struct GestureArgs {

@@ -1,6 +1,23 @@
 //! The command line, kept apart from the library (as cargo keeps `bin/cargo/commands/` apart
 //! from `ops`): one file a family of subcommands, each building the library's typed options.
 
+/// `println!` that returns an error instead of panicking when stdout is closed (`| head`):
+/// `main` ends quietly on a broken pipe, as ripgrep does.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout(), $($arg)*)?
+    }};
+}
+
+/// `print!` that returns an error, like [`outln!`].
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout(), $($arg)*)?
+    }};
+}
+
 mod engine;
 mod experiment;
 mod fusion;

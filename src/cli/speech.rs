@@ -61,27 +61,30 @@ pub struct RecognizeArgs {
 
 fn print_result(r: &SpeechResult, json: bool) -> anyhow::Result<()> {
     if json {
-        println!("{}", serde_json::to_string(r)?);
+        outln!("{}", serde_json::to_string(r)?);
         return Ok(());
     }
     if let Some(f) = &r.file {
-        println!("{}", f.display());
+        outln!("{}", f.display());
     }
     for (i, h) in r.nbest.iter().enumerate() {
         let score = h.score.map(|s| format!(" ({s})")).unwrap_or_default();
         let mark = if h.text == r.hypothesis { "*" } else { " " };
-        println!("  {mark}{:>2}. {}{score}", i + 1, h.text);
+        outln!("  {mark}{:>2}. {}{score}", i + 1, h.text);
     }
-    println!(
+    outln!(
         "  matched {:?} (distance {}): paper {} γA {}",
-        r.sentence, r.distance, r.paper_label, r.paper_confidence
+        r.sentence,
+        r.distance,
+        r.paper_label,
+        r.paper_confidence
     );
     let verdict = if r.accepted {
         ""
     } else {
         ", rejected: no advice"
     };
-    println!("  -> {} confidence {}{verdict}", r.label, r.confidence);
+    outln!("  -> {} confidence {}{verdict}", r.label, r.confidence);
     Ok(())
 }
 
@@ -570,9 +573,9 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
     }
     let curves = [Which::Paper, Which::Nbest, Which::Product].map(|w| (w, roc::curve(&report, w)));
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print!("{report}");
+        out!("{report}");
         for (w, c) in &curves {
             let operating = if *w == Which::Paper {
                 REJECT_BELOW
@@ -585,7 +588,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
                 .max_by(|a, b| (a.right + a.rejected).total_cmp(&(b.right + b.rejected)))
                 .copied()
                 .unwrap_or(p);
-            println!(
+            outln!(
                 "{:<18} at θ = {:.2}: right and accepted {:.1}%, out-of-domain rejected {:.1}% \
                  (best sum at θ = {:.2}: {:.1}%, {:.1}%)",
                 w.name(),

@@ -66,6 +66,38 @@ impl Shard {
     }
 }
 
+/// The most agents per condition an experiment runs (the paper's runs have 100).
+pub const MAX_AGENTS: usize = 100_000;
+/// The most episodes per agent (the paper's runs have a few hundred).
+pub const MAX_EPISODES: u32 = 1_000_000;
+/// The most episodes of one condition, agents × episodes: its rewards are held in memory, eight
+/// bytes each.
+pub const MAX_AGENT_EPISODES: u64 = 200_000_000;
+/// The most worker threads an experiment starts.
+pub const MAX_THREADS: usize = 1024;
+
+/// Checks the sizes an experiment is asked for, before anything is allocated: agents and
+/// episodes at least 1 and within [`MAX_AGENTS`], [`MAX_EPISODES`] and
+/// [`MAX_AGENT_EPISODES`]; a message naming the value and its limit when they are not.
+pub fn check_sizes(agents: usize, episodes: u32) -> Result<(), String> {
+    if agents == 0 || episodes == 0 {
+        return Err("agents and episodes must be at least 1".into());
+    }
+    if agents > MAX_AGENTS {
+        return Err(format!("{agents} agents: at most {MAX_AGENTS}"));
+    }
+    if episodes > MAX_EPISODES {
+        return Err(format!("{episodes} episodes: at most {MAX_EPISODES}"));
+    }
+    let total = agents as u64 * u64::from(episodes);
+    if total > MAX_AGENT_EPISODES {
+        return Err(format!(
+            "{agents} agents × {episodes} episodes = {total}: at most {MAX_AGENT_EPISODES} a condition"
+        ));
+    }
+    Ok(())
+}
+
 /// An experiment's settings.
 #[derive(Clone, Debug)]
 pub struct Settings {

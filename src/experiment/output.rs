@@ -107,6 +107,63 @@ pub fn write_partial(dir: &Path, shard: Shard, results: Results) -> anyhow::Resu
     )
 }
 
+/// Checks a partial result's sizes and shape before anything is allocated or indexed by them:
+/// the experiment's sizes within the limits of a run ([`super::check_sizes`]), a shard within
+/// its count, and every agent with one id and a reward and an outcome for each episode.
+fn check_partial(f: &Path, part: &Partial) -> Result<(), InputError> {
+    let bad = |m: String| Err(InputError::new(f, m));
+    let m = &part.results.meta;
+    super::check_sizes(m.agents, m.episodes).or_else(bad)?;
+    if part.shard.count == 0
+        || part.shard.count > super::MAX_AGENTS
+        || part.shard.index >= part.shard.count
+    {
+        return bad(format!(
+            "shard {} of {}: expected K of N with 1 <= K <= N <= {}",
+            part.shard.index.saturating_add(1),
+            part.shard.count,
+            super::MAX_AGENTS
+        ));
+    }
+    if !m.level.is_finite() {
+        return bad(format!("level {}: expected a finite reward", m.level));
+    }
+    for r in &part.results.runs {
+        if r.ids.len() != r.agents.len() {
+            return bad(format!(
+                "condition {}: {} ids for {} agents",
+                r.name,
+                r.ids.len(),
+                r.agents.len()
+            ));
+        }
+        if let Some(&id) = r.ids.iter().find(|&&id| id >= m.agents) {
+            return bad(format!(
+                "condition {}: agent {id} of {} agents",
+                r.name, m.agents
+            ));
+        }
+        for (id, a) in r.ids.iter().zip(&r.agents) {
+            let episodes = m.episodes as usize;
+            if a.rewards.len() != episodes || a.outcomes.len() != episodes {
+                return bad(format!(
+                    "condition {}, agent {id}: {} rewards and {} outcomes for {episodes} episodes",
+                    r.name,
+                    a.rewards.len(),
+                    a.outcomes.len()
+                ));
+            }
+            if let Some(x) = a.rewards.iter().find(|x| !x.is_finite()) {
+                return bad(format!(
+                    "condition {}, agent {id}: reward {x}: expected a finite number",
+                    r.name
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The partial results under `paths` (files, or folders whose `partial-*.json` are taken),
 /// checked to be the shards of one experiment, each once, combined into the whole.
 pub fn merge(paths: &[PathBuf]) -> Result<Results, InputError> {
@@ -129,6 +186,7 @@ pub fn merge(paths: &[PathBuf]) -> Result<Results, InputError> {
                 ),
             ));
         }
+        check_partial(&f, &part)?;
         parts.push((f, part));
     }
     let (first_path, first) = parts.first().ok_or_else(|| {

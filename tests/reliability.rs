@@ -1,0 +1,203 @@
+//! Careless and hostile input (issue 24): closed pipes, sizes from outside, claims a journal
+//! cannot keep, files that must not be lost. Each test fails without its fix.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command as Process, Stdio};
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn apprentice() -> Command {
+    Command::cargo_bin("apprentice").expect("the binary is built")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs the binary with its stdout a pipe whose reading end is already closed (what `| head -1`
+/// leaves once it has its line) and returns the exit status and stderr.
+fn with_stdout_closed(args: &[&str], cwd: &Path) -> (Option<i32>, String) {
+    let mut child = Process::new(assert_cmd::cargo::cargo_bin("apprentice"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("the binary ends");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_closed_output_pipe_ends_every_printing_command_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let q = d.join("q.json");
+    apprentice()
+        .current_dir(d)
+        .args(["demo", "--episodes", "30", "--save-q"])
+        .arg(&q)
+        .assert()
+        .success();
+    let root = root();
+    let skeleton = root.join("recordings/gestures/fresh/child/abort-1.csv");
+    let wav = root.join("recordings/speech/espeak-en-us/abort-1.wav");
+    let (q, skeleton, wav) = (
+        q.to_str().unwrap(),
+        skeleton.to_str().unwrap(),
+        wav.to_str().unwrap(),
+    );
+    let runs: Vec<Vec<&str>> = vec![
+        vec![
+            "demo",
+            "--episodes",
+            "30",
+            "--journal",
+            "j.jsonl",
+            "--force",
+        ],
+        vec!["policy", q],
+        vec![
+            "experiment",
+            "--agents",
+            "1",
+            "--episodes",
+            "5",
+            "--conditions",
+            "autonomous",
+            "--out",
+            "exp",
+        ],
+        vec!["gesture", "classify", "--live", skeleton],
+        vec!["recognize", "--asr", "replay", wav],
+    ];
+    for args in runs {
+        let (code, stderr) = with_stdout_closed(&args, d);
+        assert_eq!(code, Some(0), "{args:?} with stdout closed: {stderr}");
+        assert!(
+            stderr.is_empty(),
+            "{args:?} with stdout closed said: {stderr}"
+        );
+    }
+}
+
+/// Class 1: counts from the command line are bounded before anything is allocated.
+#[test]
+fn huge_counts_on_the_command_line_are_refused_with_their_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = ["--conditions", "autonomous", "--out", "o"];
+    for (args, says) in [
+        (
+            vec!["--agents", "1000000000000", "--episodes", "2"],
+            "at most 100000",
+        ),
+        (
+            vec!["--agents", "100000", "--episodes", "100000"],
+            "at most 200000000",
+        ),
+        (
+            vec!["--agents", "2", "--episodes", "2", "--threads", "100000"],
+            "--threads 100000",
+        ),
+        (
+            vec![
+                "--agents",
+                "2",
+                "--episodes",
+                "2",
+                "--shard",
+                "1/1000000000000",
+            ],
+            "at most 100000 shards",
+        ),
+        (
+            vec!["--agents", "2", "--episodes", "2", "--level", "nan"],
+            "--level NaN",
+        ),
+    ] {
+        apprentice()
+            .current_dir(dir.path())
+            .arg("experiment")
+            .args(&args)
+            .args(small)
+            .timeout(std::time::Duration::from_secs(60))
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(says));
+    }
+}
+
+/// Writes shard 1 of 2 of a tiny experiment into `dir` and returns its path and JSON.
+fn a_partial(dir: &Path) -> (PathBuf, serde_json::Value) {
+    apprentice()
+        .current_dir(dir)
+        .args(["experiment", "--agents", "4", "--episodes", "3"])
+        .args([
+            "--conditions",
+            "autonomous,oracle",
+            "--shard",
+            "1/2",
+            "--out",
+            "p",
+        ])
+        .assert()
+        .success();
+    let p = dir.join("p/partial-1-of-2.json");
+    let v = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+    (p, v)
+}
+
+/// Classes 1 and 3: a merge partial's sizes and shape are checked before they are used.
+#[test]
+fn a_malformed_merge_partial_is_refused_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (p, good) = a_partial(dir.path());
+    type Edit = fn(&mut serde_json::Value);
+    let edits: [(Edit, &str); 6] = [
+        (
+            |v| v["shard"]["count"] = 1_000_000_000_000u64.into(),
+            "shard 1 of 1000000000000",
+        ),
+        (
+            |v| v["results"]["meta"]["agents"] = 1_000_000_000_000u64.into(),
+            "at most 100000",
+        ),
+        (
+            |v| v["results"]["runs"][0]["agents"][1]["rewards"] = serde_json::json!([0.5]),
+            "1 rewards and 3 outcomes for 3 episodes",
+        ),
+        (
+            |v| v["results"]["runs"][1]["agents"][0]["rewards"] = serde_json::json!([]),
+            "0 rewards",
+        ),
+        (
+            |v| v["results"]["runs"][0]["ids"] = serde_json::json!([0, 2, 4]),
+            "3 ids for 2 agents",
+        ),
+        (
+            |v| v["results"]["runs"][0]["ids"] = serde_json::json!([0, 99]),
+            "agent 99 of 4",
+        ),
+    ];
+    for (edit, says) in edits {
+        let mut v = good.clone();
+        edit(&mut v);
+        std::fs::write(&p, serde_json::to_vec(&v).unwrap()).unwrap();
+        apprentice()
+            .current_dir(dir.path())
+            .args(["experiment", "merge"])
+            .arg(&p)
+            .args(["--out", "m"])
+            .timeout(std::time::Duration::from_secs(60))
+            .assert()
+            .code(2)
+            .stderr(
+                predicate::str::contains("partial-1-of-2.json").and(predicate::str::contains(says)),
+            );
+    }
+}
