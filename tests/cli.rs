@@ -147,7 +147,8 @@ fn a_journal_cut_off_by_a_crash_replays_with_a_warning() {
         .assert()
         .success()
         .stderr(predicate::str::contains("last line cut off"))
-        .stdout(predicate::str::contains("reproduced"));
+        // Cut before its first check line, the journal holds nothing to compare.
+        .stdout(predicate::str::contains("nothing to compare"));
 }
 
 #[test]

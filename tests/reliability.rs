@@ -201,3 +201,134 @@ fn a_malformed_merge_partial_is_refused_naming_the_file() {
             );
     }
 }
+
+/// A demo journal of `episodes` episodes in `dir`, as lines.
+fn demo_journal(dir: &Path, episodes: u32) -> (PathBuf, Vec<String>) {
+    let j = dir.join("j.jsonl");
+    apprentice()
+        .args([
+            "demo",
+            "--episodes",
+            &episodes.to_string(),
+            "--force",
+            "--journal",
+        ])
+        .arg(&j)
+        .assert()
+        .success();
+    let lines = std::fs::read_to_string(&j)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
+    (j, lines)
+}
+
+/// Class 2: a journal's claims of steps and runs are checked against what it records before
+/// they are executed (without the check, each of these replays for hours).
+#[test]
+fn a_journal_claiming_endless_steps_or_runs_is_refused_before_replay() {
+    let dir = tempfile::tempdir().unwrap();
+    let (j, lines) = demo_journal(dir.path(), 5);
+    for claim in [
+        r#"{"steps":1000000000000000000}"#,
+        r#"{"event":{"kind":"run_episodes","count":4294967295}}"#,
+    ] {
+        for keep_end in [true, false] {
+            let mut l = lines.clone();
+            let end = l.pop().unwrap();
+            l.insert(2, claim.to_string());
+            if keep_end {
+                l.push(end);
+            }
+            std::fs::write(&j, l.join("\n") + "\n").unwrap();
+            apprentice()
+                .arg("replay")
+                .arg(&j)
+                .timeout(std::time::Duration::from_secs(60))
+                .assert()
+                .code(2)
+                .stderr(
+                    predicate::str::contains("j.jsonl:3:")
+                        .and(predicate::str::contains("the journal records 5 episodes")),
+                );
+        }
+    }
+}
+
+/// Class 5: replay reads a `load` event's Q-table only inside the journal's folder, and only
+/// the table whose hash the journal recorded; a journal with nothing to compare says so.
+#[test]
+fn replay_loads_only_the_recorded_table_from_the_journals_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let (d, outside) = (dir.path().join("session"), dir.path().join("elsewhere"));
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::create_dir_all(&outside).unwrap();
+    let (j, lines) = demo_journal(&d, 3);
+    let q = outside.join("q.json");
+    apprentice()
+        .args(["demo", "--episodes", "7", "--seed", "3", "--journal"])
+        .arg(dir.path().join("other.jsonl"))
+        .arg("--save-q")
+        .arg(&q)
+        .assert()
+        .success();
+    let policy = apprentice().arg("policy").arg(&q).assert().success();
+    let stdout = String::from_utf8(policy.get_output().stdout.clone()).unwrap();
+    let hash = stdout
+        .split("Q-table ")
+        .nth(1)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    let named = q.to_str().unwrap().replace('\\', "\\\\");
+    let mut l = lines.clone();
+    l.truncate(1);
+    l.push(format!(r#"{{"event":{{"kind":"load","path":"{named}"}}}}"#));
+    l.push(format!(
+        r#"{{"record":{{"kind":"loaded","path":"{named}","q_hash":"{hash}"}}}}"#
+    ));
+    std::fs::write(&j, l.join("\n") + "\n").unwrap();
+    // The table outside the journal's folder is not read, and the replay says so.
+    apprentice()
+        .arg("replay")
+        .arg(&j)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("not replayed"))
+        .stdout(predicate::str::contains(format!("Q-table {hash}")).not());
+    // The same table beside the journal is read, and its hash checked.
+    std::fs::copy(&q, d.join("q.json")).unwrap();
+    apprentice()
+        .arg("replay")
+        .arg(&j)
+        .assert()
+        .success()
+        .stderr(predicate::str::is_empty())
+        .stdout(predicate::str::contains(format!("Q-table {hash}")));
+    // Another table under that name is not.
+    apprentice()
+        .args(["demo", "--episodes", "2", "--force", "--journal"])
+        .arg(outside.join("x.jsonl"))
+        .arg("--save-q")
+        .arg(d.join("q2.json"))
+        .assert()
+        .success();
+    std::fs::rename(d.join("q2.json"), d.join("q.json")).unwrap();
+    apprentice()
+        .arg("replay")
+        .arg(&j)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("the journal loaded"));
+    // A journal of a header only compares nothing, and says so.
+    std::fs::write(&j, lines[0].clone() + "\n").unwrap();
+    apprentice()
+        .arg("replay")
+        .arg(&j)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("nothing to compare"));
+}

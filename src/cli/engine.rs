@@ -7,8 +7,8 @@ use rand::SeedableRng;
 
 use super::params::{ChannelArgs, ParamArgs};
 use apprentice::channels::RecordingChannels;
-use apprentice::engine::journal::replay as replay_journal;
 use apprentice::engine::journal::Existing;
+use apprentice::engine::journal::{replay_with as replay_journal, ReplayOptions};
 use apprentice::engine::script::{AdviceChannels, Script};
 use apprentice::engine::{Event, JournalOptions, Record, Session};
 use apprentice::error::InputError;
@@ -256,13 +256,23 @@ pub struct ReplayArgs {
     /// Play the journal in the trainer screen first (pause, step, speed, seek by episode)
     #[arg(long)]
     pub tui: bool,
+    /// Folder the Q-tables of the journal's `load` events are read from (default: the
+    /// journal's folder; nothing outside it is read)
+    #[arg(long)]
+    pub q_dir: Option<PathBuf>,
 }
 
 pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
     if args.tui {
         apprentice::tui::replay_in_screen(&args.journal)?;
     }
-    let report = replay_journal(&args.journal)?;
+    let options = ReplayOptions {
+        q_dir: args.q_dir.clone(),
+    };
+    let report = replay_journal(&args.journal, &options)?;
+    for s in &report.skipped {
+        eprintln!("warning: {}: {s}", args.journal.display());
+    }
     if let Some(line) = report.truncated_at {
         eprintln!(
             "warning: {}:{}: last line cut off (the session ended abruptly); replayed up to line {}",
@@ -290,7 +300,22 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
     match (&report.mismatch, report.reproduced()) {
         (_, true) => {
             if !args.json {
-                outln!("reproduced: same records and the same Q-table");
+                let hash = match report.journal_q_hash {
+                    Some(_) => "the same Q-table",
+                    None => "no final Q-table to compare",
+                };
+                match report.records + report.digests {
+                    0 if report.journal_q_hash.is_none() => outln!(
+                        "replayed {} events; nothing to compare: the journal holds no records, \
+                         episode digests or final Q-table",
+                        report.events
+                    ),
+                    _ => outln!(
+                        "reproduced: same records ({} records and {} episode digests compared), {hash}",
+                        report.records,
+                        report.digests
+                    ),
+                }
             }
             Ok(())
         }

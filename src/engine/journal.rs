@@ -672,6 +672,9 @@ pub struct ReplayReport {
     pub journal_q_hash: Option<String>,
     pub mismatch: Option<Mismatch>,
     pub truncated_at: Option<usize>,
+    /// `load` events whose Q-table was not read (outside the allowed folder, missing, or not
+    /// the table the journal recorded), each in words.
+    pub skipped: Vec<String>,
 }
 
 impl ReplayReport {
@@ -830,10 +833,122 @@ fn c_digest(c: &Check, episode: u32) -> String {
         .to_string()
 }
 
+/// Episodes a journal without an end line (cut off by a crash) may replay past the last one its
+/// check lines record: what a second at full speed ends, and more.
+pub const UNENDED_EPISODES: u32 = 1_000_000;
+
+/// What a journal says of its own length, read before any of its events is executed: the
+/// episodes its check lines and end line record.
+#[derive(Debug, Default)]
+struct Claims {
+    /// Episodes recorded as ended (by the last check line or the end line).
+    episodes: u32,
+    ended: bool,
+}
+
+impl Claims {
+    fn read(path: &Path) -> Result<Claims, InputError> {
+        let mut r = JournalReader::open(path)?;
+        let mut c = Claims::default();
+        while let Some((_, line)) = r.next_line()? {
+            match line {
+                Line::Check(k) if k.count > 0 => {
+                    c.episodes = c.episodes.max(k.last().saturating_add(1))
+                }
+                Line::End(e) => {
+                    c.episodes = c.episodes.max(e.episodes);
+                    c.ended = true;
+                }
+                _ => {}
+            }
+        }
+        Ok(c)
+    }
+
+    /// The most episodes the replay may reach.
+    fn limit(&self) -> u32 {
+        match self.ended {
+            true => self.episodes,
+            false => self.episodes.saturating_add(UNENDED_EPISODES),
+        }
+    }
+
+    /// Refuses a run or a steps line that would go past [`Claims::limit`] (a step count at
+    /// most `max_steps` an episode, as the world truncates it), before it is executed.
+    fn check(
+        &self,
+        path: &Path,
+        line: usize,
+        engine: &Engine,
+        what: &Line,
+    ) -> Result<(), InputError> {
+        let (now, limit) = (engine.episodes(), self.limit());
+        let left = u64::from(limit.saturating_sub(now));
+        let (claim, most) = match what {
+            Line::Event(Event::RunEpisodes { count }) => (
+                format!("run_episodes {count}"),
+                (u64::from(*count) > left).then_some(left),
+            ),
+            Line::Steps(n) => {
+                let most =
+                    (left + 1).saturating_mul(u64::from(engine.params().world.max_steps.max(1)));
+                (format!("steps {n}"), (*n > most).then_some(most))
+            }
+            _ => return Ok(()),
+        };
+        match most {
+            None => Ok(()),
+            Some(most) => Err(InputError::at_line(
+                path,
+                line,
+                format!(
+                    "{claim} after episode {now}: the journal records {} episodes{}, which leaves room for at most {most}",
+                    self.episodes,
+                    if self.ended { "" } else { " (and no end line)" },
+                ),
+            )),
+        }
+    }
+}
+
+/// Where replay may read the Q-tables a journal's `load` events name.
+#[derive(Clone, Debug, Default)]
+pub struct ReplayOptions {
+    /// The folder Q-tables are looked up in (default: the journal's own folder).
+    pub q_dir: Option<PathBuf>,
+}
+
+/// The file replay reads for a `load` event of `named`: inside `dir` only, by its relative
+/// path if it has one that stays inside, else by its file name.
+fn load_path(dir: &Path, named: &Path) -> Option<PathBuf> {
+    use std::path::Component;
+    let inside = named
+        .components()
+        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir));
+    match inside {
+        true => Some(dir.join(named)),
+        false => named.file_name().map(|n| dir.join(n)),
+    }
+}
+
 /// Re-executes a journal's events on a fresh engine, reading it line by line, and compares
 /// every record it keeps and every episode digest. Saves are not written again: a save
 /// replays the outcome the journal recorded (its hash is the replayed table's).
 pub fn replay(path: &Path) -> Result<ReplayReport, InputError> {
+    replay_with(path, &ReplayOptions::default())
+}
+
+/// [`replay`], reading `load` events' Q-tables only from the journal's folder (or
+/// `options.q_dir`) and only when their hash is the one the journal recorded; the loads
+/// skipped are listed in the report. Runs and step counts the journal cannot hold
+/// ([`Claims`]) are refused before they are executed.
+pub fn replay_with(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, InputError> {
+    let claims = Claims::read(path)?;
+    let q_dir = options.q_dir.clone().unwrap_or_else(|| {
+        path.parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map_or(PathBuf::from("."), Path::to_path_buf)
+    });
     let reader = JournalReader::open(path)?;
     let mut engine = Engine::new(reader.header.seed, reader.header.params)
         .map_err(|e| InputError::at_line(path, 1, format!("field params: {e}")))?;
@@ -851,12 +966,62 @@ pub fn replay(path: &Path) -> Result<ReplayReport, InputError> {
             journal_q_hash: None,
             mismatch: None,
             truncated_at: None,
+            skipped: Vec::new(),
         },
         episode: 0,
         error: None,
     };
     while let Some((n, line)) = rep.reader.next_line()? {
+        claims.check(path, n, &engine, &line)?;
         match line {
+            Line::Event(Event::Load { path: named }) => {
+                rep.report.events += 1;
+                let recorded = match rep.peek() {
+                    Some((
+                        _,
+                        Line::Record(r @ (Record::Loaded { .. } | Record::Rejected { .. })),
+                    )) => Some(r),
+                    _ => None,
+                };
+                let file = load_path(&q_dir, &named);
+                let verdict = match (&recorded, &file) {
+                    (Some(Record::Loaded { q_hash, .. }), Some(file)) => {
+                        match crate::learn::QTable::load(file) {
+                            Ok(q) if q.hash() == *q_hash => Ok(file.clone()),
+                            Ok(q) => Err(format!(
+                                "{} has Q-table {}, the journal loaded {q_hash}",
+                                file.display(),
+                                q.hash()
+                            )),
+                            Err(e) => Err(e.to_string()),
+                        }
+                    }
+                    (Some(Record::Loaded { .. }), None) => Err("no file name".to_string()),
+                    _ => Err("the journal records no table loaded".to_string()),
+                };
+                match (verdict, recorded) {
+                    (Ok(file), _) => engine.handle(Event::Load { path: file }, &mut |r| {
+                        rep.on_record(match r {
+                            Record::Loaded { q_hash, .. } => Record::Loaded {
+                                path: named.clone(),
+                                q_hash,
+                            },
+                            other => other,
+                        })
+                    }),
+                    (Err(why), recorded) => {
+                        if matches!(recorded, Some(Record::Loaded { .. })) {
+                            rep.report.skipped.push(format!(
+                                "line {n}: load of {} not replayed: {why}",
+                                named.display()
+                            ));
+                        }
+                        if let Some(r) = recorded {
+                            rep.on_record(r);
+                        }
+                    }
+                }
+            }
             Line::Event(Event::Save { path }) => {
                 rep.report.events += 1;
                 let recorded = match rep.peek() {
