@@ -108,5 +108,23 @@ fn paper_end_to_end(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, steps, paper_sized, paper_end_to_end);
+/// Parsing a script of 100,000 `[[do]]` entries: linear in its length (issue 24 measured
+/// 80,000 entries at about a minute when every entry's line was counted from the file's start).
+fn script_parse(c: &mut Criterion) {
+    let text: String = std::iter::once("seed = 1\n".to_string())
+        .chain((0..100_000).map(|i| format!("[[do]]\nstep = {}\n", 1 + i % 3)))
+        .collect();
+    let mut g = c.benchmark_group("script");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(100_000));
+    g.bench_function("parse 100000 entries", |b| {
+        b.iter(|| {
+            apprentice::engine::script::Script::parse(std::path::Path::new("bench.toml"), &text)
+                .expect("a valid script")
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, steps, paper_sized, paper_end_to_end, script_parse);
 criterion_main!(benches);

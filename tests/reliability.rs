@@ -332,3 +332,110 @@ fn replay_loads_only_the_recorded_table_from_the_journals_folder() {
         .success()
         .stdout(predicate::str::contains("nothing to compare"));
 }
+
+/// Class 4: nothing a user has is replaced without `--force`, a failed save fails the run, and
+/// each message says what is really wrong.
+#[test]
+fn nothing_is_lost_and_every_message_is_true() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // A script whose save names the script itself.
+    let script = d.join("s.toml");
+    let text = "seed = 1\n[[do]]\nstep = 3\n[[do]]\nsave = \"s.toml\"\n";
+    std::fs::write(&script, text).unwrap();
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .args(["--out", "out", "--force"])
+        .current_dir(d)
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("s.toml:4:")
+                .and(predicate::str::contains("the script itself")),
+        );
+    assert_eq!(std::fs::read_to_string(&script).unwrap(), text);
+    // A script whose save names an existing file: refused without --force, replaced with it.
+    std::fs::write(&script, text.replace("s.toml\"", "kept.json\"")).unwrap();
+    std::fs::write(d.join("kept.json"), "mine").unwrap();
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .args(["--out", "out"])
+        .current_dir(d)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("kept.json").and(predicate::str::contains("--force")));
+    assert_eq!(
+        std::fs::read_to_string(d.join("kept.json")).unwrap(),
+        "mine"
+    );
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .args(["--out", "out", "--force"])
+        .current_dir(d)
+        .assert()
+        .success();
+    assert_ne!(
+        std::fs::read_to_string(d.join("kept.json")).unwrap(),
+        "mine"
+    );
+
+    let demo = |extra: &[&str]| {
+        let mut c = apprentice();
+        c.current_dir(d)
+            .args(["demo", "--episodes", "3"])
+            .args(extra);
+        c.assert()
+    };
+    std::fs::create_dir_all(d.join("folder")).unwrap();
+    std::fs::write(d.join("taken"), "a file").unwrap();
+    // --save-q: a folder, an existing file, a path under a file.
+    demo(&["--journal", "a.jsonl", "--save-q", "folder"])
+        .code(2)
+        .stderr(predicate::str::contains("folder: --save-q names a folder"));
+    demo(&["--journal", "b.jsonl", "--save-q", "kept.json"])
+        .code(2)
+        .stderr(predicate::str::contains("exists already"));
+    demo(&["--journal", "c.jsonl", "--save-q", "taken/q.json"])
+        .failure()
+        .stderr(predicate::str::contains("not saved"));
+    // --journal under a file, or a folder, even with --force.
+    demo(&["--journal", "taken/j.jsonl", "--force"])
+        .code(2)
+        .stderr(
+            predicate::str::contains("taken is a file, not a folder")
+                .and(predicate::str::contains("exists already").not()),
+        );
+    demo(&["--journal", "folder", "--force"]).code(2).stderr(
+        predicate::str::contains("folder: is a folder")
+            .and(predicate::str::contains("os error").not()),
+    );
+    // experiment --out naming a file.
+    apprentice()
+        .current_dir(d)
+        .args([
+            "experiment",
+            "--agents",
+            "1",
+            "--episodes",
+            "2",
+            "--conditions",
+            "autonomous",
+        ])
+        .args(["--out", "taken"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("taken: --out names a file"));
+    // A skeleton CSV with the byte-order mark spreadsheets write.
+    let csv = std::fs::read(root().join("recordings/gestures/fresh/child/abort-1.csv")).unwrap();
+    let bom = d.join("bom.csv");
+    std::fs::write(&bom, [b"\xEF\xBB\xBF".as_slice(), &csv].concat()).unwrap();
+    apprentice()
+        .args(["gesture", "classify"])
+        .arg(&bom)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("bom.csv"));
+}

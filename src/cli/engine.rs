@@ -45,6 +45,19 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         return Err(InputError::new("command line", "--advice must be in [0, 1]").into());
     }
     let params = args.params.params()?;
+    if let Some(q) = &args.save_q {
+        // Checked before the session, so that nothing is taught for a table that cannot be kept.
+        if q.is_dir() {
+            return Err(InputError::new(q, "--save-q names a folder: expected a file").into());
+        }
+        if q.exists() && !args.journal_options.force {
+            return Err(InputError::new(
+                q,
+                "--save-q: the file exists already; pass --force to replace it",
+            )
+            .into());
+        }
+    }
     let (journal, options) = match &args.journal {
         Some(j) => (j.clone(), args.journal_options.options(Existing::Refuse)),
         None => (
@@ -98,8 +111,16 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
             }
         }
     }
+    let mut unsaved = None;
     if let Some(path) = &args.save_q {
-        session.handle(Event::Save { path: path.clone() })?;
+        for r in session.handle(Event::Save { path: path.clone() })? {
+            if let Record::Rejected { reason } = r {
+                unsaved = Some(format!(
+                    "{}: the Q-table was not saved: {reason}",
+                    path.display()
+                ));
+            }
+        }
     }
     let engine = session.finish()?;
     outln!("\nWhat the robot does now, greedily, from the cup on the left:");
@@ -108,7 +129,10 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         describe_rollout(&engine.learner().q, params.world, Side::Left)
     );
     outln!("journal: {}", journal.display());
-    Ok(())
+    match unsaved {
+        Some(e) => Err(anyhow::anyhow!(e)),
+        None => Ok(()),
+    }
 }
 
 /// How a session journals, for the subcommands that write one.

@@ -167,6 +167,9 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
         params: args.params.params()?,
         shard,
     };
+    if let Some(out) = args.out.as_ref().filter(|o| o.exists() && !o.is_dir()) {
+        return Err(InputError::new(out, "--out names a file: expected a folder").into());
+    }
     let out = match args.out.clone() {
         Some(out) => std::fs::create_dir_all(&out).map(|()| out),
         // A new folder, taken atomically: two runs of the same seed never share one.
@@ -244,6 +247,9 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
 }
 
 fn merge(args: MergeArgs) -> anyhow::Result<()> {
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(InputError::new(&args.out, "--out names a file: expected a folder").into());
+    }
     let results = output::merge(&args.parts)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("{}: cannot create", args.out.display()))?;

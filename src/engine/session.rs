@@ -14,11 +14,26 @@ pub enum SessionError {
     /// The journal's file exists and may not be replaced (bad input: exit status 2).
     #[error("cannot start the session")]
     Exists(#[source] crate::error::InputError),
-    #[error("{path}: cannot write the journal: {source}")]
+    /// The journal's path cannot be a file (a folder, or under a file; bad input).
+    #[error("cannot start the session")]
+    Unusable(#[source] crate::error::InputError),
+    #[error("{path}: cannot write the journal")]
     Journal {
         path: String,
         source: std::io::Error,
     },
+}
+
+/// Why a journal cannot be written at `path`, if it cannot: a folder, or under a file.
+fn unusable(path: &Path) -> Option<String> {
+    if path.is_dir() {
+        return Some("is a folder: expected the journal's file name".into());
+    }
+    path.ancestors()
+        .skip(1)
+        .find(|a| !a.as_os_str().is_empty() && a.exists())
+        .filter(|a| !a.is_dir())
+        .map(|a| format!("{} is a file, not a folder", a.display()))
 }
 
 /// How a session journals.
@@ -57,6 +72,13 @@ impl Session {
             step_records: options.step_records,
             ..Header::new(seed, params)
         };
+        if let Some(p) = journal {
+            if let Some(why) = unusable(p) {
+                return Err(SessionError::Unusable(crate::error::InputError::new(
+                    p, why,
+                )));
+            }
+        }
         let journal = journal
             .map(|p| {
                 JournalWriter::create(p, &header, options.existing).map_err(|source| {

@@ -45,6 +45,8 @@ pub fn read_skeleton(path: &Path) -> Result<Recording, InputError> {
 
 /// Parses skeleton text of any supported format; `path` names it in errors.
 pub fn parse_skeleton(path: &Path, text: &str) -> Result<Recording, InputError> {
+    // The byte-order mark spreadsheet programs put before a UTF-8 CSV's header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     match detect(path, text)? {
         Format::Native => parse_native(path, text),
         Format::MediaPipeJsonl => parse_mediapipe_jsonl(path, text),

@@ -34,6 +34,7 @@ mod expect;
 
 pub use expect::{Check, Expect};
 
+use super::journal::Existing;
 use super::{Event, JournalOptions, ParamChange, Params, Record, Session};
 use crate::advice::{Advice, Confidence, Label, Modality};
 use crate::error::InputError;
@@ -358,6 +359,14 @@ pub struct Script {
     commands: Vec<(usize, Do)>,
 }
 
+/// Whether two paths name the same existing file (or, when either is missing, the same path).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
+}
+
 impl Script {
     pub fn load(path: &Path) -> Result<Script, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
@@ -365,7 +374,12 @@ impl Script {
     }
 
     pub fn parse(path: &Path, text: &str) -> Result<Script, InputError> {
-        let line_of = |offset: usize| text[..offset.min(text.len())].matches('\n').count() + 1;
+        // Where each line starts, found once: an entry's line is a binary search, so parsing
+        // stays linear in the script's length however many entries it has.
+        let starts: Vec<usize> = std::iter::once(0)
+            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
+        let line_of = |offset: usize| starts.partition_point(|&s| s <= offset).max(1);
         let file: ScriptFile = toml::from_str(text).map_err(|e| {
             let line = e.span().map(|s| line_of(s.start)).unwrap_or(1);
             InputError::at_line(path, line, e.message().replace('\n', " "))
@@ -392,6 +406,16 @@ impl Script {
                     line,
                     "a [[do]] entry takes at most one of advise, step, episodes, set, save, pause, resume",
                 ));
+            }
+            if let Some(save) = &c.save {
+                let target = path.parent().unwrap_or(Path::new(".")).join(save);
+                if same_file(&target, path) {
+                    return Err(InputError::at_line(
+                        path,
+                        line,
+                        format!("save = {save:?} names the script itself"),
+                    ));
+                }
             }
             commands.push((line, c));
         }
@@ -428,6 +452,25 @@ impl Script {
         options: JournalOptions,
         channels: &mut dyn AdviceChannels,
     ) -> anyhow::Result<Transcript> {
+        if options.existing != Existing::Overwrite {
+            let base = self.path.parent().unwrap_or(Path::new("."));
+            for (line, c) in &self.commands {
+                if let Some(save) = &c.save {
+                    let target = base.join(save);
+                    if target.exists() {
+                        return Err(InputError::at_line(
+                            &self.path,
+                            *line,
+                            format!(
+                                "save = {save:?}: {} exists already; pass --force to replace it",
+                                target.display()
+                            ),
+                        )
+                        .into());
+                    }
+                }
+            }
+        }
         let mut session = Session::with_options(self.seed, self.params, Some(journal), options)?;
         let journal = session
             .journal_path()
