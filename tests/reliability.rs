@@ -439,3 +439,54 @@ fn nothing_is_lost_and_every_message_is_true() {
         .success()
         .stdout(predicate::str::contains("bom.csv"));
 }
+
+/// Class 3: non-physical numbers are refused where they enter, and an empty manifest is not a
+/// "0/0" success.
+#[test]
+fn non_physical_numbers_and_empty_inputs_are_refused_where_they_enter() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let csv = std::fs::read_to_string(root().join("recordings/gestures/fresh/child/abort-1.csv"))
+        .unwrap();
+    for far in ["1e308", "-1e308"] {
+        let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+        // Frame 3's head_x (the second field) very far away.
+        let mut fields: Vec<String> = lines[3].split(',').map(String::from).collect();
+        fields[1] = far.to_string();
+        lines[3] = fields.join(",");
+        let f = d.join("far.csv");
+        std::fs::write(&f, lines.join("\n") + "\n").unwrap();
+        apprentice()
+            .args(["gesture", "classify"])
+            .arg(&f)
+            .assert()
+            .code(2)
+            .stderr(
+                predicate::str::contains("far.csv:4:").and(predicate::str::contains("coordinate")),
+            );
+    }
+    let mut neuron: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(root().join("models/fusion-neuron.json")).unwrap())
+            .unwrap();
+    neuron["agree"]["weights"][0][0][0] = 1e308.into();
+    let n = d.join("neuron.json");
+    std::fs::write(&n, serde_json::to_vec(&neuron).unwrap()).unwrap();
+    apprentice()
+        .args(["fuse", "eval", "--neuron"])
+        .arg(&n)
+        .arg("--out")
+        .arg(d.join("fig"))
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("neuron.json").and(predicate::str::contains("agree.weights")),
+        );
+    let manifest = d.join("manifest.tsv");
+    std::fs::write(&manifest, "file\tspeaker\tlabel\ttext\n").unwrap();
+    apprentice()
+        .args(["speech-eval", "--asr", "replay", "--manifest"])
+        .arg(&manifest)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("manifest.tsv: no recordings"));
+}

@@ -255,23 +255,36 @@ pub fn paired_table(rows: &[Paired]) -> String {
 
 /// `curves.csv`: `episode,condition,mean,sd,ci95,smoothed`, one row per episode and condition.
 pub fn curves_csv(curves: &[Curve]) -> String {
-    let mut s = String::from("episode,condition,mean,sd,ci95,smoothed\n");
+    // A CSV writer: a condition's name (a profile's) may hold commas or quotes.
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    let row = |w: &mut csv::Writer<Vec<u8>>, fields: &[&str]| {
+        w.write_record(fields)
+            .expect("writing to memory cannot fail")
+    };
+    row(
+        &mut w,
+        &["episode", "condition", "mean", "sd", "ci95", "smoothed"],
+    );
     for c in curves {
         for e in 0..c.mean.len() {
-            writeln!(
-                s,
-                "{},{},{:.6},{:.6},{:.6},{:.6}",
-                e + 1,
-                c.condition,
-                c.mean[e],
-                c.sd[e],
-                c.ci95[e],
-                c.smoothed[e]
-            )
-            .expect("writing to a String cannot fail");
+            let f = |x: f64| format!("{x:.6}");
+            row(
+                &mut w,
+                &[
+                    &(e + 1).to_string(),
+                    &c.condition,
+                    &f(c.mean[e]),
+                    &f(c.sd[e]),
+                    &f(c.ci95[e]),
+                    &f(c.smoothed[e]),
+                ],
+            );
         }
     }
-    s
+    String::from_utf8(w.into_inner().expect("writing to memory cannot fail"))
+        .expect("the fields are UTF-8")
 }
 
 /// The summary as a table for the terminal.
@@ -462,6 +475,21 @@ mod tests {
         let csv = curves_csv(&[c]);
         assert_eq!(csv.lines().count(), 4);
         assert!(csv.starts_with("episode,condition,mean,sd,ci95,smoothed\n1,c,-1.000000,"));
+    }
+
+    #[test]
+    fn a_condition_named_with_commas_and_quotes_stays_one_csv_field() {
+        let mut c = curve(&run_of(&[&[-1.0, 0.5]]), 1);
+        c.condition = "kind, \"patient\" trainer".into();
+        let text = curves_csv(&[c]);
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        assert_eq!(r.headers().unwrap().len(), 6);
+        let rows: Vec<_> = r.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len(), 2);
+        for row in rows {
+            assert_eq!(row.len(), 6, "{row:?}");
+            assert_eq!(&row[1], "kind, \"patient\" trainer");
+        }
     }
 
     #[test]

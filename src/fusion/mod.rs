@@ -243,6 +243,18 @@ impl FusionNeuron {
                     format!("{name}.weights holds a non-finite number"),
                 ));
             }
+            if let Some(c) = w
+                .iter()
+                .find(|c| c.re.abs() > neuron::MAX_WEIGHT || c.im.abs() > neuron::MAX_WEIGHT)
+            {
+                return Err(InputError::new(
+                    path,
+                    format!(
+                        "{name}.weights holds {c}: expected parts within ±{} (a neuron's output would overflow)",
+                        neuron::MAX_WEIGHT
+                    ),
+                ));
+            }
         }
         Ok(n)
     }

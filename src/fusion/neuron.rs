@@ -14,6 +14,10 @@ use serde::{Deserialize, Serialize};
 
 use super::model::{model_confidence, Case};
 
+/// The largest real or imaginary part a loaded neuron's weight may have (trained weights stay
+/// within a few units); larger ones make the neuron's output overflow to ∞ or NaN.
+pub const MAX_WEIGHT: f64 = 1.0e6;
+
 /// The largest number of harmonics an encoding may use (keeps X on the stack: n ≤ 33).
 pub const MAX_HARMONICS: usize = 8;
 const MAX_INPUTS: usize = 4 * MAX_HARMONICS + 1;

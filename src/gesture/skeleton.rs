@@ -74,6 +74,11 @@ pub const MAX_INTERPOLATED_GAP: f64 = 0.3;
 /// milliseconds written as seconds, and would stall a real-time playback.
 pub const MAX_FRAME_GAP: f64 = 5.0;
 
+/// The largest coordinate a joint may have, in the file's unit (metres, or image pixels for
+/// MediaPipe): anything further is no person in front of a camera, and its squares would
+/// overflow the features.
+pub const MAX_COORDINATE: f64 = 1.0e4;
+
 /// A skeleton recording as read from a file, short gaps already interpolated.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Recording {
@@ -111,6 +116,15 @@ impl Recording {
                 )),
                 _ => None,
             };
+            let far = frames[i]
+                .joints
+                .iter()
+                .flatten()
+                .flatten()
+                .find(|c| !c.is_finite() || c.abs() > MAX_COORDINATE);
+            let problem = problem.or(far.map(|c| {
+                format!("coordinate {c}: expected a finite number within ±{MAX_COORDINATE}")
+            }));
             if let Some(m) = problem {
                 return Err(InputError::at_line(path, line, m));
             }

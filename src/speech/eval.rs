@@ -55,6 +55,12 @@ pub fn read_manifest(path: &Path) -> Result<Vec<Item>, InputError> {
             text: f[3].clone(),
         });
     }
+    if items.is_empty() {
+        return Err(InputError::new(
+            path,
+            "no recordings: expected a line per recording after the header",
+        ));
+    }
     Ok(items)
 }
 
