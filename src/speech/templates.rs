@@ -21,6 +21,12 @@ use crate::error::InputError;
 /// The most sentences one line may expand to: a guard against a template that would make
 /// DOCKS slow (every expansion is matched against every hypothesis).
 pub const MAX_EXPANSIONS: usize = 2000;
+/// The most sentences a whole file may expand to (lists included).
+pub const MAX_SENTENCES: usize = 50_000;
+/// The most words one expanded sentence may have: DOCKS's table grows with a sentence's phones.
+pub const MAX_SENTENCE_WORDS: usize = 40;
+/// The deepest brackets may nest in a template (the expander recurses once a level).
+pub const MAX_NESTING: usize = 16;
 
 /// One line of a template file, expanded: the advice class and its sentences (word lists).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -89,6 +95,7 @@ fn tokenize(text: &str) -> Result<Vec<Token>, String> {
 struct Expander<'a> {
     tokens: &'a [Token],
     pos: usize,
+    depth: usize,
     lists: &'a HashMap<String, Vec<Vec<String>>>,
 }
 
@@ -136,7 +143,12 @@ impl Expander<'_> {
                 Some(Token::Open(open)) => {
                     let open = *open;
                     self.pos += 1;
+                    if self.depth == MAX_NESTING {
+                        return Err(format!("brackets nested more than {MAX_NESTING} deep"));
+                    }
+                    self.depth += 1;
                     let mut inner = self.alternatives()?;
+                    self.depth -= 1;
                     let close = if open == '(' { ')' } else { ']' };
                     if self.tokens.get(self.pos) != Some(&Token::Close(close)) {
                         return Err(format!("`{open}` without its `{close}`"));
@@ -150,6 +162,12 @@ impl Expander<'_> {
             };
             if out.len() * item.len() > MAX_EXPANSIONS {
                 return Err(Self::too_many());
+            }
+            let longest = |v: &[Vec<String>]| v.iter().map(Vec::len).max().unwrap_or(0);
+            if longest(&out) + longest(&item) > MAX_SENTENCE_WORDS {
+                return Err(format!(
+                    "a sentence of more than {MAX_SENTENCE_WORDS} words; no command is that long"
+                ));
             }
             out = out
                 .iter()
@@ -173,6 +191,7 @@ fn expand(
     let mut e = Expander {
         tokens: &tokens,
         pos: 0,
+        depth: 0,
         lists,
     };
     let out = e.alternatives()?;
@@ -186,9 +205,15 @@ fn expand(
 /// Parses and expands a template file. Errors name the file and line.
 pub fn parse(text: &str, path: &Path) -> Result<Vec<Expanded>, InputError> {
     let mut lists: HashMap<String, Vec<Vec<String>>> = HashMap::new();
-    let mut out = Vec::new();
+    let mut out: Vec<Expanded> = Vec::new();
+    let mut total = 0;
     for (n, line) in text.lines().enumerate() {
         let at = |m: String| InputError::at_line(path, n + 1, m);
+        if total > MAX_SENTENCES {
+            return Err(at(format!(
+                "the file expands to more than {MAX_SENTENCES} sentences; split it"
+            )));
+        }
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
@@ -204,6 +229,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Expanded>, InputError> {
                 .filter(|n| !n.is_empty() && !n.contains(char::is_whitespace))
                 .ok_or_else(|| at(format!("bad list name {name:?}; expected `{{name}} = …`")))?;
             let alts = expand(body, &lists).map_err(at)?;
+            total += alts.len();
             lists.insert(name.to_string(), alts);
             continue;
         }
@@ -218,6 +244,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Expanded>, InputError> {
             return Err(at("`still` is not a spoken command".into()));
         }
         let sentences = expand(template, &lists).map_err(at)?;
+        total += sentences.len();
         out.push(Expanded {
             label,
             line: n + 1,
@@ -230,6 +257,34 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Expanded>, InputError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sizes_past_the_limits_are_refused_naming_the_line() {
+        let err = |text: &str| parse(text, Path::new("s.txt")).unwrap_err().to_string();
+        // Nested some thousands deep: an error, not a stack overflow.
+        let deep = format!("get: {}cup{}\n", "(".repeat(5000), ")".repeat(5000));
+        assert!(err(&deep).contains("s.txt:1: brackets nested more than 16 deep"));
+        // Each line short, each list doubling the last one's sentence length.
+        let mut text = String::from("{l0} = a b c d\n");
+        for i in 1..40 {
+            text.push_str(&format!("{{l{i}}} = {{l{}}} {{l{}}}\n", i - 1, i - 1));
+        }
+        text.push_str("get: {l39}\n");
+        assert!(err(&text).contains("more than 40 words"), "{}", err(&text));
+        // Many lines, each within the per-line cap.
+        let many = "get: (a | b | c | d | e | f | g | h | i | j) (a | b | c | d | e | f | g | h | i | j) (k | l | m | n | o | p | q | r | s | t)\n".repeat(60);
+        assert!(
+            err(&many).contains("more than 50000 sentences"),
+            "{}",
+            err(&many)
+        );
+        // The bundled templates stay well inside.
+        let bundled = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("lexicon/sentences.txt"),
+        )
+        .unwrap();
+        assert!(parse(&bundled, Path::new("sentences.txt")).is_ok());
+    }
 
     fn sentences(template: &str) -> Vec<String> {
         let text = format!("{{object}} = it | the (cup | sponge)\nget: {template}\n");
