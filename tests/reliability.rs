@@ -490,3 +490,38 @@ fn non_physical_numbers_and_empty_inputs_are_refused_where_they_enter() {
         .code(2)
         .stderr(predicate::str::contains("manifest.tsv: no recordings"));
 }
+
+/// Class 1: a sidecar's (or a recogniser's) N-best is bounded before DOCKS matches it.
+#[test]
+fn a_huge_hypothesis_or_nbest_in_a_sidecar_is_refused_before_matching() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = root().join("recordings/speech/espeak-en-us");
+    let wav = dir.path().join("u.wav");
+    std::fs::copy(src.join("abort-1.wav"), &wav).unwrap();
+    let sidecar: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(src.join("abort-1.nbest.json")).unwrap()).unwrap();
+    let long = "go left ".repeat(2000);
+    let mut one_long = sidecar.clone();
+    one_long["nbest"][0]["text"] = long.into();
+    let mut many = sidecar.clone();
+    many["nbest"] = (0..5000)
+        .map(|i| serde_json::json!({"text": format!("go left {i}")}))
+        .collect();
+    for (v, says) in [
+        (one_long, "at most 1000"),
+        (many, "5000 hypotheses: at most 100"),
+    ] {
+        std::fs::write(
+            dir.path().join("u.nbest.json"),
+            serde_json::to_vec(&v).unwrap(),
+        )
+        .unwrap();
+        apprentice()
+            .args(["recognize", "--asr", "replay"])
+            .arg(&wav)
+            .timeout(std::time::Duration::from_secs(60))
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("u.wav").and(predicate::str::contains(says)));
+    }
+}

@@ -307,6 +307,7 @@ impl SpeechChannel {
     /// Recognises a WAV file (or, for replay, its sidecar N-best).
     pub fn recognize_wav(&mut self, path: &Path) -> Result<SpeechResult, SpeechError> {
         let decoded = self.recognizer.decode_file(path)?;
+        recognizer::check_nbest(path, &decoded.nbest)?;
         let mut r = self.match_decoded(decoded)?;
         r.file = Some(path.to_path_buf());
         Ok(r)
@@ -315,6 +316,7 @@ impl SpeechChannel {
     /// Recognises captured audio (16 kHz mono).
     pub fn recognize_audio(&mut self, audio: &Audio) -> Result<SpeechResult, SpeechError> {
         let decoded = self.recognizer.decode(audio)?;
+        recognizer::check_nbest(Path::new(self.recognizer.name()), &decoded.nbest)?;
         self.match_decoded(decoded)
     }
 

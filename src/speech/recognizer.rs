@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::audio::{read_wav, Audio};
 use super::SpeechError;
+use crate::error::InputError;
 
 /// One recognition hypothesis: its text and the backend's score where it gives one
 /// (PocketSphinx: log path score; Google: confidence of the top alternative), and what a
@@ -61,6 +62,36 @@ impl DomainDecode {
     pub fn ratio(&self) -> f64 {
         self.acoustic / f64::from(self.frames.max(1))
             - self.open_acoustic / f64::from(self.open_frames.max(1))
+    }
+}
+
+/// The longest hypothesis a recogniser's reply (or a sidecar) may hold, in characters: a spoken
+/// command is a few words, and DOCKS's time grows with a hypothesis's phones.
+pub const MAX_HYPOTHESIS_CHARS: usize = 1000;
+/// The most hypotheses of one N-best list.
+pub const MAX_NBEST: usize = 100;
+
+/// Refuses an N-best list longer than [`MAX_NBEST`] or with a hypothesis longer than
+/// [`MAX_HYPOTHESIS_CHARS`], before DOCKS sees it; `source` is the file (or recogniser).
+pub fn check_nbest(source: &Path, nbest: &[Hypothesis]) -> Result<(), InputError> {
+    if nbest.len() > MAX_NBEST {
+        return Err(InputError::new(
+            source,
+            format!("{} hypotheses: at most {MAX_NBEST}", nbest.len()),
+        ));
+    }
+    match nbest
+        .iter()
+        .find(|h| h.text.chars().count() > MAX_HYPOTHESIS_CHARS)
+    {
+        Some(h) => Err(InputError::new(
+            source,
+            format!(
+                "a hypothesis of {} characters: at most {MAX_HYPOTHESIS_CHARS}",
+                h.text.chars().count()
+            ),
+        )),
+        None => Ok(()),
     }
 }
 
