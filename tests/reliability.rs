@@ -412,6 +412,18 @@ fn nothing_is_lost_and_every_message_is_true() {
         predicate::str::contains("folder: is a folder")
             .and(predicate::str::contains("os error").not()),
     );
+    // A script's save that fails fails the run.
+    std::fs::write(&script, text.replace("s.toml\"", "taken/q.json\"")).unwrap();
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .args(["--out", "out", "--force"])
+        .current_dir(d)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains(
+            "s.toml:4: do #2: the Q-table was not saved",
+        ));
     // experiment --out naming a file.
     apprentice()
         .current_dir(d)

@@ -1,5 +1,6 @@
 //! `apprentice demo`, `script`, `replay` and `policy`: the session engine from the command line.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -8,7 +9,7 @@ use rand::SeedableRng;
 use super::params::{ChannelArgs, ParamArgs};
 use apprentice::channels::RecordingChannels;
 use apprentice::engine::journal::Existing;
-use apprentice::engine::journal::{replay_with as replay_journal, ReplayOptions};
+use apprentice::engine::journal::{replay_showing, ReplayOptions};
 use apprentice::engine::script::{AdviceChannels, Script};
 use apprentice::engine::{Event, JournalOptions, Record, Session};
 use apprentice::error::InputError;
@@ -265,7 +266,7 @@ pub fn run_script(args: ScriptArgs, channels: &mut dyn AdviceChannels) -> anyhow
     if transcript.passed() {
         Ok(())
     } else {
-        anyhow::bail!("{} expectation(s) failed", transcript.failures.len())
+        anyhow::bail!("{} failure(s), listed above", transcript.failures.len())
     }
 }
 
@@ -293,7 +294,24 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
     let options = ReplayOptions {
         q_dir: args.q_dir.clone(),
     };
-    let report = replay_journal(&args.journal, &options)?;
+    // Progress on the terminal only; Ctrl-C ends a replay as any other command (replay writes
+    // nothing, so nothing is left half-done).
+    let bar = match std::io::stderr().is_terminal() {
+        true => indicatif::ProgressBar::new(0).with_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] episode {pos}/{len} {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        ),
+        false => indicatif::ProgressBar::hidden(),
+    };
+    let report = replay_showing(&args.journal, &options, &mut |done, total| {
+        bar.set_length(u64::from(total));
+        bar.set_position(u64::from(done));
+    });
+    bar.finish_and_clear();
+    let report = report?;
     for s in &report.skipped {
         eprintln!("warning: {}: {s}", args.journal.display());
     }

@@ -943,6 +943,16 @@ pub fn replay(path: &Path) -> Result<ReplayReport, InputError> {
 /// skipped are listed in the report. Runs and step counts the journal cannot hold
 /// ([`Claims`]) are refused before they are executed.
 pub fn replay_with(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, InputError> {
+    replay_showing(path, options, &mut |_, _| {})
+}
+
+/// [`replay_with`], calling `progress(episodes replayed, episodes the journal records)` after
+/// every line (a long replay shows how far it is).
+pub fn replay_showing(
+    path: &Path,
+    options: &ReplayOptions,
+    progress: &mut dyn FnMut(u32, u32),
+) -> Result<ReplayReport, InputError> {
     let claims = Claims::read(path)?;
     let q_dir = options.q_dir.clone().unwrap_or_else(|| {
         path.parent()
@@ -973,6 +983,7 @@ pub fn replay_with(path: &Path, options: &ReplayOptions) -> Result<ReplayReport,
     };
     while let Some((n, line)) = rep.reader.next_line()? {
         claims.check(path, n, &engine, &line)?;
+        progress(engine.episodes(), claims.episodes);
         match line {
             Line::Event(Event::Load { path: named }) => {
                 rep.report.events += 1;

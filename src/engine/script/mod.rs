@@ -488,8 +488,15 @@ impl Script {
                     session.handle_with(Event::Step, &mut sink)?;
                 }
             }
+            let mut unsaved = None;
             for event in self.events(command, base, channels, *line)? {
-                session.handle_with(event, &mut sink)?;
+                let save = matches!(event, Event::Save { .. });
+                session.handle_with(event, &mut |r: &Record| {
+                    if let (true, Record::Rejected { reason }) = (save, r) {
+                        unsaved = Some(reason.clone());
+                    }
+                    sink(r)
+                })?;
             }
             let checks = command
                 .expect
@@ -505,6 +512,14 @@ impl Script {
                     c.what,
                     c.expected,
                     c.actual
+                ));
+            }
+            if let Some(reason) = unsaved {
+                failures.push(format!(
+                    "{}:{}: do #{}: the Q-table was not saved: {reason}",
+                    self.path.display(),
+                    line,
+                    index + 1
                 ));
             }
             room -= kept.tail.len();
