@@ -261,6 +261,27 @@ fn journals() {
             let _ = apprentice::engine::journal::replay(&p);
         }
     });
+    // Replay checks steps and runs against the episodes the check and end lines record: an
+    // edited journal that records few episodes replays quickly (or is refused) whatever its
+    // steps and runs claim, with no filter on them.
+    fuzz("journal replay, claims", valid.clone(), 128, |b| {
+        let p = file(dir.path(), "c.jsonl", b);
+        let Ok(j) = Journal::read(&p) else { return };
+        let recorded = j
+            .lines
+            .iter()
+            .map(|(_, l)| match l {
+                Line::Check(c) => c.first.saturating_add(c.count),
+                Line::End(e) => e.episodes,
+                _ => 0,
+            })
+            .max()
+            .unwrap_or(0);
+        let ended = j.lines.iter().any(|(_, l)| matches!(l, Line::End(_)));
+        if ended && recorded <= 50 && j.header.params.world.max_steps <= 1_000 {
+            let _ = apprentice::engine::journal::replay(&p);
+        }
+    });
     // Cut anywhere (a crash), a journal replays or is an error; never a panic.
     for cut in (0..valid.len()).step_by(7) {
         let p = file(dir.path(), "cut.jsonl", &valid[..cut]);
