@@ -44,4 +44,7 @@ pub enum GestureError {
     },
     #[error("no training data: expected labelled gesture recordings of at least 9 frames")]
     NoTrainingData,
+    /// A model that loading would refuse is not written.
+    #[error("{}: not saved: the model could not be loaded back ({reason})", path.display())]
+    Unloadable { path: PathBuf, reason: String },
 }

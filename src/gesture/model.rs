@@ -153,6 +153,11 @@ impl GestureModel {
 
     /// Saves the model atomically as JSON.
     pub fn save(&self, path: &Path) -> Result<(), GestureError> {
+        // The same check as loading: never write a file that cannot be read back.
+        self.check().map_err(|reason| GestureError::Unloadable {
+            path: path.to_path_buf(),
+            reason,
+        })?;
         let json = serde_json::to_vec(self).expect("a model always serialises");
         crate::io::write_atomic(path, &json).map_err(|source| GestureError::Write {
             path: path.to_path_buf(),
@@ -348,6 +353,20 @@ impl StreamClassifier {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_model_that_could_not_be_loaded_back_is_not_saved() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("g.json");
+        let mut model = GestureModel::load_default().unwrap();
+        model.save(&path).unwrap();
+        assert!(GestureModel::load(&path).is_ok());
+        model.normalisation.high[0] = f64::INFINITY;
+        let err = model.save(&path).unwrap_err().to_string();
+        assert!(err.contains("not saved"), "{err}");
+        // The good file stays as it was.
+        assert!(GestureModel::load(&path).is_ok());
+    }
 
     #[test]
     fn labels_come_from_file_names() {
