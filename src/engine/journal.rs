@@ -920,7 +920,7 @@ pub struct ReplayOptions {
 
 /// The file replay reads for a `load` event of `named`: inside `dir` only, by its relative
 /// path if it has one that stays inside, else by its file name.
-fn load_path(dir: &Path, named: &Path) -> Option<PathBuf> {
+pub fn load_path(dir: &Path, named: &Path) -> Option<PathBuf> {
     use std::path::Component;
     let inside = named
         .components()
@@ -1089,6 +1089,17 @@ pub fn replay_showing(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn replay_loads_resolve_inside_the_journals_folder_only() {
+        let dir = Path::new("/sessions/today");
+        let at = |named: &str| load_path(dir, Path::new(named));
+        assert_eq!(at("q.json"), Some(dir.join("q.json")));
+        assert_eq!(at("saved/q.json"), Some(dir.join("saved/q.json")));
+        assert_eq!(at("/etc/shadow"), Some(dir.join("shadow")));
+        assert_eq!(at("../../etc/q.json"), Some(dir.join("q.json")));
+        assert_eq!(at(".."), None);
+    }
 
     fn end(episode: u32) -> Record {
         Record::EpisodeEnd {

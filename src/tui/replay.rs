@@ -191,6 +191,27 @@ impl Replay {
                 path,
                 q_hash: self.engine.learner().q.hash(),
             }],
+            // Loads read only inside the journal's folder (as in `apprentice replay`).
+            Event::Load { path: named } => {
+                let dir = self.path.parent().unwrap_or(Path::new("."));
+                match crate::engine::journal::load_path(dir, &named) {
+                    Some(file) => self
+                        .engine
+                        .apply(Event::Load { path: file })
+                        .into_iter()
+                        .map(|r| match r {
+                            Record::Loaded { q_hash, .. } => Record::Loaded {
+                                path: named.clone(),
+                                q_hash,
+                            },
+                            other => other,
+                        })
+                        .collect(),
+                    None => vec![Record::Rejected {
+                        reason: format!("{}: not read in a replay", named.display()),
+                    }],
+                }
+            }
             e => self.engine.apply(e),
         }
     }
