@@ -1,5 +1,6 @@
 //! `apprentice demo`, `script`, `replay` and `policy`: the session engine from the command line.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -7,8 +8,8 @@ use rand::SeedableRng;
 
 use super::params::{ChannelArgs, ParamArgs};
 use apprentice::channels::RecordingChannels;
-use apprentice::engine::journal::replay as replay_journal;
 use apprentice::engine::journal::Existing;
+use apprentice::engine::journal::{replay_showing, ReplayOptions};
 use apprentice::engine::script::{AdviceChannels, Script};
 use apprentice::engine::{Event, JournalOptions, Record, Session};
 use apprentice::error::InputError;
@@ -45,6 +46,19 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         return Err(InputError::new("command line", "--advice must be in [0, 1]").into());
     }
     let params = args.params.params()?;
+    if let Some(q) = &args.save_q {
+        // Checked before the session, so that nothing is taught for a table that cannot be kept.
+        if q.is_dir() {
+            return Err(InputError::new(q, "--save-q names a folder: expected a file").into());
+        }
+        if q.exists() && !args.journal_options.force {
+            return Err(InputError::new(
+                q,
+                "--save-q: the file exists already; pass --force to replace it",
+            )
+            .into());
+        }
+    }
     let (journal, options) = match &args.journal {
         Some(j) => (j.clone(), args.journal_options.options(Existing::Refuse)),
         None => (
@@ -56,12 +70,12 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
     let journal = session.journal_path().unwrap_or(&journal).to_path_buf();
     let trainer = OracleTrainer { p: args.advice };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed ^ 0x7EAC_4E55);
-    println!(
+    outln!(
         "Teaching the robot to clean the table: {} episodes, a simulated trainer advising {:.0}% of the steps.",
         args.episodes,
         100.0 * args.advice
     );
-    println!("{}\n", session.engine().state().render());
+    outln!("{}\n", session.engine().state().render());
     let block = 25.max(args.episodes / 12);
     let (mut sum, mut n, mut successes) = (0.0, 0, 0);
     while session.engine().episodes() < args.episodes {
@@ -88,7 +102,7 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
                 if n == block || episode + 1 == args.episodes {
                     let mean = sum / n as f64;
                     let bar = "█".repeat(((mean + 1.0) * 20.0).round().max(0.0) as usize);
-                    println!(
+                    outln!(
                         "episodes {:>4}-{:<4} mean reward {:>6.3} success {:>3.0}%  {bar}",
                         episode + 2 - n,
                         episode + 1,
@@ -100,17 +114,28 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
             }
         }
     }
+    let mut unsaved = None;
     if let Some(path) = &args.save_q {
-        session.handle(Event::Save { path: path.clone() })?;
+        for r in session.handle(Event::Save { path: path.clone() })? {
+            if let Record::Rejected { reason } = r {
+                unsaved = Some(format!(
+                    "{}: the Q-table was not saved: {reason}",
+                    path.display()
+                ));
+            }
+        }
     }
     let engine = session.finish()?;
-    println!("\nWhat the robot does now, greedily, from the cup on the left:");
-    println!(
+    outln!("\nWhat the robot does now, greedily, from the cup on the left:");
+    outln!(
         "{}",
         describe_rollout(&engine.learner().q, params.world, Side::Left)
     );
-    println!("journal: {}", journal.display());
-    Ok(())
+    outln!("journal: {}", journal.display());
+    match unsaved {
+        Some(e) => Err(anyhow::anyhow!(e)),
+        None => Ok(()),
+    }
 }
 
 /// How a session journals, for the subcommands that write one.
@@ -162,10 +187,10 @@ pub struct PolicyArgs {
 
 pub fn policy(args: PolicyArgs) -> anyhow::Result<()> {
     let q = QTable::load(&args.q_table)?;
-    println!("{}: Q-table {}", args.q_table.display(), q.hash());
+    outln!("{}: Q-table {}", args.q_table.display(), q.hash());
     for cup in [Side::Left, Side::Right] {
         let side = format!("{cup:?}").to_lowercase();
-        println!(
+        outln!(
             "cup {side}: {}",
             describe_rollout(&q, WorldParams::default(), cup)
         );
@@ -223,7 +248,7 @@ pub fn run_script(args: ScriptArgs, channels: &mut dyn AdviceChannels) -> anyhow
     }
     .with_context(|| format!("{}: cannot write", transcript_path.display()))?;
     let checks: usize = transcript.entries.iter().map(|e| e.checks.len()).sum();
-    println!(
+    outln!(
         "{}: {} commands, {} expectations, {} failed; {} episodes; Q-table {}",
         args.file.display(),
         transcript.entries.len(),
@@ -232,7 +257,7 @@ pub fn run_script(args: ScriptArgs, channels: &mut dyn AdviceChannels) -> anyhow
         transcript.episodes,
         transcript.q_hash
     );
-    println!(
+    outln!(
         "journal: {}\ntranscript: {}",
         journal.display(),
         transcript_path.display()
@@ -243,7 +268,7 @@ pub fn run_script(args: ScriptArgs, channels: &mut dyn AdviceChannels) -> anyhow
     if transcript.passed() {
         Ok(())
     } else {
-        anyhow::bail!("{} expectation(s) failed", transcript.failures.len())
+        anyhow::bail!("{} failure(s), listed above", transcript.failures.len())
     }
 }
 
@@ -258,13 +283,40 @@ pub struct ReplayArgs {
     /// Play the journal in the trainer screen first (pause, step, speed, seek by episode)
     #[arg(long)]
     pub tui: bool,
+    /// Folder the Q-tables of the journal's `load` events are read from (default: the
+    /// journal's folder; nothing outside it is read)
+    #[arg(long)]
+    pub q_dir: Option<PathBuf>,
 }
 
 pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
     if args.tui {
         apprentice::tui::replay_in_screen(&args.journal)?;
     }
-    let report = replay_journal(&args.journal)?;
+    let options = ReplayOptions {
+        q_dir: args.q_dir.clone(),
+    };
+    // Progress on the terminal only; Ctrl-C ends a replay as any other command (replay writes
+    // nothing, so nothing is left half-done).
+    let bar = match std::io::stderr().is_terminal() {
+        true => indicatif::ProgressBar::new(0).with_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] episode {pos}/{len} {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        ),
+        false => indicatif::ProgressBar::hidden(),
+    };
+    let report = replay_showing(&args.journal, &options, &mut |done, total| {
+        bar.set_length(u64::from(total));
+        bar.set_position(u64::from(done));
+    });
+    bar.finish_and_clear();
+    let report = report?;
+    for s in &report.skipped {
+        eprintln!("warning: {}: {s}", args.journal.display());
+    }
     if let Some(line) = report.truncated_at {
         eprintln!(
             "warning: {}:{}: last line cut off (the session ended abruptly); replayed up to line {}",
@@ -274,9 +326,9 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
         );
     }
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        outln!("{}", serde_json::to_string(&report)?);
     } else {
-        println!(
+        outln!(
             "{}: {} events, {} records, {} steps, {} episodes",
             args.journal.display(),
             report.events,
@@ -285,14 +337,29 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
             report.episodes
         );
         match &report.journal_q_hash {
-            Some(h) => println!("Q-table {} (journal: {h})", report.q_hash),
-            None => println!("Q-table {} (the journal has no final hash)", report.q_hash),
+            Some(h) => outln!("Q-table {} (journal: {h})", report.q_hash),
+            None => outln!("Q-table {} (the journal has no final hash)", report.q_hash),
         }
     }
     match (&report.mismatch, report.reproduced()) {
         (_, true) => {
             if !args.json {
-                println!("reproduced: same records and the same Q-table");
+                let hash = match report.journal_q_hash {
+                    Some(_) => "the same Q-table",
+                    None => "no final Q-table to compare",
+                };
+                match report.records + report.digests {
+                    0 if report.journal_q_hash.is_none() => outln!(
+                        "replayed {} events; nothing to compare: the journal holds no records, \
+                         episode digests or final Q-table",
+                        report.events
+                    ),
+                    _ => outln!(
+                        "reproduced: same records ({} records and {} episode digests compared), {hash}",
+                        report.records,
+                        report.digests
+                    ),
+                }
             }
             Ok(())
         }
