@@ -47,10 +47,12 @@ fn a_closed_output_pipe_ends_every_printing_command_quietly() {
     let root = root();
     let skeleton = root.join("recordings/gestures/fresh/child/abort-1.csv");
     let wav = root.join("recordings/speech/espeak-en-us/abort-1.wav");
-    let (q, skeleton, wav) = (
+    let manifest = root.join("recordings/speech/heldout-joe.tsv");
+    let (q, skeleton, wav, manifest) = (
         q.to_str().unwrap(),
         skeleton.to_str().unwrap(),
         wav.to_str().unwrap(),
+        manifest.to_str().unwrap(),
     );
     let runs: Vec<Vec<&str>> = vec![
         vec![
@@ -75,6 +77,9 @@ fn a_closed_output_pipe_ends_every_printing_command_quietly() {
         ],
         vec!["gesture", "classify", "--live", skeleton],
         vec!["recognize", "--asr", "replay", wav],
+        vec!["speech-eval", "--manifest", manifest],
+        // The laboratory's sweeps print from closures.
+        vec!["speech-eval", "--manifest", manifest, "--sweep-nbest-costs"],
     ];
     for args in runs {
         let (code, stderr) = with_stdout_closed(&args, d);

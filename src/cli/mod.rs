@@ -18,6 +18,22 @@ macro_rules! out {
     }};
 }
 
+/// `println!` for printers that cannot return an error (the sweeps' row closures): a closed
+/// stdout ends the program on the spot, quietly and with exit 0, as [`outln!`] ends it through
+/// `main`; any other write error ends it with exit 1.
+macro_rules! sayln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            eprintln!("apprentice: cannot write to standard output: {e}");
+            std::process::exit(1);
+        }
+    }};
+}
+
 mod engine;
 mod experiment;
 mod fusion;

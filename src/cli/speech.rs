@@ -412,7 +412,7 @@ fn print_ranked<P>(
     row: impl Fn(String, &P),
     wanted: &[&dyn Fn(&P) -> bool],
 ) {
-    println!(
+    sayln!(
         "{title}, {} settings, best first (right and accepted + rejected shares):",
         points.len()
     );
@@ -429,7 +429,7 @@ fn print_ranked<P>(
 /// The best settings of the verified rule, and where the given one and θρ alone stand.
 fn print_verified_sweep(points: &[VerifiedPoint], params: &ConfidenceParams) {
     let row = |rank: String, p: &VerifiedPoint| {
-        println!(
+        sayln!(
             "  {rank:>6}  {}  right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
             check_text(p.ratio_threshold, &p.check),
             p.right,
@@ -450,7 +450,7 @@ fn print_sweep(report: &Report, params: &ConfidenceParams) {
     let points = sweep_one_best(report, params.accept);
     let row = |rank: String, p: &OneBestPoint| {
         let o = &p.params;
-        println!(
+        sayln!(
             "  {rank:>6}  γ ≥ {:.2}  margin ≥ {:.2}  avg_logprob ≥ {:>5}  no_speech ≤ {:>3}  \
              right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
             o.min_gamma,
@@ -474,7 +474,7 @@ fn print_matching_sweep(points: &[OneBestPoint], params: &ConfidenceParams) {
     let row = |rank: String, p: &OneBestPoint| {
         let o = &p.params;
         let (i, out) = o.matching.quarters();
-        println!(
+        sayln!(
             "  {rank:>6}  insertion {i}/4  outside {out}/4  γ ≥ {:.2}  margin ≥ {:.2}  \
              right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
             o.min_gamma,
@@ -565,7 +565,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
         print_matching_sweep(&sweep_matching(&mut ch, &items, &params), &params);
     }
     if args.sweep_nbest_costs {
-        println!("N-best rule's costs, best first (right and accepted + rejected shares):");
+        sayln!("N-best rule's costs, best first (right and accepted + rejected shares):");
         for (costs, right, total, rejected, ood) in sweep_nbest_costs(&mut ch, &items, &params) {
             let (i, o) = Matching { costs }.quarters();
             let lev = if costs == Costs::LEVENSHTEIN {
@@ -573,7 +573,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
             } else {
                 ""
             };
-            println!(
+            sayln!(
                 "  insertion {i}/4  outside {o}/4{lev}  right and accepted {right}/{total}, \
                  rejected {rejected}/{ood}"
             );

@@ -34,7 +34,7 @@ pub struct TrainArgs {
 }
 
 pub fn train(args: TrainArgs) -> anyhow::Result<()> {
-    apprentice::tui::train(ScreenOptions {
+    let journal = apprentice::tui::train(ScreenOptions {
         seed: args.seed,
         params: args.params.params()?,
         journal: args.journal,
@@ -43,5 +43,7 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         channels: args.channels.options(),
         gestures: args.gestures,
         wavs: args.wavs,
-    })
+    })?;
+    outln!("journal: {}", journal.display());
+    Ok(())
 }

@@ -125,7 +125,8 @@ fn default_journal(dir: &Path, seed: u64) -> anyhow::Result<PathBuf> {
     Ok(path)
 }
 
-pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
+/// Runs the trainer screen until the trainer quits; returns the journal's path.
+pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
     // A Q-table to start from is checked before anything starts (bad input: exit 2).
     if let Some(q) = &args.qtable {
         crate::learn::QTable::load(q)?;
@@ -242,7 +243,6 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
         let _ = handle.join();
     }
     result?;
-    println!("journal: {}", journal.display());
     if let Some(e) = app.error {
         anyhow::bail!(
             "the session stopped early: {e} (the journal {} keeps everything up to then)",
@@ -255,7 +255,7 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<()> {
             QUIT_WAIT.as_secs()
         );
     }
-    Ok(())
+    Ok(journal)
 }
 
 /// What the screen's keys ask of the recognition channels: the live threads, or a test's.
