@@ -20,8 +20,8 @@ fn recognition(label: Label, c: f64) -> Recognition {
 }
 
 fn fusion(c: &mut Criterion) {
-    let speech = recognition(Label::GoLeft, 0.83);
-    let gesture = recognition(Label::Drop, 0.6);
+    let speech = recognition(Label::GO_LEFT, 0.83);
+    let gesture = recognition(Label::DROP, 0.6);
     let mut group = c.benchmark_group("fuse_pair");
     for method in [Method::Model, Method::Neuron, Method::Iop] {
         let fuser = Fuser::new(method);

@@ -10,67 +10,72 @@ use serde::{Deserialize, Serialize};
 
 use crate::world::Action;
 
-/// What a trainer can say or show. The seven advice classes map one to one onto the robot's
-/// actions; `Still` is the gesture class for "no gesture" and never carries advice (SPEC §4.5).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// What a trainer can say or show: one of the robot's seven actions as advice, or `Still`, the
+/// gesture class for "no gesture", which never carries advice (SPEC §4.5). The advice classes
+/// are the actions themselves, so there is no second list of them to keep in step.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Label {
-    GoLeft,
-    GoRight,
-    GoHome,
-    Get,
-    Drop,
-    Clean,
-    Abort,
+    /// Advice to take this action.
+    Advice(Action),
+    /// No gesture (a gesture class only; speech never says it).
     Still,
 }
 
 impl Label {
-    /// The eight gesture classes: the advice classes and `still`.
-    pub const GESTURE: [Label; 8] = [
-        Label::GoLeft,
-        Label::GoRight,
-        Label::GoHome,
-        Label::Get,
-        Label::Drop,
-        Label::Clean,
-        Label::Abort,
-        Label::Still,
-    ];
+    pub const GO_LEFT: Label = Label::Advice(Action::GoLeft);
+    pub const GO_RIGHT: Label = Label::Advice(Action::GoRight);
+    pub const GO_HOME: Label = Label::Advice(Action::GoHome);
+    pub const GET: Label = Label::Advice(Action::Get);
+    pub const DROP: Label = Label::Advice(Action::Drop);
+    pub const CLEAN: Label = Label::Advice(Action::Clean);
+    pub const ABORT: Label = Label::Advice(Action::Abort);
 
-    /// The seven advice classes, in the paper's order (every gesture class but `still`).
-    pub const ADVICE: [Label; 7] = {
-        let mut a = [Label::Still; 7];
+    /// The eight gesture classes: the advice classes and `still`.
+    pub const GESTURE: [Label; 8] = {
+        let mut a = [Label::Still; 8];
         let mut i = 0;
-        while i < 7 {
-            a[i] = Label::GESTURE[i];
+        while i < Action::COUNT {
+            a[i] = Label::Advice(Action::ALL[i]);
             i += 1;
         }
         a
     };
 
+    /// The seven advice classes, in the paper's order (every gesture class but `still`).
+    pub const ADVICE: [Label; 7] = {
+        let mut a = [Label::Still; 7];
+        let mut i = 0;
+        while i < Action::COUNT {
+            a[i] = Label::Advice(Action::ALL[i]);
+            i += 1;
+        }
+        a
+    };
+
+    /// The names of [`Label::GESTURE`] as written in files.
+    const NAMES: [&'static str; 8] = [
+        "go_left", "go_right", "go_home", "get", "drop", "clean", "abort", "still",
+    ];
+
     /// The label as written in files, JSON and on the command line (`go_left`, …).
     pub fn as_str(self) -> &'static str {
-        match self {
-            Label::GoLeft => "go_left",
-            Label::GoRight => "go_right",
-            Label::GoHome => "go_home",
-            Label::Get => "get",
-            Label::Drop => "drop",
-            Label::Clean => "clean",
-            Label::Abort => "abort",
-            Label::Still => "still",
-        }
+        Label::NAMES[self.index()]
     }
 
     /// Index in [`Label::GESTURE`] (advice classes first, `still` last).
     pub fn index(self) -> usize {
-        self as usize
+        match self {
+            Label::Advice(a) => a.index(),
+            Label::Still => Action::COUNT,
+        }
     }
 
     /// The robot action this advice asks for; `None` for `still`.
     pub fn action(self) -> Option<Action> {
-        Action::ALL.get(self.index()).copied()
+        match self {
+            Label::Advice(a) => Some(a),
+            Label::Still => None,
+        }
     }
 
     /// Whether the label is advice (every class except `still`).
@@ -81,7 +86,43 @@ impl Label {
 
 impl From<Action> for Label {
     fn from(action: Action) -> Self {
-        Label::GESTURE[action.index()]
+        Label::Advice(action)
+    }
+}
+
+/// As the variants were once spelled (`GoLeft`, `Still`), so messages and snapshots read alike.
+impl fmt::Debug for Label {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Label::Advice(a) => fmt::Debug::fmt(a, f),
+            Label::Still => f.write_str("Still"),
+        }
+    }
+}
+
+impl Serialize for Label {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for Label {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Name;
+        impl serde::de::Visitor<'_> for Name {
+            type Value = Label;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a label")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Label, E> {
+                Label::NAMES
+                    .iter()
+                    .position(|n| *n == v)
+                    .map(|i| Label::GESTURE[i])
+                    .ok_or_else(|| E::unknown_variant(v, &Label::NAMES))
+            }
+        }
+        d.deserialize_str(Name)
     }
 }
 
@@ -245,7 +286,7 @@ mod tests {
             assert_eq!(json, format!("\"{}\"", l.as_str()));
             assert_eq!(serde_json::from_str::<Label>(&json).unwrap(), l);
         }
-        assert_eq!("Go Left".parse::<Label>().unwrap(), Label::GoLeft);
+        assert_eq!("Go Left".parse::<Label>().unwrap(), Label::GO_LEFT);
         assert!("left".parse::<Label>().is_err());
     }
 
@@ -269,7 +310,7 @@ mod tests {
 
     #[test]
     fn advice_passes_only_above_threshold_and_never_for_still() {
-        let a = Advice::new(Label::Get, Confidence::new(0.25).unwrap(), Modality::Speech);
+        let a = Advice::new(Label::GET, Confidence::new(0.25).unwrap(), Modality::Speech);
         assert!(!a.passes(0.25));
         assert!(a.passes(0.2));
         let s = Advice::new(Label::Still, Confidence::ONE, Modality::Gesture);

@@ -363,10 +363,10 @@ mod tests {
         let Evidence::Speech(s) = Evidence::from_format_2(&speech) else {
             panic!("speech")
         };
-        assert_eq!((s.label, s.rule, s.accepted), (Label::Get, None, false));
+        assert_eq!((s.label, s.rule, s.accepted), (Label::GET, None, false));
         assert_eq!(
             (s.paper_label, s.paper_confidence.value()),
-            (Label::Clean, 0.5)
+            (Label::CLEAN, 0.5)
         );
         assert_eq!(s.nbest[0].score, Some(-3.0));
         assert_eq!(s.recognition().label, Label::Still, "rejected: no advice");
@@ -391,7 +391,7 @@ mod tests {
             panic!("fused")
         };
         assert_eq!((u.method, u.gesture), (Method::Neuron, None));
-        assert_eq!(u.speech.unwrap().label, Label::Get);
+        assert_eq!(u.speech.unwrap().label, Label::GET);
         assert_eq!(
             Evidence::from_format_2(&json!({"key": "g"})),
             Evidence::Keystroke { key: "g".into() }
@@ -420,7 +420,7 @@ mod tests {
             hypothesis: "pick it up".into(),
             sentence: "pick it up".into(),
             distance: 0,
-            label: Label::Get,
+            label: Label::GET,
             confidence: Confidence::new(0.81).unwrap(),
             accepted: Some(true),
             paper_label: None,
@@ -433,7 +433,7 @@ mod tests {
         s.rule = Some(ConfidenceRule::Verified);
         s.verified = Some(VerifiedEvidence {
             sentence: "pick up the cup".into(),
-            label: Some(Label::Get),
+            label: Some(Label::GET),
             ratio: 1.234,
             margin: None,
         });

@@ -75,9 +75,9 @@ fn retraining_with_the_recorded_parameters_reproduces_the_committed_neuron() {
 
 #[test]
 fn every_method_fuses_through_one_interface() {
-    let go_left = recognition(Label::GoLeft, 0.8);
-    let also_left = recognition(Label::GoLeft, 0.6);
-    let drop = recognition(Label::Drop, 0.9);
+    let go_left = recognition(Label::GO_LEFT, 0.8);
+    let also_left = recognition(Label::GO_LEFT, 0.6);
+    let drop = recognition(Label::DROP, 0.9);
     let still = recognition(Label::Still, 1.0);
     assert!("vote".parse::<Method>().is_err());
     for method in [Method::Model, Method::Neuron, Method::Iop] {
@@ -87,10 +87,10 @@ fn every_method_fuses_through_one_interface() {
         assert_eq!(f.fuse(None, None), None, "{method}");
         assert_eq!(f.fuse(None, Some(&still)), None, "{method}");
         let agree = f.fuse(Some(&go_left), Some(&also_left)).unwrap();
-        assert_eq!(agree.label, Label::GoLeft, "{method}");
+        assert_eq!(agree.label, Label::GO_LEFT, "{method}");
         assert_eq!(agree.modality, Modality::Fused);
         let alone = f.fuse(Some(&go_left), Some(&still)).unwrap();
-        assert_eq!(alone.label, Label::GoLeft);
+        assert_eq!(alone.label, Label::GO_LEFT);
         assert!(
             agree.confidence > alone.confidence,
             "{method}: agreement strengthens"
@@ -98,7 +98,7 @@ fn every_method_fuses_through_one_interface() {
         let differ = f.fuse(Some(&go_left), Some(&drop)).unwrap();
         assert_eq!(
             differ.label,
-            Label::Drop,
+            Label::DROP,
             "{method}: the more confident wins"
         );
         assert!(
@@ -112,11 +112,11 @@ fn every_method_fuses_through_one_interface() {
 fn model_and_neuron_agree_on_the_paper_cases() {
     let (model, neuron) = (Fuser::new(Method::Model), Fuser::new(Method::Neuron));
     for (la, a, lv, v) in [
-        (Label::Get, 0.8, Label::Get, 0.9),
-        (Label::Get, 1.0, Label::Get, 1.0),
-        (Label::GoLeft, 0.3, Label::Drop, 0.9),
-        (Label::Clean, 0.7, Label::Abort, 0.7),
-        (Label::Abort, 0.6, Label::Still, 0.0),
+        (Label::GET, 0.8, Label::GET, 0.9),
+        (Label::GET, 1.0, Label::GET, 1.0),
+        (Label::GO_LEFT, 0.3, Label::DROP, 0.9),
+        (Label::CLEAN, 0.7, Label::ABORT, 0.7),
+        (Label::ABORT, 0.6, Label::Still, 0.0),
     ] {
         let m = model.fuse_pair(la, conf(a), lv, conf(v)).unwrap();
         let n = neuron.fuse_pair(la, conf(a), lv, conf(v)).unwrap();
@@ -124,11 +124,11 @@ fn model_and_neuron_agree_on_the_paper_cases() {
         assert!((m.confidence.value() - n.confidence.value()).abs() < 0.03);
     }
     let alone = model
-        .fuse_pair(Label::Abort, conf(0.6), Label::Still, conf(0.0))
+        .fuse_pair(Label::ABORT, conf(0.6), Label::Still, conf(0.0))
         .unwrap();
     assert_eq!(alone.confidence.value(), single_modality_value(0.6));
     let both = model
-        .fuse_pair(Label::Get, conf(1.0), Label::Get, conf(1.0))
+        .fuse_pair(Label::GET, conf(1.0), Label::GET, conf(1.0))
         .unwrap();
     assert_eq!(both.confidence, Confidence::ONE);
 }

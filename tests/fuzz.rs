@@ -228,7 +228,7 @@ fn journals() {
     let path = dir.path().join("valid.jsonl");
     let mut s = Session::new(3, Params::default(), Some(&path)).unwrap();
     s.handle(Event::Advise {
-        advice: apprentice::advice::Advice::keystroke(apprentice::advice::Label::Get),
+        advice: apprentice::advice::Advice::keystroke(apprentice::advice::Label::GET),
         evidence: Some(apprentice::evidence::Evidence::Keystroke {
             key: "g ünïcode".into(),
         }),

@@ -648,7 +648,7 @@ fn a_session_opening_with_a_get_gives_get_first() {
     let model = committed_model();
     let f = root().join("recordings/gestures/trainers/new-user/continuous/session-1.csv");
     let s = apprentice::gesture::eval::session(&model, &f).unwrap();
-    assert_eq!(s.advised.first(), Some(&Label::Get), "{s:?}");
+    assert_eq!(s.advised.first(), Some(&Label::GET), "{s:?}");
     assert!(s.exact(), "{s:?}");
 }
 

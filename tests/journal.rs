@@ -86,7 +86,7 @@ fn format_2_evidence_is_read_into_the_typed_one() {
     let s = f.speech.as_ref().expect("the utterance");
     assert_eq!(
         (s.label, s.rule, s.hypothesis.as_str()),
-        (Label::Get, None, "pick it up")
+        (Label::GET, None, "pick it up")
     );
     assert_eq!(s.nbest.len(), 10);
     let Some(Evidence::Fused(f)) = &screen[1] else {
@@ -95,7 +95,7 @@ fn format_2_evidence_is_read_into_the_typed_one() {
     let g = f.gesture.as_ref().expect("the gesture window");
     assert_eq!(
         (g.label, g.time, g.counts[1]),
-        (Label::GoRight, Some(1.6333), 5)
+        (Label::GO_RIGHT, Some(1.6333), 5)
     );
     assert_eq!(screen[2], Some(Evidence::Keystroke { key: "g".into() }));
     // A script: an utterance, a whole gesture file (the same shape as the screen's), fused.
@@ -104,7 +104,7 @@ fn format_2_evidence_is_read_into_the_typed_one() {
         panic!("{script:?}")
     };
     assert_eq!((g.time, g.windows, g.counts[1]), (None, Some(27), 5));
-    assert!(matches!(&script[0], Some(Evidence::Speech(s)) if s.label == Label::Get));
+    assert!(matches!(&script[0], Some(Evidence::Speech(s)) if s.label == Label::GET));
     assert!(matches!(&script[2], Some(Evidence::Fused(f))
         if f.speech.is_some() && f.gesture.as_ref().is_some_and(|g| g.counts[5] == 3)));
     // The demo's simulated trainer.

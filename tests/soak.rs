@@ -35,7 +35,7 @@ fn soak(
         if steps % advice_every == 0 {
             session
                 .handle(Event::Advise {
-                    advice: Advice::keystroke(Label::Get),
+                    advice: Advice::keystroke(Label::GET),
                     evidence: Some(apprentice::evidence::Evidence::Keystroke { key: "g".into() }),
                 })
                 .unwrap();

@@ -317,9 +317,9 @@ fn the_grammar_backend_only_hears_command_sentences_and_shares_the_model() {
     }
 
     let right = recording("festival-kal/go_right-1.wav");
-    assert_eq!(open.recognize_wav(&right).unwrap().label, Label::GoRight);
+    assert_eq!(open.recognize_wav(&right).unwrap().label, Label::GO_RIGHT);
     let g = grammar.recognize_wav(&right).unwrap();
-    assert_eq!(g.label, Label::GoRight);
+    assert_eq!(g.label, Label::GO_RIGHT);
     assert_eq!(g.distance, 0);
     assert_eq!(
         pocketsphinx::model_loads(),
@@ -391,7 +391,7 @@ fn the_product_rule_rejects_unrelated_speech_the_grammar_forces_onto_a_command()
         .unwrap();
     assert_eq!(
         (right.label, right.accepted),
-        (Label::GoRight, true),
+        (Label::GO_RIGHT, true),
         "{right:?}"
     );
     let theta = apprentice::speech::ConfidenceParams::default().ratio_threshold;
@@ -413,7 +413,7 @@ fn a_pause_inside_a_command_does_not_make_the_open_path_fit_better_than_possible
     let v = r.verdict.as_deref().expect("the domain search ran");
     assert_eq!(v.sentence, "right please");
     assert!(v.ratio > 0.0, "{v:?}");
-    assert!((r.label, r.accepted) == (Label::GoRight, true), "{r:?}");
+    assert!((r.label, r.accepted) == (Label::GO_RIGHT, true), "{r:?}");
     // No committed sidecar holds a path that fits better than every frame's best senone.
     for m in ["tune-all.tsv", "heldout.tsv", "heldout-joe.tsv"] {
         for item in read_manifest(&recording(m)).unwrap() {
@@ -602,7 +602,7 @@ fn the_microphones_decoders_verify_with_their_own_ratio_threshold() {
     let p = ConfidenceParams::default();
     assert!(p.live_ratio_threshold > p.ratio_threshold);
     let v = r.verdict.as_ref().expect("both searches ran");
-    assert_eq!(v.label, Some(Label::GoRight));
+    assert_eq!(v.label, Some(Label::GO_RIGHT));
     // The verified rule's decision at θρ (its gates move with θρ).
     let at = |v: &apprentice::speech::Verdict, theta: f64| {
         let q = ConfidenceParams {

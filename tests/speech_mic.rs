@@ -65,7 +65,7 @@ fn a_command_played_into_the_virtual_microphone_is_recognised() {
         audio.seconds()
     );
     let r = channel.recognize_audio(&audio).expect("recognised");
-    assert_eq!(r.label, Label::GoRight, "{:?}", r.nbest);
+    assert_eq!(r.label, Label::GO_RIGHT, "{:?}", r.nbest);
     assert!(r.confidence.value() > 0.5, "{}", r.confidence);
 }
 
@@ -97,7 +97,7 @@ fn push_to_talk_records_until_the_stop_signal() {
         audio.seconds()
     );
     let r = channel.recognize_audio(&audio).expect("recognised");
-    assert_eq!(r.label, Label::Drop, "{:?}", r.nbest);
+    assert_eq!(r.label, Label::DROP, "{:?}", r.nbest);
 }
 
 #[test]
@@ -122,7 +122,7 @@ fn live_recognition_shows_partial_hypotheses_and_is_ready_as_speech_ends() {
     .expect("live recognition from the virtual microphone");
     assert!(player.join().unwrap());
     let r = &outcome.result;
-    assert_eq!(r.label, Label::GoLeft, "{:?}", r.nbest);
+    assert_eq!(r.label, Label::GO_LEFT, "{:?}", r.nbest);
     assert!(r.accepted, "{r:?}");
     // The decoder heard the words while they were spoken, not only at the end.
     assert!(!partials.is_empty(), "no partial hypothesis");

@@ -395,14 +395,14 @@ fn quitting_while_a_gesture_file_plays_returns_within_2_s_live_and_in_replay() {
     let journal = dir.path().join("replay.jsonl");
     let mut s = Session::new(1, Params::default(), Some(&journal)).unwrap();
     s.handle(Event::Advise {
-        advice: Advice::new(Label::Get, Confidence::new(0.5).unwrap(), Modality::Gesture),
+        advice: Advice::new(Label::GET, Confidence::new(0.5).unwrap(), Modality::Gesture),
         evidence: Some(Evidence::Fused(Box::new(FusedEvidence {
             method: apprentice::fusion::Method::Model,
             speech: None,
             gesture: Some(GestureEvidence {
                 file: gesture.clone(),
                 time: Some(20.0),
-                label: Label::Get,
+                label: Label::GET,
                 confidence: Confidence::new(0.5).unwrap(),
                 counts: [5, 0, 0, 0, 0, 0, 0, 0],
                 windows: None,

@@ -153,7 +153,7 @@ fn the_openai_backend_gets_the_text_and_whispers_scores() {
     let r = ch
         .recognize_wav(&recording("festival-kal/go_right-1.wav"))
         .unwrap();
-    assert_eq!((r.label, r.nbest.len()), (Label::GoRight, 1), "{r:?}");
+    assert_eq!((r.label, r.nbest.len()), (Label::GO_RIGHT, 1), "{r:?}");
     let h = &r.nbest[0];
     assert!(h.avg_logprob.is_some_and(|x| x < 0.0), "{h:?}");
     assert!(

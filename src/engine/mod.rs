@@ -408,7 +408,7 @@ mod tests {
     fn advice_above_threshold_is_followed_once_then_consumed() {
         let mut e = engine(1);
         let recs = e.apply(Event::Advise {
-            advice: Advice::keystroke(Label::Abort),
+            advice: Advice::keystroke(Label::ABORT),
             evidence: None,
         });
         assert!(matches!(recs[0], Record::Advice { passed: true, .. }));
@@ -436,7 +436,7 @@ mod tests {
     fn advice_at_or_below_threshold_is_recorded_but_not_followed() {
         let mut e = engine(2);
         let weak = Advice::new(
-            Label::Abort,
+            Label::ABORT,
             Confidence::new(0.25).unwrap(),
             Modality::Speech,
         );
@@ -470,14 +470,14 @@ mod tests {
         e.agent.q = crate::learn::QTable::zeros();
         let s0 = e.state();
         e.apply(Event::Advise {
-            advice: Advice::keystroke(Label::Get),
+            advice: Advice::keystroke(Label::GET),
             evidence: None,
         });
         e.apply(Event::Step);
         let s1 = e.state();
         *e.agent.q.get_mut(s1, Action::GoRight) = 0.5;
         e.apply(Event::Advise {
-            advice: Advice::keystroke(Label::GoRight),
+            advice: Advice::keystroke(Label::GO_RIGHT),
             evidence: None,
         });
         e.apply(Event::Step);

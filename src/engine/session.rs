@@ -183,7 +183,7 @@ mod tests {
     fn sample_session_with(path: &Path, options: JournalOptions) -> Engine {
         let mut s = Session::with_options(42, Params::default(), Some(path), options).unwrap();
         s.handle(Event::Advise {
-            advice: Advice::keystroke(Label::Get),
+            advice: Advice::keystroke(Label::GET),
             evidence: Some(Evidence::Keystroke { key: "g".into() }),
         })
         .unwrap();
@@ -404,7 +404,7 @@ mod tests {
         let path = dir.path().join("s.jsonl");
         let mut s = Session::new(1, Params::default(), Some(&path)).unwrap();
         s.handle(Event::Advise {
-            advice: Advice::keystroke(Label::Get),
+            advice: Advice::keystroke(Label::GET),
             evidence: Some(Evidence::Keystroke {
                 key: "café ünïcödé".into(),
             }),

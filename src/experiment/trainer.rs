@@ -348,7 +348,7 @@ mod tests {
         assert!((2800..3200).contains(&advice.len()), "{}", advice.len());
         assert!(advice
             .iter()
-            .all(|a| a.label == Label::Get && a.confidence == Confidence::ONE));
+            .all(|a| a.label == Label::GET && a.confidence == Confidence::ONE));
     }
 
     #[test]
@@ -362,12 +362,12 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let s = State::start(Side::Left);
         let advice: Vec<_> = (0..4000).filter_map(|_| t.advise(s, 0, &mut rng)).collect();
-        let wrong: Vec<_> = advice.iter().filter(|a| a.label != Label::Get).collect();
+        let wrong: Vec<_> = advice.iter().filter(|a| a.label != Label::GET).collect();
         assert!((900..1100).contains(&wrong.len()), "{}", wrong.len());
         assert!(wrong.iter().all(|a| a.confidence.value() <= 0.4));
         assert!(advice
             .iter()
-            .filter(|a| a.label == Label::Get)
+            .filter(|a| a.label == Label::GET)
             .all(|a| a.confidence.value() >= 0.6));
     }
 }
@@ -394,8 +394,8 @@ mod recorded_tests {
         let pool = RecognitionPool::new(Label::ADVICE.into_iter().map(|l| {
             (
                 l,
-                if l == Label::Get {
-                    rec(Label::Drop, 0.6)
+                if l == Label::GET {
+                    rec(Label::DROP, 0.6)
                 } else {
                     rec(l, 0.9)
                 },
@@ -411,7 +411,7 @@ mod recorded_tests {
         );
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         let a = t.advise(State::start(Side::Left), 0, &mut rng).unwrap();
-        assert_eq!((a.label, a.confidence.value()), (Label::Drop, 0.6));
+        assert_eq!((a.label, a.confidence.value()), (Label::DROP, 0.6));
         assert_eq!(a.modality, Modality::Speech);
         // Both ways, fused: speech says drop (0.6), gesture get (0.9): the model takes get.
         let right = RecognitionPool::new(Label::ADVICE.into_iter().map(|l| (l, rec(l, 0.9))));
@@ -423,8 +423,8 @@ mod recorded_tests {
             Fuser::new(crate::fusion::Method::Model),
         );
         let a = t.advise(State::start(Side::Left), 0, &mut rng).unwrap();
-        assert_eq!((a.label, a.modality), (Label::Get, Modality::Fused));
-        let pool = RecognitionPool::new([(Label::Get, rec(Label::Get, 1.0))]);
+        assert_eq!((a.label, a.modality), (Label::GET, Modality::Fused));
+        let pool = RecognitionPool::new([(Label::GET, rec(Label::GET, 1.0))]);
         assert_eq!(pool.missing().len(), 6);
     }
 
@@ -451,7 +451,7 @@ mod recorded_tests {
         let s = State::start(Side::Left);
         let advice: Vec<_> = (0..4000).filter_map(|_| t.advise(s, 0, &mut rng)).collect();
         assert_eq!(advice.len(), 4000);
-        let wrong = advice.iter().filter(|a| a.label != Label::Get).count();
+        let wrong = advice.iter().filter(|a| a.label != Label::GET).count();
         assert!((700..900).contains(&wrong), "{wrong}");
         let speech = advice
             .iter()

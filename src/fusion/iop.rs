@@ -118,24 +118,24 @@ mod tests {
 
     #[test]
     fn agreeing_opinions_strengthen_each_other() {
-        let a = Opinion::from_cue(Label::Get, conf(0.6));
-        let v = Opinion::from_cue(Label::Get, conf(0.6));
+        let a = Opinion::from_cue(Label::GET, conf(0.6));
+        let v = Opinion::from_cue(Label::GET, conf(0.6));
         let (l, c) = decide(&independent_opinion_pool(&a, &v), [None, None]);
-        assert_eq!(l, Label::Get);
-        assert!(c.value() > a.probability(Label::Get));
+        assert_eq!(l, Label::GET);
+        assert!(c.value() > a.probability(Label::GET));
         assert!(c.value() > 0.9, "{c:?}");
     }
 
     #[test]
     fn conflicting_opinions_go_to_the_more_confident() {
-        let a = Opinion::from_cue(Label::GoLeft, conf(0.9));
-        let v = Opinion::from_cue(Label::Drop, conf(0.5));
+        let a = Opinion::from_cue(Label::GO_LEFT, conf(0.9));
+        let v = Opinion::from_cue(Label::DROP, conf(0.5));
         let (l, c) = decide(
             &independent_opinion_pool(&a, &v),
-            [Some(Label::GoLeft), None],
+            [Some(Label::GO_LEFT), None],
         );
-        assert_eq!(l, Label::GoLeft);
-        assert!(c.value() < a.probability(Label::GoLeft));
+        assert_eq!(l, Label::GO_LEFT);
+        assert!(c.value() < a.probability(Label::GO_LEFT));
     }
 
     #[test]
@@ -151,7 +151,7 @@ mod tests {
                 assert!((pooled.probability(l) - v.probability(l)).abs() < 1e-12);
             }
             let (l, c) = decide(&pooled, [None, None]);
-            assert_eq!(l, Label::Get);
+            assert_eq!(l, Label::GET);
             assert!((c.value() - 0.8).abs() < 0.01);
         }
     }
@@ -163,16 +163,16 @@ mod tests {
         let a = Opinion::from_scores(&[0.1, 0.1, 0.1, 0.1, 0.1, 0.9, 0.1, 0.0]);
         let pooled = independent_opinion_pool(&a, &v);
         assert!(pooled.probability(Label::Still) < 0.01);
-        assert_eq!(decide(&pooled, [None, None]).0, Label::Clean);
+        assert_eq!(decide(&pooled, [None, None]).0, Label::CLEAN);
     }
 
     #[test]
     fn certain_conflict_still_pools_and_breaks_the_tie_for_speech() {
-        let a = Opinion::from_cue(Label::Abort, conf(1.0));
-        let v = Opinion::from_cue(Label::Clean, conf(1.0));
+        let a = Opinion::from_cue(Label::ABORT, conf(1.0));
+        let v = Opinion::from_cue(Label::CLEAN, conf(1.0));
         let pooled = independent_opinion_pool(&a, &v);
-        let (l, c) = decide(&pooled, [Some(Label::Abort), Some(Label::Clean)]);
-        assert_eq!(l, Label::Abort);
+        let (l, c) = decide(&pooled, [Some(Label::ABORT), Some(Label::CLEAN)]);
+        assert_eq!(l, Label::ABORT);
         assert!((c.value() - 0.5).abs() < 1e-3);
     }
 
@@ -180,7 +180,7 @@ mod tests {
     fn bad_scores_do_not_poison_the_pool() {
         let a = Opinion::from_scores(&[f64::NAN, -1.0, f64::INFINITY, 1.0, 0.0, 0.0, 0.0, 0.0]);
         let (l, _) = decide(&a, [None, None]);
-        assert_eq!(l, Label::Get);
+        assert_eq!(l, Label::GET);
         assert_eq!(Opinion::from_scores(&[0.0; 8]), Opinion::uniform());
     }
 

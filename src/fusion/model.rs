@@ -132,29 +132,29 @@ mod tests {
 
     #[test]
     fn agreement_at_full_confidence_is_one_and_nothing_is_zero() {
-        let (l, g) = fuse(cue(Label::Get, 1.0), cue(Label::Get, 1.0)).unwrap();
-        assert_eq!(l, Label::Get);
+        let (l, g) = fuse(cue(Label::GET, 1.0), cue(Label::GET, 1.0)).unwrap();
+        assert_eq!(l, Label::GET);
         assert!((g - 1.0).abs() < 1e-12);
-        let (_, g) = fuse(cue(Label::Get, 0.0), cue(Label::Get, 0.0)).unwrap();
+        let (_, g) = fuse(cue(Label::GET, 0.0), cue(Label::GET, 0.0)).unwrap();
         assert_eq!(g, 0.0);
     }
 
     #[test]
     fn the_paper_cases() {
         // Same labels: φ = γA + γV strengthens the advice (0.8 and 0.9 → ln 2.7/ln 3).
-        let (l, g) = fuse(cue(Label::GoLeft, 0.8), cue(Label::GoLeft, 0.9)).unwrap();
-        assert_eq!(l, Label::GoLeft);
+        let (l, g) = fuse(cue(Label::GO_LEFT, 0.8), cue(Label::GO_LEFT, 0.9)).unwrap();
+        assert_eq!(l, Label::GO_LEFT);
         assert!((g - 2.7f64.ln() / 3f64.ln()).abs() < 1e-12);
         assert!(g > 0.9);
         // Different labels: the more confident one wins, φ = |γA − γV| diminishes it.
-        let (l, g) = fuse(cue(Label::GoLeft, 0.3), cue(Label::Drop, 0.9)).unwrap();
-        assert_eq!(l, Label::Drop);
+        let (l, g) = fuse(cue(Label::GO_LEFT, 0.3), cue(Label::DROP, 0.9)).unwrap();
+        assert_eq!(l, Label::DROP);
         assert!((g - 1.6f64.ln() / 3f64.ln()).abs() < 1e-12);
-        let (l, _) = fuse(cue(Label::GoLeft, 0.9), cue(Label::Drop, 0.3)).unwrap();
-        assert_eq!(l, Label::GoLeft);
+        let (l, _) = fuse(cue(Label::GO_LEFT, 0.9), cue(Label::DROP, 0.3)).unwrap();
+        assert_eq!(l, Label::GO_LEFT);
         // Equally confident and different: nothing is left of either.
-        let (l, g) = fuse(cue(Label::Clean, 0.7), cue(Label::Abort, 0.7)).unwrap();
-        assert_eq!(l, Label::Clean, "tie rule: speech wins");
+        let (l, g) = fuse(cue(Label::CLEAN, 0.7), cue(Label::ABORT, 0.7)).unwrap();
+        assert_eq!(l, Label::CLEAN, "tie rule: speech wins");
         assert_eq!(g, 0.0);
     }
 
@@ -162,12 +162,12 @@ mod tests {
     fn a_modality_without_advice_counts_as_zero() {
         let expect = 1.6f64.ln() / 3f64.ln();
         for (a, v) in [
-            (cue(Label::Get, 0.6), None),
-            (None, cue(Label::Get, 0.6)),
-            (cue(Label::Get, 0.6), cue(Label::Still, 1.0)),
+            (cue(Label::GET, 0.6), None),
+            (None, cue(Label::GET, 0.6)),
+            (cue(Label::GET, 0.6), cue(Label::Still, 1.0)),
         ] {
             let (l, g) = fuse(a, v).unwrap();
-            assert_eq!(l, Label::Get);
+            assert_eq!(l, Label::GET);
             assert!((g - expect).abs() < 1e-12);
             assert!((single_modality_value(0.6) - expect).abs() < 1e-12);
         }
@@ -179,7 +179,7 @@ mod tests {
     fn agreement_can_fall_below_a_raw_input_confidence() {
         // Why the invariant below compares with single-modality values, not with raw γ:
         // a confident speech cue and a weak agreeing gesture fuse to less than the speech γ.
-        let (_, g) = fuse(cue(Label::Get, 0.9), cue(Label::Get, 0.05)).unwrap();
+        let (_, g) = fuse(cue(Label::GET, 0.9), cue(Label::GET, 0.05)).unwrap();
         assert!(g < 0.9);
         assert!(g > single_modality_value(0.9));
     }
@@ -197,7 +197,7 @@ mod tests {
         fn agreement_never_lowers_below_either_single_modality_value(
             a in 0.0..=1.0f64, v in 0.0..=1.0f64
         ) {
-            let (_, g) = fuse(cue(Label::Drop, a), cue(Label::Drop, v)).unwrap();
+            let (_, g) = fuse(cue(Label::DROP, a), cue(Label::DROP, v)).unwrap();
             prop_assert!(g >= single_modality_value(a));
             prop_assert!(g >= single_modality_value(v));
         }
@@ -206,12 +206,12 @@ mod tests {
         fn disagreement_never_raises_above_the_larger_input(
             a in 0.0..=1.0f64, v in 0.0..=1.0f64
         ) {
-            let (l, g) = fuse(cue(Label::GoHome, a), cue(Label::Abort, v)).unwrap();
+            let (l, g) = fuse(cue(Label::GO_HOME, a), cue(Label::ABORT, v)).unwrap();
             let larger = a.max(v);
             prop_assert!(g <= single_modality_value(larger));
             // … nor above the larger raw confidence (ln(1 + x)/ln 3 ≤ x on [0, 1]).
             prop_assert!(g <= larger + 1e-15);
-            prop_assert_eq!(l, if v > a { Label::Abort } else { Label::GoHome });
+            prop_assert_eq!(l, if v > a { Label::ABORT } else { Label::GO_HOME });
         }
     }
 }

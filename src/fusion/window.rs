@@ -202,13 +202,13 @@ mod tests {
         let mut w = Window::new();
         let t = Duration::from_secs(1);
         let alone = w
-            .hear_speech(&fuser, Heard::new(rec(Label::Clean, 0.8), t, "utterance"))
+            .hear_speech(&fuser, Heard::new(rec(Label::CLEAN, 0.8), t, "utterance"))
             .cloned()
             .unwrap();
         assert_eq!(alone.from(), "speech");
         assert!((alone.advice.confidence.value() - agreeing(0.8)).abs() < 1e-9);
         let m = w
-            .hear_gesture(&fuser, Heard::new(rec(Label::Clean, 0.6), t + gap, "wave"))
+            .hear_gesture(&fuser, Heard::new(rec(Label::CLEAN, 0.6), t + gap, "wave"))
             .cloned()
             .unwrap();
         (m, w)
@@ -247,7 +247,7 @@ mod tests {
         // The speech alone at 1 s: the window waits for the gesture until 3 s, not at 3 s.
         let fuser = Fuser::new(Method::Model);
         let mut w = Window::<()>::new();
-        w.hear_speech(&fuser, Heard::new(rec(Label::Clean, 0.8), ms(1000), ()));
+        w.hear_speech(&fuser, Heard::new(rec(Label::CLEAN, 0.8), ms(1000), ()));
         assert_eq!(w.waiting(ms(1500)), Some((ms(1500), Modality::Gesture)));
         assert_eq!(w.waiting(ms(2999)), Some((ms(1), Modality::Gesture)));
         assert_eq!(w.waiting(ms(3000)), None);
@@ -258,7 +258,7 @@ mod tests {
     #[test]
     fn both_heard_at_once_fuse_as_the_fuser_does_a_pair_and_still_gives_nothing() {
         let fuser = Fuser::new(Method::Iop);
-        let (a, v) = (rec(Label::Drop, 0.6), rec(Label::Get, 0.9));
+        let (a, v) = (rec(Label::DROP, 0.6), rec(Label::GET, 0.9));
         let at = Duration::ZERO;
         let mut w = Window::new();
         let m = w

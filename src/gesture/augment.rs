@@ -165,8 +165,8 @@ fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 /// The label a gesture has when performed mirrored: left and right swap.
 pub fn mirrored_label(label: Label) -> Label {
     match label {
-        Label::GoLeft => Label::GoRight,
-        Label::GoRight => Label::GoLeft,
+        Label::GO_LEFT => Label::GO_RIGHT,
+        Label::GO_RIGHT => Label::GO_LEFT,
         other => other,
     }
 }
@@ -271,11 +271,11 @@ mod tests {
 
     #[test]
     fn mirroring_swaps_hands_and_go_left_with_go_right() {
-        let frames = repetition(Label::GoLeft, 3, Some(Hand::Right));
+        let frames = repetition(Label::GO_LEFT, 3, Some(Hand::Right));
         let m = mirror(&frames);
         assert_eq!(m.len(), frames.len());
-        assert!(m.iter().any(|f| f.label == Some(Label::GoRight)));
-        assert!(m.iter().all(|f| f.label != Some(Label::GoLeft)));
+        assert!(m.iter().any(|f| f.label == Some(Label::GO_RIGHT)));
+        assert!(m.iter().all(|f| f.label != Some(Label::GO_LEFT)));
         let (f, g) = (&frames[10], &m[10]);
         let (h, r) = (f.joints[0].unwrap(), f.joints[2].unwrap());
         let l2 = g.joints[1].unwrap();
@@ -304,7 +304,7 @@ mod tests {
     /// does the size the features divide by), sideways and forward positions do not.
     #[test]
     fn a_variant_of_another_height_keeps_the_reach() {
-        let frames = repetition(Label::Drop, 5, Some(Hand::Right));
+        let frames = repetition(Label::DROP, 5, Some(Hand::Right));
         let tall = scale_height(&frames, 1.3);
         assert!((size(&tall) / size(&frames) - 1.3).abs() < 0.01);
         for (a, b) in frames.iter().zip(&tall) {
@@ -323,7 +323,7 @@ mod tests {
     #[test]
     fn varied_copies_span_the_new_trainers_heights() {
         let recordings: Vec<Vec<Frame>> = (0..8)
-            .map(|seed| repetition(Label::Get, seed, Some(Hand::Right)))
+            .map(|seed| repetition(Label::GET, seed, Some(Hand::Right)))
             .collect();
         let span = |a: Augmentation| {
             let copies = a.apply(&recordings, 3);
@@ -341,18 +341,18 @@ mod tests {
 
     #[test]
     fn resampling_changes_the_duration_by_the_speed() {
-        let frames = repetition(Label::Get, 4, None);
+        let frames = repetition(Label::GET, 4, None);
         let d = |f: &[Frame]| f.last().unwrap().t - f[0].t;
         let fast = resample(&frames, 1.5);
         assert!((d(&fast) - d(&frames) / 1.5).abs() < 0.05);
         let slow = resample(&frames, 0.6);
         assert!((d(&slow) - d(&frames) / 0.6).abs() < 0.05);
-        assert!(slow.iter().any(|f| f.label == Some(Label::Get)));
+        assert!(slow.iter().any(|f| f.label == Some(Label::GET)));
     }
 
     #[test]
     fn variants_are_seeded_and_stay_in_range() {
-        let frames = vec![repetition(Label::Drop, 5, None)];
+        let frames = vec![repetition(Label::DROP, 5, None)];
         let a = Augmentation::default();
         let x = a.apply(&frames, 1);
         assert_eq!(x.len(), 2, "the original and its varied mirror");

@@ -185,7 +185,11 @@ mod tests {
         out
     }
 
-    use Label::{Abort as A, Drop as D, Get as G, GoHome as H, Still as S};
+    const A: Label = Label::ABORT;
+    const D: Label = Label::DROP;
+    const G: Label = Label::GET;
+    const H: Label = Label::GO_HOME;
+    const S: Label = Label::Still;
 
     #[test]
     fn a_window_unanimous_for_three_reports_gives_advice_at_once_with_full_confidence() {
@@ -195,7 +199,7 @@ mod tests {
             out[0].0, 11,
             "emitted at the seventh get, the third unanimous report"
         );
-        assert_eq!(out[0].1.label, Label::Get);
+        assert_eq!(out[0].1.label, Label::GET);
         assert_eq!(out[0].1.confidence.value(), 1.0);
     }
 
@@ -210,7 +214,7 @@ mod tests {
         seq.extend([S; 8]);
         let out = run(&seq);
         assert_eq!(out.len(), 1, "{out:?}");
-        assert_eq!(out[0].1.label, Label::Abort, "{out:?}");
+        assert_eq!(out[0].1.label, Label::ABORT, "{out:?}");
         assert_eq!(
             out[0].0,
             5 + 6 + 4 + 2,
@@ -223,7 +227,7 @@ mod tests {
         // four gets: the window reaches 4/5 and never 5/5
         let out = run(&[S, S, S, S, S, G, G, G, G, S, S, S, S, S]);
         assert_eq!(out.len(), 1, "{out:?}");
-        assert_eq!(out[0].1.label, Label::Get);
+        assert_eq!(out[0].1.label, Label::GET);
         assert!((out[0].1.confidence.value() - 0.8).abs() < 1e-12);
         // given at the first still prediction
         assert_eq!(out[0].0, 9);
@@ -234,7 +238,7 @@ mod tests {
         assert!(run(&[S, S, S, S, S, G, G, S, S, S, S, S]).is_empty());
         let out = run(&[S, S, S, S, S, G, G, D, G, D, G, S, S, S, S, S]);
         assert_eq!(out.len(), 1, "{out:?}");
-        assert_eq!(out[0].1.label, Label::Get);
+        assert_eq!(out[0].1.label, Label::GET);
     }
 
     #[test]

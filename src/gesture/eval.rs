@@ -357,14 +357,14 @@ mod tests {
     #[test]
     fn confusion_counts_cells_and_averages_their_confidences() {
         let mut m = Confusion::default();
-        m.add(Label::Get, Label::Get, 1.0);
-        m.add(Label::Get, Label::Get, 0.6);
-        m.add(Label::Still, Label::Drop, 0.4);
+        m.add(Label::GET, Label::GET, 1.0);
+        m.add(Label::GET, Label::GET, 0.6);
+        m.add(Label::Still, Label::DROP, 0.4);
         assert_eq!(m.total(), 3);
         assert_eq!(m.correct(), 2);
         assert!((m.accuracy() - 2.0 / 3.0).abs() < 1e-12);
-        assert!((m.average_confidence(Label::Get, Label::Get).unwrap() - 0.8).abs() < 1e-12);
-        assert_eq!(m.average_confidence(Label::Get, Label::Drop), None);
+        assert!((m.average_confidence(Label::GET, Label::GET).unwrap() - 0.8).abs() < 1e-12);
+        assert_eq!(m.average_confidence(Label::GET, Label::DROP), None);
         let text = m.render();
         assert!(
             text.contains("2 (0.80)") && text.contains("1 (0.40)"),

@@ -591,7 +591,7 @@ mod tests {
     fn labels_attach_to_best_matches() {
         let data = clusters(90, 5);
         let mut net = Gwr::train(params(), &data, 6);
-        let labels = [Label::GoLeft, Label::Get, Label::Still];
+        let labels = [Label::GO_LEFT, Label::GET, Label::Still];
         net.attach_labels(
             data.iter()
                 .enumerate()

@@ -372,7 +372,7 @@ mod tests {
     fn labels_come_from_file_names() {
         assert_eq!(
             label_from_file_name(Path::new("a/go_left-3.csv")),
-            Some(Label::GoLeft)
+            Some(Label::GO_LEFT)
         );
         assert_eq!(
             label_from_file_name(Path::new("still_12.csv")),
@@ -380,7 +380,7 @@ mod tests {
         );
         assert_eq!(
             label_from_file_name(Path::new("abort.csv")),
-            Some(Label::Abort)
+            Some(Label::ABORT)
         );
         assert_eq!(label_from_file_name(Path::new("session-1.csv")), None);
     }

@@ -371,7 +371,7 @@ mod tests {
             .map(|i| {
                 let t = i as f64 / 30.0;
                 let mut f = Frame::new(t, [0.0, 1.6, 2.0], [0.2, 0.8, 2.0], [-0.2, 0.8 + t, 2.0]);
-                f.label = Some(if i < 10 { Label::Still } else { Label::Get });
+                f.label = Some(if i < 10 { Label::Still } else { Label::GET });
                 f
             })
             .collect();
@@ -383,10 +383,10 @@ mod tests {
         assert!(rec.gaps.is_empty());
         let lh = rec.frames[5].joint(Joint::LeftHand).unwrap();
         assert!((lh[1] - 0.8).abs() < 1e-9);
-        assert_eq!(rec.frames[12].label, Some(Label::Get));
+        assert_eq!(rec.frames[12].label, Some(Label::GET));
         let rh = rec.frames[19].joint(Joint::RightHand).unwrap();
         assert!((rh[1] - (0.8 + 19.0 / 30.0)).abs() < 1e-4);
-        assert_eq!(rec.majority_label(), Some(Label::Get));
+        assert_eq!(rec.majority_label(), Some(Label::GET));
     }
 
     #[test]

@@ -240,8 +240,8 @@ fn perform(
     let mut tracks = [Track::new(body.rest[0]), Track::new(body.rest[1])];
     let jitter = |rng: &mut ChaCha8Rng| rng.random_range(-0.03..0.03);
     match label {
-        Label::GoLeft | Label::GoRight => {
-            let dir = if label == Label::GoLeft { -1.0 } else { 1.0 };
+        Label::GO_LEFT | Label::GO_RIGHT => {
+            let dir = if label == Label::GO_LEFT { -1.0 } else { 1.0 };
             let c = [
                 bx + side * 0.08 + jitter(rng),
                 body.chest + jitter(rng),
@@ -255,7 +255,7 @@ fn perform(
                 .go(c, d(0.55))
                 .go(body.rest[hand], d(0.45));
         }
-        Label::GoHome => {
+        Label::GO_HOME => {
             let y = body.chest + jitter(rng);
             let sides = [[bx + 0.45 * a, y, bz - 0.20], [bx - 0.45 * a, y, bz - 0.20]];
             let near = [
@@ -274,7 +274,7 @@ fn perform(
                 tracks[h].go(body.rest[h], d(0.5));
             }
         }
-        Label::Get => {
+        Label::GET => {
             let c = [
                 bx + side * 0.15 + jitter(rng),
                 body.chest + jitter(rng),
@@ -288,7 +288,7 @@ fn perform(
                 .go(c, d(0.6))
                 .go(body.rest[hand], d(0.45));
         }
-        Label::Drop => {
+        Label::DROP => {
             let x = bx + side * 0.22 + jitter(rng);
             let top = [x, body.shoulder + jitter(rng), bz - 0.30];
             let bottom = [x, body.waist + 0.1 * (1.0 - a), bz - 0.30];
@@ -299,7 +299,7 @@ fn perform(
                 .hold(d(0.15))
                 .go(body.rest[hand], d(0.45));
         }
-        Label::Clean => {
+        Label::CLEAN => {
             let radius = 0.13 * a;
             let centre = [bx + side * 0.12 + jitter(rng), body.waist + 0.08, bz - 0.35];
             let turns = if rng.random_bool(0.5) { 2.0 } else { -2.0 };
@@ -312,7 +312,7 @@ fn perform(
             });
             tracks[hand].go(body.rest[hand], d(0.45));
         }
-        Label::Abort => {
+        Label::ABORT => {
             let y = body.chest + jitter(rng);
             let sides = [[bx + 0.35 * a, y, bz - 0.25], [bx - 0.35 * a, y, bz - 0.25]];
             let crossed = [[bx - 0.07, y - 0.02, bz - 0.28], [bx + 0.07, y, bz - 0.32]];
@@ -467,14 +467,14 @@ pub fn trainer_continuous(trainer: &Trainer, labels: &[Label], seed: u64) -> Vec
 
 /// The gestures of the committed continuous recording, in order.
 pub const SESSION: [Label; 8] = [
-    Label::Get,
-    Label::GoRight,
-    Label::Clean,
-    Label::GoHome,
-    Label::Drop,
-    Label::GoLeft,
-    Label::Abort,
-    Label::Get,
+    Label::GET,
+    Label::GO_RIGHT,
+    Label::CLEAN,
+    Label::GO_HOME,
+    Label::DROP,
+    Label::GO_LEFT,
+    Label::ABORT,
+    Label::GET,
 ];
 
 /// Writes `train/` (repetitions 1–4 of each class), `test/` (repetitions 5–8) and
@@ -516,13 +516,13 @@ pub const TRAINER_REPETITIONS: usize = 5;
 pub const TRAINER_SESSIONS: [&[Label]; 2] = [
     SESSION.split_at(7).0,
     &[
-        Label::GoLeft,
-        Label::Drop,
-        Label::Abort,
-        Label::Get,
-        Label::GoHome,
-        Label::GoRight,
-        Label::Clean,
+        Label::GO_LEFT,
+        Label::DROP,
+        Label::ABORT,
+        Label::GET,
+        Label::GO_HOME,
+        Label::GO_RIGHT,
+        Label::CLEAN,
     ],
 ];
 
@@ -583,14 +583,14 @@ mod tests {
 
     #[test]
     fn repetitions_are_deterministic_and_differ_between_seeds() {
-        let a = repetition(Label::GoLeft, 1, None);
-        assert_eq!(a, repetition(Label::GoLeft, 1, None));
-        assert_ne!(a, repetition(Label::GoLeft, 2, None));
+        let a = repetition(Label::GO_LEFT, 1, None);
+        assert_eq!(a, repetition(Label::GO_LEFT, 1, None));
+        assert_ne!(a, repetition(Label::GO_LEFT, 2, None));
     }
 
     #[test]
     fn go_left_and_go_right_sweep_about_forty_centimetres_the_right_way() {
-        for (label, sign) in [(Label::GoLeft, -1.0), (Label::GoRight, 1.0)] {
+        for (label, sign) in [(Label::GO_LEFT, -1.0), (Label::GO_RIGHT, 1.0)] {
             for seed in 0..4 {
                 let frames = repetition(label, seed, None);
                 let xs: Vec<(f64, f64)> = frames
@@ -636,10 +636,10 @@ mod tests {
                 .filter(|s| s.interaction == kind)
                 .count()
         };
-        assert!(count(Label::Abort, Interaction::Physical) >= 3);
-        assert_eq!(count(Label::GoHome, Interaction::Physical), 0);
-        assert!(count(Label::GoHome, Interaction::Symmetric) >= 10);
-        assert_eq!(count(Label::GoLeft, Interaction::Symmetric), 0);
+        assert!(count(Label::ABORT, Interaction::Physical) >= 3);
+        assert_eq!(count(Label::GO_HOME, Interaction::Physical), 0);
+        assert!(count(Label::GO_HOME, Interaction::Symmetric) >= 10);
+        assert_eq!(count(Label::GO_LEFT, Interaction::Symmetric), 0);
         assert_eq!(
             count(Label::Still, Interaction::OneHand),
             count(Label::Still, Interaction::OneHand)
@@ -664,7 +664,7 @@ mod tests {
         // by default a session opens with 1 s of still; `lead_in = -0.2` starts it 0.2 s into
         // its first gesture, the hand already rising
         let rise = |t: &Trainer| -> f64 {
-            let f = trainer_continuous(t, &[Label::Get], 5);
+            let f = trainer_continuous(t, &[Label::GET], 5);
             let rest = |f: &Frame| f.joints[1].zip(f.joints[2]).map(|(l, r)| l[1].max(r[1]));
             rest(&f[0]).unwrap() - rest(&f[f.len() - 1]).unwrap()
         };
@@ -674,9 +674,9 @@ mod tests {
             ..base
         };
         assert!(rise(&late) > 0.06, "{}", rise(&late));
-        let f = trainer_continuous(&late, &[Label::Get], 5);
+        let f = trainer_continuous(&late, &[Label::GET], 5);
         assert_eq!(f[0].t, 0.0);
-        assert!(f.iter().any(|f| f.label == Some(Label::Get)));
+        assert!(f.iter().any(|f| f.label == Some(Label::GET)));
     }
 
     #[test]

@@ -216,23 +216,23 @@ mod tests {
         let mut w = SlidingWindow::new();
         let seq = [
             Label::Still,
-            Label::Get,
-            Label::Get,
+            Label::GET,
+            Label::GET,
             Label::Still,
-            Label::Get,
-            Label::Get,
-            Label::Get,
+            Label::GET,
+            Label::GET,
+            Label::GET,
         ];
         let outs: Vec<_> = seq.iter().map(|&l| w.push(l)).collect();
         assert_eq!(outs[0].0, Label::Still);
         assert_eq!(outs[0].1.value(), 0.2);
         // tie 1–1 goes to the most recent
-        assert_eq!(outs[1].0, Label::Get);
-        assert_eq!(outs[4].0, Label::Get);
+        assert_eq!(outs[1].0, Label::GET);
+        assert_eq!(outs[4].0, Label::GET);
         assert!((outs[4].1.value() - 0.6).abs() < 1e-12);
         // last five: get still get get get
         assert!((outs[6].1.value() - 0.8).abs() < 1e-12);
-        assert_eq!(outs[6].2[Label::Get.index()], 4);
+        assert_eq!(outs[6].2[Label::GET.index()], 4);
         assert!(w.is_full());
     }
 }

@@ -445,13 +445,16 @@ mod tests {
         assert_eq!(items[3].label, None);
         let classes = by_label(&items);
         assert_eq!(classes.len(), 3);
-        assert_eq!(classes[&Label::Get][0].text, "pick it up");
+        assert_eq!(classes[&Label::GET][0].text, "pick it up");
         let mut ch = SpeechChannel::new(Backend::Replay).unwrap();
         let r = evaluate(&mut ch, &items);
         assert_eq!((r.correct(), r.total()), (2, 3));
-        assert_eq!(r.matrix[Label::Get.index()][Label::GoHome.index()].count, 1);
+        assert_eq!(
+            r.matrix[Label::GET.index()][Label::GO_HOME.index()].count,
+            1
+        );
         // One hypothesis each: the 1-best rule, near 1 for an exact sentence far from others.
-        let exact = r.matrix[Label::GoLeft.index()][Label::GoLeft.index()].average();
+        let exact = r.matrix[Label::GO_LEFT.index()][Label::GO_LEFT.index()].average();
         assert!(exact > 0.99 && exact < 1.0, "{exact}");
         assert_eq!(r.speakers["a"].accuracy(), 0.5);
         assert_eq!(r.ood_rejection().1, 1);

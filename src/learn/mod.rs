@@ -213,12 +213,12 @@ mod tests {
     fn advice_above_threshold_replaces_the_proposal() {
         let agent = Sarsa::new(LearnParams::default()).unwrap();
         let weak = Advice::new(
-            Label::Clean,
+            Label::CLEAN,
             Confidence::new(0.2).unwrap(),
             Modality::Speech,
         );
         let strong = Advice::new(
-            Label::Clean,
+            Label::CLEAN,
             Confidence::new(0.3).unwrap(),
             Modality::Speech,
         );

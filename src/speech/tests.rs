@@ -22,22 +22,22 @@ fn the_channel_keeps_the_evidence_and_fills_the_recognition() {
             samples: vec![0; 160],
         })
         .unwrap();
-    assert_eq!(r.label, Label::GoRight);
+    assert_eq!(r.label, Label::GO_RIGHT);
     assert_eq!(r.nbest.len(), 3);
     assert_eq!(
         r.hypothesis, "go write",
         "the first of two equal matches wins"
     );
     let rec = r.recognition();
-    assert_eq!(rec.label, Label::GoRight);
+    assert_eq!(rec.label, Label::GO_RIGHT);
     // N-best rule, no scores: rank weights 4/7, 2/7, 1/7 over γ 1, 1 and the lower γ
     // of "go white", so just below 1.
-    let pooled = rec.scores[Label::GoRight.index()];
+    let pooled = rec.scores[Label::GO_RIGHT.index()];
     assert!(pooled > 6.0 / 7.0 && pooled < 1.0, "{pooled}");
     assert_eq!(rec.scores[Label::Still.index()], 0.0);
     assert_eq!(
         (r.paper_label, r.paper_confidence),
-        (Label::GoRight, Confidence::ONE)
+        (Label::GO_RIGHT, Confidence::ONE)
     );
     let mut paper = SpeechChannel::with_recognizer(
         Box::new(Fixed(vec!["go write", "go right", "go white"])),
@@ -49,7 +49,7 @@ fn the_channel_keeps_the_evidence_and_fills_the_recognition() {
             samples: vec![0; 160],
         })
         .unwrap();
-    assert_eq!(p.recognition().scores[Label::GoRight.index()], 1.0);
+    assert_eq!(p.recognition().scores[Label::GO_RIGHT.index()], 1.0);
     let json = serde_json::to_value(&r).unwrap();
     for key in [
         "file",
@@ -97,7 +97,7 @@ fn a_command_word_deep_in_the_list_of_unrelated_speech_is_rejected() {
     let mut paper = SpeechChannel::with_recognizer(Box::new(Scored(heard.clone())), lexicon())
         .with_rule(ConfidenceRule::Paper);
     let p = paper.recognize_audio(&audio).unwrap();
-    assert_eq!((p.label, p.confidence), (Label::Get, Confidence::ONE));
+    assert_eq!((p.label, p.confidence), (Label::GET, Confidence::ONE));
     assert!(p.accepted && p.advice().is_some());
     let mut product = SpeechChannel::with_recognizer(Box::new(Scored(heard)), lexicon());
     let r = product.recognize_audio(&audio).unwrap();
@@ -108,14 +108,14 @@ fn a_command_word_deep_in_the_list_of_unrelated_speech_is_rejected() {
     assert_eq!(r.recognition().scores, [0.0; 8]);
     assert_eq!(
         (r.paper_label, r.paper_confidence),
-        (Label::Get, Confidence::ONE)
+        (Label::GET, Confidence::ONE)
     );
     // The same list, the command first and sure: accepted by both.
     let sure = vec![("pick it up", -26_000.0), ("pick it", -26_500.0)];
     let r = SpeechChannel::with_recognizer(Box::new(Scored(sure)), lexicon())
         .recognize_audio(&audio)
         .unwrap();
-    assert!(r.accepted && r.label == Label::Get, "{r:?}");
+    assert!(r.accepted && r.label == Label::GET, "{r:?}");
 }
 
 /// A recogniser that also ran the domain search, with fixed results.
@@ -163,15 +163,15 @@ fn the_product_rule_verifies_the_grammar_sentence_against_the_open_vocabulary() 
     let r = ch.recognize_audio(&audio).unwrap();
     assert_eq!(
         (r.rule, r.label, r.accepted),
-        (ConfidenceRule::Verified, Label::Get, true)
+        (ConfidenceRule::Verified, Label::GET, true)
     );
-    let nbest_alone = r.nbest_label == Label::Get && r.nbest_confidence.value() >= 0.5;
+    let nbest_alone = r.nbest_label == Label::GET && r.nbest_confidence.value() >= 0.5;
     assert!(!nbest_alone, "{r:?}");
     assert!(r
         .verdict
         .as_ref()
         .is_some_and(|v| (v.ratio - rho).abs() < 1e-9));
-    assert_eq!(r.advice().map(|a| a.label), Some(Label::Get));
+    assert_eq!(r.advice().map(|a| a.label), Some(Label::GET));
     // Unrelated speech the grammar can only force onto a command: far worse acoustically.
     let mut ch = SpeechChannel::with_recognizer(
         Box::new(Verified(
@@ -182,7 +182,7 @@ fn the_product_rule_verifies_the_grammar_sentence_against_the_open_vocabulary() 
     );
     let r = ch.recognize_audio(&audio).unwrap();
     assert!(!r.accepted && r.advice().is_none(), "{r:?}");
-    assert_eq!(r.label, Label::Get);
+    assert_eq!(r.label, Label::GET);
     // Without a domain search (a cloud recogniser) the rule is the N-best confidence…
     let mut ch = SpeechChannel::with_recognizer(
         Box::new(Verified(
@@ -194,7 +194,7 @@ fn the_product_rule_verifies_the_grammar_sentence_against_the_open_vocabulary() 
     let r = ch.recognize_audio(&audio).unwrap();
     assert_eq!(
         (r.rule, r.label, r.accepted),
-        (ConfidenceRule::Nbest, Label::GoLeft, true)
+        (ConfidenceRule::Nbest, Label::GO_LEFT, true)
     );
     assert_eq!((r.nbest_label, r.nbest_confidence), (r.label, r.confidence));
     assert_eq!(r.one_best, None);
@@ -206,7 +206,7 @@ fn the_product_rule_verifies_the_grammar_sentence_against_the_open_vocabulary() 
     let r = ch.recognize_audio(&audio).unwrap();
     assert_eq!(
         (r.rule, r.label, r.accepted),
-        (ConfidenceRule::OneBest, Label::GoLeft, true)
+        (ConfidenceRule::OneBest, Label::GO_LEFT, true)
     );
     assert_eq!(r.one_best.as_ref().map(|e| e.gamma), Some(1.0));
 }
@@ -230,7 +230,7 @@ fn a_single_text_unsure_of_speech_or_far_from_every_command_is_rejected() {
     };
     let defaults = OneBestParams::default();
     let sure = heard("pick up the cup", 0.05, defaults);
-    assert!(sure.accepted && sure.label == Label::Get, "{sure:?}");
+    assert!(sure.accepted && sure.label == Label::GET, "{sure:?}");
     // Unrelated speech sharing a word with a command: γ of its best class is low.
     let mail = heard("go get the mail", 0.05, defaults);
     assert!(!mail.accepted && mail.advice().is_none(), "{mail:?}");
@@ -270,7 +270,7 @@ fn a_phrasing_with_words_the_templates_lack_is_matched_and_gamma_a_is_unchanged(
     let spotted = one_text(text, product);
     let paper = one_text(text, Matching::paper());
     assert!(
-        spotted.accepted && spotted.label == Label::GoLeft,
+        spotted.accepted && spotted.label == Label::GO_LEFT,
         "{spotted:?}"
     );
     assert!(!paper.accepted, "{paper:?}");

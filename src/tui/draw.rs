@@ -836,7 +836,7 @@ pub(crate) mod tests {
     fn advice_and_episodes_show_on_screen() {
         let mut events = vec![Event::RunEpisodes { count: 12 }];
         events.push(Event::Advise {
-            advice: Advice::keystroke(Label::Get),
+            advice: Advice::keystroke(Label::GET),
             evidence: None,
         });
         let app = app_after(events);
@@ -852,7 +852,7 @@ pub(crate) mod tests {
     #[test]
     fn an_80x24_terminal_still_shows_the_next_action_and_the_advice() {
         let app = app_after(vec![Event::Advise {
-            advice: Advice::keystroke(Label::Clean),
+            advice: Advice::keystroke(Label::CLEAN),
             evidence: None,
         }]);
         let s = screen_of(&app, 80, 24);
@@ -909,7 +909,7 @@ pub(crate) mod tests {
         let mut app = app_after(vec![]);
         let t0 = Instant::now();
         app.update_at(
-            Update::Channel(crate::tui::app::tests::speech(Label::Clean, 0.8)),
+            Update::Channel(crate::tui::app::tests::speech(Label::CLEAN, 0.8)),
             t0,
         );
         app.now = t0 + Duration::from_millis(600);
@@ -919,7 +919,7 @@ pub(crate) mod tests {
         // γI = ln(1.8) / ln(3) = 0.54 fills 5 of 10 cells; θmin 0.25 is the mark at cell 3.
         assert!(s.contains("γI 0.54 ███┃█░░░░░ θmin 0.25 accepted"), "{s}");
         app.update_at(
-            Update::Channel(crate::tui::app::tests::gesture(Label::Clean, 0.6)),
+            Update::Channel(crate::tui::app::tests::gesture(Label::CLEAN, 0.6)),
             t0 + Duration::from_millis(600),
         );
         let s = screen(&app);
@@ -949,7 +949,7 @@ pub(crate) mod tests {
             "a partial hypothesis is no advice"
         );
         let ChannelUpdate::Speech { evidence, .. } =
-            crate::tui::app::tests::speech(Label::Get, 1.0)
+            crate::tui::app::tests::speech(Label::GET, 1.0)
         else {
             unreachable!()
         };
@@ -1004,7 +1004,7 @@ pub(crate) mod tests {
         let frame = SkeletonFrame::new(1.0, [0.03, 1.5, 2.0], [0.21, 0.72, 2.0], [-0.16, 1.7, 2.0]);
         app.update(Update::Channel(ChannelUpdate::GestureFrame(frame)));
         app.update(Update::Channel(crate::tui::app::tests::gesture(
-            Label::GoRight,
+            Label::GO_RIGHT,
             0.8,
         )));
         let s = screen(&app);

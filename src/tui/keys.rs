@@ -70,13 +70,13 @@ use KeyCode::Char as C;
 /// The keys of the trainer screen (`apprentice train`).
 #[rustfmt::skip]
 pub const TRAIN: &[Binding] = &[
-    bind(&[C('l')], "l", A::Advise(Label::GoLeft), None, "advise go left (keystroke, confidence 1)"),
-    bind(&[C('r')], "r", A::Advise(Label::GoRight), None, "advise go right"),
-    bind(&[C('h')], "h", A::Advise(Label::GoHome), None, "advise go home"),
-    bind(&[C('g')], "g", A::Advise(Label::Get), None, "advise get"),
-    bind(&[C('d')], "d", A::Advise(Label::Drop), None, "advise drop"),
-    bind(&[C('c')], "c", A::Advise(Label::Clean), None, "advise clean"),
-    bind(&[C('a')], "a", A::Advise(Label::Abort), None, "advise abort"),
+    bind(&[C('l')], "l", A::Advise(Label::GO_LEFT), None, "advise go left (keystroke, confidence 1)"),
+    bind(&[C('r')], "r", A::Advise(Label::GO_RIGHT), None, "advise go right"),
+    bind(&[C('h')], "h", A::Advise(Label::GO_HOME), None, "advise go home"),
+    bind(&[C('g')], "g", A::Advise(Label::GET), None, "advise get"),
+    bind(&[C('d')], "d", A::Advise(Label::DROP), None, "advise drop"),
+    bind(&[C('c')], "c", A::Advise(Label::CLEAN), None, "advise clean"),
+    bind(&[C('a')], "a", A::Advise(Label::ABORT), None, "advise abort"),
     bind(&[C(' ')], "space", A::Step, Some("step"), "one step"),
     bind(&[KeyCode::Enter, C('p')], "enter", A::RunPause, Some("run"), "run / pause"),
     bind(&[C('+'), C('='), KeyCode::Right], "+", A::Faster, None, "faster"),
@@ -190,7 +190,7 @@ mod tests {
 
     #[test]
     fn the_table_drives_keys_and_bar() {
-        assert_eq!(action(TRAIN, &key(C('g'))), Some(A::Advise(Label::Get)));
+        assert_eq!(action(TRAIN, &key(C('g'))), Some(A::Advise(Label::GET)));
         assert_eq!(action(TRAIN, &key(C('['))), Some(A::ThetaDown));
         assert_eq!(action(REPLAY, &key(C('g'))), None);
         let bar = bar(TRAIN).join("  ");

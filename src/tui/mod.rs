@@ -545,7 +545,7 @@ mod tests {
             keys.send(press('t')).unwrap();
             assert_eq!(asked.recv_timeout(wait), Ok("talk"), "t is push-to-talk");
             // The speech thread's report of the utterance, "get" with γA = 0.9.
-            let heard = super::app::tests::speech(Label::Get, 0.9);
+            let heard = super::app::tests::speech(Label::GET, 0.9);
             to_screen.send(Update::Channel(heard)).unwrap();
             // The learner's reports go on to the screen, until it has recorded the advice.
             let advice = loop {
@@ -573,7 +573,7 @@ mod tests {
         // Speech alone in the window, agreeing with itself: γI = ln(1 + γA) / ln 3 (eq. 4).
         assert_eq!(
             (advice.label, advice.modality),
-            (Label::Get, Modality::Fused)
+            (Label::GET, Modality::Fused)
         );
         assert!((advice.confidence.value() - 1.9f64.ln() / 3f64.ln()).abs() < 1e-9);
         assert!(input_kept, "the journal keeps the utterance's evidence");

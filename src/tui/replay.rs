@@ -478,14 +478,14 @@ mod tests {
     /// A gesture advice to go right from `file` at 1.1 s, its window holding `counts`.
     fn gesture_advice(file: &Path, modality: Modality, counts: [u8; 8]) -> Event {
         Event::Advise {
-            advice: Advice::new(Label::GoRight, Confidence::new(0.4).unwrap(), modality),
+            advice: Advice::new(Label::GO_RIGHT, Confidence::new(0.4).unwrap(), modality),
             evidence: Some(Evidence::Fused(Box::new(FusedEvidence {
                 method: Method::Model,
                 speech: None,
                 gesture: Some(GestureEvidence {
                     file: file.to_path_buf(),
                     time: Some(1.1),
-                    label: Label::GoRight,
+                    label: Label::GO_RIGHT,
                     confidence: Confidence::new(0.4).unwrap(),
                     counts,
                     windows: None,
@@ -497,7 +497,7 @@ mod tests {
     /// An utterance of "get" that the product's rule (verified) accepted.
     fn verified_get() -> SpeechEvidence {
         let mut scores = [0.0; 8];
-        scores[Label::Get.index()] = 0.9;
+        scores[Label::GET.index()] = 0.9;
         SpeechEvidence {
             wav: Some("get-1.wav".into()),
             backend: "pocketsphinx".into(),
@@ -509,18 +509,18 @@ mod tests {
             sentence: "get".into(),
             distance: 0,
             rule: Some(ConfidenceRule::Verified),
-            label: Label::Get,
+            label: Label::GET,
             confidence: Confidence::new(0.9).unwrap(),
             accepted: true,
             scores,
             verified: Some(VerifiedEvidence {
                 sentence: "get the cup".into(),
-                label: Some(Label::Get),
+                label: Some(Label::GET),
                 ratio: 2.5,
                 margin: Some(40.0),
             }),
             one_best: None,
-            paper_label: Label::Get,
+            paper_label: Label::GET,
             paper_confidence: Confidence::ONE,
         }
     }
@@ -577,7 +577,7 @@ mod tests {
         );
         assert!(got.iter().any(|u| matches!(u,
             Update::Channel(ChannelUpdate::GestureLive { output, .. })
-                if output.label == Label::GoRight && output.counts[1] == 4
+                if output.label == Label::GO_RIGHT && output.counts[1] == 4
                     && (output.time - 1.1).abs() < 1e-9)));
         r.send(ToReplayer::Quit).unwrap();
     }
@@ -665,7 +665,7 @@ mod tests {
             gesture: None,
         }));
         s.handle(Event::Advise {
-            advice: Advice::new(Label::Get, Confidence::new(0.63).unwrap(), Modality::Fused),
+            advice: Advice::new(Label::GET, Confidence::new(0.63).unwrap(), Modality::Fused),
             evidence: Some(evidence),
         })
         .unwrap();
@@ -742,7 +742,7 @@ mod tests {
         let position = |pred: &dyn Fn(&Update) -> bool| got.iter().position(pred).unwrap();
         let label = position(&|u| {
             matches!(u, Update::Channel(ChannelUpdate::GestureLive { output, .. })
-                if output.label == Label::GoRight && output.counts[1] == 2)
+                if output.label == Label::GO_RIGHT && output.counts[1] == 2)
         });
         let at_advice = position(
             &|u| matches!(u, Update::Channel(ChannelUpdate::GestureFrame(f)) if f.t >= 1.1 - 1e-9),

@@ -21,10 +21,10 @@ fn the_one_best_rule_accepts_only_when_every_piece_of_evidence_passes() {
         matching: Matching::paper(),
     };
     let mut g = [0.0; 8];
-    g[Label::Get.index()] = 0.8;
-    g[Label::Drop.index()] = 0.65;
-    let e = OneBestEvidence::new(&g, Label::GoLeft, &whispered(Some(-0.5), Some(0.1)));
-    assert_eq!(e.label, Label::Get);
+    g[Label::GET.index()] = 0.8;
+    g[Label::DROP.index()] = 0.65;
+    let e = OneBestEvidence::new(&g, Label::GO_LEFT, &whispered(Some(-0.5), Some(0.1)));
+    assert_eq!(e.label, Label::GET);
     assert!((e.gamma - 0.8).abs() < 1e-12 && (e.margin - 0.15).abs() < 1e-12);
     let c = e.confidence(&p);
     assert!(c > 0.5, "{c}");
@@ -32,19 +32,19 @@ fn the_one_best_rule_accepts_only_when_every_piece_of_evidence_passes() {
     let margin = 1.0 / (1.0 + (-(0.15 - 0.1) / 0.05f64).exp());
     assert!((c - margin).abs() < 1e-9, "{c} {margin}");
     let s = e.scores(&g, &p);
-    assert!((s[Label::Get.index()] - c).abs() < 1e-12);
-    assert!((s[Label::Drop.index()] - c * 0.65 / 0.8).abs() < 1e-12);
+    assert!((s[Label::GET.index()] - c).abs() < 1e-12);
+    assert!((s[Label::DROP.index()] - c * 0.65 / 0.8).abs() < 1e-12);
     // Each gate alone rejects: a close second class, an unsure text, likely no speech.
-    g[Label::Drop.index()] = 0.75;
-    let close = OneBestEvidence::new(&g, Label::GoLeft, &whispered(Some(-0.5), Some(0.1)));
+    g[Label::DROP.index()] = 0.75;
+    let close = OneBestEvidence::new(&g, Label::GO_LEFT, &whispered(Some(-0.5), Some(0.1)));
     assert!(close.confidence(&p) < 0.5);
-    g[Label::Drop.index()] = 0.0;
+    g[Label::DROP.index()] = 0.0;
     for (lp, ns) in [(-1.2, 0.1), (-0.5, 0.6)] {
-        let e = OneBestEvidence::new(&g, Label::GoLeft, &whispered(Some(lp), Some(ns)));
+        let e = OneBestEvidence::new(&g, Label::GO_LEFT, &whispered(Some(lp), Some(ns)));
         assert!(e.confidence(&p) < 0.5, "{lp} {ns}");
     }
     // A recogniser without scores: only γ and the margin count.
-    let e = OneBestEvidence::new(&g, Label::GoLeft, &whispered(None, None));
+    let e = OneBestEvidence::new(&g, Label::GO_LEFT, &whispered(None, None));
     assert!(e.confidence(&p) > 0.5);
     // At exactly a threshold it is ½, accepted; nothing alike at all is 0.
     let at = OneBestParams {
@@ -52,8 +52,8 @@ fn the_one_best_rule_accepts_only_when_every_piece_of_evidence_passes() {
         ..OneBestParams::default()
     };
     assert_eq!(e.confidence(&at), 0.5);
-    let none = OneBestEvidence::new(&[0.0; 8], Label::GoLeft, &whispered(None, None));
-    assert_eq!((none.label, none.confidence(&p)), (Label::GoLeft, 0.0));
+    let none = OneBestEvidence::new(&[0.0; 8], Label::GO_LEFT, &whispered(None, None));
+    assert_eq!((none.label, none.confidence(&p)), (Label::GO_LEFT, 0.0));
 }
 
 #[test]
@@ -107,26 +107,26 @@ fn the_verdict_takes_the_grammar_label_and_the_likelihood_ratio() {
         lex,
         &p,
     );
-    assert_eq!(v.label, Some(Label::GoLeft));
+    assert_eq!(v.label, Some(Label::GO_LEFT));
     assert_eq!(
         (v.sentence.as_str(), v.ratio, v.margin),
         ("go left", 5.0, Some(400.0))
     );
     let c = 1.0 / (1.0 + ((p.ratio_threshold - 5.0) / p.ratio_scale).exp());
     assert!(c > 0.5);
-    assert!((v.scores[Label::GoLeft.index()] - c).abs() < 1e-12);
+    assert!((v.scores[Label::GO_LEFT.index()] - c).abs() < 1e-12);
     // The other class, 400 score units behind: e⁻¹ times less.
-    let other = v.scores[Label::GoRight.index()];
+    let other = v.scores[Label::GO_RIGHT.index()];
     assert!((other - c * (-1.0f64).exp()).abs() < 1e-12, "{other}");
     // Unrelated speech: the command path is 8 units a frame worse than the free one.
     let v = Verdict::new(&domain(&[("go left", -4000.0)], -3800.0, -3000.0), lex, &p);
     assert_eq!(v.ratio, -8.0);
     let c = 1.0 / (1.0 + ((-8.0 - p.ratio_threshold) / -p.ratio_scale).exp());
-    assert!(c < 0.5 && (v.scores[Label::GoLeft.index()] - c).abs() < 1e-12);
+    assert!(c < 0.5 && (v.scores[Label::GO_LEFT.index()] - c).abs() < 1e-12);
     // θρ itself is the point of ½ (100 frames each).
     let at = -3000.0 + 100.0 * p.ratio_threshold;
     let v = Verdict::new(&domain(&[("stop", -4000.0)], at, -3000.0), lex, &p);
-    assert!((v.scores[Label::Abort.index()] - 0.5).abs() < 1e-12);
+    assert!((v.scores[Label::ABORT.index()] - 0.5).abs() < 1e-12);
 }
 
 #[test]
@@ -144,28 +144,28 @@ fn the_free_searchs_agreement_accepts_a_grammar_label_the_ratio_alone_rejects() 
     let plain = Verdict::new(&d, lex, &off);
     assert!(plain.decision.unwrap().1 < 0.5);
     let mut gammas = [0.0; 8];
-    gammas[Label::GoLeft.index()] = 0.9;
-    let free = OneBestEvidence::new(&gammas, Label::GoLeft, &whispered(None, None));
+    gammas[Label::GO_LEFT.index()] = 0.9;
+    let free = OneBestEvidence::new(&gammas, Label::GO_LEFT, &whispered(None, None));
     let mut c = [0.0; 8];
-    c[Label::GoLeft.index()] = list.min_confidence + 0.2;
+    c[Label::GO_LEFT.index()] = list.min_confidence + 0.2;
     // The N-best rule agrees (its label, c above its gate): accepted.
-    let v = Verdict::new(&d, lex, &p).checked(free, (Label::GoLeft, &c), &p);
+    let v = Verdict::new(&d, lex, &p).checked(free, (Label::GO_LEFT, &c), &p);
     let (label, conf) = v.decision.unwrap();
-    assert!(label == Label::GoLeft && conf > 0.5, "{v:?}");
-    assert_eq!(v.nbest_support, Some((c[Label::GoLeft.index()], true)));
+    assert!(label == Label::GO_LEFT && conf > 0.5, "{v:?}");
+    assert_eq!(v.nbest_support, Some((c[Label::GO_LEFT.index()], true)));
     // The same with the check off: the ratio decides alone.
-    let v = Verdict::new(&d, lex, &off).checked(free, (Label::GoLeft, &c), &off);
+    let v = Verdict::new(&d, lex, &off).checked(free, (Label::GO_LEFT, &c), &off);
     assert!(v.decision.unwrap().1 < 0.5);
     // Neither list agrees (the free 1-best and the N-best hear another class): rejected.
     let mut other = [0.0; 8];
-    other[Label::Get.index()] = 0.9;
-    let heard = OneBestEvidence::new(&other, Label::Get, &whispered(None, None));
-    let v = Verdict::new(&d, lex, &p).checked(heard, (Label::Get, &other), &p);
-    assert!(v.decision.unwrap().1 < 0.5 && v.decision.unwrap().0 == Label::GoLeft);
+    other[Label::GET.index()] = 0.9;
+    let heard = OneBestEvidence::new(&other, Label::GET, &whispered(None, None));
+    let v = Verdict::new(&d, lex, &p).checked(heard, (Label::GET, &other), &p);
+    assert!(v.decision.unwrap().1 < 0.5 && v.decision.unwrap().0 == Label::GO_LEFT);
     // ρ far below θρ: neither gate's bound on ρ lets it through.
     let far = p.ratio_threshold - agree.ratio_below.unwrap().max(list.ratio_below.unwrap()) - 8.0;
     let d = domain(&[("go left", -4000.0)], -3000.0 + 100.0 * far, -3000.0);
-    let v = Verdict::new(&d, lex, &p).checked(free, (Label::GoLeft, &c), &p);
+    let v = Verdict::new(&d, lex, &p).checked(free, (Label::GO_LEFT, &c), &p);
     assert!(v.decision.unwrap().1 < 0.5, "{v:?}");
 }
 
@@ -194,7 +194,7 @@ fn no_whole_sentence_or_a_better_other_class_gives_no_confidence() {
         lex,
         &p,
     );
-    assert_eq!(v.label, Some(Label::GoLeft));
+    assert_eq!(v.label, Some(Label::GO_LEFT));
     assert_eq!(v.margin, Some(-100.0));
-    assert_eq!(v.scores[Label::GoLeft.index()], 0.0);
+    assert_eq!(v.scores[Label::GO_LEFT.index()], 0.0);
 }

@@ -21,7 +21,7 @@ proptest::proptest! {
         b in proptest::collection::vec(0u8..6, 0..30),
     ) {
         let (a, b) = (phones(&a), phones(&b));
-        let s = Sentence::new(Label::Get, String::new(), a.clone());
+        let s = Sentence::new(Label::GET, String::new(), a.clone());
         proptest::prop_assert_eq!(s.distance(&b), strsim::generic_levenshtein(&a, &b));
     }
 }
@@ -253,11 +253,11 @@ fn hypotheses_too_long_for_the_graph_are_matched_pair_by_pair() {
     // A sentence too long for the graph: everything goes pair by pair.
     let p = Path::new("long.txt");
     let mut commands = vec![CommandSentence {
-        label: Label::GoLeft,
+        label: Label::GO_LEFT,
         text: long.clone(),
     }];
     commands.push(CommandSentence {
-        label: Label::Abort,
+        label: Label::ABORT,
         text: "stop".into(),
     });
     let lex = Lexicon::with_commands(commands, p);
@@ -292,13 +292,13 @@ fn the_templates_expand_to_every_class_and_keep_the_paper_forms() {
         assert_eq!((m.sentence.as_str(), m.distance), (s, 0));
     }
     for (s, l) in [
-        ("can you pick the cup up please", Label::Get),
-        ("grab it", Label::Get),
-        ("set the sponge down", Label::Drop),
-        ("wipe the table now", Label::Clean),
-        ("please head to the right", Label::GoRight),
-        ("go back home", Label::GoHome),
-        ("never mind", Label::Abort),
+        ("can you pick the cup up please", Label::GET),
+        ("grab it", Label::GET),
+        ("set the sponge down", Label::DROP),
+        ("wipe the table now", Label::CLEAN),
+        ("please head to the right", Label::GO_RIGHT),
+        ("go back home", Label::GO_HOME),
+        ("never mind", Label::ABORT),
     ] {
         let m = d.match_texts(lex, &[s]).unwrap();
         assert_eq!((m.label, m.distance), (l, 0), "{s}");
@@ -309,10 +309,10 @@ fn the_templates_expand_to_every_class_and_keep_the_paper_forms() {
 fn an_exact_sentence_matches_with_confidence_one() {
     let (lex, d) = docks();
     let m = d.match_texts(lex, &["move to the left"]).unwrap();
-    assert_eq!(m.label, Label::GoLeft);
+    assert_eq!(m.label, Label::GO_LEFT);
     assert_eq!(m.distance, 0);
     assert_eq!(m.confidence, Confidence::ONE);
-    assert_eq!(m.scores[Label::GoLeft.index()], 1.0);
+    assert_eq!(m.scores[Label::GO_LEFT.index()], 1.0);
     assert_eq!(m.scores[Label::Still.index()], 0.0);
 }
 
@@ -321,11 +321,11 @@ fn a_misrecognition_is_pulled_to_the_nearest_command() {
     let (lex, d) = docks();
     // "go write" sounds like "go right": G OW | R AY T vs G OW | R AY T.
     let m = d.match_texts(lex, &["go write"]).unwrap();
-    assert_eq!(m.label, Label::GoRight);
+    assert_eq!(m.label, Label::GO_RIGHT);
     assert_eq!(m.distance, 0);
     // "grab this punch" is no sentence, but closest to one of grabbing.
     let m = d.match_texts(lex, &["grab this punch"]).unwrap();
-    assert_eq!(m.label, Label::Get);
+    assert_eq!(m.label, Label::GET);
     assert!(m.sentence.starts_with("grab "), "{}", m.sentence);
     assert!(m.distance > 0 && m.confidence.value() < 1.0);
 }
@@ -351,7 +351,7 @@ fn the_best_hypothesis_of_the_list_wins() {
         .unwrap();
     assert_eq!(m.hypothesis_index, 1);
     assert_eq!(m.hypothesis, "wipe the table");
-    assert_eq!(m.label, Label::Clean);
+    assert_eq!(m.label, Label::CLEAN);
     assert!(d.match_texts(lex, &[]).is_none());
 }
 
@@ -363,9 +363,9 @@ fn per_label_scores_keep_the_runner_up() {
     let lex = Lexicon::with_commands(parse_commands(text, p).unwrap(), p);
     let d = Docks::new(&lex);
     let m = d.match_texts(&lex, &["go left"]).unwrap();
-    assert_eq!(m.label, Label::GoLeft);
+    assert_eq!(m.label, Label::GO_LEFT);
     // "go right" (G OW | R AY T, 6 tokens) is 3 edits from "go left": γ = 1 − 3/6.
-    let right = m.scores[Label::GoRight.index()];
+    let right = m.scores[Label::GO_RIGHT.index()];
     assert!((right - 0.5).abs() < 1e-12, "{right}");
     assert!(m.scores.iter().all(|s| (0.0..=1.0).contains(s)));
 }

@@ -76,7 +76,7 @@ fn key(c: KeyCode) -> KeyEvent {
 fn speech_and_gesture_of_one_moment_are_fused_and_later_ones_are_not() {
     let mut app = app();
     let t0 = Instant::now();
-    let a = advised(app.update_at(Update::Channel(speech(Label::Clean, 0.8)), t0));
+    let a = advised(app.update_at(Update::Channel(speech(Label::CLEAN, 0.8)), t0));
     assert_eq!(a.modality, Modality::Fused);
     assert!((a.confidence.value() - (1.8f64).ln() / 3f64.ln()).abs() < 1e-9);
     app.now = t0 + Duration::from_millis(500);
@@ -87,7 +87,7 @@ fn speech_and_gesture_of_one_moment_are_fused_and_later_ones_are_not() {
     );
     // Agreeing gesture within the window: both count (eq. 4, φ = γA + γV).
     let b = advised(app.update_at(
-        Update::Channel(gesture(Label::Clean, 0.6)),
+        Update::Channel(gesture(Label::CLEAN, 0.6)),
         t0 + Duration::from_millis(500),
     ));
     assert!((b.confidence.value() - (2.4f64).ln() / 3f64.ln()).abs() < 1e-9);
@@ -95,10 +95,10 @@ fn speech_and_gesture_of_one_moment_are_fused_and_later_ones_are_not() {
     assert_eq!(app.fusion_countdown(), None, "both inputs are in");
     // A gesture long after the utterance is fused alone.
     let c = advised(app.update_at(
-        Update::Channel(gesture(Label::Get, 0.6)),
+        Update::Channel(gesture(Label::GET, 0.6)),
         t0 + Duration::from_secs(5),
     ));
-    assert_eq!(c.label, Label::Get);
+    assert_eq!(c.label, Label::GET);
     assert!((c.confidence.value() - (1.6f64).ln() / 3f64.ln()).abs() < 1e-9);
 }
 
