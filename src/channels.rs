@@ -12,7 +12,9 @@ use crate::error::InputError;
 use crate::evidence::{Evidence, FusedEvidence, GestureEvidence, SpeechEvidence};
 use crate::fusion::{Fuser, Heard, Method, Window};
 use crate::gesture::{GestureModel, GestureResult};
-use crate::speech::{Backend, BackendConfig, Lexicon, SpeechChannel, SpeechResult};
+use crate::speech::{
+    Backend, BackendConfig, Lexicon, PocketSphinxModel, SpeechChannel, SpeechResult,
+};
 
 /// How recordings become advice: the speech recogniser, the gesture model, the fusion method.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -43,6 +45,8 @@ pub struct RecordingChannels {
     default_backend: Backend,
     speech_config: BackendConfig,
     speech: HashMap<Backend, SpeechChannel>,
+    /// The PocketSphinx model the open-vocabulary and grammar channels share, once loaded.
+    pocketsphinx: Option<PocketSphinxModel>,
     gesture_model: Option<PathBuf>,
     gesture: Option<GestureModel>,
     fuser: Fuser,
@@ -55,6 +59,7 @@ impl RecordingChannels {
             default_backend: options.asr,
             speech_config: options.speech_config.clone(),
             speech: HashMap::new(),
+            pocketsphinx: None,
             gesture_model: options.gesture_model.clone(),
             gesture: None,
             fuser: Fuser::new(options.fusion),
@@ -66,10 +71,11 @@ impl RecordingChannels {
         match self.speech.entry(backend) {
             std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
             std::collections::hash_map::Entry::Vacant(e) => {
-                Ok(e.insert(SpeechChannel::with_config(
+                Ok(e.insert(SpeechChannel::with_model(
                     backend,
                     &self.speech_config,
                     Lexicon::bundled().clone(),
+                    &mut self.pocketsphinx,
                 )?))
             }
         }

@@ -10,10 +10,11 @@ use serde_json::Value;
 use apprentice::advice::Label;
 use apprentice::lab::speech_eval::evaluate;
 use apprentice::lab::sweeps::{sweep_nbest_costs, verified_point, VerifiedPoint};
+use apprentice::speech::audio::read_wav;
 use apprentice::speech::manifest::read_manifest;
 use apprentice::speech::{
-    pocketsphinx, Backend, ConfidenceParams, ConfidenceRule, Costs, Gate, NbestGate, SpeechChannel,
-    SpottedCheck,
+    pocketsphinx, Backend, BackendConfig, ConfidenceParams, ConfidenceRule, Costs, Gate, Lexicon,
+    NbestGate, SpeechChannel, SpottedCheck,
 };
 
 fn root() -> &'static Path {
@@ -289,8 +290,13 @@ fn the_nbest_rules_costs_are_the_whole_tuning_sets_choice() {
 
 #[test]
 fn the_grammar_backend_only_hears_command_sentences_and_shares_the_model() {
-    let mut open = SpeechChannel::new(Backend::Pocketsphinx).unwrap();
-    let mut grammar = SpeechChannel::new(Backend::Grammar).unwrap();
+    // One slot for both channels: the first loads the model, the second uses it.
+    let (config, mut model) = (BackendConfig::default(), None);
+    let lexicon = || Lexicon::bundled().clone();
+    let mut open =
+        SpeechChannel::with_model(Backend::Pocketsphinx, &config, lexicon(), &mut model).unwrap();
+    let mut grammar =
+        SpeechChannel::with_model(Backend::Grammar, &config, lexicon(), &mut model).unwrap();
     let sentences: Vec<String> = grammar
         .lexicon()
         .commands
@@ -322,10 +328,45 @@ fn the_grammar_backend_only_hears_command_sentences_and_shares_the_model() {
     assert_eq!(g.label, Label::GoRight);
     assert_eq!(g.distance, 0);
     assert_eq!(
-        pocketsphinx::model_loads(),
+        model.expect("loaded by the first channel").loads(),
         1,
-        "one model for the whole process"
+        "one decoder for both channels' files"
     );
+}
+
+#[test]
+fn a_channel_decodes_files_and_live_utterances_on_one_model_and_keeps_its_live_decoders() {
+    // What the screen does: one channel for files and the microphone, on one model.
+    let mut model = None;
+    let mut ch = SpeechChannel::with_model(
+        Backend::Pocketsphinx,
+        &BackendConfig::default(),
+        Lexicon::bundled().clone(),
+        &mut model,
+    )
+    .unwrap();
+    let model = model.expect("loaded by the channel");
+    assert_eq!(model.loads(), 1, "the decoder for files");
+    let wav = recording("festival-kal/go_left-2.wav");
+    let audio = read_wav(&wav).unwrap();
+    let mono: Vec<f32> = audio
+        .samples
+        .iter()
+        .map(|&s| f32::from(s) / 32768.0)
+        .collect();
+    for _ in 0..2 {
+        let mut live = ch.live(16_000).unwrap();
+        for chunk in mono.chunks(1600) {
+            live.push(chunk).unwrap();
+        }
+        let (r, _) = live.finish().unwrap();
+        assert_eq!(r.label, Label::GoLeft, "{:?}", r.nbest);
+        assert!(r.verdict.is_some(), "both live searches ran: {r:?}");
+        assert_eq!(ch.recognize_wav(&wav).unwrap().label, Label::GoLeft);
+    }
+    // The two microphone decoders (open and domain search) loaded once, for the first
+    // utterance, and served the second.
+    assert_eq!(model.loads(), 3);
 }
 
 #[test]

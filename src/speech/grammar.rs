@@ -2,8 +2,8 @@
 //! command sentences, so every hypothesis is one of them.
 
 use super::lexicon::Lexicon;
-use super::pocketsphinx::{PocketSphinx, Search};
-use super::recognizer::{BackendConfig, Hypothesis, Recognizer};
+use super::pocketsphinx::{PocketSphinx, PocketSphinxModel, Search};
+use super::recognizer::{Hypothesis, Recognizer};
 use super::{Audio, SpeechError};
 
 /// A JSGF grammar whose one public rule is any command sentence. The expanded templates are
@@ -81,9 +81,9 @@ fn named(jsgf: String) -> Search {
 }
 
 impl Grammar {
-    pub fn new(config: &BackendConfig, lexicon: &Lexicon) -> Result<Grammar, SpeechError> {
+    pub fn new(model: &PocketSphinxModel, lexicon: &Lexicon) -> Result<Grammar, SpeechError> {
         Ok(Grammar {
-            decoder: PocketSphinx::with_search(config, search(lexicon), "grammar")?,
+            decoder: PocketSphinx::with_search(model, search(lexicon), "grammar")?,
             sentences: lexicon.commands.iter().map(|c| c.text.clone()).collect(),
         })
     }

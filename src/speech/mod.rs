@@ -2,7 +2,7 @@
 //! DOCKS phonetic matching against the command sentences → label λA and confidence γA.
 //!
 //! [`SpeechChannel`] is the one entry point frontends need: built once from a [`Backend`]
-//! (the PocketSphinx model is then loaded once per process), it turns a WAV file or captured
+//! (and a [`PocketSphinxModel`] it may share with other channels), it turns a WAV file or captured
 //! audio into a [`SpeechResult`] that keeps the evidence (N-best, matched sentence, distance).
 
 pub mod audio;
@@ -42,6 +42,7 @@ pub use confidence::{
 pub use docks::{Costs, Docks, DocksMatch, HypothesisMatch};
 pub use evidence::{Decision, Evidence};
 pub use lexicon::Lexicon;
+pub use pocketsphinx::PocketSphinxModel;
 pub use recognizer::{
     Backend, BackendConfig, Decoded, DomainDecode, Hypothesis, Recognizer, Utterance,
 };
@@ -87,22 +88,31 @@ impl SpeechError {
     }
 }
 
-/// The recogniser for a backend choice.
+/// The recogniser for a backend choice. The PocketSphinx backends use the model in `model`,
+/// loaded there first if it is empty, so that recognisers built with the same slot share one
+/// load.
 pub fn build(
     backend: Backend,
     config: &BackendConfig,
     lexicon: &Lexicon,
+    model: &mut Option<PocketSphinxModel>,
 ) -> Result<Box<dyn Recognizer>, SpeechError> {
+    let mut loaded = || -> Result<PocketSphinxModel, SpeechError> {
+        match model {
+            Some(m) => Ok(m.clone()),
+            None => Ok(model.insert(PocketSphinxModel::load(config)?).clone()),
+        }
+    };
     Ok(match backend {
         Backend::Pocketsphinx => denoise::Denoised::wrap(
             Box::new(pocketsphinx::PocketSphinx::verified(
-                config,
+                &loaded()?,
                 grammar::search(lexicon),
             )?),
             &config.denoise()?,
         ),
         Backend::Grammar => denoise::Denoised::wrap(
-            Box::new(grammar::Grammar::new(config, lexicon)?),
+            Box::new(grammar::Grammar::new(&loaded()?, lexicon)?),
             &config.denoise()?,
         ),
         Backend::Google => Box::new(google::Google::new(config)?),
@@ -230,13 +240,25 @@ impl SpeechChannel {
         )
     }
 
-    /// A channel with an explicit backend configuration and lexicon.
+    /// A channel with an explicit backend configuration and lexicon (and a model of its own:
+    /// [`SpeechChannel::with_model`] shares one).
     pub fn with_config(
         backend: Backend,
         config: &BackendConfig,
         lexicon: Lexicon,
     ) -> Result<SpeechChannel, SpeechError> {
-        let recognizer = build(backend, config, &lexicon)?;
+        Self::with_model(backend, config, lexicon, &mut None)
+    }
+
+    /// A channel whose recogniser uses the model in `model` (see [`build`]): channels built
+    /// with the same slot share one PocketSphinx load.
+    pub fn with_model(
+        backend: Backend,
+        config: &BackendConfig,
+        lexicon: Lexicon,
+        model: &mut Option<PocketSphinxModel>,
+    ) -> Result<SpeechChannel, SpeechError> {
+        let recognizer = build(backend, config, &lexicon, model)?;
         Ok(Self::with_recognizer(recognizer, lexicon))
     }
 

@@ -16,10 +16,10 @@ pub(super) struct Decoder {
     _argv: Vec<CString>,
     default_search: CString,
     grammars: Vec<String>,
-    pub(super) model: PathBuf,
 }
 
-// The decoder is only ever used behind `DECODER`'s mutex, by one thread at a time.
+// A decoder is used by one thread at a time: behind its model's mutex, or held by one
+// utterance (whose final pass may run on another thread, never at once with this one).
 unsafe impl Send for Decoder {}
 
 impl Drop for Decoder {
@@ -311,7 +311,6 @@ impl Decoder {
             _argv: args,
             default_search,
             grammars: Vec::new(),
-            model: model.to_path_buf(),
         })
     }
 

@@ -1,12 +1,16 @@
 //! Offline recognition with PocketSphinx (Debian's 5prealpha library and its US-English model),
 //! through a small hand-written FFI.
 //!
-//! The decoder is loaded once per process and shared (behind a mutex) by the open-vocabulary
-//! and the grammar backend, which only switch its search. Its log goes to a file or nowhere.
+//! A [`PocketSphinxModel`] is a loaded model, shared (`Clone` is another handle on the same
+//! load) by every recogniser built from it: its decoder for files serves the open-vocabulary and
+//! the grammar backend, which only switch its search, and it keeps the microphone's decoders
+//! between utterances. Whoever builds several recognisers (the screen's files and microphone,
+//! a script's backends) loads the model once and hands it to each. Its log goes to a file or
+//! nowhere.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex};
 
 use super::audio::Audio;
 use super::recognizer::{BackendConfig, Decoded, Hypothesis, Recognizer, Utterance};
@@ -21,7 +25,7 @@ mod ffi;
 pub use decoder::check_model;
 use decoder::{clean, Decoder, Searched};
 
-/// Which search the shared decoder runs for an utterance.
+/// Which search a decoder runs for an utterance.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Search {
     /// The model's trigram language model (open vocabulary).
@@ -30,85 +34,118 @@ pub enum Search {
     Grammar { name: String, jsgf: String },
 }
 
-static DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
-/// The microphone's decoder (running cepstral mean), used while the trainer speaks.
-static LIVE_DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
-/// The microphone's second decoder, for the domain search (fed at the same time).
-static LIVE_DOMAIN_DECODER: Mutex<Option<Decoder>> = Mutex::new(None);
-static LOADS: AtomicUsize = AtomicUsize::new(0);
-
-/// How many times this process has loaded a PocketSphinx model for files (once, normally;
-/// the microphone's decoder is loaded once more, on first use).
-pub fn model_loads() -> usize {
-    LOADS.load(Ordering::SeqCst)
+/// A loaded PocketSphinx model: the decoder for files (loaded now) and the microphone's
+/// decoders (loaded on first use, kept for the next utterance). Cheap to clone: clones share
+/// the load.
+#[derive(Clone)]
+pub struct PocketSphinxModel {
+    inner: Arc<Model>,
 }
 
-/// Which of the process's decoders: files share one (it switches searches), the microphone
-/// has one per search so both can be fed while the trainer speaks.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    Files,
-    Live,
-    LiveDomain,
+struct Model {
+    path: PathBuf,
+    log: Option<PathBuf>,
+    args: Vec<String>,
+    /// Files share one decoder (it switches searches; one file at a time).
+    files: Mutex<Decoder>,
+    /// The microphone's decoders (running cepstral mean) not in an utterance now: an utterance
+    /// takes one per search, so both are fed while the trainer speaks, and gives them back.
+    idle_live: Mutex<Vec<Decoder>>,
+    /// How many decoders this model has loaded (the files' one and each microphone decoder).
+    loads: AtomicUsize,
 }
 
-/// The process's decoder of a kind, loaded first if needed.
-fn lock_decoder(
-    config: &BackendConfig,
-    kind: Kind,
-) -> Result<MutexGuard<'static, Option<Decoder>>, SpeechError> {
-    let model = config
-        .pocketsphinx_model
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
-    let cell = match kind {
-        Kind::Files => &DECODER,
-        Kind::Live => &LIVE_DECODER,
-        Kind::LiveDomain => &LIVE_DOMAIN_DECODER,
-    };
-    let mut guard = cell.lock().unwrap_or_else(|e| e.into_inner());
-    if guard.as_ref().is_none_or(|d| d.model != model) {
-        // A failed load keeps the decoder already loaded.
-        *guard = Some(Decoder::load(
-            &model,
-            config.pocketsphinx_log.as_deref(),
-            &config.pocketsphinx_args,
-            kind != Kind::Files,
-        )?);
-        if kind == Kind::Files {
-            LOADS.fetch_add(1, Ordering::SeqCst);
+impl PocketSphinxModel {
+    /// Loads the model `config` names (Debian's by default) and its decoder for files.
+    pub fn load(config: &BackendConfig) -> Result<PocketSphinxModel, SpeechError> {
+        let path = config
+            .pocketsphinx_model
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
+        let log = config.pocketsphinx_log.clone();
+        let args = config.pocketsphinx_args.clone();
+        let files = Decoder::load(&path, log.as_deref(), &args, false)?;
+        Ok(PocketSphinxModel {
+            inner: Arc::new(Model {
+                path,
+                log,
+                args,
+                files: Mutex::new(files),
+                idle_live: Mutex::new(Vec::new()),
+                loads: AtomicUsize::new(1),
+            }),
+        })
+    }
+
+    /// How many decoders this model has loaded: 1 for files, and one per microphone search
+    /// the first time an utterance needs it (the same ones serve every later utterance).
+    pub fn loads(&self) -> usize {
+        self.inner.loads.load(Ordering::SeqCst)
+    }
+
+    /// Runs `f` on the decoder for files.
+    fn with_files<T>(
+        &self,
+        f: impl FnOnce(&mut Decoder) -> Result<T, SpeechError>,
+    ) -> Result<T, SpeechError> {
+        let mut d = self.inner.files.lock().unwrap_or_else(|e| e.into_inner());
+        f(&mut d)
+    }
+
+    /// An idle microphone decoder, or a newly loaded one.
+    fn take_live(&self) -> Result<Decoder, SpeechError> {
+        let idle = self
+            .inner
+            .idle_live
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .pop();
+        match idle {
+            Some(d) => Ok(d),
+            None => {
+                let m = &self.inner;
+                let d = Decoder::load(&m.path, m.log.as_deref(), &m.args, true)?;
+                m.loads.fetch_add(1, Ordering::SeqCst);
+                Ok(d)
+            }
         }
     }
-    Ok(guard)
+
+    fn give_back_live(&self, decoder: Decoder) {
+        self.inner
+            .idle_live
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(decoder);
+    }
 }
 
-/// Runs `f` on the process's decoder for files, loading it first if needed.
-fn with_decoder<T>(
-    config: &BackendConfig,
-    f: impl FnOnce(&mut Decoder) -> Result<T, SpeechError>,
-) -> Result<T, SpeechError> {
-    let mut guard = lock_decoder(config, Kind::Files)?;
-    f(guard.as_mut().expect("loaded by lock_decoder"))
-}
-
-/// One search of an utterance decoded while it is spoken, on a microphone decoder (held for
-/// the whole utterance). Dropping it unfinished ends the utterance.
+/// One search of an utterance decoded while it is spoken, on a microphone decoder it holds for
+/// the whole utterance and then gives back to its model. Dropping it unfinished ends the
+/// utterance.
 struct LiveSearch {
-    guard: MutexGuard<'static, Option<Decoder>>,
+    decoder: Option<Decoder>,
+    model: PocketSphinxModel,
     open: bool,
 }
 
 impl LiveSearch {
-    fn start(config: &BackendConfig, kind: Kind, search: &Search) -> Result<Self, SpeechError> {
-        let mut guard = lock_decoder(config, kind)?;
-        let d = guard.as_mut().expect("loaded by lock_decoder");
-        d.select(search)?;
-        d.start()?;
-        Ok(LiveSearch { guard, open: true })
+    fn start(model: &PocketSphinxModel, search: &Search) -> Result<Self, SpeechError> {
+        let mut d = model.take_live()?;
+        let started = d.select(search).and_then(|()| d.start());
+        if let Err(e) = started {
+            model.give_back_live(d);
+            return Err(e);
+        }
+        Ok(LiveSearch {
+            decoder: Some(d),
+            model: model.clone(),
+            open: true,
+        })
     }
 
     fn decoder(&mut self) -> &mut Decoder {
-        self.guard.as_mut().expect("loaded by lock_decoder")
+        self.decoder.as_mut().expect("held until dropped")
     }
 
     fn end(&mut self) -> Result<Searched, SpeechError> {
@@ -122,6 +159,9 @@ impl Drop for LiveSearch {
         if self.open {
             // SAFETY: valid decoder with an utterance started.
             unsafe { ffi::ps_end_utt(self.decoder().ps) };
+        }
+        if let Some(d) = self.decoder.take() {
+            self.model.give_back_live(d);
         }
     }
 }
@@ -178,36 +218,39 @@ impl Utterance for Stream {
 /// The PocketSphinx recogniser, with the search it runs and, optionally, the domain search it
 /// runs next to it (a second pass over the same audio).
 pub struct PocketSphinx {
-    config: BackendConfig,
+    model: PocketSphinxModel,
     search: Search,
     domain: Option<Search>,
     name: &'static str,
 }
 
 impl PocketSphinx {
-    /// Open vocabulary: the model's language model. Loads the model now (once per process).
-    pub fn open_vocabulary(config: &BackendConfig) -> Result<PocketSphinx, SpeechError> {
-        Self::with_search(config, Search::LanguageModel, "pocketsphinx")
+    /// Open vocabulary: the model's language model.
+    pub fn open_vocabulary(model: &PocketSphinxModel) -> Result<PocketSphinx, SpeechError> {
+        Self::with_search(model, Search::LanguageModel, "pocketsphinx")
     }
 
     /// Open vocabulary, and every utterance also decoded by the domain search (the grammar
     /// of the command sentences), whose scores the product's confidence compares.
-    pub fn verified(config: &BackendConfig, domain: Search) -> Result<PocketSphinx, SpeechError> {
-        with_decoder(config, |d| d.select(&domain))?;
-        let mut p = Self::open_vocabulary(config)?;
+    pub fn verified(
+        model: &PocketSphinxModel,
+        domain: Search,
+    ) -> Result<PocketSphinx, SpeechError> {
+        model.with_files(|d| d.select(&domain))?;
+        let mut p = Self::open_vocabulary(model)?;
         p.domain = Some(domain);
         Ok(p)
     }
 
     /// The decoder running `search`, reported under `name`.
     pub fn with_search(
-        config: &BackendConfig,
+        model: &PocketSphinxModel,
         search: Search,
         name: &'static str,
     ) -> Result<PocketSphinx, SpeechError> {
-        with_decoder(config, |d| d.select(&search))?;
+        model.with_files(|d| d.select(&search))?;
         Ok(PocketSphinx {
-            config: config.clone(),
+            model: model.clone(),
             search,
             domain: None,
             name,
@@ -221,14 +264,14 @@ impl Recognizer for PocketSphinx {
     }
 
     fn recognize(&mut self, audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
-        with_decoder(&self.config, |d| {
+        self.model.with_files(|d| {
             d.select(&self.search)?;
             Ok(d.decode(&audio.samples)?.nbest)
         })
     }
 
     fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
-        with_decoder(&self.config, |d| {
+        self.model.with_files(|d| {
             d.select(&self.search)?;
             let open = d.decode(&audio.samples)?;
             let domain = match &self.domain {
@@ -243,9 +286,9 @@ impl Recognizer for PocketSphinx {
     }
 
     fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
-        let open = LiveSearch::start(&self.config, Kind::Live, &self.search)?;
+        let open = LiveSearch::start(&self.model, &self.search)?;
         let domain = match &self.domain {
-            Some(search) => Some(LiveSearch::start(&self.config, Kind::LiveDomain, search)?),
+            Some(search) => Some(LiveSearch::start(&self.model, search)?),
             None => None,
         };
         Ok(Some(Box::new(Stream { open, domain })))

@@ -94,9 +94,7 @@ fn truncated_or_missing_model_files_are_named_before_the_library_sees_them() {
             pocketsphinx_model: Some(model),
             ..BackendConfig::default()
         };
-        let e = PocketSphinx::open_vocabulary(&config)
-            .err()
-            .expect("refused");
+        let e = PocketSphinxModel::load(&config).err().expect("refused");
         assert!(e.to_string().contains(file), "{e}");
     }
 }
@@ -107,7 +105,7 @@ fn a_missing_model_is_a_clear_setup_error() {
         pocketsphinx_model: Some("/nonexistent/model".into()),
         ..BackendConfig::default()
     };
-    let e = PocketSphinx::open_vocabulary(&config)
+    let e = PocketSphinxModel::load(&config)
         .err()
         .expect("no model there");
     assert!(e.to_string().contains("pocketsphinx-en-us"), "{e}");
