@@ -86,6 +86,16 @@ impl RecordingChannels {
         Ok(self.speech_channel(asr)?.recognize_wav(wav)?)
     }
 
+    /// The evidence of the utterance just recognised, with its hypotheses' own matches.
+    fn speech_evidence(&mut self, r: &SpeechResult, asr: Option<Backend>) -> SpeechEvidence {
+        let matches = self
+            .speech
+            .get(&asr.unwrap_or(self.default_backend))
+            .map(SpeechChannel::take_matches)
+            .unwrap_or_default();
+        SpeechEvidence::from(r).with_matches(matches)
+    }
+
     /// What the gesture channel makes of a skeleton file.
     pub fn classify(&mut self, file: &Path) -> anyhow::Result<GestureResult> {
         if self.gesture.is_none() {
@@ -115,7 +125,7 @@ impl AdviceChannels for RecordingChannels {
         let r = self.recognize(wav, asr)?;
         Ok((
             as_advice(&r.recognition(), Modality::Speech),
-            Evidence::Speech(Box::new(SpeechEvidence::from(&r))),
+            Evidence::Speech(Box::new(self.speech_evidence(&r, asr))),
         ))
     }
 
@@ -135,6 +145,7 @@ impl AdviceChannels for RecordingChannels {
         method: Option<Method>,
     ) -> anyhow::Result<(Advice, Evidence)> {
         let s = self.recognize(wav, asr)?;
+        let speech = self.speech_evidence(&s, asr);
         let g = self.classify(gesture)?;
         let fuser = match method {
             Some(m) => Fuser::new(m),
@@ -150,7 +161,7 @@ impl AdviceChannels for RecordingChannels {
             );
         let evidence = Evidence::Fused(Box::new(FusedEvidence {
             method: fuser.method(),
-            speech: Some(SpeechEvidence::from(&s)),
+            speech: Some(speech),
             gesture: Some(GestureEvidence::from(&g)),
         }));
         Ok((advice, evidence))

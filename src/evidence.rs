@@ -12,7 +12,7 @@ use crate::advice::{Confidence, Label, Recognition};
 use crate::fusion::Method;
 use crate::gesture::window::WINDOW;
 use crate::gesture::{GestureResult, WindowOutput};
-use crate::speech::{ConfidenceRule, Hypothesis, OneBestEvidence, SpeechResult};
+use crate::speech::{ConfidenceRule, Hypothesis, HypothesisMatch, OneBestEvidence, SpeechResult};
 
 /// What one advice was recognised from, by the channel that recognised it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -68,6 +68,11 @@ pub struct SpeechEvidence {
     /// The paper's λA and γA (the closest pair), whatever the rule.
     pub paper_label: Label,
     pub paper_confidence: Confidence,
+    /// Every hypothesis with the sentence DOCKS matched it to on its own (the speech panel's
+    /// list), from the utterance's own search; `None` in journals written before they were
+    /// kept (and in format 2), whose replay matches the hypotheses once to show them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub matches: Option<Vec<HypothesisMatch>>,
 }
 
 /// The domain (grammar) search's sentence, verified against the open vocabulary's.
@@ -138,11 +143,19 @@ impl From<&SpeechResult> for SpeechEvidence {
             one_best: r.one_best.as_deref().copied(),
             paper_label: r.paper_label,
             paper_confidence: r.paper_confidence,
+            matches: None,
         }
     }
 }
 
 impl SpeechEvidence {
+    /// The evidence with the hypotheses' own matches (the channel's
+    /// [`crate::speech::SpeechChannel::take_matches`] after the utterance).
+    pub fn with_matches(mut self, matches: Vec<HypothesisMatch>) -> Self {
+        self.matches = Some(matches);
+        self
+    }
+
     /// The utterance as the shared [`Recognition`]: a rejected one is `still` with no scores.
     pub fn recognition(&self) -> Recognition {
         Recognition {
@@ -291,6 +304,7 @@ impl From<Format2Speech> for SpeechEvidence {
             one_best: None,
             paper_label: s.paper_label.unwrap_or(s.label),
             paper_confidence: s.paper_confidence.unwrap_or(s.confidence),
+            matches: None,
         }
     }
 }

@@ -253,7 +253,7 @@ fn speech_thread(
             Ok(result) => {
                 let matches = ch.take_matches();
                 send(ChannelUpdate::Speech {
-                    evidence: Box::new(SpeechEvidence::from(&result)),
+                    evidence: Box::new(SpeechEvidence::from(&result).with_matches(matches.clone())),
                     matches,
                 })
             }

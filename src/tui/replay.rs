@@ -277,8 +277,15 @@ impl Replay {
     fn show_evidence(&mut self, evidence: &Evidence) {
         let (speech, gesture) = evidence.channels();
         if let Some(s) = speech {
-            let docks = self.docks.get_or_insert_with(|| Docks::new(&self.lexicon));
-            let matches = hypothesis_matches(docks, &self.lexicon, &s.nbest);
+            // The journal's own matches; a journal written before they were kept (format 2,
+            // or format 3 from before) has none: its hypotheses are matched once, here.
+            let matches = match &s.matches {
+                Some(m) => m.clone(),
+                None => {
+                    let docks = self.docks.get_or_insert_with(|| Docks::new(&self.lexicon));
+                    hypothesis_matches(docks, &self.lexicon, &s.nbest)
+                }
+            };
             self.send(ChannelUpdate::Speech {
                 evidence: Box::new(s.clone()),
                 matches,
@@ -414,7 +421,7 @@ mod tests {
     use crate::engine::Session;
     use crate::evidence::{FusedEvidence, SpeechEvidence, VerifiedEvidence};
     use crate::fusion::Method;
-    use crate::speech::{ConfidenceRule, Hypothesis};
+    use crate::speech::{ConfidenceRule, Hypothesis, HypothesisMatch};
 
     fn recv_until(rx: &Receiver<Update>, pred: impl Fn(&Update) -> bool) -> Vec<Update> {
         let mut got = Vec::new();
@@ -501,7 +508,48 @@ mod tests {
             one_best: None,
             paper_label: Label::Get,
             paper_confidence: Confidence::ONE,
+            matches: None,
         }
+    }
+
+    #[test]
+    fn the_speech_panel_shows_the_journals_own_matches() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.jsonl");
+        // Matches no DOCKS search would make: the panel can only have them from the journal.
+        let kept = vec![HypothesisMatch {
+            text: "go left".into(),
+            sentence: "kept in the journal".into(),
+            distance: 7,
+            confidence: 0.25,
+        }];
+        let mut s = Session::new(7, Params::default(), Some(&path)).unwrap();
+        s.handle(Event::Advise {
+            advice: Advice::new(Label::Get, Confidence::new(0.9).unwrap(), Modality::Speech),
+            evidence: Some(Evidence::Speech(Box::new(
+                verified_get().with_matches(kept.clone()),
+            ))),
+        })
+        .unwrap();
+        s.handle(Event::Step).unwrap();
+        s.finish().unwrap();
+
+        let (tx, rx) = crossbeam_channel::unbounded();
+        let r = Replayer::start(&path, tx).unwrap();
+        recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        r.send(ToReplayer::Step).unwrap();
+        let got = recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        let (evidence, matches) = got
+            .iter()
+            .find_map(|u| match u {
+                Update::Channel(ChannelUpdate::Speech { evidence, matches }) => {
+                    Some((evidence, matches))
+                }
+                _ => None,
+            })
+            .expect("the utterance reaches the speech panel");
+        assert_eq!(evidence.matches.as_ref(), Some(&kept));
+        assert_eq!(*matches, kept);
     }
 
     /// A journal of one gesture advice from `file` at 1.1 s, then a few steps.

@@ -30,6 +30,7 @@ pub(crate) fn speech(label: Label, c: f64) -> ChannelUpdate {
         one_best: None,
         paper_label: label,
         paper_confidence: Confidence::new(c).unwrap(),
+        matches: None,
     };
     ChannelUpdate::Speech {
         evidence: Box::new(r),
