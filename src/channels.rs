@@ -12,7 +12,9 @@ use crate::error::InputError;
 use crate::evidence::{Evidence, FusedEvidence, GestureEvidence, SpeechEvidence};
 use crate::fusion::{Fuser, Heard, Method, Window};
 use crate::gesture::{GestureModel, GestureResult};
-use crate::speech::{Backend, BackendConfig, Lexicon, SpeechChannel, SpeechResult};
+use crate::speech::{
+    Backend, BackendConfig, Lexicon, PocketSphinxModel, SpeechChannel, SpeechResult,
+};
 
 /// How recordings become advice: the speech recogniser, the gesture model, the fusion method.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -43,6 +45,8 @@ pub struct RecordingChannels {
     default_backend: Backend,
     speech_config: BackendConfig,
     speech: HashMap<Backend, SpeechChannel>,
+    /// The PocketSphinx model the open-vocabulary and grammar channels share, once loaded.
+    pocketsphinx: Option<PocketSphinxModel>,
     gesture_model: Option<PathBuf>,
     gesture: Option<GestureModel>,
     fuser: Fuser,
@@ -55,6 +59,7 @@ impl RecordingChannels {
             default_backend: options.asr,
             speech_config: options.speech_config.clone(),
             speech: HashMap::new(),
+            pocketsphinx: None,
             gesture_model: options.gesture_model.clone(),
             gesture: None,
             fuser: Fuser::new(options.fusion),
@@ -66,10 +71,11 @@ impl RecordingChannels {
         match self.speech.entry(backend) {
             std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
             std::collections::hash_map::Entry::Vacant(e) => {
-                Ok(e.insert(SpeechChannel::with_config(
+                Ok(e.insert(SpeechChannel::with_model(
                     backend,
                     &self.speech_config,
                     Lexicon::bundled().clone(),
+                    &mut self.pocketsphinx,
                 )?))
             }
         }
@@ -78,6 +84,16 @@ impl RecordingChannels {
     /// What the speech channel makes of a recording.
     pub fn recognize(&mut self, wav: &Path, asr: Option<Backend>) -> anyhow::Result<SpeechResult> {
         Ok(self.speech_channel(asr)?.recognize_wav(wav)?)
+    }
+
+    /// The evidence of the utterance just recognised, with its hypotheses' own matches.
+    fn speech_evidence(&mut self, r: &SpeechResult, asr: Option<Backend>) -> SpeechEvidence {
+        let matches = self
+            .speech
+            .get(&asr.unwrap_or(self.default_backend))
+            .map(SpeechChannel::take_matches)
+            .unwrap_or_default();
+        SpeechEvidence::from(r).with_matches(matches)
     }
 
     /// What the gesture channel makes of a skeleton file.
@@ -109,7 +125,7 @@ impl AdviceChannels for RecordingChannels {
         let r = self.recognize(wav, asr)?;
         Ok((
             as_advice(&r.recognition(), Modality::Speech),
-            Evidence::Speech(Box::new(SpeechEvidence::from(&r))),
+            Evidence::Speech(Box::new(self.speech_evidence(&r, asr))),
         ))
     }
 
@@ -129,6 +145,7 @@ impl AdviceChannels for RecordingChannels {
         method: Option<Method>,
     ) -> anyhow::Result<(Advice, Evidence)> {
         let s = self.recognize(wav, asr)?;
+        let speech = self.speech_evidence(&s, asr);
         let g = self.classify(gesture)?;
         let fuser = match method {
             Some(m) => Fuser::new(m),
@@ -144,7 +161,7 @@ impl AdviceChannels for RecordingChannels {
             );
         let evidence = Evidence::Fused(Box::new(FusedEvidence {
             method: fuser.method(),
-            speech: Some(SpeechEvidence::from(&s)),
+            speech: Some(speech),
             gesture: Some(GestureEvidence::from(&g)),
         }));
         Ok((advice, evidence))
