@@ -360,9 +360,9 @@ fn a_channel_decodes_files_and_live_utterances_on_one_model_and_keeps_its_live_d
             live.push(chunk).unwrap();
         }
         let (r, _) = live.finish().unwrap();
-        assert_eq!(r.label, Label::GoLeft, "{:?}", r.nbest);
+        assert_eq!(r.label, Label::GO_LEFT, "{:?}", r.nbest);
         assert!(r.verdict.is_some(), "both live searches ran: {r:?}");
-        assert_eq!(ch.recognize_wav(&wav).unwrap().label, Label::GoLeft);
+        assert_eq!(ch.recognize_wav(&wav).unwrap().label, Label::GO_LEFT);
     }
     // The two microphone decoders (open and domain search) loaded once, for the first
     // utterance, and served the second.

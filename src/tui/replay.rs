@@ -546,7 +546,7 @@ mod tests {
         }];
         let mut s = Session::new(7, Params::default(), Some(&path)).unwrap();
         s.handle(Event::Advise {
-            advice: Advice::new(Label::Get, Confidence::new(0.9).unwrap(), Modality::Speech),
+            advice: Advice::new(Label::GET, Confidence::new(0.9).unwrap(), Modality::Speech),
             evidence: Some(Evidence::Speech(Box::new(
                 verified_get().with_matches(kept.clone()),
             ))),
