@@ -4,8 +4,8 @@
 //! the learner, and the frontends that drive one session engine.
 
 pub mod advice;
+pub mod advisor;
 pub mod bundled;
-pub mod channels;
 pub mod engine;
 pub mod error;
 pub mod evidence;

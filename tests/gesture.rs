@@ -8,7 +8,7 @@ use apprentice::advice::{Advice, Label};
 use apprentice::gesture::eval::{evaluate, skeleton_files};
 use apprentice::gesture::import::read_skeleton;
 use apprentice::gesture::model::{GestureModel, TrainOptions, FORMAT_VERSION};
-use apprentice::gesture::profile::{self, Profiles};
+use apprentice::gesture::performer::{self, Performers};
 use apprentice::gesture::skeleton::Frame;
 use apprentice::gesture::synth;
 use assert_cmd::Command;
@@ -466,7 +466,7 @@ fn cli_convert_writes_native_csv_from_a_foreign_file() {
 }
 
 fn trainer_dirs() -> Vec<(String, PathBuf)> {
-    let profiles = Profiles::load(&root().join(profile::DEFAULT_PROFILES)).unwrap();
+    let profiles = Performers::load(&root().join(performer::DEFAULT_PERFORMERS)).unwrap();
     profiles
         .trainers
         .keys()
@@ -479,7 +479,7 @@ fn trainer_dirs() -> Vec<(String, PathBuf)> {
 
 #[test]
 fn synth_trainer_regenerates_the_committed_trainer_recordings_byte_for_byte() {
-    let profiles = Profiles::load(&root().join(profile::DEFAULT_PROFILES)).unwrap();
+    let profiles = Performers::load(&root().join(performer::DEFAULT_PERFORMERS)).unwrap();
     assert!(profiles.trainers.len() >= 5);
     let tmp = tempfile::tempdir().unwrap();
     for (name, trainer) in &profiles.trainers {
@@ -527,14 +527,14 @@ fn cli_synth_trainer_writes_a_profile_and_names_an_unknown_one() {
 /// confident advice `classify --json` lists (still when it lists none).
 #[test]
 fn classify_json_the_script_channel_and_the_experiment_pool_give_the_same_advice() {
-    use apprentice::channels::{ChannelOptions, RecordingChannels};
-    use apprentice::engine::script::AdviceChannels as _;
+    use apprentice::advisor::{ChannelOptions, FileAdvisor};
+    use apprentice::engine::script::Advisor as _;
     let dirs = [
         root().join("recordings/gestures/test"),
         trainer_dirs()[0].1.clone(),
     ];
     let model = committed_model();
-    let mut script = RecordingChannels::new(&ChannelOptions::default());
+    let mut script = FileAdvisor::new(&ChannelOptions::default());
     for dir in dirs {
         let files = skeleton_files(&dir).unwrap();
         let out = apprentice()
@@ -657,10 +657,10 @@ const FRESH_PROFILES: &str = "recordings/gestures/fresh.toml";
 const FRESH_SEED: u64 = 2027;
 
 /// The held-out profiles of profile files.
-fn held_out_trainers(files: &[&str]) -> Vec<(String, profile::Trainer)> {
+fn held_out_trainers(files: &[&str]) -> Vec<(String, performer::Performer)> {
     let mut all = Vec::new();
     for file in files {
-        let profiles = Profiles::load(&root().join(file)).unwrap();
+        let profiles = Performers::load(&root().join(file)).unwrap();
         all.extend(profiles.trainers.into_iter().filter(|(_, t)| t.held_out));
     }
     all
@@ -669,7 +669,7 @@ fn held_out_trainers(files: &[&str]) -> Vec<(String, profile::Trainer)> {
 /// The profile files in the order they were written: the n-th fresh set holds the held-out
 /// profiles of the first n + 1 (`scripts/make-gesture-recordings`).
 const PROFILE_FILES: [&str; 7] = [
-    profile::DEFAULT_PROFILES,
+    performer::DEFAULT_PERFORMERS,
     FRESH_PROFILES,
     "recordings/gestures/fresh2.toml",
     "recordings/gestures/fresh3.toml",
@@ -680,12 +680,12 @@ const PROFILE_FILES: [&str; 7] = [
 
 /// The fresh held-out set: the held-out profiles of both profile files, synthesised with the
 /// fresh seed.
-fn fresh_trainers() -> Vec<(String, profile::Trainer)> {
+fn fresh_trainers() -> Vec<(String, performer::Performer)> {
     held_out_trainers(&PROFILE_FILES[..2])
 }
 
 /// Synthesises `trainers` with `seed` and checks the files against the committed `dir`.
-fn assert_set_regenerates(trainers: &[(String, profile::Trainer)], seed: u64, dir: &str) {
+fn assert_set_regenerates(trainers: &[(String, performer::Performer)], seed: u64, dir: &str) {
     let tmp = tempfile::tempdir().unwrap();
     for (name, trainer) in trainers {
         let written =
@@ -716,7 +716,7 @@ const FRESH2_SEED: u64 = 2039;
 
 /// The second fresh held-out set: the held-out profiles of all three profile files,
 /// synthesised with a third seed after the depth feature was added.
-fn fresh2_trainers() -> Vec<(String, profile::Trainer)> {
+fn fresh2_trainers() -> Vec<(String, performer::Performer)> {
     held_out_trainers(&PROFILE_FILES[..3])
 }
 
@@ -757,7 +757,7 @@ fn second_fresh_held_out_trainers_as_measured() {
 /// `inexact` sessions not exact.
 fn assert_fresh_set_as_measured(
     dir: &str,
-    trainers: &[(String, profile::Trainer)],
+    trainers: &[(String, performer::Performer)],
     inexact: usize,
     min_accuracy: impl Fn(&str) -> f64,
     each: impl Fn(&str, &apprentice::gesture::eval::Report),
@@ -795,7 +795,7 @@ const FRESH3_SEED: u64 = 2053;
 
 /// The third fresh held-out set: the held-out profiles of all four profile files, synthesised
 /// with a fourth seed after frames were resampled to 30 fps.
-fn fresh3_trainers() -> Vec<(String, profile::Trainer)> {
+fn fresh3_trainers() -> Vec<(String, performer::Performer)> {
     held_out_trainers(&PROFILE_FILES[..4])
 }
 
@@ -822,7 +822,7 @@ const FRESH4_PROFILES: &str = "recordings/gestures/fresh4.toml";
 
 /// The fourth fresh held-out set: the held-out profiles of all five profile files, synthesised
 /// with a fifth seed after training copies of other heights were added.
-fn fresh4_trainers() -> Vec<(String, profile::Trainer)> {
+fn fresh4_trainers() -> Vec<(String, performer::Performer)> {
     held_out_trainers(&PROFILE_FILES[..5])
 }
 
@@ -850,7 +850,7 @@ const FRESH5_PROFILES: &str = "recordings/gestures/fresh5.toml";
 
 /// The fifth fresh held-out set: the held-out profiles of the first six profile files,
 /// synthesised with a sixth seed after sideways and forward lengths were divided by the reach.
-fn fresh5_trainers() -> Vec<(String, profile::Trainer)> {
+fn fresh5_trainers() -> Vec<(String, performer::Performer)> {
     held_out_trainers(&PROFILE_FILES[..6])
 }
 
@@ -886,7 +886,7 @@ const FRESH6_PROFILES: &str = "recordings/gestures/fresh6.toml";
 
 /// The sixth fresh held-out set: the held-out profiles of all seven profile files, synthesised
 /// with a seventh seed after the sideways extent was added.
-fn fresh6_trainers() -> Vec<(String, profile::Trainer)> {
+fn fresh6_trainers() -> Vec<(String, performer::Performer)> {
     held_out_trainers(&PROFILE_FILES)
 }
 
@@ -920,9 +920,9 @@ fn trainers_of_other_heights_with_the_same_reach_are_recognised() {
     let tmp = tempfile::tempdir().unwrap();
     let (mut right, mut total) = (0, 0);
     for size in [0.65, 1.4] {
-        let trainer = profile::Trainer {
+        let trainer = performer::Performer {
             size,
-            ..profile::Trainer::default()
+            ..performer::Performer::default()
         };
         let (mut r, mut n) = (0, 0);
         for seed in 9101..=9103 {

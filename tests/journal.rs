@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use apprentice::advice::Label;
-use apprentice::channels::{ChannelOptions, RecordingChannels};
+use apprentice::advisor::{ChannelOptions, FileAdvisor};
 use apprentice::engine::journal::{replay, Journal, Line, FORMAT_2, VERSION};
-use apprentice::engine::script::AdviceChannels;
+use apprentice::engine::script::Advisor;
 use apprentice::engine::{Event, Params, Record, Session};
 use apprentice::evidence::Evidence;
 use apprentice::speech::Backend;
@@ -143,7 +143,7 @@ fn a_format_2_journal_whose_evidence_is_not_understood_still_replays_and_says_so
 fn a_new_journal_gives_back_its_typed_evidence() {
     let wav = root().join("recordings/speech/festival-kal/get-2.wav");
     let gesture = root().join("recordings/gestures/test/go_right-5.csv");
-    let mut channels = RecordingChannels::new(&ChannelOptions::default());
+    let mut channels = FileAdvisor::new(&ChannelOptions::default());
     let (a, speech) = channels.speech(&wav, Some(Backend::Replay)).unwrap();
     let (b, gest) = channels.gesture(&gesture).unwrap();
     let (c, fused) = channels

@@ -7,10 +7,10 @@ use anyhow::Context;
 use rand::SeedableRng;
 
 use super::params::{ChannelArgs, ParamArgs};
-use apprentice::channels::RecordingChannels;
+use apprentice::advisor::FileAdvisor;
 use apprentice::engine::journal::Existing;
 use apprentice::engine::journal::{replay_showing, ReplayOptions};
-use apprentice::engine::script::{AdviceChannels, Script};
+use apprentice::engine::script::{Advisor, Script};
 use apprentice::engine::{Event, JournalOptions, Record, Session};
 use apprentice::error::InputError;
 use apprentice::experiment::{OracleTrainer, Trainer};
@@ -213,12 +213,12 @@ pub struct ScriptArgs {
 }
 
 pub fn script(args: ScriptArgs) -> anyhow::Result<()> {
-    let mut channels = RecordingChannels::new(&args.channels.options());
+    let mut channels = FileAdvisor::new(&args.channels.options());
     run_script(args, &mut channels)
 }
 
 /// Runs a script with the given channels, writes its transcript and reports.
-pub fn run_script(args: ScriptArgs, channels: &mut dyn AdviceChannels) -> anyhow::Result<()> {
+pub fn run_script(args: ScriptArgs, channels: &mut dyn Advisor) -> anyhow::Result<()> {
     let script = Script::load(&args.file)?;
     let stem = args
         .file

@@ -7,13 +7,13 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
-use apprentice::channels::load_gesture_model;
+use apprentice::advisor::load_gesture_model;
 use apprentice::gesture::augment::Augmentation;
 use apprentice::gesture::eval::{skeleton_files, Report, TRAINER_TABLE_HEADER};
 use apprentice::gesture::features::FeatureOptions;
 use apprentice::gesture::import::read_skeleton;
 use apprentice::gesture::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
-use apprentice::gesture::profile::Profiles;
+use apprentice::gesture::performer::Performers;
 use apprentice::gesture::skeleton::to_native_csv;
 use apprentice::gesture::synth;
 
@@ -49,7 +49,7 @@ pub struct SynthArgs {
     /// continuous sessions), instead of the training and test sets
     #[arg(long)]
     pub trainer: Option<String>,
-    /// Trainer profiles file [default: the committed recordings/gestures/trainers.toml]
+    /// Performer profiles file [default: the committed recordings/gestures/trainers.toml]
     #[arg(long)]
     pub profiles: Option<PathBuf>,
 }
@@ -143,8 +143,8 @@ fn load_model(path: Option<PathBuf>) -> anyhow::Result<Arc<GestureModel>> {
 fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
     let (files, out) = match &a.trainer {
         Some(name) => {
-            let path = a.profiles.clone().unwrap_or_else(Profiles::default_path);
-            let profiles = Profiles::load(&path)?;
+            let path = a.profiles.clone().unwrap_or_else(Performers::default_path);
+            let profiles = Performers::load(&path)?;
             let trainer = profiles.get(name)?;
             let out = a
                 .out
@@ -316,7 +316,7 @@ pub struct GestureEvalArgs {
     /// One table row per trainer profile: ROOT/PROFILE for every profile of --profiles
     #[arg(long, value_name = "ROOT", conflicts_with = "dir")]
     pub trainers: Option<PathBuf>,
-    /// Trainer profiles file [default: the committed recordings/gestures/trainers.toml]
+    /// Performer profiles file [default: the committed recordings/gestures/trainers.toml]
     #[arg(long)]
     pub profiles: Option<PathBuf>,
     /// With --trainers: only the profiles marked held_out (the fresh held-out set has no others)
@@ -327,8 +327,11 @@ pub struct GestureEvalArgs {
 pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
     let model = load_model(args.model)?;
     if let Some(root) = &args.trainers {
-        let path = args.profiles.clone().unwrap_or_else(Profiles::default_path);
-        let profiles = Profiles::load(&path)?;
+        let path = args
+            .profiles
+            .clone()
+            .unwrap_or_else(Performers::default_path);
+        let profiles = Performers::load(&path)?;
         outln!("{TRAINER_TABLE_HEADER}");
         for (name, t) in profiles
             .trainers

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use apprentice::channels::ChannelOptions;
+use apprentice::advisor::ChannelOptions;
 use apprentice::engine::Params;
 use apprentice::error::InputError;
 use apprentice::fusion::Method;

@@ -16,7 +16,7 @@ pub mod gwr;
 pub mod hierarchy;
 pub mod import;
 pub mod model;
-pub mod profile;
+pub mod performer;
 mod search;
 pub mod skeleton;
 pub mod synth;

@@ -11,7 +11,7 @@ use rand::Rng;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::profile::Trainer;
+use super::performer::Performer;
 use super::skeleton::{to_native_csv, Frame, Point};
 use super::GestureError;
 use crate::advice::Label;
@@ -58,10 +58,10 @@ struct Body {
 
 impl Body {
     /// A body drawn around the trainer's size, distance and position.
-    fn random(rng: &mut ChaCha8Rng, trainer: &Trainer) -> Body {
+    fn random(rng: &mut ChaCha8Rng, trainer: &Performer) -> Body {
         let s = rng.random_range(0.92..1.08) * trainer.size;
         let bx = rng.random_range(-0.15..0.15) + trainer.offset;
-        let bz = rng.random_range(1.85..2.15) + (trainer.distance - Trainer::DISTANCE);
+        let bz = rng.random_range(1.85..2.15) + (trainer.distance - Performer::DISTANCE);
         let hy = 1.62 * s;
         Body {
             head: [bx, hy, bz],
@@ -219,7 +219,7 @@ fn perform(
     label: Label,
     body: &Body,
     hand: Option<Hand>,
-    trainer: &Trainer,
+    trainer: &Performer,
     rng: &mut ChaCha8Rng,
 ) -> Performance {
     let k = rng.random_range(0.8..1.25) * trainer.speed;
@@ -367,7 +367,7 @@ fn render(
     body: &Body,
     parts: &[(f64, Performance)],
     end: f64,
-    trainer: &Trainer,
+    trainer: &Performer,
     rng: &mut ChaCha8Rng,
 ) -> Vec<Frame> {
     let n = (end * trainer.fps).ceil() as usize;
@@ -425,12 +425,12 @@ pub fn repetition_seed(seed: u64, label: Label, rep: usize) -> u64 {
 /// One repetition of a gesture, with still before and after, labelled per frame; `hand` fixes
 /// the hand of a one-hand gesture (`None`: drawn from the seed).
 pub fn repetition(label: Label, seed: u64, hand: Option<Hand>) -> Vec<Frame> {
-    trainer_repetition(&Trainer::default(), label, seed, hand)
+    performer_repetition(&Performer::default(), label, seed, hand)
 }
 
 /// One repetition performed by `trainer`.
-pub fn trainer_repetition(
-    trainer: &Trainer,
+pub fn performer_repetition(
+    trainer: &Performer,
     label: Label,
     seed: u64,
     hand: Option<Hand>,
@@ -446,12 +446,12 @@ pub fn trainer_repetition(
 
 /// A continuous recording: `labels` in turn, each followed by 1–1.5 s of still.
 pub fn continuous(labels: &[Label], seed: u64) -> Vec<Frame> {
-    trainer_continuous(&Trainer::default(), labels, seed)
+    performer_continuous(&Performer::default(), labels, seed)
 }
 
-/// A continuous recording performed by `trainer`, starting [`Trainer::lead_in`] before the
+/// A continuous recording performed by `trainer`, starting [`Performer::lead_in`] before the
 /// first gesture.
-pub fn trainer_continuous(trainer: &Trainer, labels: &[Label], seed: u64) -> Vec<Frame> {
+pub fn performer_continuous(trainer: &Performer, labels: &[Label], seed: u64) -> Vec<Frame> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let body = Body::random(&mut rng, trainer);
     let mut t = trainer.lead_in;
@@ -540,7 +540,7 @@ pub fn trainer_seed(seed: u64, name: &str) -> u64 {
 pub fn write_trainer_recordings(
     dir: &Path,
     name: &str,
-    trainer: &Trainer,
+    trainer: &Performer,
     seed: u64,
 ) -> Result<Vec<PathBuf>, GestureError> {
     let seed = trainer_seed(seed, name);
@@ -548,7 +548,7 @@ pub fn write_trainer_recordings(
     for label in Label::GESTURE {
         for rep in 1..=TRAINER_REPETITIONS {
             let frames =
-                trainer_repetition(trainer, label, repetition_seed(seed, label, rep), None);
+                performer_repetition(trainer, label, repetition_seed(seed, label, rep), None);
             written.push(write_frames(
                 dir.join(format!("{label}-{rep}.csv")),
                 &frames,
@@ -556,7 +556,7 @@ pub fn write_trainer_recordings(
         }
     }
     for (i, session) in TRAINER_SESSIONS.iter().enumerate() {
-        let frames = trainer_continuous(trainer, session, seed.wrapping_add(1 + i as u64));
+        let frames = performer_continuous(trainer, session, seed.wrapping_add(1 + i as u64));
         let path = dir
             .join("continuous")
             .join(format!("session-{}.csv", i + 1));
@@ -649,32 +649,32 @@ mod tests {
 
     #[test]
     fn a_trainer_profile_sets_the_frame_rate_and_the_session_start() {
-        let base = Trainer {
+        let base = Performer {
             dropouts: 0.0,
-            ..Trainer::default()
+            ..Performer::default()
         };
-        let slow = Trainer {
+        let slow = Performer {
             fps: 25.0,
             ..base.clone()
         };
-        let frames = trainer_continuous(&slow, &SESSION[..1], 5);
+        let frames = performer_continuous(&slow, &SESSION[..1], 5);
         assert!(frames
             .windows(2)
             .all(|w| (w[1].t - w[0].t - 0.04).abs() < 1e-9));
         // by default a session opens with 1 s of still; `lead_in = -0.2` starts it 0.2 s into
         // its first gesture, the hand already rising
-        let rise = |t: &Trainer| -> f64 {
-            let f = trainer_continuous(t, &[Label::GET], 5);
+        let rise = |t: &Performer| -> f64 {
+            let f = performer_continuous(t, &[Label::GET], 5);
             let rest = |f: &Frame| f.joints[1].zip(f.joints[2]).map(|(l, r)| l[1].max(r[1]));
             rest(&f[0]).unwrap() - rest(&f[f.len() - 1]).unwrap()
         };
         assert!(rise(&base).abs() < 0.06, "{}", rise(&base));
-        let late = Trainer {
+        let late = Performer {
             lead_in: -0.2,
             ..base
         };
         assert!(rise(&late) > 0.06, "{}", rise(&late));
-        let f = trainer_continuous(&late, &[Label::GET], 5);
+        let f = performer_continuous(&late, &[Label::GET], 5);
         assert_eq!(f[0].t, 0.0);
         assert!(f.iter().any(|f| f.label == Some(Label::GET)));
     }

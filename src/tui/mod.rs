@@ -7,12 +7,12 @@
 //! backend and the channels the keys steer, so a test runs it in process, without a terminal.
 
 pub mod app;
-pub mod channels;
 pub mod curve;
 pub mod draw;
 pub mod keys;
 pub mod msg;
 pub mod replay;
+pub mod threads;
 pub mod worker;
 
 use std::io::IsTerminal;
@@ -28,7 +28,7 @@ use ratatui::Terminal;
 use app::{App, ChannelHints, Request};
 use msg::{ToLearner, Update};
 
-use crate::channels::ChannelOptions;
+use crate::advisor::ChannelOptions;
 use crate::engine::{Event, JournalOptions, Params};
 use crate::fusion::Fuser;
 use crate::speech::Backend;
@@ -199,7 +199,7 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
             .map_err(|e| e.to_string())
         });
     let mut inputs = Inputs {
-        channels: channels::LiveChannels::start(
+        channels: threads::ChannelThreads::start(
             args.channels.asr,
             args.channels.speech_config.clone(),
             preloaded,
@@ -267,18 +267,18 @@ trait Channels {
     fn stop_gesture(&mut self);
 }
 
-impl Channels for channels::LiveChannels {
+impl Channels for threads::ChannelThreads {
     fn talk(&mut self) {
-        channels::LiveChannels::talk(self);
+        threads::ChannelThreads::talk(self);
     }
     fn say(&mut self, wav: PathBuf) {
-        channels::LiveChannels::say(self, wav);
+        threads::ChannelThreads::say(self, wav);
     }
     fn play(&mut self, gesture: PathBuf) {
-        channels::LiveChannels::play(self, gesture);
+        threads::ChannelThreads::play(self, gesture);
     }
     fn stop_gesture(&mut self) {
-        channels::LiveChannels::stop_gesture(self);
+        threads::ChannelThreads::stop_gesture(self);
     }
 }
 

@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 
-use super::channels::hypothesis_matches;
 use super::msg::{ChannelUpdate, Snapshot, ToReplayer, Update};
+use super::threads::hypothesis_matches;
 use super::worker::catch;
 use crate::advice::{Advice, Modality};
 use crate::engine::journal::{self, Journal, Line};

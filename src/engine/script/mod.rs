@@ -211,7 +211,7 @@ impl SetSpec {
 /// Turns recordings named in a script into advice. The speech and gesture channels implement
 /// it; `evidence` is what the journal keeps as the advice's input. `None` for a backend or a
 /// method means the channels' own default.
-pub trait AdviceChannels {
+pub trait Advisor {
     fn speech(&mut self, wav: &Path, asr: Option<Backend>) -> anyhow::Result<(Advice, Evidence)>;
     fn gesture(&mut self, file: &Path) -> anyhow::Result<(Advice, Evidence)>;
     /// An utterance and a gesture of the same moment, fused into one advice.
@@ -227,7 +227,7 @@ pub trait AdviceChannels {
 /// Channels for scripts that use keystrokes only.
 pub struct KeysOnly;
 
-impl AdviceChannels for KeysOnly {
+impl Advisor for KeysOnly {
     fn speech(&mut self, wav: &Path, _: Option<Backend>) -> anyhow::Result<(Advice, Evidence)> {
         anyhow::bail!(
             "{}: speech input is not available in this build",
@@ -429,11 +429,7 @@ impl Script {
     /// Runs the script, journalling to `journal` (a new file). Expectation failures are
     /// collected in the transcript; an input that cannot be used (a missing recording) is an
     /// error.
-    pub fn run(
-        &self,
-        journal: &Path,
-        channels: &mut dyn AdviceChannels,
-    ) -> anyhow::Result<Transcript> {
+    pub fn run(&self, journal: &Path, channels: &mut dyn Advisor) -> anyhow::Result<Transcript> {
         self.run_with(journal, JournalOptions::default(), channels)
     }
 
@@ -443,7 +439,7 @@ impl Script {
         &self,
         journal: &Path,
         options: JournalOptions,
-        channels: &mut dyn AdviceChannels,
+        channels: &mut dyn Advisor,
     ) -> anyhow::Result<Transcript> {
         if options.existing != Existing::Overwrite {
             let base = self.path.parent().unwrap_or(Path::new("."));
@@ -542,7 +538,7 @@ impl Script {
         &self,
         c: &Do,
         base: &Path,
-        channels: &mut dyn AdviceChannels,
+        channels: &mut dyn Advisor,
         line: usize,
     ) -> anyhow::Result<Vec<Event>> {
         let at = |e: anyhow::Error| e.context(format!("{}:{}", self.path.display(), line));

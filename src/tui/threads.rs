@@ -1,4 +1,4 @@
-//! The recognition channels of the trainer screen, each on its own thread: the microphone
+//! The trainer screen's channel threads: each recognition channel on its own thread, the microphone
 //! (push-to-talk), the speech recogniser (model loaded once) and the gesture player (a file
 //! replayed in real time through the streaming classifier). A failure, even a panic, stays in
 //! its channel's panel.
@@ -28,7 +28,7 @@ enum SpeechJob {
 }
 
 /// Handles to the channel threads of a live session.
-pub struct LiveChannels {
+pub struct ChannelThreads {
     speech: Sender<SpeechJob>,
     gesture: Sender<PathBuf>,
     /// Set to stop the file playing; the player clears it when it starts the next one.
@@ -42,7 +42,7 @@ pub struct LiveChannels {
 /// Level reports per second while recording.
 const LEVELS_PER_SECOND: f64 = 20.0;
 
-impl LiveChannels {
+impl ChannelThreads {
     /// Starts the speech and gesture threads. The recogniser is the one `preloaded` (loaded
     /// before the screen took the terminal) or loads at once; the gesture model on first use.
     pub fn start(
@@ -52,7 +52,7 @@ impl LiveChannels {
         gesture_model: Option<PathBuf>,
         utterance_stem: PathBuf,
         updates: Sender<Update>,
-    ) -> LiveChannels {
+    ) -> ChannelThreads {
         let (speech_tx, speech_rx) = crossbeam_channel::unbounded();
         spawn("speech", updates.clone(), ChannelUpdate::SpeechFailed, {
             let u = updates.clone();
@@ -64,7 +64,7 @@ impl LiveChannels {
             let (u, stop) = (updates.clone(), Arc::clone(&stop_gesture));
             move || gesture_thread(gesture_model, gesture_rx, stop, u)
         });
-        LiveChannels {
+        ChannelThreads {
             speech: speech_tx,
             gesture: gesture_tx,
             stop_gesture,
@@ -279,7 +279,7 @@ fn gesture_thread(
     for file in files {
         stop.store(false, Ordering::SeqCst);
         if model.is_none() {
-            match crate::channels::load_gesture_model(model_path.as_deref()) {
+            match crate::advisor::load_gesture_model(model_path.as_deref()) {
                 Ok(m) => model = Some(Arc::new(m)),
                 Err(e) => {
                     send(ChannelUpdate::GestureFailed(e.to_string()));
@@ -373,7 +373,7 @@ mod tests {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let file = root.join("recordings/gestures/continuous/session-1.csv");
         let (tx, rx) = crossbeam_channel::unbounded();
-        let channels = LiveChannels::start(
+        let channels = ChannelThreads::start(
             Backend::Replay,
             BackendConfig::default(),
             None,

@@ -1,7 +1,9 @@
-//! Trainer profiles: who performs the synthetic gestures. The training set's trainer is
-//! [`Trainer::default`]; `recordings/gestures/trainers.toml` names other trainers (another
+//! Performers: who performs the synthetic gestures (body, distance, hand, speed, tracker), not to
+//! be confused with the experiments' trainer profiles, which say how a simulated trainer
+//! teaches. The training set's performer is [`Performer::default`];
+//! `recordings/gestures/trainers.toml` names other trainers as performers (another
 //! build, distance, hand, speed, amplitude, tracker) so the channel is measured as a new user
-//! would meet it. Profiles marked `held_out` are never tuned on.
+//! would meet it. Performers marked `held_out` are never tuned on.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -11,13 +13,13 @@ use serde::Deserialize;
 use crate::error::InputError;
 
 /// Where the committed profiles live, relative to the project root.
-pub const DEFAULT_PROFILES: &str = "recordings/gestures/trainers.toml";
+pub const DEFAULT_PERFORMERS: &str = "recordings/gestures/trainers.toml";
 
 /// How one trainer performs: each repetition still varies around these (body size ×0.92–1.08,
 /// position ±15 cm, speed ×0.8–1.25, amplitude ×0.85–1.15), as the training set's do.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct Trainer {
+pub struct Performer {
     /// One line on who this is.
     pub description: String,
     /// Never tuned on: reported as a new user's figure.
@@ -47,7 +49,7 @@ pub struct Trainer {
     pub lead_in: f64,
 }
 
-impl Trainer {
+impl Performer {
     /// The training set's distance from the sensor, metres.
     pub const DISTANCE: f64 = 2.0;
 
@@ -75,14 +77,14 @@ impl Trainer {
     }
 }
 
-impl Default for Trainer {
+impl Default for Performer {
     /// The trainer of `recordings/gestures/{train,test}`.
     fn default() -> Self {
-        Trainer {
+        Performer {
             description: "the training set's trainer".into(),
             held_out: false,
             size: 1.0,
-            distance: Trainer::DISTANCE,
+            distance: Performer::DISTANCE,
             offset: 0.0,
             right_handed: 0.7,
             speed: 1.0,
@@ -98,33 +100,33 @@ impl Default for Trainer {
 
 /// Named trainer profiles, in file order of their names (sorted).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Profiles {
+pub struct Performers {
     pub path: PathBuf,
-    pub trainers: BTreeMap<String, Trainer>,
+    pub trainers: BTreeMap<String, Performer>,
 }
 
-impl Profiles {
+impl Performers {
     /// The committed profiles file under the working directory, else the source folder.
     pub fn default_path() -> PathBuf {
-        let local = PathBuf::from(DEFAULT_PROFILES);
+        let local = PathBuf::from(DEFAULT_PERFORMERS);
         if local.exists() {
             local
         } else {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_PROFILES)
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_PERFORMERS)
         }
     }
 
     /// Reads a profiles file: one TOML table per trainer, `[trainer.NAME]`.
-    pub fn load(path: &Path) -> Result<Profiles, InputError> {
+    pub fn load(path: &Path) -> Result<Performers, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
         Self::parse(path, &text)
     }
 
-    pub fn parse(path: &Path, text: &str) -> Result<Profiles, InputError> {
+    pub fn parse(path: &Path, text: &str) -> Result<Performers, InputError> {
         #[derive(Deserialize)]
         #[serde(deny_unknown_fields)]
         struct File {
-            trainer: BTreeMap<String, Trainer>,
+            trainer: BTreeMap<String, Performer>,
         }
         let line_of = |offset: usize| text[..offset.min(text.len())].lines().count().max(1);
         let file: File = toml::from_str(text).map_err(|e| match e.span() {
@@ -145,14 +147,14 @@ impl Profiles {
                 "no trainers: expected [trainer.NAME] tables",
             ));
         }
-        Ok(Profiles {
+        Ok(Performers {
             path: path.to_path_buf(),
             trainers: file.trainer,
         })
     }
 
     /// A named profile, or an error listing the names there are.
-    pub fn get(&self, name: &str) -> Result<&Trainer, InputError> {
+    pub fn get(&self, name: &str) -> Result<&Performer, InputError> {
         self.trainers.get(name).ok_or_else(|| {
             InputError::new(
                 &self.path,
@@ -171,23 +173,24 @@ mod tests {
 
     #[test]
     fn the_committed_profiles_load_with_five_held_out_new_trainers() {
-        let p = Profiles::load(&Profiles::default_path()).unwrap();
+        let p = Performers::load(&Performers::default_path()).unwrap();
         let held_out: Vec<_> = p.trainers.values().filter(|t| t.held_out).collect();
         assert!(held_out.len() >= 5);
-        assert!(p.trainers.values().all(|t| *t != Trainer::default()));
+        assert!(p.trainers.values().all(|t| *t != Performer::default()));
     }
 
     #[test]
     fn bad_profiles_name_the_line() {
         let text = "[trainer.a]\nsize = 1.1\n\n[trainer.b]\nspeed = 9.0\n";
-        let e = Profiles::parse(Path::new("t.toml"), text).unwrap_err();
+        let e = Performers::parse(Path::new("t.toml"), text).unwrap_err();
         assert_eq!(e.line, Some(4), "{e}");
         assert!(e.message.contains("speed = 9"), "{e}");
-        let e = Profiles::parse(Path::new("t.toml"), "[trainer.a]\nsize = \"big\"\n").unwrap_err();
+        let e =
+            Performers::parse(Path::new("t.toml"), "[trainer.a]\nsize = \"big\"\n").unwrap_err();
         assert_eq!(e.line, Some(2), "{e}");
-        let e = Profiles::parse(Path::new("t.toml"), "[trainer.a]\nheight = 2\n").unwrap_err();
+        let e = Performers::parse(Path::new("t.toml"), "[trainer.a]\nheight = 2\n").unwrap_err();
         assert!(e.message.contains("height"), "{e}");
-        let p = Profiles::parse(Path::new("t.toml"), text.replace("9.0", "1.2").as_str());
+        let p = Performers::parse(Path::new("t.toml"), text.replace("9.0", "1.2").as_str());
         assert!(p.unwrap().get("c").unwrap_err().message.contains("a, b"));
     }
 }

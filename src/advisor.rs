@@ -1,5 +1,5 @@
-//! The recognition channels as frontends use them: a recording in, one advice out, with the
-//! evidence the journal keeps ([`crate::evidence`]; SPEC §8: modality, input, label and
+//! Advice from recorded files, as scripts give it: the speech and gesture channels and the fuser
+//! turn a recording (or a pair) into one advice, with the evidence the journal keeps ([`crate::evidence`]; SPEC §8: modality, input, label and
 //! confidence).
 
 use std::collections::HashMap;
@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use crate::advice::{Advice, Confidence, Label, Modality, Recognition};
-use crate::engine::script::AdviceChannels;
+use crate::engine::script::Advisor;
 use crate::error::InputError;
 use crate::evidence::{Evidence, FusedEvidence, GestureEvidence, SpeechEvidence};
 use crate::fusion::{Fuser, Heard, Method, Window};
@@ -41,7 +41,7 @@ impl Default for ChannelOptions {
 }
 
 /// Speech channels (one per backend, each built once), the gesture model and the fuser.
-pub struct RecordingChannels {
+pub struct FileAdvisor {
     default_backend: Backend,
     speech_config: BackendConfig,
     speech: HashMap<Backend, SpeechChannel>,
@@ -52,10 +52,10 @@ pub struct RecordingChannels {
     fuser: Fuser,
 }
 
-impl RecordingChannels {
+impl FileAdvisor {
     /// Channels that build what they need on first use.
-    pub fn new(options: &ChannelOptions) -> RecordingChannels {
-        RecordingChannels {
+    pub fn new(options: &ChannelOptions) -> FileAdvisor {
+        FileAdvisor {
             default_backend: options.asr,
             speech_config: options.speech_config.clone(),
             speech: HashMap::new(),
@@ -120,7 +120,7 @@ fn as_advice(r: &Recognition, modality: Modality) -> Advice {
         .unwrap_or_else(|| Advice::new(r.label, r.confidence, modality))
 }
 
-impl AdviceChannels for RecordingChannels {
+impl Advisor for FileAdvisor {
     fn speech(&mut self, wav: &Path, asr: Option<Backend>) -> anyhow::Result<(Advice, Evidence)> {
         let r = self.recognize(wav, asr)?;
         Ok((
