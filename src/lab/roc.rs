@@ -3,10 +3,12 @@
 
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;
 
 use super::speech_eval::Report;
+use crate::plot::{self, DrawResult};
 
 /// Which confidence a curve thresholds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -92,45 +94,49 @@ pub fn plot(
     title: &str,
     curves: &[(String, Vec<RocPoint>, f64)],
 ) -> Result<(), String> {
-    let fail = |e: &dyn std::fmt::Display| format!("{}: cannot draw the plot: {e}", path.display());
-    let root = BitMapBackend::new(path, (720, 540)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| fail(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0f64..1.0, 0.0f64..1.0)
-        .map_err(|e| fail(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("out-of-domain sentences accepted (1 − rejection)")
-        .y_desc("in-domain commands right and accepted")
-        .draw()
-        .map_err(|e| fail(&e))?;
-    let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
-    for (i, (name, points, operating)) in curves.iter().enumerate() {
-        let colour = colours[i % colours.len()];
+    plot::png_file(&Curves { title, curves }, path, (720, 540)).map_err(|e| e.to_string())
+}
+
+struct Curves<'a> {
+    title: &'a str,
+    curves: &'a [(String, Vec<RocPoint>, f64)],
+}
+
+impl plot::Figure for Curves<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let mut chart = plot::chart(root, self.title, 20)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0f64..1.0, 0.0f64..1.0)?;
         chart
-            .draw_series(LineSeries::new(
-                points.iter().map(|p| (1.0 - p.rejected, p.right)),
-                colour.stroke_width(2),
-            ))
-            .map_err(|e| fail(&e))?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
-        let p = at(points, *operating);
+            .configure_mesh()
+            .x_desc("out-of-domain sentences accepted (1 − rejection)")
+            .y_desc("in-domain commands right and accepted")
+            .draw()?;
+        let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
+        for (i, (name, points, operating)) in self.curves.iter().enumerate() {
+            let colour = colours[i % colours.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    points.iter().map(|p| (1.0 - p.rejected, p.right)),
+                    colour.stroke_width(2),
+                ))?
+                .label(name.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            let p = at(points, *operating);
+            chart.draw_series([Circle::new((1.0 - p.rejected, p.right), 5, colour.filled())])?;
+        }
         chart
-            .draw_series([Circle::new((1.0 - p.rejected, p.right), 5, colour.filled())])
-            .map_err(|e| fail(&e))?;
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))?;
-    Ok(())
 }
