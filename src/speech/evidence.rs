@@ -5,13 +5,13 @@
 use crate::advice::{Confidence, Label};
 
 use super::confidence::{self, ConfidenceParams, ConfidenceRule, OneBestEvidence, Verdict};
-use super::docks::{Costs, Docks, DocksMatch, HypothesisMatch};
+use super::docks::{Analysis, Costs, Docks, DocksMatch, HypothesisMatch, Query};
 use super::lexicon::Lexicon;
 use super::recognizer::{DomainDecode, Hypothesis};
 
-/// What DOCKS and the domain search make of an utterance's N-best list: at most two DOCKS
-/// searches over the list with the paper's Levenshtein costs and the N-best rule's, and one
-/// over the first hypothesis with the 1-best rule's costs when a rule needs it.
+/// What DOCKS and the domain search make of an utterance's N-best list, from one DOCKS search:
+/// the list under the paper's Levenshtein costs and under the N-best rule's, and the first
+/// hypothesis under the 1-best rule's costs when a rule needs it.
 #[derive(Clone, Debug)]
 pub struct Evidence {
     /// The paper's closest (hypothesis, sentence) pair, λA and γA.
@@ -50,38 +50,64 @@ impl Evidence {
         one_best: bool,
         params: &ConfidenceParams,
     ) -> Option<Evidence> {
+        if nbest.is_empty() {
+            return None;
+        }
         let texts: Vec<&str> = nbest.iter().map(|h| h.text.as_str()).collect();
         let phones: Vec<_> = texts.iter().map(|t| lexicon.phonemes(t)).collect();
-        let (paper, each, matches) = docks
-            .analyse_each(&texts, &phones)
-            .filter(|_| !nbest.is_empty())?;
-        // The N-best rule's γ of every hypothesis under its own costs (the paper's: DOCKS's own).
-        let spotted_each;
-        let nbest_each = if params.nbest_costs == Costs::LEVENSHTEIN {
-            &each
-        } else {
-            spotted_each = docks
-                .analyse_with(&params.nbest_costs, &texts, &phones)
-                .expect("a non-empty list has a match")
-                .1;
-            &spotted_each
+        // One DOCKS search for every list a rule looks at: the paper's (which also gives every
+        // hypothesis's own match), the N-best rule's under its costs and the first
+        // hypothesis under the 1-best rule's, each only when its costs are not the paper's.
+        let query = |costs, n, own_matches| Query {
+            costs,
+            texts: &texts[..n],
+            phones: &phones[..n],
+            own_matches,
         };
+        let mut queries = vec![query(Costs::LEVENSHTEIN, nbest.len(), true)];
+        let spot_nbest = params.nbest_costs != Costs::LEVENSHTEIN;
+        if spot_nbest {
+            queries.push(query(params.nbest_costs, nbest.len(), false));
+        }
+        let want_one_best = one_best || domain.is_some();
+        let matching = params.one_best.matching;
+        let spot_one_best = want_one_best && matching != confidence::Matching::paper();
+        if spot_one_best {
+            queries.push(query(matching.costs, 1, false));
+        }
+        // With no command sentences nothing matches (`None`); else every non-empty list does.
+        let mut lists = docks.analyse_lists(&queries).into_iter().flatten();
+        let Analysis {
+            best: paper,
+            each,
+            matches,
+        } = lists.next()?;
+        // The N-best rule's γ of every hypothesis under its own costs (the paper's: DOCKS's own).
+        let spotted = spot_nbest.then(|| {
+            lists
+                .next()
+                .expect("searched under the N-best rule's costs")
+                .each
+        });
+        let nbest_each = spotted.as_ref().unwrap_or(&each);
         let nbest_scores = confidence::pooled(&confidence::weights(nbest, params), nbest_each);
         // The 1-best rule's evidence under its own matching (the paper's: DOCKS's own).
-        let one_best = (one_best || domain.is_some()).then(|| {
-            if params.one_best.matching == confidence::Matching::paper() {
-                (
-                    each[0],
-                    OneBestEvidence::new(&each[0], paper.label, &nbest[0]),
-                )
-            } else {
-                params
-                    .one_best
-                    .matching
-                    .evidence(docks, &nbest[0], &phones[0])
-                    .expect("a non-empty list has a match")
+        let one_best = match (want_one_best, spot_one_best) {
+            (false, _) => None,
+            (true, false) => Some((
+                each[0],
+                OneBestEvidence::new(&each[0], paper.label, &nbest[0]),
+            )),
+            (true, true) => {
+                let a = lists
+                    .next()
+                    .expect("searched under the 1-best rule's costs");
+                Some((
+                    a.each[0],
+                    OneBestEvidence::new(&a.each[0], a.best.label, &nbest[0]),
+                ))
             }
-        });
+        };
         let mut evidence = Evidence {
             paper,
             matches,

@@ -320,7 +320,7 @@ fn passes() -> usize {
 }
 
 #[test]
-fn an_utterance_runs_each_docks_search_once_and_the_panel_none() {
+fn an_utterance_runs_at_most_two_docks_searches_and_the_panel_none() {
     let audio = Audio {
         samples: vec![0; 160],
     };
@@ -356,8 +356,8 @@ fn an_utterance_runs_each_docks_search_once_and_the_panel_none() {
         assert_eq!(m.confidence, alone.confidence.value());
     }
     passes();
-    // With a domain search to check (or one text), the 1-best rule's search over the first
-    // hypothesis too: each search once, the panel none.
+    // With a domain search to check, the 1-best rule's matching of the first hypothesis too:
+    // still at most two searches (today one), the panel none.
     let domain = DomainDecode {
         nbest: vec![Hypothesis::new("go right", Some(-4000.0))],
         acoustic: -2900.0,
@@ -374,5 +374,32 @@ fn an_utterance_runs_each_docks_search_once_and_the_panel_none() {
     let r = ch.recognize_audio(&audio).unwrap();
     assert_eq!(ch.take_matches().len(), list.len());
     assert_eq!(r.rule, ConfidenceRule::Verified);
-    assert!(passes() <= 3);
+    assert!(r.verdict.as_ref().is_some_and(|v| v.free.is_some()));
+    assert!(
+        passes() <= 2,
+        "more than two DOCKS searches with a domain search"
+    );
+    // One text (a 1-best recogniser): the paper's search and the 1-best rule's.
+    let mut ch = SpeechChannel::with_recognizer(
+        Box::new(Fixed(vec!["could you go right now"])),
+        Lexicon::bundled().clone(),
+    );
+    passes();
+    let r = ch.recognize_audio(&audio).unwrap();
+    assert_eq!(ch.take_matches().len(), 1);
+    assert_eq!(r.rule, ConfidenceRule::OneBest);
+    assert!(r.one_best.is_some());
+    assert!(passes() <= 2, "more than two DOCKS searches for one text");
+    // The 1-best rule over a list: the N-best rule's costs and the 1-best rule's too.
+    let mut ch =
+        SpeechChannel::with_recognizer(Box::new(Fixed(list.clone())), Lexicon::bundled().clone())
+            .with_rule(ConfidenceRule::OneBest);
+    passes();
+    let r = ch.recognize_audio(&audio).unwrap();
+    assert_eq!(ch.take_matches().len(), list.len());
+    assert_eq!(r.rule, ConfidenceRule::OneBest);
+    assert!(
+        passes() <= 2,
+        "more than two DOCKS searches for the 1-best rule"
+    );
 }

@@ -12,6 +12,14 @@ pub(super) const LANES: usize = 16;
 /// bytes; a longer hypothesis is matched pair by pair.
 pub(super) const GRAPH_MAX_TOKENS: usize = 250;
 
+/// One hypothesis of a search: its row in the table, its edit costs and its phonemes.
+#[derive(Clone, Copy)]
+pub(super) struct Row<'a> {
+    pub row: usize,
+    pub costs: Costs,
+    pub phones: &'a [Phone],
+}
+
 use lanes::Lanes;
 
 /// One byte per hypothesis: a cell of the DP table for [`LANES`] hypotheses at once, in one
@@ -202,24 +210,25 @@ impl Graph {
         }
     }
 
-    /// For up to [`LANES`] hypotheses (index in the list, phonemes) of at most
-    /// [`GRAPH_MAX_TOKENS`] tokens, the smallest distance to the sentences of each class and
-    /// length, into `table` (as in [`Docks::table`]).
-    pub(super) fn search(
-        &self,
-        costs: &Costs,
-        hyps: &[(usize, &[Phone])],
-        stride: usize,
-        table: &mut [usize],
-    ) {
+    /// For up to [`LANES`] hypotheses (row in the table, edit costs, phonemes), each of at
+    /// most [`GRAPH_MAX_TOKENS`] tokens and within its costs' byte limit, the smallest distance
+    /// to the sentences of each class and length, into `table` (as in [`Docks::table`]). Each
+    /// lane has its own costs, and no lane's cells depend on another's: a hypothesis's
+    /// distances are those of searching it alone.
+    pub(super) fn search(&self, hyps: &[Row], stride: usize, table: &mut [usize]) {
         debug_assert!(hyps.len() <= LANES);
         // A row holds the cells j = 0..=m of every hypothesis.
-        let w = 1 + hyps.iter().map(|(_, h)| h.len()).max().unwrap_or(0);
+        let w = 1 + hyps.iter().map(|r| r.phones.len()).max().unwrap_or(0);
+        // Each lane's costs (an unused lane's are never read).
+        let lane = |f: fn(&Costs) -> u8| -> [u8; LANES] {
+            std::array::from_fn(|l| hyps.get(l).map_or(1, |r| f(&r.costs)))
+        };
+        let unit = lane(|c| c.unit);
         // neq[t * w + j]: 0 in the lanes whose hypothesis has token t at position j − 1, the
         // substitution's cost in the others.
-        let mut bytes = vec![[costs.unit; LANES]; Phone::COUNT * w];
-        for (lane, (_, h)) in hyps.iter().enumerate() {
-            for (j, p) in h.iter().enumerate() {
+        let mut bytes = vec![unit; Phone::COUNT * w];
+        for (lane, r) in hyps.iter().enumerate() {
+            for (j, p) in r.phones.iter().enumerate() {
                 bytes[p.index() * w + j + 1][lane] = 0;
             }
         }
@@ -231,7 +240,7 @@ impl Graph {
                     buffer.resize(self.width * w, Lanes::splat(0));
                 }
             }
-            self.layers_from_root(costs, hyps, w, &neq, prev, cur, stride, table);
+            self.layers_from_root(hyps, w, &neq, prev, cur, stride, table);
         });
     }
 
@@ -239,8 +248,7 @@ impl Graph {
     #[allow(clippy::too_many_arguments)]
     fn layers_from_root(
         &self,
-        costs: &Costs,
-        hyps: &[(usize, &[Phone])],
+        hyps: &[Row],
         w: usize,
         neq: &[Lanes],
         prev: &mut Vec<Lanes>,
@@ -249,31 +257,45 @@ impl Graph {
         table: &mut [usize],
     ) {
         // Costs beyond a byte only saturate: the graph is used where every distance that
-        // gives γ > 0 fits (`Docks::table_with`).
-        let byte = |x: usize| Lanes::splat(x.min(255) as u8);
-        let (del, ins) = (Lanes::splat(costs.unit), Lanes::splat(costs.insertion));
+        // gives γ > 0 fits (`Docks::graph_limit`). `by_lane(f)`: f of each lane's costs.
+        let by_lane = |f: &dyn Fn(&Costs) -> usize| {
+            Lanes::from_array(std::array::from_fn(|l| {
+                hyps.get(l).map_or(255, |r| f(&r.costs).min(255) as u8)
+            }))
+        };
+        let del = by_lane(&|c| c.unit as usize);
+        let ins = by_lane(&|c| c.insertion as usize);
         for (j, cell) in prev[..w].iter_mut().enumerate() {
-            *cell = byte(j * costs.outside as usize); // D[0][j] = j · outside
+            *cell = by_lane(&|c| j * c.outside as usize); // D[0][j] = j · outside
         }
         // Where the outside cost is below the insertion cost, a sentence's distance is the
         // best of its row's cells plus the hypothesis's tokens left over after it:
-        // tail[j] = (m − j) · outside, none (255) past the hypothesis's end.
-        let tail: Option<Vec<Lanes>> = (costs.outside < costs.insertion).then(|| {
-            (0..w)
-                .map(|j| {
-                    Lanes::from_array(std::array::from_fn(|lane| match hyps.get(lane) {
-                        Some((_, h)) if j <= h.len() => {
-                            ((h.len() - j) * costs.outside as usize).min(255) as u8
-                        }
-                        _ => 255,
-                    }))
-                })
-                .collect()
-        });
+        // tail[j] = (m − j) · outside, none (255) past the hypothesis's end. A lane whose
+        // outside cost is its insertion cost takes its last cell alone (tail 0 at j = m, none
+        // elsewhere), as when the whole search has no tail.
+        let tail: Option<Vec<Lanes>> = hyps
+            .iter()
+            .any(|r| r.costs.outside < r.costs.insertion)
+            .then(|| {
+                (0..w)
+                    .map(|j| {
+                        Lanes::from_array(std::array::from_fn(|lane| match hyps.get(lane) {
+                            Some(r)
+                                if r.costs.outside < r.costs.insertion && j <= r.phones.len() =>
+                            {
+                                ((r.phones.len() - j) * r.costs.outside as usize).min(255) as u8
+                            }
+                            Some(r) if j == r.phones.len() => 0,
+                            _ => 255,
+                        }))
+                    })
+                    .collect()
+            });
         let tail = tail.as_deref();
         self.record(0, prev, w, hyps, tail, stride, table);
         for k in 1..self.layers.len() - 1 {
             let (first, last) = (self.layers[k], self.layers[k + 1]);
+            let column = by_lane(&|c| k * c.unit as usize); // D[k][0] = k · unit
             for (row, node) in cur.chunks_exact_mut(w).zip(first..last) {
                 // D[k][j] = min over the edges (parent, t) into the node of
                 //   min(D'[k−1][j] + 1, D'[k−1][j−1] + [h_j ≠ t]), then min(·, D[k][j−1] + 1).
@@ -290,7 +312,7 @@ impl Graph {
                 }
                 // The last edge, the others' steps and the horizontal one, left to right.
                 let (p, ne) = (&prev[parent * w..][..w], &neq[t as usize * w..][..w]);
-                let mut left = byte(k * costs.unit as usize);
+                let mut left = column;
                 row[0] = left;
                 let mut diag = p[0];
                 if others.is_empty() {
@@ -321,7 +343,7 @@ impl Graph {
         k: usize,
         rows: &[Lanes],
         w: usize,
-        hyps: &[(usize, &[Phone])],
+        hyps: &[Row],
         tail: Option<&[Lanes]>,
         stride: usize,
         table: &mut [usize],
@@ -334,16 +356,16 @@ impl Graph {
                     .fold(Lanes::splat(255), |b, (r, t)| b.min(r.add(*t)))
                     .to_array()
             });
-            for (lane, &(h, phones)) in hyps.iter().enumerate() {
+            for (lane, r) in hyps.iter().enumerate() {
                 let d = match best {
                     Some(b) => b[lane],
-                    None => row[phones.len()].to_array()[lane],
+                    None => row[r.phones.len()].to_array()[lane],
                 } as usize;
                 let mut labels = ends;
                 while labels != 0 {
                     let label = labels.trailing_zeros() as usize;
                     labels &= labels - 1;
-                    let cell = &mut table[(h * 8 + label) * stride + k];
+                    let cell = &mut table[(r.row * 8 + label) * stride + k];
                     *cell = (*cell).min(d);
                 }
             }

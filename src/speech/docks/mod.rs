@@ -223,6 +223,28 @@ impl DocksMatch {
     }
 }
 
+/// One list of hypotheses for [`Docks::analyse_lists`]: texts and phonemes in N-best order,
+/// the edit costs to match them under, and whether each hypothesis's own closest sentence is
+/// wanted.
+#[derive(Clone, Copy, Debug)]
+pub struct Query<'a> {
+    pub costs: Costs,
+    pub texts: &'a [&'a str],
+    pub phones: &'a [Vec<Phone>],
+    pub own_matches: bool,
+}
+
+/// What DOCKS made of one list of a [`Docks::analyse_lists`] search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// The closest (hypothesis, sentence) pair ([`Docks::best_match`] under the list's costs).
+    pub best: DocksMatch,
+    /// For every hypothesis the best γ of each class (indexed by [`Label::index`]).
+    pub each: Vec<[f64; 8]>,
+    /// Every hypothesis's own closest sentence, when the query asked for them (else empty).
+    pub matches: Vec<HypothesisMatch>,
+}
+
 /// γ = max(0, 1 − L/|s|).
 pub fn confidence(distance: usize, sentence_length: usize) -> Confidence {
     if sentence_length == 0 {
@@ -233,7 +255,7 @@ pub fn confidence(distance: usize, sentence_length: usize) -> Confidence {
 
 mod graph;
 
-use graph::{Graph, GRAPH_MAX_TOKENS, LANES};
+use graph::{Graph, Row, GRAPH_MAX_TOKENS, LANES};
 
 impl Docks {
     /// DOCKS over the lexicon's command sentences.
@@ -264,30 +286,36 @@ impl Docks {
         self.analyse(texts, phones).map(|(m, _)| m)
     }
 
-    /// For every hypothesis, class and sentence length n, the smallest distance from the
-    /// hypothesis to a sentence of that class and length, `usize::MAX` where there is none:
-    /// `table[(h * 8 + label) * (max_length + 1) + n]`. The graph matches 16 hypotheses at a
-    /// time; one too long for it is compared with every sentence.
-    fn table(&self, costs: &Costs, phones: &[Vec<Phone>]) -> Vec<usize> {
+    /// For every hypothesis of the lists, class and sentence length n, the smallest distance
+    /// from the hypothesis (under its list's costs) to a sentence of that class and length,
+    /// `usize::MAX` where there is none: `table[(h * 8 + label) * (max_length + 1) + n]`, the
+    /// lists' hypotheses numbered one after the other. One search: the graph matches 16
+    /// hypotheses at a time, whatever their lists; one too long for it is compared with every
+    /// sentence.
+    fn table(&self, lists: &[(Costs, &[Vec<Phone>])]) -> Vec<usize> {
         #[cfg(test)]
         PASSES.with(|p| p.set(p.get() + 1));
         let stride = self.max_length + 1;
-        let mut table = vec![usize::MAX; phones.len() * 8 * stride];
-        let limit = self.graph_limit(costs);
-        let (short, long): (Vec<usize>, Vec<usize>) =
-            (0..phones.len()).partition(|&h| self.graph.is_some() && phones[h].len() <= limit);
+        let rows: Vec<Row> = lists
+            .iter()
+            .flat_map(|(costs, phones)| phones.iter().map(move |p| (*costs, p.as_slice())))
+            .enumerate()
+            .map(|(row, (costs, phones))| Row { row, costs, phones })
+            .collect();
+        let mut table = vec![usize::MAX; rows.len() * 8 * stride];
+        let (short, long): (Vec<Row>, Vec<Row>) = rows
+            .iter()
+            .partition(|r| self.graph.is_some() && r.phones.len() <= self.graph_limit(&r.costs));
         if let Some(graph) = &self.graph {
             for chunk in short.chunks(LANES) {
-                let hyps: Vec<(usize, &[Phone])> =
-                    chunk.iter().map(|&h| (h, phones[h].as_slice())).collect();
-                graph.search(costs, &hyps, stride, &mut table);
+                graph.search(chunk, stride, &mut table);
             }
         }
-        for h in long {
+        for r in long {
             for s in &self.sentences {
                 let n = s.phones.len();
-                let cell = &mut table[(h * 8 + s.label.index()) * stride + n];
-                *cell = (*cell).min(s.distance_with(costs, &phones[h]));
+                let cell = &mut table[(r.row * 8 + s.label.index()) * stride + n];
+                *cell = (*cell).min(s.distance_with(&r.costs, r.phones));
             }
         }
         table
@@ -334,8 +362,14 @@ impl Docks {
         texts: &[&str],
         phones: &[Vec<Phone>],
     ) -> Option<(DocksMatch, Vec<[f64; 8]>)> {
-        let table = self.table(costs, phones);
-        self.analyse_table(costs, texts, phones, &table)
+        let query = Query {
+            costs: *costs,
+            texts,
+            phones,
+            own_matches: false,
+        };
+        let a = self.analyse_lists(&[query]).pop().flatten()?;
+        Some((a.best, a.each))
     }
 
     /// [`Docks::analyse`], and each hypothesis's own closest sentence (what DOCKS would match
@@ -345,12 +379,56 @@ impl Docks {
         texts: &[&str],
         phones: &[Vec<Phone>],
     ) -> Option<(DocksMatch, Vec<[f64; 8]>, Vec<HypothesisMatch>)> {
-        let costs = &Costs::LEVENSHTEIN;
-        let table = self.table(costs, phones);
-        let (m, each) = self.analyse_table(costs, texts, phones, &table)?;
-        let own = (0..phones.len())
+        let query = Query {
+            costs: Costs::LEVENSHTEIN,
+            texts,
+            phones,
+            own_matches: true,
+        };
+        let a = self.analyse_lists(&[query]).pop().flatten()?;
+        Some((a.best, a.each, a.matches))
+    }
+
+    /// [`Docks::analyse_with`] of every list (and its own matches where asked), all from one
+    /// search: each list's results are those of analysing it alone. `None` for an empty list.
+    pub fn analyse_lists(&self, queries: &[Query]) -> Vec<Option<Analysis>> {
+        let lists: Vec<(Costs, &[Vec<Phone>])> =
+            queries.iter().map(|q| (q.costs, q.phones)).collect();
+        let table = self.table(&lists);
+        let size = 8 * (self.max_length + 1);
+        let mut first = 0;
+        queries
+            .iter()
+            .map(|q| {
+                let rows = first..first + q.phones.len();
+                first = rows.end;
+                let table = &table[rows.start * size..rows.end * size];
+                let (best, each) = self.analyse_table(&q.costs, q.texts, q.phones, table)?;
+                let matches = if q.own_matches {
+                    self.own_matches(&q.costs, q.texts, q.phones, table)
+                } else {
+                    Vec::new()
+                };
+                Some(Analysis {
+                    best,
+                    each,
+                    matches,
+                })
+            })
+            .collect()
+    }
+
+    /// Each hypothesis's own closest sentence, from a search's table.
+    fn own_matches(
+        &self,
+        costs: &Costs,
+        texts: &[&str],
+        phones: &[Vec<Phone>],
+        table: &[usize],
+    ) -> Vec<HypothesisMatch> {
+        (0..phones.len())
             .filter_map(|h| {
-                let (distance, gamma, _, s) = self.closest(costs, phones, &table, h..h + 1)?;
+                let (distance, gamma, _, s) = self.closest(costs, phones, table, h..h + 1)?;
                 Some(HypothesisMatch {
                     text: texts.get(h).map(|t| t.to_string()).unwrap_or_default(),
                     sentence: self.sentences[s].text.clone(),
@@ -358,8 +436,7 @@ impl Docks {
                     confidence: gamma.value(),
                 })
             })
-            .collect();
-        Some((m, each, own))
+            .collect()
     }
 
     /// The best γ of each class for every hypothesis, and the best pair, from a search's table.

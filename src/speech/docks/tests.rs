@@ -369,3 +369,98 @@ fn per_label_scores_keep_the_runner_up() {
     assert!((right - 0.5).abs() < 1e-12, "{right}");
     assert!(m.scores.iter().all(|s| (0.0..=1.0).contains(s)));
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config::with_cases(32))]
+    #[test]
+    fn one_search_over_several_lists_equals_each_list_searched_alone(
+        lists in proptest::collection::vec(
+            (proptest::collection::vec(words(12), 1..14), 0u8..=4, 0u8..=4, proptest::bool::ANY),
+            1..5,
+        ),
+    ) {
+        let (lex, d) = docks();
+        let texts: Vec<Vec<&str>> = lists
+            .iter()
+            .map(|(t, ..)| t.iter().map(String::as_str).collect())
+            .collect();
+        let phones: Vec<Vec<Vec<Phone>>> = texts
+            .iter()
+            .map(|t| t.iter().map(|t| lex.phonemes(t)).collect())
+            .collect();
+        // Insertion 0 stands for the paper's Levenshtein costs.
+        let queries: Vec<Query> = lists
+            .iter()
+            .zip(texts.iter().zip(&phones))
+            .map(|((_, insertion, outside, own), (texts, phones))| Query {
+                costs: match insertion {
+                    0 => Costs::LEVENSHTEIN,
+                    i => Costs::quarters(*i, *outside),
+                },
+                texts,
+                phones,
+                own_matches: *own,
+            })
+            .collect();
+        PASSES.with(|p| p.set(0));
+        let together = d.analyse_lists(&queries);
+        proptest::prop_assert_eq!(PASSES.with(|p| p.get()), 1);
+        for (q, a) in queries.iter().zip(together) {
+            let a = a.expect("a non-empty list has a match");
+            let (best, each) = d.analyse_with(&q.costs, q.texts, q.phones).unwrap();
+            proptest::prop_assert_eq!(&a.best, &best);
+            proptest::prop_assert_eq!(&a.each, &each);
+            if q.own_matches {
+                // Each hypothesis's own match: its list's search of that hypothesis alone.
+                proptest::prop_assert_eq!(a.matches.len(), q.phones.len());
+                for (h, m) in a.matches.iter().enumerate() {
+                    let (alone, _) = d
+                        .analyse_with(&q.costs, &q.texts[h..h + 1], &q.phones[h..h + 1])
+                        .unwrap();
+                    proptest::prop_assert_eq!(
+                        (&m.sentence, m.distance, m.confidence),
+                        (&alone.sentence, alone.distance, alone.confidence.value())
+                    );
+                }
+            } else {
+                proptest::prop_assert!(a.matches.is_empty());
+            }
+        }
+    }
+}
+
+#[test]
+fn a_search_mixes_hypotheses_inside_and_beyond_the_graphs_limit() {
+    // Under spotting costs the graph takes fewer tokens than under the paper's: the same
+    // long hypothesis goes through the graph in one list and pair by pair in the other.
+    let (lex, d) = docks();
+    let spotting = Costs::quarters(2, 2);
+    let long = ["could you go left please "; 4].concat();
+    let texts = ["go lift", long.as_str(), "stop"];
+    let phones: Vec<Vec<Phone>> = texts.iter().map(|t| lex.phonemes(t)).collect();
+    assert!(phones[1].len() <= d.graph_limit(&Costs::LEVENSHTEIN));
+    assert!(phones[1].len() > d.graph_limit(&spotting));
+    let query = |costs| Query {
+        costs,
+        texts: &texts,
+        phones: &phones,
+        own_matches: false,
+    };
+    let together = d.analyse_lists(&[query(Costs::LEVENSHTEIN), query(spotting)]);
+    for (costs, a) in [Costs::LEVENSHTEIN, spotting].iter().zip(together) {
+        let a = a.unwrap();
+        let slow = spotting_by_pairs(&d, costs, &phones).unwrap();
+        assert_eq!(
+            (
+                (
+                    a.best.distance,
+                    a.best.confidence,
+                    a.best.hypothesis_index,
+                    a.best.sentence
+                ),
+                a.each
+            ),
+            slow
+        );
+    }
+}
