@@ -104,7 +104,7 @@ fn main() -> anyhow::Result<()> {
             let decided = verdict
                 .as_ref()
                 .and_then(|v| v.decision_under(&p))
-                .filter(|(_, c)| *c >= p.accept)
+                .filter(|(_, c)| *c >= p.min_confidence)
                 .map(|(l, _)| l);
             match label {
                 Some(l) => ok += usize::from(decided == Some(*l)),

@@ -13,8 +13,8 @@ use apprentice::lab::sweeps::{sweep_nbest_costs, verified_point, VerifiedPoint};
 use apprentice::speech::audio::read_wav;
 use apprentice::speech::manifest::read_manifest;
 use apprentice::speech::{
-    pocketsphinx, Backend, BackendConfig, ConfidenceParams, ConfidenceRule, Costs, Gate, Lexicon,
-    NbestGate, SpeechChannel, SpottedCheck,
+    pocketsphinx, Backend, BackendConfig, ConfidenceParams, ConfidenceRule, Costs, Lexicon,
+    NbestAgreement, OneBestAgreement, SpeechChannel, VerifiedAgreement,
 };
 
 fn root() -> &'static Path {
@@ -201,8 +201,9 @@ fn the_verified_rule_is_the_whole_tuning_sets_choice() {
     let mut ch = SpeechChannel::new(Backend::Replay).unwrap();
     let report = evaluate(&mut ch, &items);
     assert!(report.failures.is_empty(), "{:?}", report.failures);
-    let at = |theta: f64, check: SpottedCheck| verified_point(&report, &p, theta, check);
-    let chosen = at(p.ratio_threshold, p.check);
+    let at =
+        |theta: f64, agreement: VerifiedAgreement| verified_point(&report, &p, theta, agreement);
+    let chosen = at(p.ratio_threshold, p.agreement);
     // What the channel itself decides is what the sweep counts.
     assert_eq!(
         (report.right_and_accepted(), report.ood_rejection().0),
@@ -216,39 +217,39 @@ fn the_verified_rule_is_the_whole_tuning_sets_choice() {
         );
     };
     for theta in [-2.0, -1.0, -0.45, 0.0, 1.0, 2.0, 2.5, 3.0, 4.0, 6.0] {
-        beats(at(theta, SpottedCheck::OFF), "θρ alone");
+        beats(at(theta, VerifiedAgreement::OFF), "θρ alone");
     }
-    let (agree, list) = (p.check.agree.unwrap(), p.check.nbest_agree.unwrap());
+    let (agree, list) = (p.agreement.agree.unwrap(), p.agreement.nbest_agree.unwrap());
     for d in [-1.0, 1.0] {
-        beats(at(p.ratio_threshold + d, p.check), "θρ moved");
+        beats(at(p.ratio_threshold + d, p.agreement), "θρ moved");
         let moves = [
             (
-                SpottedCheck {
-                    nbest_agree: Some(NbestGate {
+                VerifiedAgreement {
+                    nbest_agree: Some(NbestAgreement {
                         ratio_below: list.ratio_below.map(|b| b + d),
                         ..list
                     }),
-                    ..p.check
+                    ..p.agreement
                 },
                 "the N-best gate's ρ bound moved",
             ),
             (
-                SpottedCheck {
-                    nbest_agree: Some(NbestGate {
+                VerifiedAgreement {
+                    nbest_agree: Some(NbestAgreement {
                         min_confidence: list.min_confidence + d / 10.0,
                         ..list
                     }),
-                    ..p.check
+                    ..p.agreement
                 },
                 "the N-best gate's c moved",
             ),
             (
-                SpottedCheck {
-                    agree: Some(Gate {
+                VerifiedAgreement {
+                    agree: Some(OneBestAgreement {
                         min_gamma: agree.min_gamma + d / 10.0,
                         ..agree
                     }),
-                    ..p.check
+                    ..p.agreement
                 },
                 "the 1-best gate's γ moved",
             ),
@@ -258,13 +259,13 @@ fn the_verified_rule_is_the_whole_tuning_sets_choice() {
         }
     }
     for without in [
-        SpottedCheck {
+        VerifiedAgreement {
             agree: None,
-            ..p.check
+            ..p.agreement
         },
-        SpottedCheck {
+        VerifiedAgreement {
             nbest_agree: None,
-            ..p.check
+            ..p.agreement
         },
     ] {
         let w = at(p.ratio_threshold, without);

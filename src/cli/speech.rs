@@ -15,8 +15,8 @@ use apprentice::speech::manifest::{read_manifest, DEFAULT_MANIFEST};
 use apprentice::speech::recognizer::timeout_from;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
 use apprentice::speech::{
-    mic, Backend, BackendConfig, ConfidenceParams, ConfidenceRule, Costs, Gate, Matching,
-    NbestGate, OneBestParams, SpeechChannel, SpeechResult, SpottedCheck,
+    mic, Backend, BackendConfig, ConfidenceParams, ConfidenceRule, Costs, Matching, NbestAgreement,
+    OneBestAgreement, OneBestParams, SpeechChannel, SpeechResult, VerifiedAgreement,
 };
 
 fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
@@ -263,7 +263,7 @@ pub struct SpeechEvalArgs {
     #[arg(long)]
     pub one_best: bool,
     /// The N-best confidence's acceptance threshold.
-    #[arg(long, default_value_t = ConfidenceParams::default().accept)]
+    #[arg(long, default_value_t = ConfidenceParams::default().min_confidence)]
     pub accept: f64,
     /// The N-best confidence's temperature T (recogniser score units).
     #[arg(long, default_value_t = ConfidenceParams::default().temperature)]
@@ -313,11 +313,11 @@ pub struct SpeechEvalArgs {
     /// The verified rule's agreement gate, `D:G:M` (the free 1-best of the grammar's class
     /// accepted by the 1-best rule at γ ≥ G and margin ≥ M, with ρ ≥ θρ − D; D may be `inf`),
     /// or `off`.
-    #[arg(long, default_value_t = gate_text(ConfidenceParams::default().check.agree))]
+    #[arg(long, default_value_t = gate_text(ConfidenceParams::default().agreement.agree))]
     pub agree: String,
     /// The verified rule's N-best agreement gate, `D:C` (the N-best rule's label the
     /// grammar's with c(λ) ≥ C, ρ ≥ θρ − D; D may be `inf`), or `off`.
-    #[arg(long, default_value_t = nbest_gate_text(ConfidenceParams::default().check.nbest_agree))]
+    #[arg(long, default_value_t = nbest_gate_text(ConfidenceParams::default().agreement.nbest_agree))]
     pub nbest_agree: String,
     /// The N-best rule's costs, in quarters of a substitution: an extra phoneme of a
     /// hypothesis inside the sentence's span (4 and `--nbest-outside-cost 4`: Levenshtein)…
@@ -342,7 +342,7 @@ pub struct SpeechEvalArgs {
 }
 
 /// `D:G:M` (ρ below θρ, γ, margin) or `off`.
-fn parse_gate(text: &str) -> Result<Option<Gate>, String> {
+fn parse_gate(text: &str) -> Result<Option<OneBestAgreement>, String> {
     if text == "off" {
         return Ok(None);
     }
@@ -351,7 +351,7 @@ fn parse_gate(text: &str) -> Result<Option<Gate>, String> {
         .map(|x| x.parse::<f64>().map_err(|e| format!("`{x}`: {e}")))
         .collect::<Result<_, _>>()?;
     match f[..] {
-        [ratio_below, min_gamma, min_margin] if ratio_below >= 0.0 => Ok(Some(Gate {
+        [ratio_below, min_gamma, min_margin] if ratio_below >= 0.0 => Ok(Some(OneBestAgreement {
             ratio_below: Some(ratio_below).filter(|d| d.is_finite()),
             min_gamma,
             min_margin,
@@ -365,7 +365,7 @@ fn bound_text(below: Option<f64>) -> String {
     below.map_or("inf".into(), |d| d.to_string())
 }
 
-fn gate_text(gate: Option<Gate>) -> String {
+fn gate_text(gate: Option<OneBestAgreement>) -> String {
     gate.map_or("off".into(), |g| {
         format!(
             "{}:{}:{}",
@@ -376,7 +376,7 @@ fn gate_text(gate: Option<Gate>) -> String {
     })
 }
 
-fn check_text(theta: f64, c: &SpottedCheck) -> String {
+fn check_text(theta: f64, c: &VerifiedAgreement) -> String {
     format!(
         "θρ {theta:>5.2}  agree {:<14}  N-best agree {:<9}",
         gate_text(c.agree),
@@ -385,19 +385,19 @@ fn check_text(theta: f64, c: &SpottedCheck) -> String {
 }
 
 /// `D:C` (ρ below θρ, the N-best rule's c(λ)) or `off`.
-fn parse_nbest_gate(text: &str) -> Result<Option<NbestGate>, String> {
+fn parse_nbest_gate(text: &str) -> Result<Option<NbestAgreement>, String> {
     if text == "off" {
         return Ok(None);
     }
     let gate = parse_gate(&format!("{text}:0"))
         .map_err(|_| "expected `off` or D:C with D ≥ 0 (e.g. 8:0.6, inf:0.7)".to_string())?;
-    Ok(gate.map(|g| NbestGate {
+    Ok(gate.map(|g| NbestAgreement {
         ratio_below: g.ratio_below,
         min_confidence: g.min_gamma,
     }))
 }
 
-fn nbest_gate_text(gate: Option<NbestGate>) -> String {
+fn nbest_gate_text(gate: Option<NbestAgreement>) -> String {
     gate.map_or("off".into(), |g| {
         format!("{}:{}", bound_text(g.ratio_below), g.min_confidence)
     })
@@ -431,7 +431,7 @@ fn print_verified_sweep(points: &[VerifiedPoint], params: &ConfidenceParams) {
     let row = |rank: String, p: &VerifiedPoint| {
         sayln!(
             "  {rank:>6}  {}  right and accepted {}/{}, rejected {}/{}, criterion {:.3}",
-            check_text(p.ratio_threshold, &p.check),
+            check_text(p.ratio_threshold, &p.agreement),
             p.right,
             p.total,
             p.rejected,
@@ -439,15 +439,16 @@ fn print_verified_sweep(points: &[VerifiedPoint], params: &ConfidenceParams) {
             p.criterion()
         );
     };
-    let given =
-        |p: &VerifiedPoint| p.ratio_threshold == params.ratio_threshold && p.check == params.check;
-    let plain = |p: &VerifiedPoint| p.check == SpottedCheck::OFF;
+    let given = |p: &VerifiedPoint| {
+        p.ratio_threshold == params.ratio_threshold && p.agreement == params.agreement
+    };
+    let plain = |p: &VerifiedPoint| p.agreement == VerifiedAgreement::OFF;
     print_ranked("verified rule", points, 20, row, &[&given, &plain]);
 }
 
 /// The best settings of the 1-best rule over `report`, and where the given one stands.
 fn print_sweep(report: &Report, params: &ConfidenceParams) {
-    let points = sweep_one_best(report, params.accept);
+    let points = sweep_one_best(report, params.min_confidence);
     let row = |rank: String, p: &OneBestPoint| {
         let o = &p.params;
         sayln!(
@@ -530,7 +531,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
         items.retain(|i| i.speaker.contains(s.as_str()));
     }
     let params = ConfidenceParams {
-        accept: args.accept,
+        min_confidence: args.accept,
         temperature: args.temperature,
         ratio_threshold: args.ratio_threshold,
         one_best: OneBestParams {
@@ -540,7 +541,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
             max_no_speech: args.max_no_speech,
             matching: Matching::new(args.insertion_cost, args.outside_cost),
         },
-        check: SpottedCheck {
+        agreement: VerifiedAgreement {
             agree: parse_gate(&args.agree).map_err(|e| anyhow::anyhow!("--agree: {e}"))?,
             nbest_agree: parse_nbest_gate(&args.nbest_agree)
                 .map_err(|e| anyhow::anyhow!("--nbest-agree: {e}"))?,
@@ -598,7 +599,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
             let operating = if *w == Which::Paper {
                 REJECT_BELOW
             } else {
-                params.accept
+                params.min_confidence
             };
             let p = roc::at(c, operating);
             let best = c
@@ -635,7 +636,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
                 let op = if *w == Which::Paper {
                     REJECT_BELOW
                 } else {
-                    params.accept
+                    params.min_confidence
                 };
                 (w.name().to_string(), c.clone(), op)
             })

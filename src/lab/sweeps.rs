@@ -8,8 +8,8 @@ use super::speech_eval::{criterion, evaluate, Report};
 use crate::advice::Label;
 use crate::speech::manifest::Item;
 use crate::speech::{
-    ConfidenceParams, Costs, Gate, Matching, NbestGate, OneBestParams, SpeechChannel, SpeechResult,
-    SpottedCheck,
+    ConfidenceParams, Costs, Matching, NbestAgreement, OneBestAgreement, OneBestParams,
+    SpeechChannel, SpeechResult, VerifiedAgreement,
 };
 
 /// One setting of the 1-best rule and what it gives over a report's results.
@@ -169,7 +169,7 @@ pub fn sweep_matching(
                     min_margin: m,
                     ..one_best
                 };
-                points.push(one_best_point(&report, p, params.accept));
+                points.push(one_best_point(&report, p, params.min_confidence));
             }
         }
     }
@@ -182,7 +182,7 @@ pub fn sweep_matching(
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct VerifiedPoint {
     pub ratio_threshold: f64,
-    pub check: SpottedCheck,
+    pub agreement: VerifiedAgreement,
     /// Commands right and accepted, of `total`.
     pub right: usize,
     pub total: usize,
@@ -199,9 +199,9 @@ impl VerifiedPoint {
 }
 
 /// The verified rule's settings the product's was chosen from: θρ × the free 1-best's
-/// agreement gate × the N-best rule's agreement gate ([`SpottedCheck`]), each from off; θρ's
+/// agreement gate × the N-best rule's agreement gate ([`VerifiedAgreement`]), each from off; θρ's
 /// alone first.
-pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
+pub fn verified_grid() -> Vec<(f64, VerifiedAgreement)> {
     let thetas = [
         -0.45, -2.0, -1.5, -1.0, -0.75, -0.25, 0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0,
     ];
@@ -211,7 +211,7 @@ pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
             let ratio_below = Some(ratio_below).filter(|d: &f64| d.is_finite());
             for &min_gamma in gammas {
                 for &min_margin in margins {
-                    g.push(Some(Gate {
+                    g.push(Some(OneBestAgreement {
                         ratio_below,
                         min_gamma,
                         min_margin,
@@ -238,7 +238,7 @@ pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
         Some(0.0),
     ] {
         for min_confidence in [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8] {
-            nbest_agrees.push(Some(NbestGate {
+            nbest_agrees.push(Some(NbestAgreement {
                 ratio_below,
                 min_confidence,
             }));
@@ -248,7 +248,7 @@ pub fn verified_grid() -> Vec<(f64, SpottedCheck)> {
     for &agree in &agrees {
         for &nbest_agree in &nbest_agrees {
             for &theta in &thetas {
-                grid.push((theta, SpottedCheck { agree, nbest_agree }));
+                grid.push((theta, VerifiedAgreement { agree, nbest_agree }));
             }
         }
     }
@@ -263,16 +263,16 @@ pub fn verified_point(
     report: &Report,
     params: &ConfidenceParams,
     theta: f64,
-    check: SpottedCheck,
+    agreement: VerifiedAgreement,
 ) -> VerifiedPoint {
     let p = ConfidenceParams {
         ratio_threshold: theta,
-        check,
+        agreement,
         ..*params
     };
     let mut point = VerifiedPoint {
         ratio_threshold: theta,
-        check,
+        agreement,
         right: 0,
         total: 0,
         rejected: 0,
@@ -282,7 +282,7 @@ pub fn verified_point(
         r.verdict
             .as_deref()
             .and_then(|v| v.decision_under(&p))
-            .map(|(l, c)| (l, c >= p.accept))
+            .map(|(l, c)| (l, c >= p.min_confidence))
     });
     point
 }
@@ -300,7 +300,7 @@ pub fn sweep_verified(report: &Report, params: &ConfidenceParams) -> Vec<Verifie
         b.criterion()
             .total_cmp(&a.criterion())
             .then(b.rejected.cmp(&a.rejected))
-            .then(a.check.pieces().cmp(&b.check.pieces()))
+            .then(a.agreement.pieces().cmp(&b.agreement.pieces()))
             .then(
                 (a.ratio_threshold - base)
                     .abs()
@@ -327,7 +327,10 @@ pub fn sweep_nbest_costs(
         });
         let report = evaluate(channel, items);
         let (right, total, rejected, ood) = count(&report, |r| {
-            Some((r.nbest_label, r.nbest_confidence.value() >= params.accept))
+            Some((
+                r.nbest_label,
+                r.nbest_confidence.value() >= params.min_confidence,
+            ))
         });
         rows.push((m.costs, right, total, rejected, ood));
     }

@@ -150,7 +150,7 @@ pub fn nbest_rule(e: &Evidence, params: &ConfidenceParams) -> Decision {
         label,
         confidence,
         scores: c,
-        accepted: confidence.value() >= params.accept,
+        accepted: confidence.value() >= params.min_confidence,
     }
 }
 
@@ -163,7 +163,7 @@ pub fn one_best_rule(e: &Evidence, params: &ConfidenceParams) -> Decision {
         label: one_best.label,
         confidence,
         scores: one_best.scores(&gammas, p),
-        accepted: confidence.value() >= params.accept,
+        accepted: confidence.value() >= params.min_confidence,
     }
 }
 
@@ -177,7 +177,7 @@ pub fn verified_rule(e: &Evidence, verdict: &Verdict, params: &ConfidenceParams)
                 label,
                 confidence,
                 scores: verdict.scores,
-                accepted: confidence.value() >= params.accept,
+                accepted: confidence.value() >= params.min_confidence,
             }
         }
         None => Decision {

@@ -36,8 +36,8 @@ use crate::error::InputError;
 
 pub use audio::Audio;
 pub use confidence::{
-    ConfidenceParams, ConfidenceRule, Gate, Matching, NbestGate, OneBestEvidence, OneBestParams,
-    SpottedCheck, Verdict,
+    ConfidenceParams, ConfidenceRule, Matching, NbestAgreement, OneBestAgreement, OneBestEvidence,
+    OneBestParams, Verdict, VerifiedAgreement,
 };
 pub use docks::{Costs, Docks, DocksMatch, HypothesisMatch};
 pub use evidence::{Decision, Evidence};

@@ -102,7 +102,7 @@ fn a_command_word_deep_in_the_list_of_unrelated_speech_is_rejected() {
     let mut product = SpeechChannel::with_recognizer(Box::new(Scored(heard)), lexicon());
     let r = product.recognize_audio(&audio).unwrap();
     assert!(!r.accepted, "{r:?}");
-    assert!(r.confidence.value() < ConfidenceParams::default().accept);
+    assert!(r.confidence.value() < ConfidenceParams::default().min_confidence);
     assert_eq!(r.advice(), None);
     assert_eq!(r.recognition().label, Label::Still);
     assert_eq!(r.recognition().scores, [0.0; 8]);

@@ -20,7 +20,7 @@ mod verified;
 use serde::{Deserialize, Serialize};
 
 pub use one_best::{Matching, OneBestEvidence, OneBestParams};
-pub use verified::{Gate, NbestGate, SpottedCheck, Verdict};
+pub use verified::{NbestAgreement, OneBestAgreement, Verdict, VerifiedAgreement};
 
 use super::docks::Costs;
 use super::recognizer::Hypothesis;
@@ -54,7 +54,7 @@ pub struct ConfidenceParams {
     /// ρ: the weight ratio of consecutive hypotheses when the list has no scores.
     pub rank_decay: f64,
     /// Utterances whose confidence is below this are rejected (no advice).
-    pub accept: f64,
+    pub min_confidence: f64,
     /// θρ: the per-frame log-likelihood ratio (decoder log units) at which the verified
     /// confidence is ½, the acceptance threshold's default. Chosen on the whole tuning set
     /// (`recordings/speech/tune-all.tsv`, eleven voices): the most commands right and accepted
@@ -71,8 +71,8 @@ pub struct ConfidenceParams {
     /// The 1-best rule's thresholds.
     pub one_best: OneBestParams,
     /// The verified rule's second piece of evidence: the open vocabulary's 1-best, spotted
-    /// against the templates under the 1-best rule's matching ([`SpottedCheck`]).
-    pub check: SpottedCheck,
+    /// against the templates under the 1-best rule's matching ([`VerifiedAgreement`]).
+    pub agreement: VerifiedAgreement,
     /// The N-best rule's edit costs for every hypothesis's γ (the paper's Levenshtein
     /// distance, or spotting costs).
     pub nbest_costs: Costs,
@@ -87,12 +87,12 @@ impl Default for ConfidenceParams {
         ConfidenceParams {
             temperature: 400.0,
             rank_decay: 0.5,
-            accept: 0.5,
+            min_confidence: 0.5,
             ratio_threshold: 3.0,
             live_ratio_threshold: 5.75,
             ratio_scale: 4.0,
             one_best: OneBestParams::default(),
-            check: SpottedCheck::default(),
+            agreement: VerifiedAgreement::default(),
             nbest_costs: Costs::quarters(3, 3),
         }
     }

@@ -133,12 +133,12 @@ fn the_verdict_takes_the_grammar_label_and_the_likelihood_ratio() {
 fn the_free_searchs_agreement_accepts_a_grammar_label_the_ratio_alone_rejects() {
     let lex = Lexicon::bundled();
     let p = ConfidenceParams::default();
-    let (agree, list) = (p.check.agree.unwrap(), p.check.nbest_agree.unwrap());
+    let (agree, list) = (p.agreement.agree.unwrap(), p.agreement.nbest_agree.unwrap());
     // ρ one unit a frame under θρ: rejected on the ratio alone.
     let ratio = p.ratio_threshold - 1.0;
     let d = domain(&[("go left", -4000.0)], -3000.0 + 100.0 * ratio, -3000.0);
     let off = ConfidenceParams {
-        check: SpottedCheck::OFF,
+        agreement: VerifiedAgreement::OFF,
         ..p
     };
     let plain = Verdict::new(&d, lex, &off);

@@ -14,13 +14,13 @@ use crate::speech::recognizer::{DomainDecode, Hypothesis};
 /// these thresholds must accept it, and ρ must be at most `ratio_below` under θρ
 /// (`None`: no bound on ρ).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Gate {
+pub struct OneBestAgreement {
     pub ratio_below: Option<f64>,
     pub min_gamma: f64,
     pub min_margin: f64,
 }
 
-impl Gate {
+impl OneBestAgreement {
     /// c = min(σ((ρ − (θρ − d))/S), the 1-best rule's confidence of `free` at these
     /// thresholds).
     fn confidence(&self, ratio: f64, free: &OneBestEvidence, params: &ConfidenceParams) -> f64 {
@@ -40,36 +40,36 @@ impl Gate {
 /// templates, [`Matching::evidence`]) and N-best list next to the likelihood ratio ρ
 /// (docs/speech.md).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SpottedCheck {
+pub struct VerifiedAgreement {
     /// Agreement: when the free 1-best's class is the grammar's, the 1-best rule accepting
     /// it (with ρ not too low) accepts the grammar's label even when ρ < θρ.
-    pub agree: Option<Gate>,
+    pub agree: Option<OneBestAgreement>,
     /// Agreement of the N-best rule: its label the grammar's with c(λ) ≥ the gate's
     /// threshold (and ρ not too low) accepts the grammar's label even when ρ < θρ.
     #[serde(default)]
-    pub nbest_agree: Option<NbestGate>,
+    pub nbest_agree: Option<NbestAgreement>,
 }
 
 /// The N-best rule's agreement: c(λ) at least `min_confidence`, ρ at least θρ − `ratio_below`
 /// (`None`: no bound on ρ).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct NbestGate {
+pub struct NbestAgreement {
     pub ratio_below: Option<f64>,
     pub min_confidence: f64,
 }
 
-impl Default for SpottedCheck {
+impl Default for VerifiedAgreement {
     fn default() -> Self {
         // Chosen with θρ on the whole tuning set (`speech-eval --manifest
         // recordings/speech/tune-all.tsv --sweep-verified`, docs/speech.md): 205/266 commands
         // right and accepted, 54/60 unrelated rejected (θρ = −0.45 alone: 221 and 48).
-        SpottedCheck {
-            agree: Some(Gate {
+        VerifiedAgreement {
+            agree: Some(OneBestAgreement {
                 ratio_below: Some(4.0),
                 min_gamma: 0.5,
                 min_margin: 0.1,
             }),
-            nbest_agree: Some(NbestGate {
+            nbest_agree: Some(NbestAgreement {
                 ratio_below: Some(2.0),
                 min_confidence: 0.4,
             }),
@@ -77,9 +77,9 @@ impl Default for SpottedCheck {
     }
 }
 
-impl SpottedCheck {
+impl VerifiedAgreement {
     /// The check that leaves the likelihood ratio alone.
-    pub const OFF: SpottedCheck = SpottedCheck {
+    pub const OFF: VerifiedAgreement = VerifiedAgreement {
         agree: None,
         nbest_agree: None,
     };
@@ -182,7 +182,7 @@ impl Verdict {
     }
 
     /// The same verdict with the open vocabulary's 1-best spotted against the templates
-    /// (`free`) as second evidence ([`SpottedCheck`]). The N-best rule's label and c(l) are
+    /// (`free`) as second evidence ([`VerifiedAgreement`]). The N-best rule's label and c(l) are
     /// `nbest`.
     pub fn checked(
         mut self,
@@ -199,7 +199,7 @@ impl Verdict {
     /// The grammar's label with c = σ((ρ − θρ)/S), or 0 when a sentence of another class
     /// has a better lattice score than the decoder's best (negative margin: the search is
     /// not sure of the class); then the agreement of the spotted 1-best and of the N-best
-    /// rule ([`SpottedCheck`], each only when set). Another class's score is c weighed down
+    /// rule ([`VerifiedAgreement`], each only when set). Another class's score is c weighed down
     /// by how far its best sentence's path score s_l is behind (exp((s_l − s_1)/T), as in
     /// the N-best weights).
     fn decide(&mut self, p: &ConfidenceParams) {
@@ -210,21 +210,21 @@ impl Verdict {
 
     /// The class and confidence under other parameters ([`Verdict::decide`]).
     pub fn decision_under(&self, p: &ConfidenceParams) -> Option<(Label, f64)> {
-        let check = &p.check;
+        let agreement = &p.agreement;
         let mut c = match (self.label, self.margin) {
             (None, _) => 0.0,
             (Some(_), Some(m)) if m < 0.0 => 0.0,
             (Some(_), _) => logistic((self.ratio - p.ratio_threshold) / p.ratio_scale),
         };
         let free = self.free.as_ref();
-        if let (Some(gate), Some((support, true))) = (check.nbest_agree, self.nbest_support) {
+        if let (Some(gate), Some((support, true))) = (agreement.nbest_agree, self.nbest_support) {
             let by_ratio = gate.ratio_below.map_or(1.0, |below| {
                 logistic((self.ratio - (p.ratio_threshold - below)) / p.ratio_scale)
             });
             let by_list = logistic((support - gate.min_confidence) / ONE_BEST_SCALES[0]);
             c = c.max(by_ratio.min(by_list));
         }
-        if let (Some(gate), Some(f), Some(l)) = (check.agree, free, self.label) {
+        if let (Some(gate), Some(f), Some(l)) = (agreement.agree, free, self.label) {
             if f.label == l {
                 c = c.max(gate.confidence(self.ratio, f, p));
             }
