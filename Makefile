@@ -13,7 +13,10 @@ build: setup
 run: setup
 	$(CARGO) run --release -- train
 
-## Everything CI checks.
+## Everything CI checks. Built without incremental caches, which a clean clone has no use for
+## (about a minute less on 2 cores); `cargo test` keeps them for the edit-test loop, so switching
+## between the two rebuilds the project's own crate once (not its dependencies).
+test: export CARGO_INCREMENTAL = 0
 test: setup
 	$(CARGO) fmt --check
 	$(CARGO) clippy --all-targets -- -D warnings
