@@ -455,6 +455,18 @@ fn nothing_is_lost_and_every_message_is_true() {
         .assert()
         .success()
         .stdout(predicate::str::contains("bom.csv"));
+    // So is a script saved by an editor that writes one: it runs and its expectation holds
+    // (a mark left in would be a TOML syntax error at line 1).
+    let script = d.join("bom.toml");
+    let text = "seed = 1\n[[do]]\nadvise = \"abort\"\n[[do]]\nstep = 1\nexpect = { outcome = \"failure\" }\n";
+    std::fs::write(&script, format!("\u{feff}{text}")).unwrap();
+    apprentice()
+        .arg("script")
+        .arg(&script)
+        .arg("--out")
+        .arg(d)
+        .assert()
+        .success();
 }
 
 /// Class 3: non-physical numbers are refused where they enter, and an empty manifest is not a

@@ -947,7 +947,7 @@ pub const UNENDED_EPISODES: u32 = 1_000_000;
 /// What a journal says of its own length, read before any of its events is executed: the
 /// episodes its check lines and end line record.
 #[derive(Debug, Default)]
-struct Claims {
+pub(crate) struct Claims {
     /// Episodes recorded as ended (by the last check line or the end line).
     episodes: u32,
     ended: bool,
@@ -958,18 +958,31 @@ impl Claims {
         let mut r = JournalReader::open(path)?;
         let mut c = Claims::default();
         while let Some((_, line)) = r.next_line()? {
-            match line {
-                Line::Check(k) if k.count > 0 => {
-                    c.episodes = c.episodes.max(k.last().saturating_add(1))
-                }
-                Line::End(e) => {
-                    c.episodes = c.episodes.max(e.episodes);
-                    c.ended = true;
-                }
-                _ => {}
-            }
+            c.add(&line);
         }
         Ok(c)
+    }
+
+    /// The claims of a journal already read.
+    pub(crate) fn of<'a>(lines: impl IntoIterator<Item = &'a Line>) -> Claims {
+        let mut c = Claims::default();
+        for line in lines {
+            c.add(line);
+        }
+        c
+    }
+
+    fn add(&mut self, line: &Line) {
+        match line {
+            Line::Check(k) if k.count > 0 => {
+                self.episodes = self.episodes.max(k.last().saturating_add(1))
+            }
+            Line::End(e) => {
+                self.episodes = self.episodes.max(e.episodes);
+                self.ended = true;
+            }
+            _ => {}
+        }
     }
 
     /// The most episodes the replay may reach.
@@ -982,7 +995,7 @@ impl Claims {
 
     /// Refuses a run or a steps line that would go past [`Claims::limit`] (a step count at
     /// most `max_steps` an episode, as the world truncates it), before it is executed.
-    fn check(
+    pub(crate) fn check(
         &self,
         path: &Path,
         line: usize,
@@ -1035,6 +1048,28 @@ pub fn load_path(dir: &Path, named: &Path) -> Option<PathBuf> {
     match inside {
         true => Some(dir.join(named)),
         false => named.file_name().map(|n| dir.join(n)),
+    }
+}
+
+/// The file a replayed `load` of `named` reads: inside `q_dir` ([`load_path`]) and holding the
+/// Q-table whose hash the journal `recorded` as loaded; else why it is not read.
+pub(crate) fn verified_load(
+    q_dir: &Path,
+    named: &Path,
+    recorded: Option<&Record>,
+) -> Result<PathBuf, String> {
+    let Some(Record::Loaded { q_hash, .. }) = recorded else {
+        return Err("the journal records no table loaded".to_string());
+    };
+    let file = load_path(q_dir, named).ok_or("no file name")?;
+    match crate::learn::QTable::load(&file) {
+        Ok(q) if q.hash() == *q_hash => Ok(file),
+        Ok(q) => Err(format!(
+            "{} has Q-table {}, the journal loaded {q_hash}",
+            file.display(),
+            q.hash()
+        )),
+        Err(e) => Err(e.to_string()),
     }
 }
 
@@ -1102,22 +1137,7 @@ pub fn replay_showing(
                     )) => Some(r),
                     _ => None,
                 };
-                let file = load_path(&q_dir, &named);
-                let verdict = match (&recorded, &file) {
-                    (Some(Record::Loaded { q_hash, .. }), Some(file)) => {
-                        match crate::learn::QTable::load(file) {
-                            Ok(q) if q.hash() == *q_hash => Ok(file.clone()),
-                            Ok(q) => Err(format!(
-                                "{} has Q-table {}, the journal loaded {q_hash}",
-                                file.display(),
-                                q.hash()
-                            )),
-                            Err(e) => Err(e.to_string()),
-                        }
-                    }
-                    (Some(Record::Loaded { .. }), None) => Err("no file name".to_string()),
-                    _ => Err("the journal records no table loaded".to_string()),
-                };
+                let verdict = verified_load(&q_dir, &named, recorded.as_ref());
                 match (verdict, recorded) {
                     (Ok(file), _) => engine.handle(Event::Load { path: file }, &mut |r| {
                         rep.on_record(match r {
@@ -1155,13 +1175,25 @@ pub fn replay_showing(
             Line::Event(event) => {
                 rep.report.events += 1;
                 rep.format_2 = rep.reader.format_2_evidence().cloned();
-                engine.handle(event, &mut |r| rep.on_record(r));
+                let mut ended = engine.episodes();
+                engine.handle(event, &mut |r| {
+                    // A long `run_episodes` line moves the progress an episode at a time.
+                    if matches!(r, Record::EpisodeEnd { .. }) {
+                        ended += 1;
+                        progress(ended, claims.episodes);
+                    }
+                    rep.on_record(r)
+                });
                 rep.format_2 = None;
             }
             Line::Steps(count) => {
                 rep.report.events += 1;
                 for _ in 0..count {
+                    let before = engine.episodes();
                     engine.handle(Event::Step, &mut |r| rep.on_record(r));
+                    if engine.episodes() != before {
+                        progress(engine.episodes(), claims.episodes);
+                    }
                 }
             }
             Line::StepRecords(on) => rep.step_records = on,

@@ -277,6 +277,37 @@ mod tests {
     }
 
     #[test]
+    fn replay_progress_moves_an_episode_at_a_time_inside_one_long_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        let mut s = Session::new(3, Params::default(), Some(&path)).unwrap();
+        s.handle(Event::RunEpisodes { count: 40 }).unwrap();
+        for _ in 0..120 {
+            s.handle(Event::Step).unwrap();
+        }
+        s.finish().unwrap();
+        let mut seen = Vec::new();
+        let report = crate::engine::journal::replay_showing(
+            &path,
+            &Default::default(),
+            &mut |done, total| seen.push((done, total)),
+        )
+        .unwrap();
+        assert!(report.reproduced(), "{report:?}");
+        let total = report.episodes;
+        assert!(total > 40, "{report:?}");
+        // Every episode of the one `run_episodes 40` line is shown as it ends, and so is
+        // every episode ended inside the steps line.
+        for e in 1..=total {
+            assert!(
+                seen.contains(&(e, total)),
+                "episode {e} not shown: {seen:?}"
+            );
+        }
+        assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "{seen:?}");
+    }
+
+    #[test]
     fn step_records_can_be_switched_during_a_session() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.jsonl");

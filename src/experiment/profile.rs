@@ -116,7 +116,7 @@ fn line_of(text: &str, offset: usize) -> usize {
 
 /// Reads a trainer profile into a condition named `profile:NAME`, its pools from `pools`.
 pub fn load(path: &Path, pools: &Pools) -> Result<Condition, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+    let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
     let f: File = toml::from_str(&text).map_err(|e| {
         let msg = e.message().to_string();
         match e.span() {

@@ -176,7 +176,7 @@ impl FusionNeuron {
 
     /// Loads a neuron saved by [`FusionNeuron::save`]; a bad file is an [`InputError`].
     pub fn load(path: &Path) -> Result<FusionNeuron, FusionError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+        let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
         Ok(FusionNeuron::from_json(path, &text)?)
     }
 

@@ -39,7 +39,7 @@ pub enum Format {
 
 /// Reads a skeleton file of any supported format, recognised from its content.
 pub fn read_skeleton(path: &Path) -> Result<Recording, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+    let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
     parse_skeleton(path, &text)
 }
 

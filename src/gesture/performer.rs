@@ -118,7 +118,7 @@ impl Performers {
 
     /// Reads a profiles file: one TOML table per trainer, `[trainer.NAME]`.
     pub fn load(path: &Path) -> Result<Performers, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+        let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
         Self::parse(path, &text)
     }
 

@@ -107,7 +107,7 @@ impl QTable {
     }
 
     pub fn load(path: &Path) -> Result<QTable, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+        let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
         QTable::from_json(path, &text)
     }
 

@@ -215,7 +215,7 @@ impl Lexicon {
 
     /// Command sentences from a file, with the bundled dictionary.
     pub fn from_commands_file(path: &Path) -> Result<Lexicon, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+        let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
         Ok(Lexicon::with_commands(parse_commands(&text, path)?, path))
     }
 

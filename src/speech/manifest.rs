@@ -57,7 +57,7 @@ pub(crate) fn read_tsv(
     path: &Path,
     header: &[&str],
 ) -> Result<Vec<(usize, Vec<String>)>, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+    let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
     let mut rows = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let f: Vec<&str> = line.split('\t').collect();
@@ -100,4 +100,24 @@ pub fn by_label(items: &[Item]) -> BTreeMap<Label, Vec<&Item>> {
         }
     }
     map
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_manifest_saved_by_a_spreadsheet_reads_like_any_other() {
+        let dir = tempfile::tempdir().unwrap();
+        let plain = "file\tspeaker\tlabel\ttext\na.wav\tkal\tget\tpick it up\n";
+        let p = dir.path().join("plain.tsv");
+        std::fs::write(&p, plain).unwrap();
+        // The byte-order mark and the line ends a spreadsheet program writes.
+        let q = dir.path().join("saved.tsv");
+        let saved = format!("\u{feff}{}", plain.replace('\n', "\r\n"));
+        std::fs::write(&q, saved).unwrap();
+        let (a, b) = (read_manifest(&p).unwrap(), read_manifest(&q).unwrap());
+        assert_eq!(a, b);
+        assert_eq!(a[0].label, Some(Label::GET));
+    }
 }

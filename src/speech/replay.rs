@@ -41,7 +41,7 @@ pub fn sidecar_path(wav: &Path) -> PathBuf {
 /// Reads the sidecar of a recording; missing or malformed files are an [`InputError`].
 pub fn read_sidecar(wav: &Path) -> Result<Sidecar, InputError> {
     let path = sidecar_path(wav);
-    let text = std::fs::read_to_string(&path).map_err(|e| {
+    let text = crate::io::read_text(&path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound {
             InputError::new(
                 &path,

@@ -12,7 +12,7 @@ use super::msg::{ChannelUpdate, Snapshot, ToReplayer, Update};
 use super::threads::hypothesis_matches;
 use super::worker::catch;
 use crate::advice::{Advice, Modality};
-use crate::engine::journal::{self, Journal, Line};
+use crate::engine::journal::{self, Claims, Journal, Line};
 use crate::engine::{Engine, Event, Params, Record};
 use crate::evidence::{Evidence, GestureEvidence};
 use crate::gesture::WindowOutput;
@@ -25,7 +25,7 @@ impl Replayer {
     /// Reads the journal and starts replaying it, paused at its start.
     pub fn start(path: &Path, updates: Sender<Update>) -> anyhow::Result<Sender<ToReplayer>> {
         let j = Journal::read(path)?;
-        let events = Events::of(j.lines.into_iter().map(|(_, l)| l));
+        let events = Events::of(j.lines);
         let engine = Engine::new(j.header.seed, j.header.params).map_err(|e| {
             crate::error::InputError::at_line(path, 1, format!("field params: {e}"))
         })?;
@@ -57,52 +57,83 @@ impl Replayer {
     }
 }
 
-/// The events of a journal in order, runs of steps kept as counts.
+/// The events of a journal in order, runs of steps kept as counts, each item with its line.
 struct Events {
     /// (events before this item, the item).
     items: Vec<(usize, Item)>,
     len: usize,
+    /// The episodes the journal claims, which no run or steps line may go past.
+    claims: Claims,
 }
 
 enum Item {
-    One(Event),
-    Steps(usize),
+    One {
+        event: Event,
+        line: usize,
+    },
+    /// A load with the record the journal wrote for it (the hash of the table it loaded).
+    Load {
+        named: PathBuf,
+        recorded: Option<Record>,
+    },
+    /// A `steps` line (with its line, checked against the claims), or single step events.
+    Steps {
+        count: usize,
+        line: Option<(usize, u64)>,
+    },
 }
 
 impl Events {
-    fn of(lines: impl Iterator<Item = Line>) -> Events {
-        let mut items = Vec::new();
+    fn of(lines: Vec<(usize, Line)>) -> Events {
+        let claims = Claims::of(lines.iter().map(|(_, l)| l));
+        let mut items: Vec<(usize, Item)> = Vec::new();
         let mut len = 0;
-        for line in lines {
+        for (n, line) in lines {
             let item = match line {
-                Line::Event(Event::Step) => Item::Steps(1),
-                Line::Steps(n) => Item::Steps(usize::try_from(n).unwrap_or(usize::MAX)),
-                Line::Event(e) => Item::One(e),
+                Line::Event(Event::Step) => Item::Steps {
+                    count: 1,
+                    line: None,
+                },
+                Line::Steps(k) => Item::Steps {
+                    count: usize::try_from(k).unwrap_or(usize::MAX),
+                    line: Some((n, k)),
+                },
+                Line::Event(Event::Load { path }) => Item::Load {
+                    named: path,
+                    recorded: None,
+                },
+                Line::Event(event) => Item::One { event, line: n },
+                Line::Record(r @ (Record::Loaded { .. } | Record::Rejected { .. })) => {
+                    if let Some((_, Item::Load { recorded, .. })) = items.last_mut() {
+                        recorded.get_or_insert(r);
+                    }
+                    continue;
+                }
                 _ => continue,
             };
-            let n = match &item {
-                Item::One(_) => 1,
-                Item::Steps(n) => *n,
+            let k = match &item {
+                Item::Steps { count, .. } => *count,
+                _ => 1,
             };
             match (items.last_mut(), &item) {
-                (Some((_, Item::Steps(run))), Item::Steps(k)) => *run += k,
+                (Some((_, Item::Steps { count, line: None })), Item::Steps { line: None, .. }) => {
+                    *count += 1
+                }
                 _ => items.push((len, item)),
             }
-            len += n;
+            len = len.saturating_add(k);
         }
-        Events { items, len }
+        Events { items, len, claims }
     }
 
-    /// The event at position `i`.
-    fn get(&self, i: usize) -> Option<Event> {
+    /// The item holding position `i`, and whether `i` is its first event.
+    fn get(&self, i: usize) -> Option<(&Item, bool)> {
         if i >= self.len {
             return None;
         }
         let k = self.items.partition_point(|(start, _)| *start <= i) - 1;
-        Some(match &self.items[k].1 {
-            Item::One(e) => e.clone(),
-            Item::Steps(_) => Event::Step,
-        })
+        let (start, item) = &self.items[k];
+        Some((item, *start == i))
     }
 }
 
@@ -171,10 +202,43 @@ impl Replay {
         }
     }
 
-    /// Carries out the next event; with `show`, its evidence goes to the channel panels.
+    /// Carries out the next event; with `show`, its evidence goes to the channel panels. A run
+    /// or steps line that would go past the episodes the journal claims is not carried out: the
+    /// replay ends there, with `apprentice replay`'s verdict naming the line.
     fn step(&mut self, show: bool) -> Vec<Record> {
-        let Some(event) = self.events.get(self.next) else {
+        let Some((item, first)) = self.events.get(self.next) else {
             return Vec::new();
+        };
+        let claim = match item {
+            Item::One {
+                event: event @ Event::RunEpisodes { .. },
+                line,
+            } => Some((*line, Line::Event(event.clone()))),
+            Item::Steps {
+                line: Some((line, k)),
+                ..
+            } if first => Some((*line, Line::Steps(*k))),
+            _ => None,
+        };
+        if let Some((line, what)) = claim {
+            if self
+                .events
+                .claims
+                .check(&self.path, line, &self.engine, &what)
+                .is_err()
+            {
+                self.next = self.events.len;
+                return Vec::new();
+            }
+        }
+        let event = match item {
+            Item::One { event, .. } => event.clone(),
+            Item::Steps { .. } => Event::Step,
+            Item::Load { named, recorded } => {
+                let (named, recorded) = (named.clone(), recorded.clone());
+                self.next += 1;
+                return self.load(named, recorded);
+            }
         };
         self.next += 1;
         if show {
@@ -192,28 +256,38 @@ impl Replay {
                 path,
                 q_hash: self.engine.learner().q.hash(),
             }],
-            // Loads read only inside the journal's folder (as in `apprentice replay`).
-            Event::Load { path: named } => {
-                let dir = self.path.parent().unwrap_or(Path::new("."));
-                match crate::engine::journal::load_path(dir, &named) {
-                    Some(file) => self
-                        .engine
-                        .apply(Event::Load { path: file })
-                        .into_iter()
-                        .map(|r| match r {
-                            Record::Loaded { q_hash, .. } => Record::Loaded {
-                                path: named.clone(),
-                                q_hash,
-                            },
-                            other => other,
-                        })
-                        .collect(),
-                    None => vec![Record::Rejected {
-                        reason: format!("{}: not read in a replay", named.display()),
-                    }],
-                }
-            }
             e => self.engine.apply(e),
+        }
+    }
+
+    /// A load, as `apprentice replay` does it: only inside the journal's folder, and only the
+    /// table whose hash the journal recorded; else the journal's own record is shown with why
+    /// the table was not read.
+    fn load(&mut self, named: PathBuf, recorded: Option<Record>) -> Vec<Record> {
+        let dir = match self.path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        match journal::verified_load(dir, &named, recorded.as_ref()) {
+            Ok(file) => self
+                .engine
+                .apply(Event::Load { path: file })
+                .into_iter()
+                .map(|r| match r {
+                    Record::Loaded { q_hash, .. } => Record::Loaded {
+                        path: named.clone(),
+                        q_hash,
+                    },
+                    other => other,
+                })
+                .collect(),
+            Err(why) => {
+                let mut shown = vec![Record::Rejected {
+                    reason: format!("load of {} not replayed: {why}", named.display()),
+                }];
+                shown.extend(recorded.filter(|r| matches!(r, Record::Rejected { .. })));
+                shown
+            }
         }
     }
 
@@ -827,5 +901,112 @@ mod tests {
         };
         assert_eq!(snap.episodes, engine.episodes() - 1);
         r.send(ToReplayer::Quit).unwrap();
+    }
+
+    /// The records a replay in the screen shows while it seeks to the end, and its verdict.
+    fn replayed_to_the_end(path: &Path) -> (Vec<Record>, String, bool) {
+        let (tx, rx) = crossbeam_channel::unbounded();
+        let r = Replayer::start(path, tx).unwrap();
+        recv_until(&rx, |u| matches!(u, Update::Snapshot(_)));
+        r.send(ToReplayer::Seek(i32::MAX)).unwrap();
+        let got = recv_until(&rx, |u| matches!(u, Update::Verdict { .. }));
+        r.send(ToReplayer::Quit).unwrap();
+        let mut records = Vec::new();
+        let mut verdict = None;
+        for u in got {
+            match u {
+                Update::Records(r) => records.extend(r),
+                Update::Verdict { text, reproduced } => verdict = Some((text, reproduced)),
+                _ => {}
+            }
+        }
+        let (text, reproduced) = verdict.unwrap();
+        (records, text, reproduced)
+    }
+
+    #[test]
+    fn a_load_replays_in_the_screen_only_with_the_table_the_journal_recorded() {
+        let dir = tempfile::tempdir().unwrap();
+        let (journals, elsewhere) = (dir.path().join("journals"), dir.path().join("elsewhere"));
+        std::fs::create_dir_all(&journals).unwrap();
+        let (path, table) = (journals.join("s.jsonl"), journals.join("q.json"));
+        let named = elsewhere.join("q.json");
+        let mut taught = Session::new(4, Params::default(), None).unwrap();
+        taught.handle(Event::RunEpisodes { count: 5 }).unwrap();
+        taught
+            .handle(Event::Save {
+                path: named.clone(),
+            })
+            .unwrap();
+        std::fs::copy(&named, &table).unwrap();
+        // The session loads a table outside the journal's folder; the replay reads the
+        // folder's q.json instead, and only because it is the same table.
+        let mut s = Session::new(7, Params::default(), Some(&path)).unwrap();
+        s.handle(Event::Load {
+            path: named.clone(),
+        })
+        .unwrap();
+        s.handle(Event::RunEpisodes { count: 2 }).unwrap();
+        s.finish().unwrap();
+        let (records, text, reproduced) = replayed_to_the_end(&path);
+        assert!(reproduced, "{text}");
+        let loaded = taught.engine().learner().q.hash();
+        assert!(
+            records
+                .iter()
+                .any(|r| matches!(r, Record::Loaded { q_hash, .. } if *q_hash == loaded)),
+            "{records:?}"
+        );
+        // Another table put in its place is not read, and the screen says why.
+        let mut other = Session::new(5, Params::default(), None).unwrap();
+        other.handle(Event::RunEpisodes { count: 5 }).unwrap();
+        other
+            .handle(Event::Save {
+                path: table.clone(),
+            })
+            .unwrap();
+        let (records, text, reproduced) = replayed_to_the_end(&path);
+        assert!(!reproduced, "{text}");
+        let why = records.iter().find_map(|r| match r {
+            Record::Rejected { reason } => Some(reason.clone()),
+            _ => None,
+        });
+        let why = why.expect("the skipped load is shown");
+        let skipped = format!("load of {} not replayed", named.display());
+        assert!(why.contains(&skipped), "{why}");
+        assert!(
+            why.contains(&format!("the journal loaded {loaded}")),
+            "{why}"
+        );
+        assert!(
+            !records.iter().any(|r| matches!(r, Record::Loaded { .. })),
+            "{records:?}"
+        );
+    }
+
+    #[test]
+    fn a_run_past_the_journals_episodes_is_refused_in_the_screen_before_it_runs() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.jsonl");
+        let mut s = Session::new(7, Params::default(), Some(&path)).unwrap();
+        s.handle(Event::RunEpisodes { count: 5 }).unwrap();
+        s.finish().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        for claim in [
+            r#"{"steps":1000000000000000000}"#,
+            r#"{"event":{"kind":"run_episodes","count":4294967295}}"#,
+        ] {
+            let mut lines: Vec<&str> = text.lines().collect();
+            lines.insert(1, claim);
+            std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+            // Without the check, this runs for hours (the test would time out).
+            let (_, verdict, reproduced) = replayed_to_the_end(&path);
+            assert!(!reproduced, "{verdict}");
+            assert!(verdict.contains("s.jsonl:2:"), "{verdict}");
+            assert!(
+                verdict.contains("the journal records 5 episodes"),
+                "{verdict}"
+            );
+        }
     }
 }

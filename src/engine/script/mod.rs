@@ -362,7 +362,7 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 impl Script {
     pub fn load(path: &Path) -> Result<Script, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
+        let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
         Script::parse(path, &text)
     }
 
