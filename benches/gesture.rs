@@ -13,7 +13,7 @@ use apprentice::gesture::{GestureModel, Recording, TrainOptions};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
 }
 
 fn read_dir(dir: &str) -> Vec<(PathBuf, Recording)> {

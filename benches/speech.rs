@@ -86,7 +86,7 @@ fn channel_match(c: &mut Criterion) {
 }
 
 fn decode(c: &mut Criterion) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     // "get": 0.83 s of speech in 1.33 s of audio (0.25 s of silence either side), so the
     // figure is, if anything, pessimistic for a 1-second command.
     let audio =
@@ -107,7 +107,7 @@ fn decode(c: &mut Criterion) {
 /// What is left once the trainer stops speaking: the audio was fed to the decoder while it
 /// was spoken (not timed), then the decoder's last pass, the N-best list and DOCKS (timed).
 fn live(c: &mut Criterion) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     let audio =
         read_wav(&root.join("recordings/speech/festival-kal/get-1.wav")).expect("recording");
     // The end-pointer's 0.8 s of silence after speech is part of what the decoder hears.
@@ -138,7 +138,7 @@ fn live(c: &mut Criterion) {
 /// 10 dB SNR: whole, and fed in 20 ms chunks as the microphone path does (≪ 10 ms a second).
 fn denoise(c: &mut Criterion) {
     use apprentice::speech::denoise::{enhance, DenoiseParams, Enhancer};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     let audio = read_wav(&root.join("recordings/speech/tune/festival-kal/go_right-2-white10.wav"))
         .expect("recording");
     let second: Vec<i16> = audio.samples.iter().copied().cycle().take(16_000).collect();
