@@ -1,7 +1,7 @@
 //! Soak: the engine at full speed with a journal, as the screen runs it at its fastest speed
 //! (one step event at a time), for a fixed number of steps. The journal must grow with what the
 //! trainer did and with time (at most one check line a second), not with the steps, and memory
-//! must stay flat.
+//! must stay flat. A test binary of its own: it measures the memory of its process.
 
 use std::time::Instant;
 

@@ -1,7 +1,7 @@
 //! `scripts/whisper-server` as the OpenAI-compatible backend meets it: the real server with a
 //! real Whisper model, on 127.0.0.1. Not part of `cargo test` (the server's environment is
 //! about 800 MB): `make whisper-eval` starts the server and runs these with
-//! `APPRENTICE_WHISPER_URL=http://127.0.0.1:PORT cargo test --test whisper_server -- --ignored`.
+//! `APPRENTICE_WHISPER_URL=http://127.0.0.1:PORT cargo test --test suite whisper_server:: -- --ignored`.
 //! The protocol itself is tested in `cargo test` against the local test server
 //! (src/speech/openai.rs).
 
