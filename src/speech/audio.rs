@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use rubato::{FftFixedIn, Resampler};
+use apprentice_dsp::{ResampleError, Resampler};
 
 use crate::error::InputError;
 
@@ -154,31 +154,27 @@ pub fn resample(input: &[f32], rate: u32) -> Result<Vec<f32>, String> {
     if rate == SAMPLE_RATE || input.is_empty() {
         return Ok(input.to_vec());
     }
-    let mut r = FftFixedIn::<f32>::new(rate as usize, SAMPLE_RATE as usize, 1024, 2, 1)
+    let mut r = Resampler::new(rate as usize, SAMPLE_RATE as usize, 1024, 2)
         .map_err(|e| format!("cannot resample from {rate} Hz: {e}"))?;
-    let err = |e: rubato::ResampleError| format!("resampling failed: {e}");
+    let err = |e: ResampleError| format!("resampling failed: {e}");
     let delay = r.output_delay();
     let expected = (input.len() as u64 * SAMPLE_RATE as u64 / rate as u64) as usize;
     let mut out = Vec::with_capacity(expected + delay + 2048);
     let mut pos = 0;
     while pos + r.input_frames_next() <= input.len() {
         let n = r.input_frames_next();
-        let o = r.process(&[&input[pos..pos + n]], None).map_err(err)?;
-        out.extend_from_slice(&o[0]);
+        out.extend(r.process(&input[pos..pos + n]).map_err(err)?);
         pos += n;
     }
     if pos < input.len() {
-        let o = r
-            .process_partial(Some(&[&input[pos..]]), None)
-            .map_err(err)?;
-        out.extend_from_slice(&o[0]);
+        out.extend(r.process_partial(Some(&input[pos..])).map_err(err)?);
     }
     while out.len() < expected + delay {
-        let o = r.process_partial::<&[f32]>(None, None).map_err(err)?;
-        if o[0].is_empty() {
+        let o = r.process_partial(None).map_err(err)?;
+        if o.is_empty() {
             break;
         }
-        out.extend_from_slice(&o[0]);
+        out.extend(o);
     }
     let end = (delay + expected).min(out.len());
     Ok(out[delay.min(end)..end].to_vec())
@@ -188,7 +184,7 @@ pub fn resample(input: &[f32], rate: u32) -> Result<Vec<f32>, String> {
 /// output is the batch [`resample`]'s up to the filter's rounding: the delay is dropped at
 /// the start and flushed out at the end.
 pub struct StreamResampler {
-    inner: Option<FftFixedIn<f32>>,
+    inner: Option<Resampler>,
     pending: Vec<f32>,
     skip: usize,
     seen: usize,
@@ -199,7 +195,7 @@ pub struct StreamResampler {
 impl StreamResampler {
     pub fn new(rate: u32) -> Result<StreamResampler, String> {
         let inner = (rate != SAMPLE_RATE)
-            .then(|| FftFixedIn::<f32>::new(rate as usize, SAMPLE_RATE as usize, 1024, 2, 1))
+            .then(|| Resampler::new(rate as usize, SAMPLE_RATE as usize, 1024, 2))
             .transpose()
             .map_err(|e| format!("cannot resample from {rate} Hz: {e}"))?;
         let skip = inner.as_ref().map_or(0, |r| r.output_delay());
@@ -233,9 +229,9 @@ impl StreamResampler {
         while pos + r.input_frames_next() <= self.pending.len() {
             let n = r.input_frames_next();
             let o = r
-                .process(&[&self.pending[pos..pos + n]], None)
+                .process(&self.pending[pos..pos + n])
                 .map_err(|e| format!("resampling failed: {e}"))?;
-            chunks.push(o.into_iter().next().unwrap_or_default());
+            chunks.push(o);
             pos += n;
         }
         self.pending.drain(..pos);
@@ -252,27 +248,24 @@ impl StreamResampler {
         let Some(r) = self.inner.as_mut() else {
             return Ok(Vec::new());
         };
-        let err = |e: rubato::ResampleError| format!("resampling failed: {e}");
+        let err = |e: ResampleError| format!("resampling failed: {e}");
         let mut chunks = Vec::new();
         let pending = std::mem::take(&mut self.pending);
         if !pending.is_empty() {
-            chunks.push(
-                r.process_partial(Some(&[&pending[..]]), None)
-                    .map_err(err)?,
-            );
+            chunks.push(r.process_partial(Some(&pending[..])).map_err(err)?);
         }
-        let mut produced: usize = chunks.iter().map(|c| c[0].len()).sum();
+        let mut produced: usize = chunks.iter().map(Vec::len).sum();
         while self.written + produced < expected + self.skip {
-            let o = r.process_partial::<&[f32]>(None, None).map_err(err)?;
-            if o[0].is_empty() {
+            let o = r.process_partial(None).map_err(err)?;
+            if o.is_empty() {
                 break;
             }
-            produced += o[0].len();
+            produced += o.len();
             chunks.push(o);
         }
         let mut out = Vec::new();
         for c in chunks {
-            self.emit(&c[0], &mut out);
+            self.emit(&c, &mut out);
         }
         let excess = self.written.saturating_sub(expected);
         out.truncate(out.len().saturating_sub(excess));

@@ -16,8 +16,7 @@
 use std::str::FromStr;
 use std::sync::Arc;
 
-use rustfft::num_complex::Complex32;
-use rustfft::{Fft, FftPlannerScalar};
+use apprentice_dsp::{scalar_fft, Complex32, Fft, FftDirection};
 
 use super::audio::Audio;
 use super::recognizer::{Decoded, Hypothesis, Recognizer, Utterance};
@@ -241,9 +240,8 @@ pub struct Enhancer {
 
 impl Enhancer {
     pub fn new(params: DenoiseParams) -> Enhancer {
-        let mut planner = FftPlannerScalar::<f32>::new();
-        let forward = planner.plan_fft_forward(FRAME);
-        let inverse = planner.plan_fft_inverse(FRAME);
+        let forward = scalar_fft(FRAME, FftDirection::Forward);
+        let inverse = scalar_fft(FRAME, FftDirection::Inverse);
         let scratch_len = forward
             .get_inplace_scratch_len()
             .max(inverse.get_inplace_scratch_len());
