@@ -1,7 +1,8 @@
 //! Speed targets of the speech channel: DOCKS over the expanded templates for a 10-best list
 //! ≤ 100 µs; loading the templates ≤ 50 ms; offline decode plus DOCKS of a 1-second command
 //! ≤ 0.5 s once the model is loaded; the result ≤ 250 ms after the end of speech when the
-//! decoder was fed while the trainer spoke; the speech enhancer ≪ 10 ms per second of audio.
+//! decoder was fed while the trainer spoke; the speech enhancer ≪ 10 ms per second of audio;
+//! the heard-word-for-word rule ≤ 20 µs added to a 10-best match.
 
 use std::path::Path;
 
@@ -9,7 +10,8 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
 use apprentice::speech::audio::read_wav;
 use apprentice::speech::{
-    Backend, Decoded, Docks, DomainDecode, Hypothesis, Lexicon, OneBestParams, SpeechChannel,
+    Backend, ConfidenceParams, Decoded, Docks, DomainDecode, Heard, Hypothesis, Lexicon,
+    OneBestParams, SpeechChannel,
 };
 
 /// A realistic 10-best list (PocketSphinx's, for "move to the left" with noise).
@@ -81,6 +83,39 @@ fn channel_match(c: &mut Criterion) {
                 domain: Some(domain.clone()),
             };
             channel.match_decoded(black_box(decoded))
+        })
+    });
+    // The same match without the heard-word-for-word rule: the difference is what it adds.
+    let unheard = SpeechChannel::with_recognizer(
+        Box::new(apprentice::speech::replay::Replay),
+        Lexicon::bundled().clone(),
+    )
+    .with_params(ConfidenceParams {
+        heard_word_for_word: None,
+        ..ConfidenceParams::default()
+    });
+    c.bench_function("channel_match_10best_verified_unheard", |b| {
+        b.iter(|| {
+            let decoded = Decoded {
+                nbest: nbest.clone(),
+                domain: Some(domain.clone()),
+            };
+            unheard.match_decoded(black_box(decoded))
+        })
+    });
+    // The rule's look-up over all ten hypotheses (the product reads the first), for a list
+    // none of which is a sentence: every span between fillers is tried.
+    let heard = Heard::new(Lexicon::bundled());
+    let unrelated: Vec<String> = TEN_BEST
+        .iter()
+        .map(|t| format!("um so okay {t} over there now please"))
+        .collect();
+    c.bench_function("heard_10best_none", |b| {
+        b.iter(|| {
+            black_box(&unrelated)
+                .iter()
+                .filter_map(|t| heard.sentence(t))
+                .count()
         })
     });
 }

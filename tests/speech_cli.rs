@@ -626,8 +626,15 @@ fn decoder_options_from_the_environment_replace_built_in_ones_or_are_refused_cle
 #[test]
 fn the_microphones_decoders_verify_with_their_own_ratio_threshold() {
     // Fed as the microphone feeds it (0.1 s chunks, then the end-pointer's silence), a command
-    // is verified with θρ of the live decoders; the same audio decoded whole, with the files'.
-    let mut ch = SpeechChannel::new(Backend::Pocketsphinx).unwrap();
+    // is verified with θρ of the live decoders; the same audio decoded whole, with the files'
+    // (the heard-word-for-word rule off: it would take a "go right" heard at 1 either way).
+    let p = ConfidenceParams {
+        heard_word_for_word: None,
+        ..ConfidenceParams::default()
+    };
+    let mut ch = SpeechChannel::new(Backend::Pocketsphinx)
+        .unwrap()
+        .with_params(p);
     let audio =
         apprentice::speech::audio::read_wav(&recording("festival-kal/go_right-1.wav")).unwrap();
     let mut samples: Vec<f32> = audio
@@ -641,7 +648,6 @@ fn the_microphones_decoders_verify_with_their_own_ratio_threshold() {
         live.push(chunk).unwrap();
     }
     let (r, _) = live.finish().unwrap();
-    let p = ConfidenceParams::default();
     assert!(p.live_ratio_threshold > p.ratio_threshold);
     let v = r.verdict.as_ref().expect("both searches ran");
     assert_eq!(v.label, Some(Label::GO_RIGHT));

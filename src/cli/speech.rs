@@ -335,10 +335,34 @@ pub struct SpeechEvalArgs {
     /// Also sweep the N-best rule's costs and print them best first.
     #[arg(long)]
     pub sweep_nbest_costs: bool,
+    /// How many of a list's first hypotheses the heard-word-for-word rule reads (a command
+    /// sentence heard word for word, fillers around it aside, is taken), or `off`.
+    #[arg(long, default_value_t = heard_text(ConfidenceParams::default().heard_word_for_word),
+          value_parser = parse_heard)]
+    pub heard: String,
     /// Also store every recording's 1-best (text, avg_logprob, no_speech_prob) in this file,
     /// added to the recordings it already holds, for `--transcripts`.
     #[arg(long)]
     pub save_transcripts: Option<PathBuf>,
+}
+
+/// `off`, or how many hypotheses (1 to 10) the heard-word-for-word rule reads.
+fn parse_heard(text: &str) -> Result<String, String> {
+    heard_depth(text).map(|_| text.to_string())
+}
+
+fn heard_depth(text: &str) -> Result<Option<usize>, String> {
+    match text {
+        "off" => Ok(None),
+        _ => match text.parse::<usize>() {
+            Ok(k) if (1..=apprentice::speech::NBEST).contains(&k) => Ok(Some(k)),
+            _ => Err("expected `off` or a number of hypotheses from 1 to 10".into()),
+        },
+    }
+}
+
+fn heard_text(depth: Option<usize>) -> String {
+    depth.map_or("off".into(), |k| k.to_string())
 }
 
 /// `D:G:M` (ρ below θρ, γ, margin) or `off`.
@@ -547,6 +571,8 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
                 .map_err(|e| anyhow::anyhow!("--nbest-agree: {e}"))?,
         },
         nbest_costs: Matching::new(args.nbest_insertion_cost, args.nbest_outside_cost).costs,
+        heard_word_for_word: heard_depth(&args.heard)
+            .map_err(|e| anyhow::anyhow!("--heard: {e}"))?,
         ..ConfidenceParams::default()
     };
     let mut ch = match &args.transcripts {

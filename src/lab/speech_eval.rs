@@ -151,6 +151,17 @@ pub struct Report {
     /// The commands' 1-best transcripts against their texts, by condition (as
     /// [`Report::conditions`]).
     pub transcripts: BTreeMap<String, Transcription>,
+    /// The commands whose 1-best is word for word a sentence of their own class (fillers
+    /// around it aside), and how many of those were not taken (rejected, or labelled
+    /// otherwise): 0 whenever the heard-word-for-word rule is on.
+    pub heard: HeardCount,
+}
+
+/// Commands heard word for word, and of those the ones the channel did not take.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct HeardCount {
+    pub heard: usize,
+    pub not_taken: usize,
 }
 
 impl Report {
@@ -271,9 +282,23 @@ pub fn evaluate(channel: &mut SpeechChannel, items: &[Item]) -> Report {
         failures: Vec::new(),
         results: Vec::new(),
         transcripts: BTreeMap::new(),
+        heard: HeardCount::default(),
     };
     for item in items {
         let result = channel.recognize_wav(&item.file);
+        if let (Ok(r), Some(actual)) = (&result, item.label) {
+            let first = r.nbest.first().map_or("", |h| h.text.as_str());
+            if channel
+                .heard()
+                .sentence(first)
+                .is_some_and(|h| h.label == actual)
+            {
+                report.heard.heard += 1;
+                if r.label != actual || rejected(r) {
+                    report.heard.not_taken += 1;
+                }
+            }
+        }
         if let (Ok(r), Some(_)) = (&result, item.label) {
             let heard = r.nbest.first().map_or("", |h| h.text.as_str());
             report
@@ -386,6 +411,12 @@ impl fmt::Display for Report {
         }
         writeln!(
             f,
+            "commands heard word for word (the 1-best a sentence of their class, fillers \
+             aside): {}; heard word for word and rejected anyway: {}",
+            self.heard.heard, self.heard.not_taken
+        )?;
+        writeln!(
+            f,
             "transcripts of the commands (the 1-best against the manifest's text): {}",
             self.transcription()
         )?;
@@ -405,6 +436,26 @@ mod tests {
     use crate::speech::manifest::{by_label, read_manifest};
     use crate::speech::replay::{write_sidecar, Sidecar};
     use crate::speech::{Backend, Hypothesis, SpeechChannel};
+
+    /// A manifest in `dir` of `(file, speaker, label, text, heard)` rows, each file a sidecar
+    /// whose one hypothesis is `heard`.
+    fn replayed(dir: &Path, rows: &[(&str, &str, &str, &str, &str)]) -> Vec<Item> {
+        let mut manifest = String::from("file\tspeaker\tlabel\ttext\n");
+        for (file, spk, label, text, heard) in rows {
+            manifest.push_str(&format!("{file}\t{spk}\t{label}\t{text}\n"));
+            let wav = dir.join(file);
+            std::fs::create_dir_all(wav.parent().unwrap()).unwrap();
+            let s = Sidecar {
+                backend: "test".into(),
+                nbest: vec![Hypothesis::new(*heard, None)],
+                domain: None,
+            };
+            write_sidecar(&wav, &s).unwrap();
+        }
+        let m = dir.join("manifest.tsv");
+        std::fs::write(&m, manifest).unwrap();
+        read_manifest(&m).unwrap()
+    }
 
     #[test]
     fn a_replayed_manifest_gives_matrix_speakers_and_rejections() {
@@ -427,21 +478,7 @@ mod tests {
                 "what time is it",
             ),
         ];
-        let mut manifest = String::from("file\tspeaker\tlabel\ttext\n");
-        for (file, spk, label, text, heard) in rows {
-            manifest.push_str(&format!("{file}\t{spk}\t{label}\t{text}\n"));
-            let wav = dir.path().join(file);
-            std::fs::create_dir_all(wav.parent().unwrap()).unwrap();
-            let s = Sidecar {
-                backend: "test".into(),
-                nbest: vec![Hypothesis::new(heard, None)],
-                domain: None,
-            };
-            write_sidecar(&wav, &s).unwrap();
-        }
-        let m = dir.path().join("manifest.tsv");
-        std::fs::write(&m, manifest).unwrap();
-        let items = read_manifest(&m).unwrap();
+        let items = replayed(dir.path(), &rows);
         assert_eq!(items[3].label, None);
         let classes = by_label(&items);
         assert_eq!(classes.len(), 3);
@@ -453,9 +490,10 @@ mod tests {
             r.matrix[Label::GET.index()][Label::GO_HOME.index()].count,
             1
         );
-        // One hypothesis each: the 1-best rule, near 1 for an exact sentence far from others.
+        // One hypothesis each: "go left" is a sentence heard word for word, taken at 1 (the
+        // 1-best rule alone gives just under 1 for an exact sentence far from others).
         let exact = r.matrix[Label::GO_LEFT.index()][Label::GO_LEFT.index()].average();
-        assert!(exact > 0.99 && exact < 1.0, "{exact}");
+        assert_eq!(exact, 1.0);
         assert_eq!(r.speakers["a"].accuracy(), 0.5);
         assert_eq!(r.ood_rejection().1, 1);
         // The commands' transcripts: case and punctuation are not errors, "pick it up" heard
@@ -481,6 +519,67 @@ mod tests {
             text.contains("right and accepted: 2/3 = 66.7% (20.8-93.9%); out-of-domain rejected: 1/1 = 100.0% (20.7-100.0%)"),
             "{text}"
         );
+    }
+
+    #[test]
+    fn commands_heard_word_for_word_are_counted_and_taken() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = [
+            // Fillers and a phrasing DOCKS lacks: the 1-best rule alone rejects it.
+            (
+                "a/go_left-1.wav",
+                "go_left",
+                "um okay so well hey robot could you please just move over to the left now",
+            ),
+            ("a/drop-1.wav", "drop", "drop"),
+            // A command word in an unrelated sentence is not a command heard.
+            ("a/ood-1.wav", "ood", "go get the mail"),
+        ];
+        let rows = rows.map(|(file, label, heard)| (file, "a", label, heard, heard));
+        let items = replayed(dir.path(), &rows);
+        let run = |heard_word_for_word| {
+            let params = crate::speech::ConfidenceParams {
+                heard_word_for_word,
+                ..Default::default()
+            };
+            let mut ch = SpeechChannel::new(Backend::Replay)
+                .unwrap()
+                .with_params(params);
+            evaluate(&mut ch, &items)
+        };
+        let without = run(None);
+        assert_eq!(
+            without.heard,
+            HeardCount {
+                heard: 2,
+                not_taken: 1
+            }
+        );
+        assert_eq!(without.right_and_accepted(), 1);
+        let with = run(Some(1));
+        assert_eq!(
+            with.heard,
+            HeardCount {
+                heard: 2,
+                not_taken: 0
+            }
+        );
+        assert_eq!(with.right_and_accepted(), 2);
+        assert_eq!(with.ood_rejection(), (1, 1));
+        assert!(with.results[2]
+            .2
+            .as_ref()
+            .is_some_and(|r| r.heard.is_none()));
+        let (_, _, r) = &with.results[0];
+        assert_eq!(
+            r.as_ref()
+                .and_then(|r| r.heard.as_ref())
+                .map(|h| h.sentence.as_str()),
+            Some("move over to the left")
+        );
+        assert!(with
+            .to_string()
+            .contains("fillers aside): 2; heard word for word and rejected anyway: 0"));
     }
 
     #[test]

@@ -1,11 +1,12 @@
 //! The evidence of one utterance, computed once, and the rules that judge it: each rule (the
-//! paper's γA, the N-best rule, the 1-best rule, the product's verified rule) is a plain
-//! function of that evidence.
+//! paper's γA, the N-best rule, the 1-best rule, the product's verified rule, the
+//! heard-word-for-word rule over the product's) is a plain function of that evidence.
 
 use crate::advice::{Confidence, Label};
 
 use super::confidence::{self, ConfidenceParams, ConfidenceRule, OneBestEvidence, Verdict};
 use super::docks::{Analysis, Costs, Docks, DocksMatch, HypothesisMatch, Query};
+use super::heard::{Heard, HeardSentence};
 use super::lexicon::Lexicon;
 use super::recognizer::{DomainDecode, Hypothesis};
 
@@ -25,6 +26,9 @@ pub struct Evidence {
     pub one_best: Option<([f64; 8], OneBestEvidence)>,
     /// The domain search's verdict, checked against the open vocabulary's evidence.
     pub verdict: Option<Verdict>,
+    /// The first of the list's first hypotheses (as many as the heard-word-for-word rule
+    /// reads) that is a command sentence word for word, fillers around it aside.
+    pub heard: Option<HeardSentence>,
 }
 
 /// What a rule decides of an utterance.
@@ -44,6 +48,7 @@ impl Evidence {
     /// a domain search to check).
     pub fn gather(
         docks: &Docks,
+        heard: &Heard,
         lexicon: &Lexicon,
         nbest: &[Hypothesis],
         domain: Option<&DomainDecode>,
@@ -114,6 +119,9 @@ impl Evidence {
             nbest_scores,
             one_best,
             verdict: None,
+            heard: params
+                .heard_word_for_word
+                .and_then(|k| nbest.iter().take(k).find_map(|h| heard.sentence(&h.text))),
         };
         evidence.verdict = domain.map(|d| {
             let free = evidence.one_best.expect("gathered with a domain search").1;
@@ -186,6 +194,26 @@ pub fn verified_rule(e: &Evidence, verdict: &Verdict, params: &ConfidenceParams)
             scores: [0.0; 8],
             accepted: false,
         },
+    }
+}
+
+/// The heard-word-for-word rule over the product's decision `d`: a hypothesis that is a
+/// command sentence word for word (fillers around it aside) gives that sentence's label, at
+/// the confidence its own words give it (γ = 1: the sentence itself), whatever `d` said;
+/// without one, `d`. The other classes keep `d`'s scores.
+pub fn heard_rule(e: &Evidence, d: Decision) -> Decision {
+    match &e.heard {
+        None => d,
+        Some(h) => {
+            let mut scores = d.scores;
+            scores[h.label.index()] = 1.0;
+            Decision {
+                label: h.label,
+                confidence: Confidence::ONE,
+                scores,
+                accepted: true,
+            }
+        }
     }
 }
 

@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 use crate::advice::Label;
 use crate::error::InputError;
 
-use super::{lts, numbers, templates};
+use super::{heard, lts, numbers, templates};
 
 /// The CMU phone set of the PocketSphinx US-English model (39 phonemes, no stress marks).
 pub const PHONES: [&str; 39] = [
@@ -71,6 +71,10 @@ pub struct CommandSentence {
 
 /// The bundled sentence templates (`lexicon/sentences.txt`).
 pub const BUNDLED_COMMANDS: &str = include_str!("../../lexicon/sentences.txt");
+/// The bundled phrasings a hypothesis may be heard word for word as (`lexicon/phrasings.txt`).
+pub const BUNDLED_PHRASINGS: &str = include_str!("../../lexicon/phrasings.txt");
+/// The bundled filler words (`lexicon/fillers.txt`).
+pub const BUNDLED_FILLERS: &str = include_str!("../../lexicon/fillers.txt");
 const BUNDLED_DICT: &str = include_str!("../../lexicon/cmudict-en-us.dict");
 
 /// Reads command sentence templates (see [`super::templates`]; a plain `label: sentence` line
@@ -78,13 +82,52 @@ const BUNDLED_DICT: &str = include_str!("../../lexicon/cmudict-en-us.dict");
 /// class needs at least one sentence; `still` is not a spoken command; a sentence given to
 /// two classes is an error.
 pub fn parse_commands(text: &str, path: &Path) -> Result<Vec<CommandSentence>, InputError> {
+    let commands = expand_sentences(text, path, &[])?;
+    if let Some(l) = Label::ADVICE
+        .into_iter()
+        .find(|l| !commands.iter().any(|c| c.label == *l))
+    {
+        return Err(InputError::new(
+            path,
+            format!("no sentence for the advice class {l}"),
+        ));
+    }
+    Ok(commands)
+}
+
+/// Reads phrasings (templates, as [`parse_commands`], that DOCKS does not match): a class may
+/// have none; a phrasing that is a sentence of another class in `commands` is an error naming
+/// the line.
+pub fn parse_phrasings(
+    text: &str,
+    path: &Path,
+    commands: &[CommandSentence],
+) -> Result<Vec<CommandSentence>, InputError> {
+    expand_sentences(text, path, commands)
+}
+
+/// The sentences of a template file, normalized, duplicates removed; a sentence of two
+/// classes (in the file, or the file and `known`) is an error naming the line.
+fn expand_sentences(
+    text: &str,
+    path: &Path,
+    known: &[CommandSentence],
+) -> Result<Vec<CommandSentence>, InputError> {
     let mut commands: Vec<CommandSentence> = Vec::new();
     let mut seen: HashMap<String, (Label, usize)> = HashMap::new();
+    let known: HashMap<&str, Label> = known.iter().map(|c| (c.text.as_str(), c.label)).collect();
     for line in templates::parse(text, path)? {
         for words in &line.sentences {
             let text = normalize(&words.join(" ")).join(" ");
             if text.is_empty() {
                 return Err(InputError::at_line(path, line.line, "empty sentence"));
+            }
+            if let Some(l) = known.get(text.as_str()).filter(|l| **l != line.label) {
+                return Err(InputError::at_line(
+                    path,
+                    line.line,
+                    format!("{text:?} is a sentence of {l} in the command sentences"),
+                ));
             }
             match seen.get(&text) {
                 Some((l, _)) if *l == line.label => continue,
@@ -104,15 +147,6 @@ pub fn parse_commands(text: &str, path: &Path) -> Result<Vec<CommandSentence>, I
                 text,
             });
         }
-    }
-    if let Some(l) = Label::ADVICE
-        .into_iter()
-        .find(|l| !commands.iter().any(|c| c.label == *l))
-    {
-        return Err(InputError::new(
-            path,
-            format!("no sentence for the advice class {l}"),
-        ));
     }
     Ok(commands)
 }
@@ -188,6 +222,11 @@ pub fn normalize(text: &str) -> Vec<String> {
 #[derive(Clone, Debug)]
 pub struct Lexicon {
     pub commands: Vec<CommandSentence>,
+    /// More ways to say a command, taken only when heard word for word (`heard.rs`); DOCKS
+    /// and the grammar search do not see them.
+    pub phrasings: Vec<CommandSentence>,
+    /// The words that may stand around a command heard word for word.
+    pub fillers: Vec<Vec<String>>,
     dict: &'static HashMap<String, Vec<Phone>>,
     pub source: PathBuf,
 }
@@ -204,13 +243,31 @@ impl Lexicon {
         })
     }
 
-    /// The bundled dictionary with other command sentences.
+    /// The bundled dictionary, phrasings and fillers with other command sentences.
     pub fn with_commands(commands: Vec<CommandSentence>, source: &Path) -> Lexicon {
+        let (phrasings, fillers) = bundled_heard();
         Lexicon {
             commands,
+            phrasings: phrasings.clone(),
+            fillers: fillers.clone(),
             dict: bundled_dictionary(),
             source: source.to_path_buf(),
         }
+    }
+
+    /// The same lexicon with the fillers of a file (`lexicon/fillers.txt`'s format); a bad
+    /// line, or a filler that is a command sentence or phrasing, is an error naming the line.
+    pub fn with_fillers_file(mut self, path: &Path) -> Result<Lexicon, InputError> {
+        let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
+        self.fillers = heard::check_fillers(&text, path, &[&self.commands, &self.phrasings])?;
+        Ok(self)
+    }
+
+    /// The same lexicon with the phrasings of a file (`lexicon/phrasings.txt`'s format).
+    pub fn with_phrasings_file(mut self, path: &Path) -> Result<Lexicon, InputError> {
+        let text = crate::io::read_text(path).map_err(|e| InputError::io(path, &e))?;
+        self.phrasings = parse_phrasings(&text, path, &self.commands)?;
+        Ok(self)
     }
 
     /// Command sentences from a file, with the bundled dictionary.
@@ -288,6 +345,28 @@ impl Lexicon {
         words.dedup();
         words
     }
+}
+
+/// The bundled phrasings and fillers, parsed once per process.
+fn bundled_heard() -> &'static (Vec<CommandSentence>, Vec<Vec<String>>) {
+    static HEARD: OnceLock<(Vec<CommandSentence>, Vec<Vec<String>>)> = OnceLock::new();
+    HEARD.get_or_init(|| {
+        let commands = parse_commands(BUNDLED_COMMANDS, Path::new("lexicon/sentences.txt"))
+            .expect("the bundled command sentences are valid (tested)");
+        let phrasings = parse_phrasings(
+            BUNDLED_PHRASINGS,
+            Path::new("lexicon/phrasings.txt"),
+            &commands,
+        )
+        .expect("the bundled phrasings are valid (tested)");
+        let fillers = heard::check_fillers(
+            BUNDLED_FILLERS,
+            Path::new("lexicon/fillers.txt"),
+            &[&commands, &phrasings],
+        )
+        .expect("the bundled fillers are valid (tested)");
+        (phrasings, fillers)
+    })
 }
 
 fn bundled_dictionary() -> &'static HashMap<String, Vec<Phone>> {

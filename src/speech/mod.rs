@@ -12,6 +12,7 @@ pub mod docks;
 pub mod evidence;
 pub mod google;
 pub mod grammar;
+pub mod heard;
 pub(crate) mod http;
 pub mod lexicon;
 pub mod lts;
@@ -41,6 +42,7 @@ pub use confidence::{
 };
 pub use docks::{Costs, Docks, DocksMatch, HypothesisMatch};
 pub use evidence::{Decision, Evidence};
+pub use heard::{Heard, HeardSentence};
 pub use lexicon::Lexicon;
 pub use pocketsphinx::PocketSphinxModel;
 pub use recognizer::{
@@ -155,6 +157,10 @@ pub struct SpeechResult {
     /// What the 1-best rule looked at, for a single hypothesis (or under that rule).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub one_best: Option<Box<OneBestEvidence>>,
+    /// The command sentence a hypothesis was heard as word for word, when the
+    /// heard-word-for-word rule took it (the product's rule only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heard: Option<HeardSentence>,
     /// The paper's λA and γA (the closest pair), whatever the rule.
     pub paper_label: Label,
     pub paper_confidence: Confidence,
@@ -218,6 +224,7 @@ pub struct SpeechChannel {
     recognizer: Box<dyn Recognizer>,
     lexicon: Lexicon,
     docks: Docks,
+    heard: Heard,
     rule: ConfidenceRule,
     params: ConfidenceParams,
     /// How many hypotheses of a list DOCKS looks at (1: a 1-best recogniser's view).
@@ -265,10 +272,12 @@ impl SpeechChannel {
     /// A channel around any recogniser.
     pub fn with_recognizer(recognizer: Box<dyn Recognizer>, lexicon: Lexicon) -> SpeechChannel {
         let docks = Docks::new(&lexicon);
+        let heard = Heard::new(&lexicon);
         SpeechChannel {
             recognizer,
             lexicon,
             docks,
+            heard,
             rule: ConfidenceRule::default(),
             params: ConfidenceParams::default(),
             limit: NBEST,
@@ -329,6 +338,11 @@ impl SpeechChannel {
     /// to on its own (taken: empty until the next utterance).
     pub fn take_matches(&self) -> Vec<HypothesisMatch> {
         self.last_matches.take()
+    }
+
+    /// The index of the sentences and phrasings a hypothesis may be heard word for word as.
+    pub fn heard(&self) -> &Heard {
+        &self.heard
     }
 
     /// The DOCKS index over the lexicon's sentences, built once with the channel.
@@ -396,12 +410,28 @@ impl SpeechChannel {
         nbest.truncate(self.limit);
         let domain = domain.as_ref().filter(|_| self.use_domain);
         let one_best = self.rule == ConfidenceRule::OneBest || nbest.len() == 1;
-        let e = Evidence::gather(&self.docks, &self.lexicon, &nbest, domain, one_best, params)
-            .ok_or_else(|| {
-                SpeechError::backend(self.recognizer.name(), "empty result: no hypotheses")
-            })?;
+        let e = Evidence::gather(
+            &self.docks,
+            &self.heard,
+            &self.lexicon,
+            &nbest,
+            domain,
+            one_best,
+            params,
+        )
+        .ok_or_else(|| {
+            SpeechError::backend(self.recognizer.name(), "empty result: no hypotheses")
+        })?;
         let rule = evidence::effective_rule(self.rule, &e, nbest.len());
         let decision = evidence::decide(rule, &e, params);
+        // The product's rule (the verified one and its fallbacks) takes a command heard word
+        // for word; the paper's and the lab's single rules stay as they are.
+        let product = self.rule == ConfidenceRule::Verified;
+        let decision = if product {
+            evidence::heard_rule(&e, decision)
+        } else {
+            decision
+        };
         let nbest_decision = evidence::nbest_rule(&e, params);
         let result = Ok(SpeechResult {
             file: None,
@@ -421,6 +451,7 @@ impl SpeechChannel {
                 .filter(|_| nbest.len() == 1 || rule == ConfidenceRule::OneBest)
                 .map(|(_, o)| Box::new(o)),
             verdict: e.verdict.map(Box::new),
+            heard: e.heard.filter(|_| product),
             paper_label: e.paper.label,
             paper_confidence: e.paper.confidence,
             nbest_label: nbest_decision.label,

@@ -183,14 +183,16 @@ fn the_product_rule_verifies_the_grammar_sentence_against_the_open_vocabulary() 
     let r = ch.recognize_audio(&audio).unwrap();
     assert!(!r.accepted && r.advice().is_none(), "{r:?}");
     assert_eq!(r.label, Label::GET);
-    // Without a domain search (a cloud recogniser) the rule is the N-best confidence…
+    // Without a domain search (a cloud recogniser) the rule is the N-best confidence (the
+    // heard-word-for-word rule off: it would take "go left" at 1 before either)…
     let mut ch = SpeechChannel::with_recognizer(
         Box::new(Verified(
             vec![("go left", -26_000.0), ("go lift", -26_300.0)],
             None,
         )),
         Lexicon::bundled().clone(),
-    );
+    )
+    .with_params(unheard());
     let r = ch.recognize_audio(&audio).unwrap();
     assert_eq!(
         (r.rule, r.label, r.accepted),
@@ -202,7 +204,8 @@ fn the_product_rule_verifies_the_grammar_sentence_against_the_open_vocabulary() 
     let mut ch = SpeechChannel::with_recognizer(
         Box::new(Verified(vec![("go left", -26_000.0)], None)),
         Lexicon::bundled().clone(),
-    );
+    )
+    .with_params(unheard());
     let r = ch.recognize_audio(&audio).unwrap();
     assert_eq!(
         (r.rule, r.label, r.accepted),
@@ -221,7 +224,7 @@ fn a_single_text_unsure_of_speech_or_far_from_every_command_is_rejected() {
         };
         let params = ConfidenceParams {
             one_best,
-            ..ConfidenceParams::default()
+            ..unheard()
         };
         SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone())
             .with_params(params)
@@ -246,14 +249,23 @@ fn a_single_text_unsure_of_speech_or_far_from_every_command_is_rejected() {
     assert!(!heard("pick up the cup", 0.7, gated).accepted);
 }
 
-/// The 1-best rule's result for one text under `matching` (default thresholds).
+/// The default parameters without the heard-word-for-word rule: the rules under it alone.
+fn unheard() -> ConfidenceParams {
+    ConfidenceParams {
+        heard_word_for_word: None,
+        ..ConfidenceParams::default()
+    }
+}
+
+/// The 1-best rule's result for one text under `matching` (default thresholds, without the
+/// heard-word-for-word rule).
 fn one_text(text: &str, matching: Matching) -> SpeechResult {
     let params = ConfidenceParams {
         one_best: OneBestParams {
             matching,
             ..OneBestParams::default()
         },
-        ..ConfidenceParams::default()
+        ..unheard()
     };
     SpeechChannel::with_recognizer(Box::new(Fixed(vec![])), Lexicon::bundled().clone())
         .with_params(params)

@@ -76,6 +76,17 @@ pub struct ConfidenceParams {
     /// The N-best rule's edit costs for every hypothesis's γ (the paper's Levenshtein
     /// distance, or spotting costs).
     pub nbest_costs: Costs,
+    /// How many of the list's first hypotheses the heard-word-for-word rule reads (`None`:
+    /// off). The product's rule takes a command sentence heard word for word (fillers around
+    /// it aside) whatever its other evidence says. The first only: chosen on the whole tuning
+    /// set, where reading further down the 10-best list takes unrelated sentences for
+    /// commands (docs/speech.md).
+    #[serde(default = "heard_default")]
+    pub heard_word_for_word: Option<usize>,
+}
+
+fn heard_default() -> Option<usize> {
+    ConfidenceParams::default().heard_word_for_word
 }
 
 fn logistic(x: f64) -> f64 {
@@ -94,6 +105,7 @@ impl Default for ConfidenceParams {
             one_best: OneBestParams::default(),
             agreement: VerifiedAgreement::default(),
             nbest_costs: Costs::quarters(3, 3),
+            heard_word_for_word: Some(1),
         }
     }
 }
