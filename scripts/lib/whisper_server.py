@@ -10,6 +10,8 @@ POST /v1/audio/transcriptions, multipart/form-data:
   response_format  json (default) | text | verbose_json (segments with avg_logprob and
                    no_speech_prob, as OpenAI's API)
   temperature      only 0 is accepted: decoding is deterministic (greedy beam, no fallback)
+  prompt           text the decoder is primed with (faster-whisper's initial_prompt): the
+                   vocabulary to expect; none by default
 GET /v1/models     the served model (also what scripts poll to know the server is up)
 Errors are OpenAI-shaped, {"error": {"message": ..., "type": ..., "param": ..., "code": ...}}:
 400 for a missing or unreadable file or a bad field, 404 for any other path, 405 for another
@@ -111,7 +113,7 @@ class Transcriber:
         self.beam = beam
         self.english_only = not self.model.model.is_multilingual
 
-    def __call__(self, data, language):
+    def __call__(self, data, language, prompt=None):
         try:
             audio = self.decode_audio(io.BytesIO(data), sampling_rate=16000)
         except Exception as e:  # PyAV raises many types for a file it cannot read
@@ -130,6 +132,7 @@ class Transcriber:
             no_speech_threshold=None,
             condition_on_previous_text=False,
             vad_filter=False,
+            initial_prompt=prompt or None,
         )
         segments = list(segments)
         return {
@@ -219,8 +222,9 @@ class Handler(BaseHTTPRequestHandler):
             if hot:
                 raise BadRequest("only temperature 0 is served (deterministic decoding)", "temperature")
             language = text_field(fields, "language") or None
+            prompt = text_field(fields, "prompt") or None
             started = time.monotonic()
-            result = self.transcriber(fields["file"][1], language)
+            result = self.transcriber(fields["file"][1], language, prompt)
             sys.stderr.write(
                 f"whisper-server: {len(fields['file'][1])} bytes, {result['duration']:.2f} s of audio, "
                 f"{time.monotonic() - started:.2f} s: {result['text']!r}\n"

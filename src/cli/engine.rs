@@ -213,7 +213,7 @@ pub struct ScriptArgs {
 }
 
 pub fn script(args: ScriptArgs) -> anyhow::Result<()> {
-    let mut channels = FileAdvisor::new(&args.channels.options());
+    let mut channels = FileAdvisor::new(&args.channels.options()?);
     run_script(args, &mut channels)
 }
 

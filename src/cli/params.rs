@@ -8,7 +8,7 @@ use apprentice::engine::Params;
 use apprentice::error::InputError;
 use apprentice::fusion::Method;
 use apprentice::learn::LearnParams;
-use apprentice::speech::Backend;
+use apprentice::speech::{Backend, BackendConfig, HintChoice};
 use apprentice::world::{Side, WorldParams};
 
 /// Learning and world parameters.
@@ -68,18 +68,50 @@ pub struct ChannelArgs {
     /// How speech and gesture advice of one moment are fused
     #[arg(long, value_enum, default_value_t = ChannelOptions::default().fusion)]
     pub fusion: Method,
+    #[command(flatten)]
+    pub recogniser: RecogniserArgs,
     /// Gesture model, e.g. one enrolled with `gesture train --from` (default: the committed one)
     #[arg(long, visible_alias = "model")]
     pub gesture_model: Option<PathBuf>,
 }
 
+/// How the recognisers are set up beyond the environment's `APPRENTICE_*` variables.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RecogniserArgs {
+    /// Vocabulary hint for the recognisers that take one (Whisper's prompt as written, Google's
+    /// phrases split at commas), instead of the lexicon's short commands
+    #[arg(long, value_name = "TEXT", conflicts_with = "no_hint")]
+    pub hint: Option<String>,
+    /// Send no vocabulary hint
+    #[arg(long)]
+    pub no_hint: bool,
+}
+
+impl RecogniserArgs {
+    /// The recognisers' configuration: the environment's, with these options.
+    pub fn config(&self) -> anyhow::Result<BackendConfig> {
+        let hint = match (&self.hint, self.no_hint) {
+            (_, true) => HintChoice::Off,
+            (Some(t), _) if t.split(',').all(|p| p.trim().is_empty()) => {
+                anyhow::bail!("--hint {t:?}: no words; use --no-hint for no hint")
+            }
+            (Some(t), _) => HintChoice::Text(t.clone()),
+            (None, false) => HintChoice::Lexicon,
+        };
+        Ok(BackendConfig {
+            hint,
+            ..super::speech::backend_config()
+        })
+    }
+}
+
 impl ChannelArgs {
-    pub fn options(&self) -> ChannelOptions {
-        ChannelOptions {
+    pub fn options(&self) -> anyhow::Result<ChannelOptions> {
+        Ok(ChannelOptions {
             asr: self.asr,
             fusion: self.fusion,
             gesture_model: self.gesture_model.clone(),
-            speech_config: super::speech::backend_config(),
-        }
+            speech_config: self.recogniser.config()?,
+        })
     }
 }

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
+use super::params::RecogniserArgs;
 use apprentice::lab::roc::{self, Which};
 use apprentice::lab::speech_eval::{evaluate, Report, REJECT_BELOW};
 use apprentice::lab::sweeps::{
@@ -61,15 +62,17 @@ pub fn backend_config() -> BackendConfig {
             .map(|a| a.split_whitespace().map(str::to_string).collect())
             .unwrap_or_default(),
         denoise: var(&["APPRENTICE_DENOISE"]),
+        hint: Default::default(),
     }
 }
 
 fn channel(
     asr: Backend,
+    recogniser: &RecogniserArgs,
     sentences: Option<&Path>,
     rule: ConfidenceRule,
 ) -> anyhow::Result<SpeechChannel> {
-    let ch = SpeechChannel::with_config(asr, &backend_config(), lexicon(sentences)?)
+    let ch = SpeechChannel::with_config(asr, &recogniser.config()?, lexicon(sentences)?)
         .with_context(|| format!("cannot start the {asr} recogniser"))?;
     Ok(ch.with_rule(rule))
 }
@@ -83,6 +86,8 @@ pub struct RecognizeArgs {
     /// Recogniser.
     #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
     pub asr: Backend,
+    #[command(flatten)]
+    pub recogniser: RecogniserArgs,
     /// One JSON object per file per line.
     #[arg(long)]
     pub json: bool,
@@ -132,7 +137,12 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     if args.save_nbest && args.asr == Backend::Replay {
         anyhow::bail!("--save-nbest with --asr replay would only copy each sidecar onto itself");
     }
-    let mut ch = channel(args.asr, args.sentences.as_deref(), args.confidence)?;
+    let mut ch = channel(
+        args.asr,
+        &args.recogniser,
+        args.sentences.as_deref(),
+        args.confidence,
+    )?;
     let mut failed = Vec::new();
     for file in &args.files {
         let outcome = (|| -> anyhow::Result<()> {
@@ -180,6 +190,8 @@ pub struct ListenArgs {
     /// Recogniser.
     #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
     pub asr: Backend,
+    #[command(flatten)]
+    pub recogniser: RecogniserArgs,
     /// Push-to-talk: press Enter to start and Enter again to stop (else energy end-pointing).
     #[arg(long)]
     pub push_to_talk: bool,
@@ -205,7 +217,7 @@ pub fn listen(args: ListenArgs) -> anyhow::Result<()> {
     if args.asr == Backend::Replay {
         anyhow::bail!("--asr replay works on recordings with sidecars; use `apprentice recognize`");
     }
-    let mut ch = channel(args.asr, None, args.confidence)?;
+    let mut ch = channel(args.asr, &args.recogniser, None, args.confidence)?;
     let options = mic::CaptureOptions {
         max_seconds: args.max_seconds,
         silence_seconds: args.silence_seconds,
@@ -243,6 +255,8 @@ pub struct SpeechEvalArgs {
     /// Recogniser; `replay` uses the committed N-best sidecars (made by pocketsphinx).
     #[arg(long, value_enum, default_value_t = Backend::Replay)]
     pub asr: Backend,
+    #[command(flatten)]
+    pub recogniser: RecogniserArgs,
     /// The recordings' manifest (`file speaker label text`, tab-separated).
     #[arg(long, default_value = DEFAULT_MANIFEST)]
     pub manifest: PathBuf,
@@ -555,7 +569,12 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
             lexicon(args.sentences.as_deref())?,
         )
         .with_rule(args.confidence),
-        None => channel(args.asr, args.sentences.as_deref(), args.confidence)?,
+        None => channel(
+            args.asr,
+            &args.recogniser,
+            args.sentences.as_deref(),
+            args.confidence,
+        )?,
     }
     .with_params(params);
     if args.one_best {

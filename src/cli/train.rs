@@ -40,7 +40,7 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         journal: args.journal,
         journal_options: args.journal_options.options(Existing::Refuse),
         qtable: args.qtable,
-        channels: args.channels.options(),
+        channels: args.channels.options()?,
         gestures: args.gestures,
         wavs: args.wavs,
     })?;

@@ -7,6 +7,7 @@
 use serde_json::{json, Value};
 
 use super::audio::{Audio, SAMPLE_RATE};
+use super::hint::VocabularyHint;
 use super::http;
 use super::recognizer::{BackendConfig, Hypothesis, Recognizer};
 use super::{SpeechError, NBEST};
@@ -19,6 +20,8 @@ pub struct Google {
     endpoint: String,
     key: String,
     language: String,
+    /// `speechContexts` phrases, when a vocabulary hint is on.
+    phrases: Option<Vec<String>>,
 }
 
 impl Google {
@@ -44,21 +47,31 @@ impl Google {
             endpoint,
             key,
             language: config.language().to_string(),
+            phrases: None,
         })
+    }
+
+    /// Sends `hint`'s phrases as the request's speech context (none: no `speechContexts`).
+    pub fn with_hint(self, hint: Option<VocabularyHint>) -> Google {
+        Google {
+            phrases: hint.map(|h| h.phrases),
+            ..self
+        }
     }
 
     /// The request body of the REST API.
     pub fn request_body(&self, audio: &Audio) -> Value {
         let pcm: Vec<u8> = audio.samples.iter().flat_map(|s| s.to_le_bytes()).collect();
-        json!({
-            "config": {
-                "encoding": "LINEAR16",
-                "sampleRateHertz": SAMPLE_RATE,
-                "languageCode": self.language,
-                "maxAlternatives": NBEST,
-            },
-            "audio": { "content": http::base64(&pcm) },
-        })
+        let mut config = json!({
+            "encoding": "LINEAR16",
+            "sampleRateHertz": SAMPLE_RATE,
+            "languageCode": self.language,
+            "maxAlternatives": NBEST,
+        });
+        if let Some(phrases) = &self.phrases {
+            config["speechContexts"] = json!([{ "phrases": phrases }]);
+        }
+        json!({ "config": config, "audio": { "content": http::base64(&pcm) } })
     }
 }
 
@@ -138,6 +151,7 @@ impl Recognizer for Google {
 mod tests {
     use super::*;
     use crate::speech::http::test_server::{dead_url, start, Reply};
+    use crate::speech::{Backend, HintChoice, Lexicon, SpeechChannel};
     use std::time::Duration;
 
     const KEY: &str = "sekrit-key-123";
@@ -194,6 +208,39 @@ mod tests {
             body["audio"]["content"],
             http::base64(&[1, 0, 254, 255, 44, 1, 4, 0])
         );
+    }
+
+    /// The `speechContexts` a server receives through the product's path (`speech::build`)
+    /// with the given hint (`Value::Null` when the request has none).
+    fn contexts_sent(hint: HintChoice) -> Value {
+        let reply = r#"{"results": [{"alternatives": [{"transcript": "go left"}]}]}"#;
+        let (url, rx) = start(vec![Reply::new(200, reply)]);
+        let config = BackendConfig {
+            google_endpoint: Some(url),
+            google_api_key: Some(KEY.into()),
+            timeout: Some(Duration::from_millis(1500)),
+            hint,
+            ..BackendConfig::default()
+        };
+        let mut ch =
+            SpeechChannel::with_config(Backend::Google, &config, Lexicon::bundled().clone())
+                .unwrap();
+        ch.recognize_audio(&audio()).unwrap();
+        let body: Value = serde_json::from_slice(&rx.recv().unwrap().body).unwrap();
+        body["config"]["speechContexts"].clone()
+    }
+
+    #[test]
+    fn the_speech_context_is_the_lexicons_short_commands_or_the_users_or_none() {
+        assert_eq!(
+            contexts_sent(HintChoice::default()),
+            json!([{"phrases": ["go left", "go right", "go home", "get", "drop", "clean", "abort"]}])
+        );
+        assert_eq!(
+            contexts_sent(HintChoice::Text("wipe it, halt".into())),
+            json!([{"phrases": ["wipe it", "halt"]}])
+        );
+        assert_eq!(contexts_sent(HintChoice::Off), Value::Null);
     }
 
     #[test]

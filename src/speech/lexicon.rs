@@ -277,6 +277,16 @@ impl Lexicon {
         out.extend_from_slice(phones);
     }
 
+    /// Each advice class's first sentence, in the order of [`Label::ADVICE`]: the short forms
+    /// of the seven commands in the bundled templates ("go left", …, "abort").
+    pub fn short_forms(&self) -> Vec<&str> {
+        Label::ADVICE
+            .iter()
+            .filter_map(|l| self.commands.iter().find(|c| c.label == *l))
+            .map(|c| c.text.as_str())
+            .collect()
+    }
+
     /// Every distinct word of the command sentences, sorted.
     pub fn command_words(&self) -> Vec<String> {
         let mut words: Vec<String> = self

@@ -12,6 +12,7 @@ pub mod docks;
 pub mod evidence;
 pub mod google;
 pub mod grammar;
+pub mod hint;
 pub(crate) mod http;
 pub mod lexicon;
 pub mod lts;
@@ -41,6 +42,7 @@ pub use confidence::{
 };
 pub use docks::{Costs, Docks, DocksMatch, HypothesisMatch};
 pub use evidence::{Decision, Evidence};
+pub use hint::{HintChoice, VocabularyHint};
 pub use lexicon::Lexicon;
 pub use pocketsphinx::PocketSphinxModel;
 pub use recognizer::{
@@ -115,8 +117,12 @@ pub fn build(
             Box::new(grammar::Grammar::new(&loaded()?, lexicon)?),
             &config.denoise()?,
         ),
-        Backend::Google => Box::new(google::Google::new(config)?),
-        Backend::Openai => Box::new(openai::OpenAi::new(config)?),
+        Backend::Google => {
+            Box::new(google::Google::new(config)?.with_hint(config.hint.resolve(lexicon)))
+        }
+        Backend::Openai => {
+            Box::new(openai::OpenAi::new(config)?.with_hint(config.hint.resolve(lexicon)))
+        }
         Backend::Replay => Box::new(replay::Replay),
     })
 }

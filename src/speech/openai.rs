@@ -6,6 +6,7 @@
 use serde_json::Value;
 
 use super::audio::Audio;
+use super::hint::VocabularyHint;
 use super::http;
 use super::recognizer::{BackendConfig, Hypothesis, Recognizer};
 use super::SpeechError;
@@ -22,6 +23,8 @@ pub struct OpenAi {
     key: Option<String>,
     model: String,
     language: String,
+    /// The `prompt` form field, when a vocabulary hint is on.
+    prompt: Option<String>,
 }
 
 impl OpenAi {
@@ -50,21 +53,33 @@ impl OpenAi {
                 .next()
                 .unwrap_or("en")
                 .to_string(),
+            prompt: None,
         })
     }
 
-    /// The multipart/form-data body and its boundary: the WAV file, model, language, format.
+    /// Sends `hint`'s prompt with every utterance (none: no `prompt` field).
+    pub fn with_hint(self, hint: Option<VocabularyHint>) -> OpenAi {
+        OpenAi {
+            prompt: hint.map(|h| h.prompt),
+            ..self
+        }
+    }
+
+    /// The multipart/form-data body and its boundary: the WAV file, model, language, format
+    /// and the prompt if there is one.
     pub fn multipart(&self, audio: &Audio) -> (String, Vec<u8>) {
         let wav = audio.to_wav_bytes();
         // A fixed-form boundary; the text fields cannot contain it, and the chance of its 28
         // bytes appearing inside the WAV data is negligible.
         let boundary = format!("apprentice-{:016x}", wav.len() as u64 ^ 0x5eed_cafe_f00d);
         let mut body = Vec::with_capacity(wav.len() + 512);
-        for (name, value) in [
-            ("model", self.model.as_str()),
-            ("language", self.language.as_str()),
-            ("response_format", "verbose_json"),
-        ] {
+        let fields = [
+            ("model", Some(self.model.as_str())),
+            ("language", Some(self.language.as_str())),
+            ("response_format", Some("verbose_json")),
+            ("prompt", self.prompt.as_deref()),
+        ];
+        for (name, value) in fields.iter().filter_map(|(n, v)| Some((n, (*v)?))) {
             body.extend_from_slice(
                 format!(
                     "--{boundary}\r\nContent-Disposition: form-data; name=\"{name}\"\r\n\r\n{value}\r\n"
@@ -145,6 +160,7 @@ impl Recognizer for OpenAi {
 mod tests {
     use super::*;
     use crate::speech::http::test_server::{dead_url, start, Reply};
+    use crate::speech::{Backend, HintChoice, Lexicon, SpeechChannel};
     use std::time::Duration;
 
     const KEY: &str = "sk-local-test-999";
@@ -185,6 +201,46 @@ mod tests {
             req.body.windows(wav.len()).any(|w| w == wav),
             "the WAV is in the body"
         );
+    }
+
+    /// The `prompt` field a server receives through the product's path (`speech::build`)
+    /// with the given hint, `None` when the request has none.
+    fn prompt_sent(hint: HintChoice) -> Option<String> {
+        let (url, rx) = start(vec![Reply::new(200, r#"{"text": "go left"}"#)]);
+        let config = BackendConfig {
+            openai_base_url: Some(url),
+            timeout: Some(Duration::from_millis(1500)),
+            hint,
+            ..BackendConfig::default()
+        };
+        let mut ch =
+            SpeechChannel::with_config(Backend::Openai, &config, Lexicon::bundled().clone())
+                .unwrap();
+        ch.recognize_audio(&Audio {
+            samples: vec![0; 160],
+        })
+        .unwrap();
+        let body = String::from_utf8_lossy(&rx.recv().unwrap().body).into_owned();
+        let (_, rest) = body.split_once("name=\"prompt\"\r\n\r\n")?;
+        Some(
+            rest.split_once("\r\n")
+                .expect("the field ends")
+                .0
+                .to_string(),
+        )
+    }
+
+    #[test]
+    fn the_prompt_is_the_lexicons_short_commands_or_the_users_text_or_none() {
+        assert_eq!(
+            prompt_sent(HintChoice::default()).as_deref(),
+            Some("go left, go right, go home, get, drop, clean, abort.")
+        );
+        assert_eq!(
+            prompt_sent(HintChoice::Text("wipe, halt, fetch the mug".into())).as_deref(),
+            Some("wipe, halt, fetch the mug")
+        );
+        assert_eq!(prompt_sent(HintChoice::Off), None);
     }
 
     #[test]

@@ -212,6 +212,9 @@ pub struct BackendConfig {
     /// The speech enhancer before the PocketSphinx backends (`APPRENTICE_DENOISE`: `off`, or
     /// settings over the defaults, see [`super::denoise::DenoiseParams::parse`]); on when unset.
     pub denoise: Option<String>,
+    /// The vocabulary hint of the recognisers that take one (Whisper's prompt, Google's
+    /// phrases): the lexicon's short commands unless replaced or turned off.
+    pub hint: super::hint::HintChoice,
 }
 
 impl std::fmt::Debug for BackendConfig {
@@ -231,6 +234,7 @@ impl std::fmt::Debug for BackendConfig {
             .field("pocketsphinx_log", &self.pocketsphinx_log)
             .field("pocketsphinx_args", &self.pocketsphinx_args)
             .field("denoise", &self.denoise)
+            .field("hint", &self.hint)
             .finish()
     }
 }
