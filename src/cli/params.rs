@@ -8,6 +8,7 @@ use apprentice::engine::Params;
 use apprentice::error::InputError;
 use apprentice::fusion::Method;
 use apprentice::learn::LearnParams;
+use apprentice::speech::whisper::WhisperModel;
 use apprentice::speech::{Backend, BackendConfig, HintChoice};
 use apprentice::world::{Side, WorldParams};
 
@@ -85,6 +86,10 @@ pub struct RecogniserArgs {
     /// Send no vocabulary hint
     #[arg(long)]
     pub no_hint: bool,
+    /// The model of the Whisper server `--asr whisper` starts (when APPRENTICE_OPENAI_BASE_URL
+    /// names none)
+    #[arg(long, value_enum, default_value_t = WhisperModel::default())]
+    pub whisper_model: WhisperModel,
 }
 
 impl RecogniserArgs {
@@ -100,6 +105,7 @@ impl RecogniserArgs {
         };
         Ok(BackendConfig {
             hint,
+            whisper_model: self.whisper_model,
             ..super::speech::backend_config()
         })
     }

@@ -32,7 +32,9 @@ fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
 /// `APPRENTICE_OPENAI_API_KEY` (or `OPENAI_API_KEY`), `APPRENTICE_OPENAI_MODEL`,
 /// `APPRENTICE_SPEECH_LANGUAGE`, `APPRENTICE_SPEECH_TIMEOUT` (seconds),
 /// `APPRENTICE_POCKETSPHINX_MODEL`, `APPRENTICE_POCKETSPHINX_LOG`,
-/// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options), `APPRENTICE_DENOISE`.
+/// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options), `APPRENTICE_DENOISE`,
+/// `APPRENTICE_WHISPER_SERVER` (the command `--asr whisper` starts instead of
+/// scripts/whisper-server), `APPRENTICE_WHISPER_START_TIMEOUT` (seconds).
 /// A timeout that is not usable as given is said on stderr.
 pub fn backend_config() -> BackendConfig {
     let var = |names: &[&str]| {
@@ -49,13 +51,7 @@ pub fn backend_config() -> BackendConfig {
         openai_generic_key: var(&["OPENAI_API_KEY"]),
         openai_model: var(&["APPRENTICE_OPENAI_MODEL"]),
         language: var(&["APPRENTICE_SPEECH_LANGUAGE"]),
-        timeout: var(&["APPRENTICE_SPEECH_TIMEOUT"]).map(|v| {
-            let (timeout, note) = timeout_from(&v);
-            if let Some(note) = note {
-                eprintln!("apprentice: APPRENTICE_SPEECH_TIMEOUT={v}: {note}");
-            }
-            timeout
-        }),
+        timeout: seconds("APPRENTICE_SPEECH_TIMEOUT"),
         pocketsphinx_model: var(&["APPRENTICE_POCKETSPHINX_MODEL"]).map(Into::into),
         pocketsphinx_log: var(&["APPRENTICE_POCKETSPHINX_LOG"]).map(Into::into),
         pocketsphinx_args: var(&["APPRENTICE_POCKETSPHINX_ARGS"])
@@ -63,7 +59,21 @@ pub fn backend_config() -> BackendConfig {
             .unwrap_or_default(),
         denoise: var(&["APPRENTICE_DENOISE"]),
         hint: Default::default(),
+        whisper_model: Default::default(),
+        whisper_server: var(&["APPRENTICE_WHISPER_SERVER"]).map(Into::into),
+        whisper_start_timeout: seconds("APPRENTICE_WHISPER_START_TIMEOUT"),
     }
+}
+
+/// A duration in seconds from the environment variable `name`, if set; a value not usable as
+/// given is said on stderr.
+fn seconds(name: &str) -> Option<std::time::Duration> {
+    let v = std::env::var(name).ok().filter(|v| !v.trim().is_empty())?;
+    let (timeout, note) = timeout_from(&v);
+    if let Some(note) = note {
+        eprintln!("apprentice: {name}={v}: {note}");
+    }
+    Some(timeout)
 }
 
 fn channel(

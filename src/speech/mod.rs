@@ -26,6 +26,7 @@ pub mod recognizer;
 pub mod replay;
 
 pub mod templates;
+pub mod whisper;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -123,6 +124,7 @@ pub fn build(
         Backend::Openai => {
             Box::new(openai::OpenAi::new(config)?.with_hint(config.hint.resolve(lexicon)))
         }
+        Backend::Whisper => Box::new(whisper::Whisper::new(config, lexicon)?),
         Backend::Replay => Box::new(replay::Replay),
     })
 }
@@ -349,6 +351,11 @@ impl SpeechChannel {
         let mut r = self.match_decoded(decoded)?;
         r.file = Some(path.to_path_buf());
         Ok(r)
+    }
+
+    /// Ok while the recogniser's server (if it started one) runs; its error once it stopped.
+    pub fn health(&mut self) -> Result<(), SpeechError> {
+        self.recognizer.health()
     }
 
     /// Recognises captured audio (16 kHz mono).

@@ -137,6 +137,12 @@ pub trait Recognizer: Send {
     fn start_utterance(&mut self) -> Result<Option<Box<dyn Utterance>>, SpeechError> {
         Ok(None)
     }
+
+    /// Whether what the recogniser depends on still runs (the server it started); an error
+    /// once it does not, said as the next utterance would say it.
+    fn health(&mut self) -> Result<(), SpeechError> {
+        Ok(())
+    }
 }
 
 /// An utterance being decoded while it is spoken (16 kHz mono samples fed as they come).
@@ -160,6 +166,9 @@ pub enum Backend {
     Google,
     /// An OpenAI-compatible `/v1/audio/transcriptions` server.
     Openai,
+    /// Whisper on this machine: the OpenAI-compatible backend against `scripts/whisper-server`,
+    /// started on a free port and stopped at the end (or `APPRENTICE_OPENAI_BASE_URL`'s server).
+    Whisper,
     /// The N-best list stored next to each recording (`NAME.nbest.json`).
     Replay,
 }
@@ -171,6 +180,7 @@ impl Backend {
             Backend::Grammar => "grammar",
             Backend::Google => "google",
             Backend::Openai => "openai",
+            Backend::Whisper => "whisper",
             Backend::Replay => "replay",
         }
     }
@@ -215,6 +225,12 @@ pub struct BackendConfig {
     /// The vocabulary hint of the recognisers that take one (Whisper's prompt, Google's
     /// phrases): the lexicon's short commands unless replaced or turned off.
     pub hint: super::hint::HintChoice,
+    /// The model of the server `--asr whisper` starts.
+    pub whisper_model: super::whisper::WhisperModel,
+    /// The command that starts that server (default `scripts/whisper-server`).
+    pub whisper_server: Option<std::path::PathBuf>,
+    /// How long it may take to answer (default [`super::whisper::DEFAULT_START_TIMEOUT`]).
+    pub whisper_start_timeout: Option<Duration>,
 }
 
 impl std::fmt::Debug for BackendConfig {
@@ -235,6 +251,9 @@ impl std::fmt::Debug for BackendConfig {
             .field("pocketsphinx_args", &self.pocketsphinx_args)
             .field("denoise", &self.denoise)
             .field("hint", &self.hint)
+            .field("whisper_model", &self.whisper_model)
+            .field("whisper_server", &self.whisper_server)
+            .field("whisper_start_timeout", &self.whisper_start_timeout)
             .finish()
     }
 }

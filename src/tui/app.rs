@@ -72,6 +72,8 @@ pub struct App {
     pub successes: u32,
     pub log: VecDeque<String>,
     pub speech: ChannelStatus,
+    /// What the speech panel shows when nothing happens (its keys).
+    pub speech_idle: ChannelStatus,
     pub gesture: ChannelStatus,
     pub speech_view: SpeechView,
     pub gesture_view: GestureView,
@@ -119,7 +121,8 @@ impl App {
             curve: Curve::new(),
             successes: 0,
             log: VecDeque::new(),
-            speech: idle(hints.speech),
+            speech: idle(hints.speech.clone()),
+            speech_idle: idle(hints.speech),
             gesture: idle(hints.gesture),
             speech_view: SpeechView::default(),
             gesture_view: GestureView::default(),

@@ -91,6 +91,8 @@ pub use crate::speech::HypothesisMatch;
 #[derive(Debug)]
 pub enum ChannelUpdate {
     SpeechBusy(String),
+    /// The recogniser is ready (after starting its server): the panel shows its keys again.
+    SpeechReady,
     /// While push-to-talk records: the level of the last block (dBFS) and the time so far.
     SpeechLevel {
         dbfs: f64,

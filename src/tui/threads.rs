@@ -39,6 +39,9 @@ pub struct ChannelThreads {
     utterance_stem: PathBuf,
 }
 
+/// How often the speech thread, while idle, looks whether its recogniser's server still runs.
+const HEALTH_POLL: Duration = Duration::from_millis(500);
+
 /// Level reports per second while recording.
 const LEVELS_PER_SECOND: f64 = 20.0;
 
@@ -215,12 +218,23 @@ fn speech_thread(
 ) {
     let send = |u: ChannelUpdate| updates.send(Update::Channel(u)).is_ok();
     // The recogniser is ready before the first utterance; a failure shows in the panel and
-    // loading is tried again at the next job.
-    let load = || match SpeechChannel::with_config(asr, config, Lexicon::bundled().clone()) {
-        Ok(c) => Some(c),
-        Err(e) => {
-            send(ChannelUpdate::SpeechFailed(e.to_string()));
-            None
+    // loading is tried again at the next job. Starting a Whisper server takes seconds.
+    let starting = if asr == Backend::Whisper {
+        "starting Whisper…".to_string()
+    } else {
+        format!("loading {asr}…")
+    };
+    let load = || {
+        send(ChannelUpdate::SpeechBusy(starting.clone()));
+        match SpeechChannel::with_config(asr, config, Lexicon::bundled().clone()) {
+            Ok(c) => {
+                send(ChannelUpdate::SpeechReady);
+                Some(c)
+            }
+            Err(e) => {
+                send(ChannelUpdate::SpeechFailed(e.to_string()));
+                None
+            }
         }
     };
     let mut channel = match preloaded {
@@ -231,9 +245,26 @@ fn speech_thread(
         }
         None => load(),
     };
-    for job in jobs {
+    // A server that stops between utterances is said in the panel when it happens, once.
+    let mut down = false;
+    loop {
+        let job = match jobs.recv_timeout(HEALTH_POLL) {
+            Ok(job) => job,
+            Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
+                if let Some(Err(e)) = channel.as_mut().filter(|_| !down).map(|c| c.health()) {
+                    down = true;
+                    send(ChannelUpdate::SpeechFailed(e.to_string()));
+                }
+                continue;
+            }
+            Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return,
+        };
+        if channel.as_mut().is_some_and(|c| c.health().is_err()) {
+            // Its server stopped: the next utterance starts it again.
+            channel = None;
+        }
         if channel.is_none() {
-            send(ChannelUpdate::SpeechBusy(format!("loading {asr}…")));
+            down = false;
             channel = load();
         }
         let Some(ch) = channel.as_mut() else {

@@ -74,6 +74,11 @@ impl App {
                 self.speech_view.partial = None;
                 self.speech = ChannelStatus::Busy(t);
             }
+            ChannelUpdate::SpeechReady => {
+                if matches!(self.speech, ChannelStatus::Busy(_)) {
+                    self.speech = self.speech_idle.clone();
+                }
+            }
             ChannelUpdate::SpeechPartial(p) => {
                 self.focus = Focus::Speech;
                 self.speech = ChannelStatus::Busy(format!("hearing \"{p}\"… t to stop"));
