@@ -560,4 +560,21 @@ const GOLDEN: &[Case] = &[
             "product's confidence at θ = 0.50: right and accepted 79.8%, out-of-domain rejected 83.3% (best sum at θ = 0.44: 82.1%, 83.3%)",
         ],
     },
+    Case {
+        manifest: "recordings/speech/heldout-joe.tsv",
+        transcripts: Some("recordings/speech/whisper/base-hint.tsv"),
+        rule: "verified",
+        figures: &[
+            "overall: 26/28 correct (92.9%); out-of-domain rejected: 14/16 (87.5%); in-domain accepted: 26/28",
+            "right and accepted: 25/28 = 89.3% (72.8-96.3%); out-of-domain rejected: 14/16 = 87.5% (64.0-96.5%) (95% Wilson intervals)",
+            "clean        5/5    100.0%   right: 5/5   out-of-domain rejected: 4/4",
+            "hall         4/5     80.0%   right: 4/5   out-of-domain rejected: 2/3",
+            "pink10       5/6     83.3%   right: 5/6   out-of-domain rejected: 3/3",
+            "pink20       6/6    100.0%   right: 6/6   out-of-domain rejected: 3/3",
+            "pink5        5/6     83.3%   right: 6/6   out-of-domain rejected: 2/3",
+            "paper γA           at θ = 0.50: right and accepted 89.3%, out-of-domain rejected 37.5% (best sum at θ = 0.78: 78.6%, 93.8%)",
+            "N-best confidence  at θ = 0.50: right and accepted 89.3%, out-of-domain rejected 25.0% (best sum at θ = 0.78: 82.1%, 93.8%)",
+            "product's confidence at θ = 0.50: right and accepted 89.3%, out-of-domain rejected 87.5% (best sum at θ = 0.67: 89.3%, 87.5%)",
+        ],
+    },
 ];
