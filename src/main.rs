@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    let _servers = apprentice::speech::whisper::StopServersAtExit;
     match cli::Cli::parse().run() {
         Ok(()) => ExitCode::SUCCESS,
         // The reader of our output has gone (`| head`): nothing more to say, as ripgrep does.

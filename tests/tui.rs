@@ -149,6 +149,65 @@ fn a_trainer_advises_steps_runs_and_quits_and_the_journal_replays() {
 }
 
 #[test]
+fn the_screen_with_asr_whisper_starts_its_server_says_so_and_stops_it_at_quit() {
+    // The stand-in server of tests/whisper_local.rs (no model), a second late to answer.
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let pids = dir.path().join("pids");
+    let server = dir.path().join("server");
+    std::fs::write(
+        &server,
+        format!(
+            "#!/bin/sh\nSTANDIN_DELAY=1.5 STANDIN_PIDS={} exec python3 {} \"$@\"\n",
+            pids.display(),
+            root.join("tests/data/whisper-standin").display()
+        ),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&server, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let name = format!("apprentice-test-whisper-{}", std::process::id());
+    let t = Tmux::start(
+        &name,
+        &format!(
+            "env -u APPRENTICE_OPENAI_BASE_URL APPRENTICE_WHISPER_SERVER={} {} train --asr whisper --wavs {} --journal {}",
+            server.display(),
+            env!("CARGO_BIN_EXE_apprentice"),
+            root.join("recordings/speech/festival-kal/get-2.wav").display(),
+            dir.path().join("s.jsonl").display()
+        ),
+    );
+    t.wait_for("the panel saying it starts", |s| {
+        s.contains("starting Whisper…")
+    });
+    t.wait_for("the server ready", |s| s.contains("whisper: t talk"));
+    t.keys(&["w"]);
+    t.wait_for("the stand-in's text as advice", |s| {
+        s.contains("speech   go_left ")
+    });
+    let text = std::fs::read_to_string(&pids).unwrap();
+    let pids: Vec<&str> = text.lines().collect();
+    assert_eq!(pids.len(), 2);
+    t.keys(&["q"]);
+    t.wait_until_gone();
+    // The server and its child are gone once the screen has quit.
+    let start = Instant::now();
+    let running = |p: &str| {
+        std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|s| {
+            s.rsplit_once(") ")
+                .is_some_and(|(_, r)| !r.starts_with('Z'))
+        })
+    };
+    while pids.iter().any(|p| running(p)) {
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "the server still runs"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
 fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
     let dir = tempfile::tempdir().unwrap();
     let journal = dir.path().join("s.jsonl");

@@ -78,14 +78,30 @@ fn install_signal_handler() {
             .name("whisper-signals".into())
             .spawn(move || {
                 if let Some(signal) = signals.forever().next() {
-                    let groups = running().lock().map(|g| g.clone()).unwrap_or_default();
-                    for group in groups {
-                        stop_group(group, Duration::from_secs(2));
-                    }
+                    stop_all();
                     std::process::exit(128 + signal);
                 }
             });
     });
+}
+
+/// Stops every server still running.
+fn stop_all() {
+    let groups = running().lock().map(|g| g.clone()).unwrap_or_default();
+    for group in groups {
+        stop_group(group, Duration::from_secs(2));
+    }
+}
+
+/// Stops every server still running when dropped. `main` holds one: a server owned by a thread
+/// the program does not wait for at its end (the screen's speech thread) is stopped too, also
+/// when `main` unwinds from a panic.
+pub struct StopServersAtExit;
+
+impl Drop for StopServersAtExit {
+    fn drop(&mut self) {
+        stop_all();
+    }
 }
 
 /// SIGTERM to the process group, then SIGKILL if it is still there after `grace`.
