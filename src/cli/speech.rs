@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
+use super::params::RecogniserArgs;
 use apprentice::lab::roc::{self, Which};
 use apprentice::lab::speech_eval::{evaluate, Report, REJECT_BELOW};
 use apprentice::lab::sweeps::{
@@ -31,7 +32,9 @@ fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
 /// `APPRENTICE_OPENAI_API_KEY` (or `OPENAI_API_KEY`), `APPRENTICE_OPENAI_MODEL`,
 /// `APPRENTICE_SPEECH_LANGUAGE`, `APPRENTICE_SPEECH_TIMEOUT` (seconds),
 /// `APPRENTICE_POCKETSPHINX_MODEL`, `APPRENTICE_POCKETSPHINX_LOG`,
-/// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options), `APPRENTICE_DENOISE`.
+/// `APPRENTICE_POCKETSPHINX_ARGS` (space-separated decoder options), `APPRENTICE_DENOISE`,
+/// `APPRENTICE_WHISPER_SERVER` (the command `--asr whisper` starts instead of
+/// scripts/whisper-server), `APPRENTICE_WHISPER_START_TIMEOUT` (seconds).
 /// A timeout that is not usable as given is said on stderr.
 pub fn backend_config() -> BackendConfig {
     let var = |names: &[&str]| {
@@ -48,28 +51,38 @@ pub fn backend_config() -> BackendConfig {
         openai_generic_key: var(&["OPENAI_API_KEY"]),
         openai_model: var(&["APPRENTICE_OPENAI_MODEL"]),
         language: var(&["APPRENTICE_SPEECH_LANGUAGE"]),
-        timeout: var(&["APPRENTICE_SPEECH_TIMEOUT"]).map(|v| {
-            let (timeout, note) = timeout_from(&v);
-            if let Some(note) = note {
-                eprintln!("apprentice: APPRENTICE_SPEECH_TIMEOUT={v}: {note}");
-            }
-            timeout
-        }),
+        timeout: seconds("APPRENTICE_SPEECH_TIMEOUT"),
         pocketsphinx_model: var(&["APPRENTICE_POCKETSPHINX_MODEL"]).map(Into::into),
         pocketsphinx_log: var(&["APPRENTICE_POCKETSPHINX_LOG"]).map(Into::into),
         pocketsphinx_args: var(&["APPRENTICE_POCKETSPHINX_ARGS"])
             .map(|a| a.split_whitespace().map(str::to_string).collect())
             .unwrap_or_default(),
         denoise: var(&["APPRENTICE_DENOISE"]),
+        hint: Default::default(),
+        whisper_model: Default::default(),
+        whisper_server: var(&["APPRENTICE_WHISPER_SERVER"]).map(Into::into),
+        whisper_start_timeout: seconds("APPRENTICE_WHISPER_START_TIMEOUT"),
     }
+}
+
+/// A duration in seconds from the environment variable `name`, if set; a value not usable as
+/// given is said on stderr.
+fn seconds(name: &str) -> Option<std::time::Duration> {
+    let v = std::env::var(name).ok().filter(|v| !v.trim().is_empty())?;
+    let (timeout, note) = timeout_from(&v);
+    if let Some(note) = note {
+        eprintln!("apprentice: {name}={v}: {note}");
+    }
+    Some(timeout)
 }
 
 fn channel(
     asr: Backend,
+    recogniser: &RecogniserArgs,
     sentences: Option<&Path>,
     rule: ConfidenceRule,
 ) -> anyhow::Result<SpeechChannel> {
-    let ch = SpeechChannel::with_config(asr, &backend_config(), lexicon(sentences)?)
+    let ch = SpeechChannel::with_config(asr, &recogniser.config()?, lexicon(sentences)?)
         .with_context(|| format!("cannot start the {asr} recogniser"))?;
     Ok(ch.with_rule(rule))
 }
@@ -83,6 +96,8 @@ pub struct RecognizeArgs {
     /// Recogniser.
     #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
     pub asr: Backend,
+    #[command(flatten)]
+    pub recogniser: RecogniserArgs,
     /// One JSON object per file per line.
     #[arg(long)]
     pub json: bool,
@@ -132,7 +147,12 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     if args.save_nbest && args.asr == Backend::Replay {
         anyhow::bail!("--save-nbest with --asr replay would only copy each sidecar onto itself");
     }
-    let mut ch = channel(args.asr, args.sentences.as_deref(), args.confidence)?;
+    let mut ch = channel(
+        args.asr,
+        &args.recogniser,
+        args.sentences.as_deref(),
+        args.confidence,
+    )?;
     let mut failed = Vec::new();
     for file in &args.files {
         let outcome = (|| -> anyhow::Result<()> {
@@ -180,6 +200,8 @@ pub struct ListenArgs {
     /// Recogniser.
     #[arg(long, value_enum, default_value_t = Backend::Pocketsphinx)]
     pub asr: Backend,
+    #[command(flatten)]
+    pub recogniser: RecogniserArgs,
     /// Push-to-talk: press Enter to start and Enter again to stop (else energy end-pointing).
     #[arg(long)]
     pub push_to_talk: bool,
@@ -205,7 +227,7 @@ pub fn listen(args: ListenArgs) -> anyhow::Result<()> {
     if args.asr == Backend::Replay {
         anyhow::bail!("--asr replay works on recordings with sidecars; use `apprentice recognize`");
     }
-    let mut ch = channel(args.asr, None, args.confidence)?;
+    let mut ch = channel(args.asr, &args.recogniser, None, args.confidence)?;
     let options = mic::CaptureOptions {
         max_seconds: args.max_seconds,
         silence_seconds: args.silence_seconds,
@@ -243,6 +265,8 @@ pub struct SpeechEvalArgs {
     /// Recogniser; `replay` uses the committed N-best sidecars (made by pocketsphinx).
     #[arg(long, value_enum, default_value_t = Backend::Replay)]
     pub asr: Backend,
+    #[command(flatten)]
+    pub recogniser: RecogniserArgs,
     /// The recordings' manifest (`file speaker label text`, tab-separated).
     #[arg(long, default_value = DEFAULT_MANIFEST)]
     pub manifest: PathBuf,
@@ -581,7 +605,12 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
             lexicon(args.sentences.as_deref())?,
         )
         .with_rule(args.confidence),
-        None => channel(args.asr, args.sentences.as_deref(), args.confidence)?,
+        None => channel(
+            args.asr,
+            &args.recogniser,
+            args.sentences.as_deref(),
+            args.confidence,
+        )?,
     }
     .with_params(params);
     if args.one_best {

@@ -13,6 +13,7 @@ pub mod evidence;
 pub mod google;
 pub mod grammar;
 pub mod heard;
+pub mod hint;
 pub(crate) mod http;
 pub mod lexicon;
 pub mod lts;
@@ -26,6 +27,7 @@ pub mod recognizer;
 pub mod replay;
 
 pub mod templates;
+pub mod whisper;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -43,6 +45,7 @@ pub use confidence::{
 pub use docks::{Costs, Docks, DocksMatch, HypothesisMatch};
 pub use evidence::{Decision, Evidence};
 pub use heard::{Heard, HeardSentence};
+pub use hint::{HintChoice, VocabularyHint};
 pub use lexicon::Lexicon;
 pub use pocketsphinx::PocketSphinxModel;
 pub use recognizer::{
@@ -117,8 +120,13 @@ pub fn build(
             Box::new(grammar::Grammar::new(&loaded()?, lexicon)?),
             &config.denoise()?,
         ),
-        Backend::Google => Box::new(google::Google::new(config)?),
-        Backend::Openai => Box::new(openai::OpenAi::new(config)?),
+        Backend::Google => {
+            Box::new(google::Google::new(config)?.with_hint(config.hint.resolve(lexicon)))
+        }
+        Backend::Openai => {
+            Box::new(openai::OpenAi::new(config)?.with_hint(config.hint.resolve(lexicon)))
+        }
+        Backend::Whisper => Box::new(whisper::Whisper::new(config, lexicon)?),
         Backend::Replay => Box::new(replay::Replay),
     })
 }
@@ -357,6 +365,11 @@ impl SpeechChannel {
         let mut r = self.match_decoded(decoded)?;
         r.file = Some(path.to_path_buf());
         Ok(r)
+    }
+
+    /// Ok while the recogniser's server (if it started one) runs; its error once it stopped.
+    pub fn health(&mut self) -> Result<(), SpeechError> {
+        self.recognizer.health()
     }
 
     /// Recognises captured audio (16 kHz mono).

@@ -17,4 +17,5 @@ mod speech_golden;
 mod speech_mic;
 mod speech_transcripts;
 mod tui;
+mod whisper_local;
 mod whisper_server;
