@@ -337,9 +337,7 @@ impl Recognizer for Whisper {
         // may close the connection a moment before it has exited, so it is given that moment.
         let deadline = std::time::Instant::now() + Duration::from_millis(500);
         loop {
-            if let Err(stopped) = self.health() {
-                return Err(stopped);
-            }
+            self.health()?;
             if self.server.is_none() || std::time::Instant::now() >= deadline {
                 return Err(e);
             }
