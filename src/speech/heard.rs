@@ -24,6 +24,14 @@ const NEGATIONS: [&str; 9] = [
 /// `#` comments and blank lines skipped. A line without words, or one that says no, is an
 /// error naming the file and line.
 pub fn parse_fillers(text: &str, path: &Path) -> Result<Vec<Vec<String>>, InputError> {
+    Ok(numbered_fillers(text, path)?
+        .into_iter()
+        .map(|(_, words)| words)
+        .collect())
+}
+
+/// The fillers of `text` with their line numbers (from 1).
+fn numbered_fillers(text: &str, path: &Path) -> Result<Vec<(usize, Vec<String>)>, InputError> {
     let mut fillers = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -41,7 +49,7 @@ pub fn parse_fillers(text: &str, path: &Path) -> Result<Vec<Vec<String>>, InputE
                 format!("{line:?} says no ({w:?}): a filler must not change what a command means"),
             ));
         }
-        fillers.push(words);
+        fillers.push((n + 1, words));
     }
     Ok(fillers)
 }
@@ -53,12 +61,8 @@ pub fn check_fillers(
     path: &Path,
     sentences: &[&[CommandSentence]],
 ) -> Result<Vec<Vec<String>>, InputError> {
-    let fillers = parse_fillers(text, path)?;
-    let lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !(l.trim().is_empty() || l.trim().starts_with('#')));
-    for (f, (n, _)) in fillers.iter().zip(lines) {
+    let fillers = numbered_fillers(text, path)?;
+    for (line, f) in &fillers {
         let joined = f.join(" ");
         if let Some(s) = sentences
             .iter()
@@ -67,7 +71,7 @@ pub fn check_fillers(
         {
             return Err(InputError::at_line(
                 path,
-                n + 1,
+                *line,
                 format!(
                     "{joined:?} is a sentence of {}: a filler cannot be a command",
                     s.label
@@ -75,7 +79,7 @@ pub fn check_fillers(
             ));
         }
     }
-    Ok(fillers)
+    Ok(fillers.into_iter().map(|(_, words)| words).collect())
 }
 
 /// What was heard word for word: the sentence and its class.

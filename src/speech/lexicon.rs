@@ -237,9 +237,10 @@ impl Lexicon {
     pub fn bundled() -> &'static Lexicon {
         static LEXICON: OnceLock<Lexicon> = OnceLock::new();
         LEXICON.get_or_init(|| {
-            let commands = parse_commands(BUNDLED_COMMANDS, Path::new("lexicon/sentences.txt"))
-                .expect("the bundled command sentences are valid (tested)");
-            Lexicon::with_commands(commands, Path::new("lexicon/sentences.txt"))
+            Lexicon::with_commands(
+                bundled_commands().clone(),
+                Path::new("lexicon/sentences.txt"),
+            )
         })
     }
 
@@ -357,22 +358,30 @@ impl Lexicon {
     }
 }
 
+/// The bundled command sentences, expanded once per process.
+fn bundled_commands() -> &'static Vec<CommandSentence> {
+    static COMMANDS: OnceLock<Vec<CommandSentence>> = OnceLock::new();
+    COMMANDS.get_or_init(|| {
+        parse_commands(BUNDLED_COMMANDS, Path::new("lexicon/sentences.txt"))
+            .expect("the bundled command sentences are valid (tested)")
+    })
+}
+
 /// The bundled phrasings and fillers, parsed once per process.
 fn bundled_heard() -> &'static (Vec<CommandSentence>, Vec<Vec<String>>) {
     static HEARD: OnceLock<(Vec<CommandSentence>, Vec<Vec<String>>)> = OnceLock::new();
     HEARD.get_or_init(|| {
-        let commands = parse_commands(BUNDLED_COMMANDS, Path::new("lexicon/sentences.txt"))
-            .expect("the bundled command sentences are valid (tested)");
+        let commands = bundled_commands();
         let phrasings = parse_phrasings(
             BUNDLED_PHRASINGS,
             Path::new("lexicon/phrasings.txt"),
-            &commands,
+            commands,
         )
         .expect("the bundled phrasings are valid (tested)");
         let fillers = heard::check_fillers(
             BUNDLED_FILLERS,
             Path::new("lexicon/fillers.txt"),
-            &[&commands, &phrasings],
+            &[commands, &phrasings],
         )
         .expect("the bundled fillers are valid (tested)");
         (phrasings, fillers)

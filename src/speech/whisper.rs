@@ -29,8 +29,8 @@ pub enum WhisperModel {
     /// 39 M parameters, English only: the faster.
     #[value(name = "tiny.en")]
     TinyEn,
-    /// 74 M parameters, multilingual: fewer words wrong with the vocabulary hint, held out
-    /// (docs/speech.md), within the latency target on 2 cores.
+    /// 74 M parameters, multilingual: more held-out commands right and accepted than tiny.en
+    /// (docs/speech.md); its latency on 2 cores is not measured yet.
     #[default]
     Base,
 }
