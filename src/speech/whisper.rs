@@ -118,6 +118,14 @@ fn stop_group(group: i32, grace: Duration) {
     }
 }
 
+/// The threads the server's decoder gets: every core, up to 4. An utterance is decoded when
+/// it has ended, when nothing else of the program is busy, and decoding is the latency the
+/// trainer waits for (base: 1.70 s on one thread of this 2-core machine, 0.90 s on two); the
+/// transcripts are the same for any count.
+pub fn decoder_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
+}
+
 /// A Whisper server this program started and owns: stopped when dropped.
 pub struct LocalServer {
     child: Child,
@@ -128,8 +136,9 @@ pub struct LocalServer {
 }
 
 impl LocalServer {
-    /// Starts `program --no-install --model MODEL --port PORT` on a free port of 127.0.0.1,
-    /// in a process group of its own; returns at once (see [`LocalServer::wait_ready`]).
+    /// Starts `program --no-install --model MODEL --port PORT --threads N` on a free port of
+    /// 127.0.0.1, in a process group of its own; returns at once (see
+    /// [`LocalServer::wait_ready`]). N is [`decoder_threads`].
     pub fn spawn(program: PathBuf, model: WhisperModel) -> Result<LocalServer, SpeechError> {
         use std::os::unix::process::CommandExt;
         let port = std::net::TcpListener::bind("127.0.0.1:0")
@@ -140,6 +149,7 @@ impl LocalServer {
         let mut child = Command::new(&program)
             .args(["--no-install", "--model", model.as_str(), "--port"])
             .arg(port.to_string())
+            .args(["--threads", &decoder_threads().to_string()])
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use apprentice::speech::whisper::Whisper;
+use apprentice::speech::whisper::{decoder_threads, Whisper};
 use apprentice::speech::{Audio, BackendConfig, Lexicon, Recognizer};
 
 fn standin() -> PathBuf {
@@ -103,6 +103,14 @@ fn the_server_is_started_on_a_free_port_waited_for_and_stopped_with_what_it_star
     assert_eq!(w.recognize(&audio()).unwrap()[0].text, "go left");
     let pids = pids(dir.path());
     assert!(pids.iter().all(|p| alive(*p)));
+    // The decoder gets the machine's cores (the latency a trainer waits for).
+    let cmdline = std::fs::read_to_string(format!("/proc/{}/cmdline", pids[0])).unwrap();
+    let args: Vec<&str> = cmdline.split('\0').collect();
+    let threads = args
+        .iter()
+        .position(|a| *a == "--threads")
+        .expect("--threads given");
+    assert_eq!(args[threads + 1], decoder_threads().to_string());
     drop(w);
     assert!(all_gone(&pids), "the server and its child are stopped");
     let port = url.rsplit(':').next().unwrap();
