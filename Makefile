@@ -9,15 +9,18 @@ setup:
 build: setup
 	$(CARGO) build --release
 
-## The main job on bundled defaults. `make run ASR=whisper` installs the Whisper server's
+## The main job on bundled defaults. The recogniser is Whisper base when its environment is
+## installed (`make whisper-install`; the best held-out figures, README "Speech"), else
+## PocketSphinx, which needs no Python. `make run ASR=whisper` installs the Whisper server's
 ## environment first (once; WHISPER_MODEL=tiny.en|base, default base) and the screen starts
-## the server itself.
-ASR ?=
+## the server itself; ASR=pocketsphinx or pocketsphinx+whisper choose the others.
+WHISPER_HOME ?= $(or $(APPRENTICE_WHISPER_HOME),$(or $(XDG_CACHE_HOME),$(HOME)/.cache)/apprentice/whisper)
+ASR ?= $(if $(wildcard $(WHISPER_HOME)/venv/.requirements),whisper,pocketsphinx)
 WHISPER_MODEL ?= base
 run: setup
-	$(if $(filter whisper,$(ASR)),scripts/whisper-server --install-only --model $(WHISPER_MODEL))
-	$(CARGO) run --release -- train $(if $(ASR),--asr $(ASR)) \
-	  $(if $(filter whisper,$(ASR)),--whisper-model $(WHISPER_MODEL))
+	$(if $(findstring whisper,$(ASR)),scripts/whisper-server --install-only --model $(WHISPER_MODEL))
+	$(CARGO) run --release -- train --asr $(ASR) \
+	  $(if $(findstring whisper,$(ASR)),--whisper-model $(WHISPER_MODEL))
 
 ## The Whisper server's environment and both models (~700 MB in ~/.cache/apprentice/whisper).
 whisper-install:
@@ -43,9 +46,12 @@ bench: setup
 whisper-eval: setup
 	scripts/make-whisper-transcripts --test
 	git diff --stat -- recordings/speech/whisper
-	for m in tiny.en base tiny.en-hint base-hint; do for s in tune heldout heldout-joe; do echo "== $$m, $$s"; \
-	  $(CARGO) run --quiet -- speech-eval --transcripts recordings/speech/whisper/$$m.tsv \
+	for m in tiny.en base tiny.en-hint base-hint; do for s in tune tune-all heldout heldout-joe heldout-phrasings; do \
+	  echo "== $$m, $$s"; $(CARGO) run --quiet -- speech-eval --transcripts recordings/speech/whisper/$$m.tsv \
 	    --manifest recordings/speech/$$s.tsv | sed -n '/^overall/,$$p'; done; done
+	for m in tiny.en-hint base-hint; do for s in tune-all heldout heldout-joe heldout-phrasings; do \
+	  echo "== pocketsphinx+$$m, $$s"; $(CARGO) run --quiet -- speech-eval --with-transcripts \
+	    recordings/speech/whisper/$$m.tsv --manifest recordings/speech/$$s.tsv | sed -n '/^two recognisers/,+4p'; done; done
 
 fmt:
 	$(CARGO) fmt

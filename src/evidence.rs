@@ -12,7 +12,9 @@ use crate::advice::{Confidence, Label, Recognition};
 use crate::fusion::Method;
 use crate::gesture::window::WINDOW;
 use crate::gesture::{GestureResult, WindowOutput};
-use crate::speech::{ConfidenceRule, Hypothesis, HypothesisMatch, OneBestEvidence, SpeechResult};
+use crate::speech::{
+    ConfidenceRule, Hypothesis, HypothesisMatch, OneBestEvidence, PairEvidence, SpeechResult,
+};
 
 /// What one advice was recognised from, by the channel that recognised it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -73,6 +75,10 @@ pub struct SpeechEvidence {
     /// kept (and in format 2), whose replay matches the hypotheses once to show them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub matches: Option<Vec<HypothesisMatch>>,
+    /// With two recognisers (`pocketsphinx+whisper`): each one's own decision and what
+    /// decided; the fields above are the first's evidence with the pair's decision.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair: Option<PairEvidence>,
 }
 
 /// The domain (grammar) search's sentence, verified against the open vocabulary's.
@@ -144,6 +150,7 @@ impl From<&SpeechResult> for SpeechEvidence {
             paper_label: r.paper_label,
             paper_confidence: r.paper_confidence,
             matches: None,
+            pair: r.pair.as_deref().cloned(),
         }
     }
 }
@@ -177,6 +184,9 @@ impl SpeechEvidence {
             self.confidence.value(),
             if self.accepted { "" } else { " rejected" }
         );
+        if let Some(p) = &self.pair {
+            return format!("two recognisers: {} → {outcome}", p.decided.describe());
+        }
         match (self.rule, &self.verified, &self.one_best) {
             (Some(ConfidenceRule::Verified), Some(v), _) => {
                 format!("verified \"{}\" ρ {:.2} → {outcome}", v.sentence, v.ratio)
@@ -189,6 +199,44 @@ impl SpeechEvidence {
             (Some(rule), ..) => format!("{rule:?} → {outcome}"),
             (None, ..) => format!("rule not recorded (journal format 2) → {outcome}"),
         }
+    }
+}
+
+impl SpeechEvidence {
+    /// With two recognisers, a line each: its best hypothesis and its own decision, marked
+    /// `▶` where it decided (both when they agreed).
+    pub fn pair_lines(&self) -> Vec<String> {
+        let Some(p) = &self.pair else {
+            return Vec::new();
+        };
+        let line = |own: Option<&crate::speech::pair::Own>, name: &str, decided: bool| {
+            let mark = if decided { "▶" } else { " " };
+            match own {
+                Some(o) => format!(
+                    "{mark} {}: \"{}\" → {} {:.2}{}{}",
+                    o.backend,
+                    o.hypothesis,
+                    o.label,
+                    o.confidence.value(),
+                    if o.accepted { "" } else { " rejected" },
+                    if o.heard { ", word for word" } else { "" }
+                ),
+                None => format!(
+                    "{mark} {name}: {}",
+                    p.second_error.as_deref().unwrap_or("heard nothing")
+                ),
+            }
+        };
+        use crate::speech::Decider as D;
+        let (first, second) = match p.decided {
+            D::Agreed | D::AgreedBelow => (true, true),
+            D::Rejected => (false, false),
+            d => (!d.by_second(), d.by_second()),
+        };
+        vec![
+            line(Some(&p.first), "first", first),
+            line(p.second.as_ref(), "second", second),
+        ]
     }
 }
 
@@ -305,6 +353,7 @@ impl From<Format2Speech> for SpeechEvidence {
             paper_label: s.paper_label.unwrap_or(s.label),
             paper_confidence: s.paper_confidence.unwrap_or(s.confidence),
             matches: None,
+            pair: None,
         }
     }
 }

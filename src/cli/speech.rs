@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use super::params::RecogniserArgs;
+use apprentice::lab;
+use apprentice::lab::pair::{params_text as pair_params_text, parse_params as parse_pair_params};
 use apprentice::lab::roc::{self, Which};
 use apprentice::lab::speech_eval::{evaluate, Report, REJECT_BELOW};
 use apprentice::lab::sweeps::{
@@ -17,7 +19,7 @@ use apprentice::speech::recognizer::timeout_from;
 use apprentice::speech::replay::{sidecar_path, write_sidecar, Sidecar};
 use apprentice::speech::{
     mic, Backend, BackendConfig, ConfidenceParams, ConfidenceRule, Costs, Matching, NbestAgreement,
-    OneBestAgreement, OneBestParams, SpeechChannel, SpeechResult, VerifiedAgreement,
+    OneBestAgreement, OneBestParams, PairParams, SpeechChannel, SpeechResult, VerifiedAgreement,
 };
 
 fn lexicon(sentences: Option<&Path>) -> anyhow::Result<Lexicon> {
@@ -139,6 +141,13 @@ fn print_result(r: &SpeechResult, json: bool) -> anyhow::Result<()> {
     } else {
         ", rejected: no advice"
     };
+    if let Some(p) = &r.pair {
+        let evidence = apprentice::evidence::SpeechEvidence::from(r);
+        for line in evidence.pair_lines() {
+            outln!("  {line}");
+        }
+        outln!("  two recognisers: {}", p.decided.describe());
+    }
     outln!("  -> {} confidence {}{verdict}", r.label, r.confidence);
     Ok(())
 }
@@ -302,6 +311,19 @@ pub struct SpeechEvalArgs {
     /// instead of running `--asr`: the same figures without the server.
     #[arg(long, conflicts_with = "save_transcripts")]
     pub transcripts: Option<PathBuf>,
+    /// Decide with two recognisers, as `--asr pocketsphinx+whisper` does: `--asr` the first
+    /// (`replay`: the PocketSphinx sidecars) and these stored Whisper transcripts the second;
+    /// prints each alone, the pair and the oracle bound.
+    #[arg(long, conflicts_with_all = ["transcripts", "save_transcripts"])]
+    pub with_transcripts: Option<PathBuf>,
+    /// The two-recogniser decision's thresholds, FIRST_ALONE:SECOND_ALONE:CONFLICT:AGREE_FLOOR
+    /// (each a number in [0, 1] or `off`; see docs/speech.md).
+    #[arg(long, default_value_t = pair_params_text(&PairParams::default()), value_parser = parse_pair)]
+    pub pair: String,
+    /// Also sweep the two-recogniser decision's thresholds over these results and print the
+    /// best (how its defaults were chosen, on the tuning sets).
+    #[arg(long)]
+    pub sweep_pair: bool,
     /// The 1-best rule's thresholds (used for a single hypothesis, e.g. a Whisper server's):
     /// γ of the best class at least…
     #[arg(long, default_value_t = OneBestParams::default().min_gamma)]
@@ -368,6 +390,33 @@ pub struct SpeechEvalArgs {
     /// added to the recordings it already holds, for `--transcripts`.
     #[arg(long)]
     pub save_transcripts: Option<PathBuf>,
+}
+
+/// The best settings of the two-recogniser sweep, and where the defaults stand.
+fn print_pair_sweep(report: &Report) {
+    let points = lab::pair::sweep(report);
+    sayln!(
+        "two-recogniser thresholds FIRST_ALONE:SECOND_ALONE:CONFLICT:AGREE_FLOOR, best first \
+         ({} settings; criterion: right and accepted + unrelated rejected):",
+        points.len()
+    );
+    for (p, t) in points.iter().take(12) {
+        sayln!("  {:<20} {:.4}  {t}", pair_params_text(p), t.criterion());
+    }
+    let default = PairParams::default();
+    if let Some((rank, (_, t))) = points.iter().enumerate().find(|(_, (p, _))| *p == default) {
+        sayln!(
+            "  the defaults {} rank {}: {:.4}  {t}",
+            pair_params_text(&default),
+            rank + 1,
+            t.criterion()
+        );
+    }
+}
+
+/// The two-recogniser thresholds as `--pair` takes them.
+fn parse_pair(text: &str) -> Result<String, String> {
+    parse_pair_params(text).map(|_| text.to_string())
 }
 
 /// `off`, or how many hypotheses (1 to 10) the heard-word-for-word rule reads.
@@ -613,6 +662,11 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
         )?,
     }
     .with_params(params);
+    let pair = parse_pair_params(&args.pair).map_err(|e| anyhow::anyhow!("--pair: {e}"))?;
+    if let Some(t) = &args.with_transcripts {
+        ch = ch.with_second(Box::new(Transcripts::read(t)?), pair);
+    }
+    ch.set_pair_params(pair);
     if args.one_best {
         // What a 1-best server returns: one text, no domain search to verify it with.
         ch = ch.with_nbest_limit(1).without_domain();
@@ -636,6 +690,9 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
         }
     }
     let report = evaluate(&mut ch, &items);
+    if args.sweep_pair {
+        print_pair_sweep(&report);
+    }
     if args.sweep_verified {
         print_verified_sweep(&sweep_verified(&report, &params), &params);
     }
@@ -650,6 +707,22 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
         outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         out!("{report}");
+        if let Some(s) = lab::pair::summary(&report, &pair) {
+            outln!(
+                "two recognisers, thresholds {} (95% Wilson intervals):",
+                args.pair
+            );
+            outln!("  {:<16} {}", "first alone", s.first);
+            outln!("  {:<16} {}", "second alone", s.second);
+            outln!("  {:<16} {}", "the pair", s.pair);
+            outln!("  {:<16} {}", "oracle bound", s.oracle);
+            if s.second_failed > 0 {
+                outln!(
+                    "  the second recogniser failed on {} recordings (the first decided alone)",
+                    s.second_failed
+                );
+            }
+        }
         for (w, c) in &curves {
             let operating = if *w == Which::Paper {
                 REJECT_BELOW

@@ -3,6 +3,7 @@
 //! ROC curves, a 1-best recogniser's stored transcripts, and the sweeps that chose the
 //! speech parameters (docs/speech.md).
 
+pub mod pair;
 pub mod roc;
 pub mod speech_eval;
 pub mod sweeps;

@@ -72,7 +72,7 @@ pub(crate) fn criterion(right: usize, total: usize, rejected: usize, ood_total: 
 }
 
 /// `k/n = p% (lo-hi%)`, the share with its 95 % Wilson interval.
-fn share(k: usize, n: usize) -> String {
+pub(crate) fn share(k: usize, n: usize) -> String {
     let (lo, hi) = wilson(k, n, 1.96);
     format!(
         "{k}/{n} = {:.1}% ({:.1}-{:.1}%)",

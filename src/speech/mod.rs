@@ -22,6 +22,7 @@ pub mod mic;
 
 pub mod numbers;
 pub mod openai;
+pub mod pair;
 pub mod pocketsphinx;
 pub mod recognizer;
 pub mod replay;
@@ -47,10 +48,14 @@ pub use evidence::{Decision, Evidence};
 pub use heard::{Heard, HeardSentence};
 pub use hint::{HintChoice, VocabularyHint};
 pub use lexicon::Lexicon;
+pub use pair::{Decider, PairEvidence, PairParams};
 pub use pocketsphinx::PocketSphinxModel;
 pub use recognizer::{
     Backend, BackendConfig, Decoded, DomainDecode, Hypothesis, Recognizer, Utterance,
 };
+
+/// What a recogniser's error says when it heard nothing (see [`SpeechError::is_empty_result`]).
+const EMPTY_RESULT: &str = "empty result: no hypotheses";
 
 /// The most hypotheses DOCKS looks at (the paper's 10-best).
 pub const NBEST: usize = 10;
@@ -83,6 +88,12 @@ impl SpeechError {
             SpeechError::Input(e) => Some(e),
             _ => None,
         }
+    }
+
+    /// Whether the recogniser heard nothing at all (no hypothesis): the utterance's own
+    /// rejection rather than a failure.
+    pub fn is_empty_result(&self) -> bool {
+        matches!(self, SpeechError::Backend { message, .. } if message.starts_with("empty result"))
     }
 
     pub(crate) fn backend(backend: &'static str, message: impl Into<String>) -> Self {
@@ -127,6 +138,8 @@ pub fn build(
             Box::new(openai::OpenAi::new(config)?.with_hint(config.hint.resolve(lexicon)))
         }
         Backend::Whisper => Box::new(whisper::Whisper::new(config, lexicon)?),
+        // The pair's first; its second is built by `SpeechChannel::with_model`.
+        Backend::PocketsphinxWhisper => build(Backend::Pocketsphinx, config, lexicon, model)?,
         Backend::Replay => Box::new(replay::Replay),
     })
 }
@@ -181,6 +194,10 @@ pub struct SpeechResult {
     /// False when the N-best confidence is below the acceptance threshold: the utterance
     /// gives no advice. Always true under the paper's rule.
     pub accepted: bool,
+    /// With two recognisers: each one's own decision and what decided (the fields above
+    /// are then the first's evidence with the pair's label, confidence and acceptance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair: Option<Box<PairEvidence>>,
 }
 
 fn default_label() -> Label {
@@ -226,10 +243,18 @@ pub fn dedup_nbest(nbest: Vec<Hypothesis>) -> Vec<Hypothesis> {
         .collect()
 }
 
+/// A second recogniser on every utterance (see [`pair`]): it gets the finished utterance and
+/// is judged as a 1-best recogniser.
+struct Second {
+    recognizer: Box<dyn Recognizer>,
+    params: PairParams,
+}
+
 /// The speech channel: a recogniser and DOCKS over the command sentences. Build it once and
 /// reuse it for every utterance.
 pub struct SpeechChannel {
     recognizer: Box<dyn Recognizer>,
+    second: Option<Second>,
     lexicon: Lexicon,
     docks: Docks,
     heard: Heard,
@@ -274,7 +299,14 @@ impl SpeechChannel {
         model: &mut Option<PocketSphinxModel>,
     ) -> Result<SpeechChannel, SpeechError> {
         let recognizer = build(backend, config, &lexicon, model)?;
-        Ok(Self::with_recognizer(recognizer, lexicon))
+        let channel = Self::with_recognizer(recognizer, lexicon);
+        Ok(match backend {
+            Backend::PocketsphinxWhisper => {
+                let second = build(Backend::Whisper, config, &channel.lexicon, model)?;
+                channel.with_second(second, PairParams::default())
+            }
+            _ => channel,
+        })
     }
 
     /// A channel around any recogniser.
@@ -283,6 +315,7 @@ impl SpeechChannel {
         let heard = Heard::new(&lexicon);
         SpeechChannel {
             recognizer,
+            second: None,
             lexicon,
             docks,
             heard,
@@ -291,6 +324,25 @@ impl SpeechChannel {
             limit: NBEST,
             use_domain: true,
             last_matches: Default::default(),
+        }
+    }
+
+    /// The same channel with a second recogniser on every utterance, the two decided from
+    /// by [`pair::decide`] under `params`.
+    pub fn with_second(mut self, recognizer: Box<dyn Recognizer>, params: PairParams) -> Self {
+        self.second = Some(Second { recognizer, params });
+        self
+    }
+
+    /// The two-recogniser decision's thresholds, when there is a second recogniser.
+    pub fn pair_params(&self) -> Option<PairParams> {
+        self.second.as_ref().map(|s| s.params)
+    }
+
+    /// Sets the two-recogniser decision's thresholds (nothing without a second recogniser).
+    pub fn set_pair_params(&mut self, params: PairParams) {
+        if let Some(s) = &mut self.second {
+            s.params = params;
         }
     }
 
@@ -333,9 +385,12 @@ impl SpeechChannel {
         self.docks.len()
     }
 
-    /// The recogniser's name (`pocketsphinx`, `replay`, …).
-    pub fn backend_name(&self) -> &'static str {
-        self.recognizer.name()
+    /// The recogniser's name (`pocketsphinx`, `replay`, …; `first+second` for two).
+    pub fn backend_name(&self) -> String {
+        match &self.second {
+            None => self.recognizer.name().to_string(),
+            Some(s) => format!("{}+{}", self.recognizer.name(), s.recognizer.name()),
+        }
     }
 
     pub fn lexicon(&self) -> &Lexicon {
@@ -362,21 +417,66 @@ impl SpeechChannel {
     pub fn recognize_wav(&mut self, path: &Path) -> Result<SpeechResult, SpeechError> {
         let decoded = self.recognizer.decode_file(path)?;
         recognizer::check_nbest(path, &decoded.nbest)?;
-        let mut r = self.match_decoded(decoded)?;
+        let first = self.match_decoded(decoded)?;
+        let second = self.second.as_mut().map(|s| {
+            s.recognizer.decode_file(path).and_then(|d| {
+                recognizer::check_nbest(path, &d.nbest)?;
+                Ok(d)
+            })
+        });
+        let mut r = self.paired(first, second);
         r.file = Some(path.to_path_buf());
         Ok(r)
     }
 
-    /// Ok while the recogniser's server (if it started one) runs; its error once it stopped.
+    /// Ok while the recognisers' servers (if they started one) run; the error of the first
+    /// that stopped.
     pub fn health(&mut self) -> Result<(), SpeechError> {
-        self.recognizer.health()
+        self.recognizer.health()?;
+        match &mut self.second {
+            Some(s) => s.recognizer.health(),
+            None => Ok(()),
+        }
     }
 
     /// Recognises captured audio (16 kHz mono).
     pub fn recognize_audio(&mut self, audio: &Audio) -> Result<SpeechResult, SpeechError> {
         let decoded = self.recognizer.decode(audio)?;
         recognizer::check_nbest(Path::new(self.recognizer.name()), &decoded.nbest)?;
-        self.match_decoded(decoded)
+        let first = self.match_decoded(decoded)?;
+        let second = self.second.as_mut().map(|s| s.decode(audio));
+        Ok(self.paired(first, second))
+    }
+
+    /// The first recogniser's result, or with a second the pair's decision from both (the
+    /// second's decoding as it went: a second that heard nothing rejects on its own, one
+    /// that failed leaves the first alone).
+    fn paired(
+        &self,
+        first: SpeechResult,
+        second: Option<Result<Decoded, SpeechError>>,
+    ) -> SpeechResult {
+        let (Some(s), Some(decoded)) = (&self.second, second) else {
+            return first;
+        };
+        let judged = decoded.and_then(|d| {
+            self.judge(
+                d,
+                &self.params,
+                View {
+                    limit: 1,
+                    use_domain: false,
+                    name: s.recognizer.name(),
+                },
+            )
+            .map(|(r, _)| r)
+        });
+        let second = match judged {
+            Ok(r) => Ok(Some(r)),
+            Err(e) if e.is_empty_result() => Ok(None),
+            Err(e) => Err(e.to_string()),
+        };
+        pair::combine(first, second, &s.params)
     }
 
     /// Starts an utterance that is recognised while it is spoken: feed it audio as it comes
@@ -418,10 +518,28 @@ impl SpeechChannel {
         decoded: Decoded,
         params: &ConfidenceParams,
     ) -> Result<SpeechResult, SpeechError> {
+        let view = View {
+            limit: self.limit,
+            use_domain: self.use_domain,
+            name: self.recognizer.name(),
+        };
+        let (result, matches) = self.judge(decoded, params, view)?;
+        *self.last_matches.borrow_mut() = matches;
+        Ok(result)
+    }
+
+    /// DOCKS and the channel's rule over `decoded` as `view` sees it: the result and every
+    /// hypothesis's own match.
+    fn judge(
+        &self,
+        decoded: Decoded,
+        params: &ConfidenceParams,
+        view: View,
+    ) -> Result<(SpeechResult, Vec<HypothesisMatch>), SpeechError> {
         let Decoded { nbest, domain } = decoded;
         let mut nbest = dedup_nbest(nbest);
-        nbest.truncate(self.limit);
-        let domain = domain.as_ref().filter(|_| self.use_domain);
+        nbest.truncate(view.limit);
+        let domain = domain.as_ref().filter(|_| view.use_domain);
         let one_best = self.rule == ConfidenceRule::OneBest || nbest.len() == 1;
         let e = Evidence::gather(
             &self.docks,
@@ -432,9 +550,7 @@ impl SpeechChannel {
             one_best,
             params,
         )
-        .ok_or_else(|| {
-            SpeechError::backend(self.recognizer.name(), "empty result: no hypotheses")
-        })?;
+        .ok_or_else(|| SpeechError::backend(view.name, EMPTY_RESULT))?;
         let rule = evidence::effective_rule(self.rule, &e, nbest.len());
         let decision = evidence::decide(rule, &e, params);
         // The product's rule (the verified one and its fallbacks) takes a command heard word
@@ -446,9 +562,9 @@ impl SpeechChannel {
             decision
         };
         let nbest_decision = evidence::nbest_rule(&e, params);
-        let result = Ok(SpeechResult {
+        let result = SpeechResult {
             file: None,
-            backend: self.recognizer.name().to_string(),
+            backend: view.name.to_string(),
             hypothesis: e.paper.hypothesis.clone(),
             sentence: e.paper.sentence.clone(),
             distance: e.paper.distance,
@@ -470,10 +586,30 @@ impl SpeechChannel {
             nbest_label: nbest_decision.label,
             nbest_confidence: nbest_decision.confidence,
             accepted: decision.accepted,
+            pair: None,
             nbest,
-        });
-        *self.last_matches.borrow_mut() = e.matches;
-        result
+        };
+        Ok((result, e.matches))
+    }
+}
+
+/// How a channel looks at one recogniser's decoding.
+#[derive(Clone, Copy)]
+struct View {
+    /// How many hypotheses DOCKS reads.
+    limit: usize,
+    /// Whether the domain search counts.
+    use_domain: bool,
+    /// The recogniser's name, for its result and errors.
+    name: &'static str,
+}
+
+impl Second {
+    /// The second recogniser's decoding of a finished utterance.
+    fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
+        let d = self.recognizer.decode(audio)?;
+        recognizer::check_nbest(Path::new(self.recognizer.name()), &d.nbest)?;
+        Ok(d)
     }
 }
 
@@ -533,7 +669,9 @@ impl Live<'_> {
             },
             ..self.channel.params
         };
-        Ok((self.channel.match_decoded_with(decoded, &params)?, audio))
+        let first = self.channel.match_decoded_with(decoded, &params)?;
+        let second = self.channel.second.as_mut().map(|s| s.decode(&audio));
+        Ok((self.channel.paired(first, second), audio))
     }
 }
 

@@ -169,6 +169,11 @@ pub enum Backend {
     /// Whisper on this machine: the OpenAI-compatible backend against `scripts/whisper-server`,
     /// started on a free port and stopped at the end (or `APPRENTICE_OPENAI_BASE_URL`'s server).
     Whisper,
+    /// Both on every utterance: PocketSphinx live (its N-best and domain search) and Whisper
+    /// on the finished utterance (as `whisper`), one decision from the two.
+    #[value(name = "pocketsphinx+whisper")]
+    #[serde(rename = "pocketsphinx+whisper")]
+    PocketsphinxWhisper,
     /// The N-best list stored next to each recording (`NAME.nbest.json`).
     Replay,
 }
@@ -181,6 +186,7 @@ impl Backend {
             Backend::Google => "google",
             Backend::Openai => "openai",
             Backend::Whisper => "whisper",
+            Backend::PocketsphinxWhisper => "pocketsphinx+whisper",
             Backend::Replay => "replay",
         }
     }

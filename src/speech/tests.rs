@@ -415,3 +415,67 @@ fn an_utterance_runs_at_most_two_docks_searches_and_the_panel_none() {
         "more than two DOCKS searches for the 1-best rule"
     );
 }
+
+/// A recogniser that fails on every utterance (its server gone).
+struct Down;
+
+impl Recognizer for Down {
+    fn name(&self) -> &'static str {
+        "down"
+    }
+    fn recognize(&mut self, _audio: &Audio) -> Result<Vec<Hypothesis>, SpeechError> {
+        Err(SpeechError::backend("down", "connection refused"))
+    }
+}
+
+#[test]
+fn a_second_recogniser_decides_with_the_first_live_and_a_failed_one_leaves_the_first() {
+    use super::pair::Decider;
+    let pair = |second: Box<dyn Recognizer>| {
+        SpeechChannel::with_recognizer(
+            Box::new(Fixed(vec!["the bar to", "abort"])),
+            Lexicon::bundled().clone(),
+        )
+        .with_second(second, PairParams::default())
+    };
+    // The microphone's path: the second gets the finished utterance; its text, a command
+    // word for word, decides.
+    let mut ch = pair(Box::new(Fixed(vec!["drop it"])));
+    assert_eq!(ch.backend_name(), "fixed+fixed");
+    let mut live = ch.live(16_000).unwrap();
+    live.push(&[0.0; 1600]).unwrap();
+    let (r, audio) = live.finish().unwrap();
+    assert_eq!(audio.samples.len(), 1600);
+    let p = r.pair.as_deref().expect("the pair's evidence");
+    assert_eq!(p.decided, Decider::SecondHeard);
+    assert_eq!((r.label, r.accepted), (Label::DROP, true));
+    assert_eq!(
+        p.first.label,
+        Label::ABORT,
+        "the first's own decision is kept"
+    );
+    assert_eq!(
+        r.nbest[0].text, "the bar to",
+        "the first's evidence is the result's"
+    );
+    // A second that heard nothing rejects on its own (no error); one that fails leaves the
+    // first to decide as it would alone, and says why.
+    let mut silent = pair(Box::new(Fixed(vec![])));
+    let s = silent
+        .recognize_audio(&Audio {
+            samples: vec![0; 160],
+        })
+        .unwrap();
+    let sp = s.pair.as_deref().unwrap();
+    assert!(sp.second.is_none() && sp.second_error.is_none());
+    let mut down = pair(Box::new(Down));
+    let d = down
+        .recognize_audio(&Audio {
+            samples: vec![0; 160],
+        })
+        .unwrap();
+    let dp = d.pair.as_deref().unwrap();
+    assert_eq!(dp.decided, Decider::FirstOnly);
+    assert_eq!(dp.second_error.as_deref(), Some("down: connection refused"));
+    assert_eq!((d.label, d.accepted), (dp.first.label, dp.first.accepted));
+}

@@ -385,6 +385,7 @@ fn speech_view(frame: &mut Frame, app: &App, area: Rect) {
             Style::default().add_modifier(Modifier::BOLD),
         )));
     }
+    lines.extend(v.pair.iter().map(|l| Line::from(l.as_str())));
     for (i, m) in v.matches.iter().enumerate() {
         let chosen = v.chosen == Some(i);
         let style = if chosen {

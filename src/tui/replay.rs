@@ -604,6 +604,7 @@ mod tests {
             paper_label: Label::GET,
             paper_confidence: Confidence::ONE,
             matches: None,
+            pair: None,
         }
     }
 

@@ -219,10 +219,10 @@ fn speech_thread(
     let send = |u: ChannelUpdate| updates.send(Update::Channel(u)).is_ok();
     // The recogniser is ready before the first utterance; a failure shows in the panel and
     // loading is tried again at the next job. Starting a Whisper server takes seconds.
-    let starting = if asr == Backend::Whisper {
-        "starting Whisper…".to_string()
-    } else {
-        format!("loading {asr}…")
+    let starting = match asr {
+        Backend::Whisper => "starting Whisper…".to_string(),
+        Backend::PocketsphinxWhisper => "loading pocketsphinx, starting Whisper…".to_string(),
+        _ => format!("loading {asr}…"),
     };
     let load = || {
         send(ChannelUpdate::SpeechBusy(starting.clone()));

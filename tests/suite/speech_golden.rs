@@ -9,6 +9,8 @@ use assert_cmd::Command;
 struct Case {
     manifest: &'static str,
     transcripts: Option<&'static str>,
+    /// Stored Whisper transcripts as the second of two recognisers (`--with-transcripts`).
+    pair: Option<&'static str>,
     rule: &'static str,
     figures: &'static [&'static str],
 }
@@ -34,9 +36,13 @@ fn figures(report: &str) -> Vec<String> {
             "paper γA",
             "N-best confidence",
             "product's confidence",
+            "first alone",
+            "second alone",
+            "the pair",
+            "oracle bound",
         ]
         .iter()
-        .any(|p| line.starts_with(p))
+        .any(|p| line.trim_start().starts_with(p))
         {
             keep.push(line.trim().to_string());
         }
@@ -55,6 +61,9 @@ fn run(case: &Case) -> Vec<String> {
     ]);
     if let Some(t) = case.transcripts {
         cmd.args(["--transcripts", t]);
+    }
+    if let Some(t) = case.pair {
+        cmd.args(["--with-transcripts", t]);
     }
     let out = cmd.output().unwrap();
     assert!(
@@ -120,6 +129,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout-phrasings.tsv",
         transcripts: None,
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 30/72 correct (41.7%); out-of-domain rejected: 34/42 (81.0%); in-domain accepted: 13/72",
@@ -135,6 +145,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout-phrasings.tsv",
         transcripts: None,
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 34/72 correct (47.2%); out-of-domain rejected: 34/42 (81.0%); in-domain accepted: 36/72",
@@ -150,6 +161,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/manifest.tsv",
         transcripts: None,
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 111/112 correct (99.1%); out-of-domain rejected: 15/16 (93.8%); in-domain accepted: 102/112",
@@ -163,6 +175,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/manifest.tsv",
         transcripts: None,
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 99/112 correct (88.4%); out-of-domain rejected: 11/16 (68.8%); in-domain accepted: 100/112",
@@ -176,6 +189,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune.tsv",
         transcripts: None,
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 160/168 correct (95.2%); out-of-domain rejected: 26/32 (81.2%); in-domain accepted: 142/168",
@@ -194,6 +208,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune.tsv",
         transcripts: None,
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 139/168 correct (82.7%); out-of-domain rejected: 17/32 (53.1%); in-domain accepted: 146/168",
@@ -212,6 +227,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune-all.tsv",
         transcripts: None,
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 243/266 correct (91.4%); out-of-domain rejected: 54/60 (90.0%); in-domain accepted: 207/266",
@@ -230,6 +246,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune-all.tsv",
         transcripts: None,
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 200/266 correct (75.2%); out-of-domain rejected: 32/60 (53.3%); in-domain accepted: 224/266",
@@ -248,6 +265,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune-voices.tsv",
         transcripts: None,
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 83/98 correct (84.7%); out-of-domain rejected: 28/28 (100.0%); in-domain accepted: 65/98",
@@ -265,6 +283,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune-voices.tsv",
         transcripts: None,
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 61/98 correct (62.2%); out-of-domain rejected: 15/28 (53.6%); in-domain accepted: 78/98",
@@ -282,6 +301,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout.tsv",
         transcripts: None,
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 66/84 correct (78.6%); out-of-domain rejected: 22/30 (73.3%); in-domain accepted: 54/84",
@@ -299,6 +319,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout.tsv",
         transcripts: None,
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 56/84 correct (66.7%); out-of-domain rejected: 10/30 (33.3%); in-domain accepted: 68/84",
@@ -316,6 +337,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout-joe.tsv",
         transcripts: None,
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 25/28 correct (89.3%); out-of-domain rejected: 15/16 (93.8%); in-domain accepted: 23/28",
@@ -333,6 +355,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout-joe.tsv",
         transcripts: None,
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 22/28 correct (78.6%); out-of-domain rejected: 4/16 (25.0%); in-domain accepted: 25/28",
@@ -350,6 +373,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune-all.tsv",
         transcripts: Some("recordings/speech/whisper/tiny.en.tsv"),
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 238/266 correct (89.5%); out-of-domain rejected: 60/60 (100.0%); in-domain accepted: 212/266",
@@ -368,6 +392,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune-all.tsv",
         transcripts: Some("recordings/speech/whisper/tiny.en.tsv"),
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 244/266 correct (91.7%); out-of-domain rejected: 36/60 (60.0%); in-domain accepted: 234/266",
@@ -386,6 +411,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout.tsv",
         transcripts: Some("recordings/speech/whisper/tiny.en.tsv"),
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 75/84 correct (89.3%); out-of-domain rejected: 26/30 (86.7%); in-domain accepted: 61/84",
@@ -403,6 +429,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout.tsv",
         transcripts: Some("recordings/speech/whisper/tiny.en.tsv"),
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 74/84 correct (88.1%); out-of-domain rejected: 18/30 (60.0%); in-domain accepted: 73/84",
@@ -420,6 +447,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout-joe.tsv",
         transcripts: Some("recordings/speech/whisper/tiny.en.tsv"),
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 25/28 correct (89.3%); out-of-domain rejected: 13/16 (81.2%); in-domain accepted: 26/28",
@@ -437,6 +465,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout-joe.tsv",
         transcripts: Some("recordings/speech/whisper/tiny.en.tsv"),
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 25/28 correct (89.3%); out-of-domain rejected: 6/16 (37.5%); in-domain accepted: 26/28",
@@ -454,6 +483,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune-all.tsv",
         transcripts: Some("recordings/speech/whisper/base.tsv"),
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 233/266 correct (87.6%); out-of-domain rejected: 60/60 (100.0%); in-domain accepted: 207/266",
@@ -472,6 +502,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune-all.tsv",
         transcripts: Some("recordings/speech/whisper/base.tsv"),
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 238/266 correct (89.5%); out-of-domain rejected: 36/60 (60.0%); in-domain accepted: 231/266",
@@ -490,6 +521,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout.tsv",
         transcripts: Some("recordings/speech/whisper/base.tsv"),
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 74/84 correct (88.1%); out-of-domain rejected: 26/30 (86.7%); in-domain accepted: 64/84",
@@ -507,6 +539,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout.tsv",
         transcripts: Some("recordings/speech/whisper/base.tsv"),
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 73/84 correct (86.9%); out-of-domain rejected: 17/30 (56.7%); in-domain accepted: 72/84",
@@ -524,6 +557,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout-joe.tsv",
         transcripts: Some("recordings/speech/whisper/base.tsv"),
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 25/28 correct (89.3%); out-of-domain rejected: 15/16 (93.8%); in-domain accepted: 24/28",
@@ -541,6 +575,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout-joe.tsv",
         transcripts: Some("recordings/speech/whisper/base.tsv"),
+        pair: None,
         rule: "paper",
         figures: &[
             "overall: 25/28 correct (89.3%); out-of-domain rejected: 7/16 (43.8%); in-domain accepted: 25/28",
@@ -558,6 +593,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/tune.tsv",
         transcripts: Some("recordings/speech/whisper/base-hint.tsv"),
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 162/168 correct (96.4%); out-of-domain rejected: 32/32 (100.0%); in-domain accepted: 148/168",
@@ -576,6 +612,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout.tsv",
         transcripts: Some("recordings/speech/whisper/base-hint.tsv"),
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 74/84 correct (88.1%); out-of-domain rejected: 25/30 (83.3%); in-domain accepted: 68/84",
@@ -593,6 +630,7 @@ const GOLDEN: &[Case] = &[
     Case {
         manifest: "recordings/speech/heldout-joe.tsv",
         transcripts: Some("recordings/speech/whisper/base-hint.tsv"),
+        pair: None,
         rule: "verified",
         figures: &[
             "overall: 26/28 correct (92.9%); out-of-domain rejected: 14/16 (87.5%); in-domain accepted: 26/28",
@@ -605,6 +643,318 @@ const GOLDEN: &[Case] = &[
             "paper γA           at θ = 0.50: right and accepted 89.3%, out-of-domain rejected 37.5% (best sum at θ = 0.78: 78.6%, 93.8%)",
             "N-best confidence  at θ = 0.50: right and accepted 89.3%, out-of-domain rejected 25.0% (best sum at θ = 0.78: 82.1%, 93.8%)",
             "product's confidence at θ = 0.50: right and accepted 89.3%, out-of-domain rejected 87.5% (best sum at θ = 0.93: 85.7%, 100.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/tune-all.tsv",
+        transcripts: Some("recordings/speech/whisper/tiny.en-hint.tsv"),
+        pair: None,
+        rule: "verified",
+        figures: &[
+            "overall: 248/266 correct (93.2%); out-of-domain rejected: 60/60 (100.0%); in-domain accepted: 229/266",
+            "right and accepted: 226/266 = 85.0% (80.2-88.8%); out-of-domain rejected: 60/60 = 100.0% (94.0-100.0%) (95% Wilson intervals)",
+            "clean       28/29    96.6%   right: 29/29   out-of-domain rejected: 8/8",
+            "original   105/112   93.8%   right: 112/112   out-of-domain rejected: 16/16",
+            "room        28/29    96.6%   right: 28/29   out-of-domain rejected: 8/8",
+            "white10     23/33    69.7%   right: 28/33   out-of-domain rejected: 9/9",
+            "white20     29/32    90.6%   right: 31/32   out-of-domain rejected: 9/9",
+            "white5      13/31    41.9%   right: 20/31   out-of-domain rejected: 10/10",
+            "paper γA           at θ = 0.50: right and accepted 90.6%, out-of-domain rejected 60.0% (best sum at θ = 0.62: 84.2%, 95.0%)",
+            "N-best confidence  at θ = 0.50: right and accepted 91.0%, out-of-domain rejected 56.7% (best sum at θ = 0.63: 86.1%, 95.0%)",
+            "product's confidence at θ = 0.50: right and accepted 85.0%, out-of-domain rejected 100.0% (best sum at θ = 0.41: 86.5%, 100.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout.tsv",
+        transcripts: Some("recordings/speech/whisper/tiny.en-hint.tsv"),
+        pair: None,
+        rule: "verified",
+        figures: &[
+            "overall: 77/84 correct (91.7%); out-of-domain rejected: 25/30 (83.3%); in-domain accepted: 60/84",
+            "right and accepted: 59/84 = 70.2% (59.8-79.0%); out-of-domain rejected: 25/30 = 83.3% (66.4-92.7%) (95% Wilson intervals)",
+            "clean       15/16    93.8%   right: 15/16   out-of-domain rejected: 6/6",
+            "hall        15/17    88.2%   right: 16/17   out-of-domain rejected: 5/6",
+            "pink10      10/17    58.8%   right: 15/17   out-of-domain rejected: 5/6",
+            "pink20      14/16    87.5%   right: 16/16   out-of-domain rejected: 4/6",
+            "pink5        5/18    27.8%   right: 15/18   out-of-domain rejected: 5/6",
+            "paper γA           at θ = 0.50: right and accepted 78.6%, out-of-domain rejected 63.3% (best sum at θ = 0.71: 63.1%, 90.0%)",
+            "N-best confidence  at θ = 0.50: right and accepted 82.1%, out-of-domain rejected 43.3% (best sum at θ = 0.72: 65.5%, 90.0%)",
+            "product's confidence at θ = 0.50: right and accepted 70.2%, out-of-domain rejected 83.3% (best sum at θ = 0.27: 81.0%, 83.3%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout-joe.tsv",
+        transcripts: Some("recordings/speech/whisper/tiny.en-hint.tsv"),
+        pair: None,
+        rule: "verified",
+        figures: &[
+            "overall: 27/28 correct (96.4%); out-of-domain rejected: 13/16 (81.2%); in-domain accepted: 27/28",
+            "right and accepted: 27/28 = 96.4% (82.3-99.4%); out-of-domain rejected: 13/16 = 81.2% (57.0-93.4%) (95% Wilson intervals)",
+            "clean        5/5    100.0%   right: 5/5   out-of-domain rejected: 4/4",
+            "hall         4/5     80.0%   right: 4/5   out-of-domain rejected: 2/3",
+            "pink10       6/6    100.0%   right: 6/6   out-of-domain rejected: 3/3",
+            "pink20       6/6    100.0%   right: 6/6   out-of-domain rejected: 2/3",
+            "pink5        6/6    100.0%   right: 6/6   out-of-domain rejected: 2/3",
+            "paper γA           at θ = 0.50: right and accepted 96.4%, out-of-domain rejected 37.5% (best sum at θ = 0.69: 89.3%, 87.5%)",
+            "N-best confidence  at θ = 0.50: right and accepted 96.4%, out-of-domain rejected 25.0% (best sum at θ = 0.77: 85.7%, 93.8%)",
+            "product's confidence at θ = 0.50: right and accepted 96.4%, out-of-domain rejected 81.2% (best sum at θ = 0.93: 82.1%, 100.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout-phrasings.tsv",
+        transcripts: Some("recordings/speech/whisper/tiny.en-hint.tsv"),
+        pair: None,
+        rule: "verified",
+        figures: &[
+            "overall: 51/72 correct (70.8%); out-of-domain rejected: 41/42 (97.6%); in-domain accepted: 33/72",
+            "right and accepted: 28/72 = 38.9% (28.5-50.4%); out-of-domain rejected: 41/42 = 97.6% (87.7-99.6%) (95% Wilson intervals)",
+            "clean        9/24    37.5%   right: 18/24   out-of-domain rejected: 15/15",
+            "pink10       5/24    20.8%   right: 14/24   out-of-domain rejected: 12/12",
+            "pink20      14/24    58.3%   right: 19/24   out-of-domain rejected: 14/15",
+            "paper γA           at θ = 0.50: right and accepted 54.2%, out-of-domain rejected 88.1% (best sum at θ = 0.40: 62.5%, 81.0%)",
+            "N-best confidence  at θ = 0.50: right and accepted 55.6%, out-of-domain rejected 85.7% (best sum at θ = 0.52: 52.8%, 92.9%)",
+            "product's confidence at θ = 0.50: right and accepted 38.9%, out-of-domain rejected 97.6% (best sum at θ = 0.09: 61.1%, 88.1%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/tune-all.tsv",
+        transcripts: Some("recordings/speech/whisper/base-hint.tsv"),
+        pair: None,
+        rule: "verified",
+        figures: &[
+            "overall: 248/266 correct (93.2%); out-of-domain rejected: 60/60 (100.0%); in-domain accepted: 219/266",
+            "right and accepted: 216/266 = 81.2% (76.1-85.4%); out-of-domain rejected: 60/60 = 100.0% (94.0-100.0%) (95% Wilson intervals)",
+            "clean       25/29    86.2%   right: 29/29   out-of-domain rejected: 8/8",
+            "original   100/112   89.3%   right: 111/112   out-of-domain rejected: 16/16",
+            "room        21/29    72.4%   right: 26/29   out-of-domain rejected: 8/8",
+            "white10     25/33    75.8%   right: 31/33   out-of-domain rejected: 9/9",
+            "white20     27/32    84.4%   right: 29/32   out-of-domain rejected: 9/9",
+            "white5      18/31    58.1%   right: 22/31   out-of-domain rejected: 10/10",
+            "paper γA           at θ = 0.50: right and accepted 85.0%, out-of-domain rejected 60.0% (best sum at θ = 0.71: 77.8%, 96.7%)",
+            "N-best confidence  at θ = 0.50: right and accepted 85.7%, out-of-domain rejected 58.3% (best sum at θ = 0.77: 75.2%, 100.0%)",
+            "product's confidence at θ = 0.50: right and accepted 81.2%, out-of-domain rejected 100.0% (best sum at θ = 0.43: 82.3%, 100.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout-phrasings.tsv",
+        transcripts: Some("recordings/speech/whisper/base-hint.tsv"),
+        pair: None,
+        rule: "verified",
+        figures: &[
+            "overall: 48/72 correct (66.7%); out-of-domain rejected: 42/42 (100.0%); in-domain accepted: 31/72",
+            "right and accepted: 28/72 = 38.9% (28.5-50.4%); out-of-domain rejected: 42/42 = 100.0% (91.6-100.0%) (95% Wilson intervals)",
+            "clean        9/24    37.5%   right: 16/24   out-of-domain rejected: 15/15",
+            "pink10       4/24    16.7%   right: 12/24   out-of-domain rejected: 12/12",
+            "pink20      15/24    62.5%   right: 20/24   out-of-domain rejected: 15/15",
+            "paper γA           at θ = 0.50: right and accepted 54.2%, out-of-domain rejected 92.9% (best sum at θ = 0.45: 56.9%, 90.5%)",
+            "N-best confidence  at θ = 0.50: right and accepted 58.3%, out-of-domain rejected 90.5% (best sum at θ = 0.50: 58.3%, 90.5%)",
+            "product's confidence at θ = 0.50: right and accepted 38.9%, out-of-domain rejected 100.0% (best sum at θ = 0.08: 62.5%, 88.1%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout-phrasings.tsv",
+        transcripts: Some("recordings/speech/whisper/tiny.en.tsv"),
+        pair: None,
+        rule: "verified",
+        figures: &[
+            "overall: 47/72 correct (65.3%); out-of-domain rejected: 41/42 (97.6%); in-domain accepted: 22/72",
+            "right and accepted: 20/72 = 27.8% (18.8-39.0%); out-of-domain rejected: 41/42 = 97.6% (87.7-99.6%) (95% Wilson intervals)",
+            "clean        4/24    16.7%   right: 17/24   out-of-domain rejected: 15/15",
+            "pink10       3/24    12.5%   right: 11/24   out-of-domain rejected: 12/12",
+            "pink20      13/24    54.2%   right: 19/24   out-of-domain rejected: 14/15",
+            "paper γA           at θ = 0.50: right and accepted 45.8%, out-of-domain rejected 88.1% (best sum at θ = 0.52: 43.1%, 92.9%)",
+            "N-best confidence  at θ = 0.50: right and accepted 47.2%, out-of-domain rejected 85.7% (best sum at θ = 0.54: 45.8%, 92.9%)",
+            "product's confidence at θ = 0.50: right and accepted 27.8%, out-of-domain rejected 97.6% (best sum at θ = 0.29: 38.9%, 97.6%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout-phrasings.tsv",
+        transcripts: Some("recordings/speech/whisper/base.tsv"),
+        pair: None,
+        rule: "verified",
+        figures: &[
+            "overall: 47/72 correct (65.3%); out-of-domain rejected: 42/42 (100.0%); in-domain accepted: 21/72",
+            "right and accepted: 19/72 = 26.4% (17.6-37.6%); out-of-domain rejected: 42/42 = 100.0% (91.6-100.0%) (95% Wilson intervals)",
+            "clean        4/24    16.7%   right: 15/24   out-of-domain rejected: 15/15",
+            "pink10       2/24     8.3%   right: 12/24   out-of-domain rejected: 12/12",
+            "pink20      13/24    54.2%   right: 20/24   out-of-domain rejected: 15/15",
+            "paper γA           at θ = 0.50: right and accepted 38.9%, out-of-domain rejected 92.9% (best sum at θ = 0.45: 45.8%, 88.1%)",
+            "N-best confidence  at θ = 0.50: right and accepted 44.4%, out-of-domain rejected 88.1% (best sum at θ = 0.51: 40.3%, 92.9%)",
+            "product's confidence at θ = 0.50: right and accepted 26.4%, out-of-domain rejected 100.0% (best sum at θ = 0.10: 45.8%, 90.5%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/tune-all.tsv",
+        transcripts: None,
+        pair: Some("recordings/speech/whisper/base-hint.tsv"),
+        rule: "verified",
+        figures: &[
+            "overall: 255/266 correct (95.9%); out-of-domain rejected: 60/60 (100.0%); in-domain accepted: 233/266",
+            "right and accepted: 229/266 = 86.1% (81.4-89.7%); out-of-domain rejected: 60/60 = 100.0% (94.0-100.0%) (95% Wilson intervals)",
+            "clean       27/29    93.1%   right: 29/29   out-of-domain rejected: 8/8",
+            "original   106/112   94.6%   right: 112/112   out-of-domain rejected: 16/16",
+            "room        23/29    79.3%   right: 28/29   out-of-domain rejected: 8/8",
+            "white10     25/33    75.8%   right: 31/33   out-of-domain rejected: 9/9",
+            "white20     29/32    90.6%   right: 32/32   out-of-domain rejected: 9/9",
+            "white5      19/31    61.3%   right: 23/31   out-of-domain rejected: 10/10",
+            "first alone      right and accepted 205/266 = 77.1% (71.7-81.7%); unrelated rejected 54/60 = 90.0% (79.9-95.3%)",
+            "second alone     right and accepted 216/266 = 81.2% (76.1-85.4%); unrelated rejected 60/60 = 100.0% (94.0-100.0%)",
+            "the pair         right and accepted 229/266 = 86.1% (81.4-89.7%); unrelated rejected 60/60 = 100.0% (94.0-100.0%)",
+            "oracle bound     right and accepted 243/266 = 91.4% (87.4-94.2%); unrelated rejected 60/60 = 100.0% (94.0-100.0%)",
+            "paper γA           at θ = 0.50: right and accepted 69.9%, out-of-domain rejected 53.3% (best sum at θ = 0.70: 59.4%, 96.7%)",
+            "N-best confidence  at θ = 0.50: right and accepted 56.4%, out-of-domain rejected 90.0% (best sum at θ = 0.51: 55.3%, 91.7%)",
+            "product's confidence at θ = 0.50: right and accepted 91.7%, out-of-domain rejected 90.0% (best sum at θ = 0.71: 89.1%, 95.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout.tsv",
+        transcripts: None,
+        pair: Some("recordings/speech/whisper/base-hint.tsv"),
+        rule: "verified",
+        figures: &[
+            "overall: 74/84 correct (88.1%); out-of-domain rejected: 25/30 (83.3%); in-domain accepted: 67/84",
+            "right and accepted: 66/84 = 78.6% (68.7-86.0%); out-of-domain rejected: 25/30 = 83.3% (66.4-92.7%) (95% Wilson intervals)",
+            "clean       15/16    93.8%   right: 15/16   out-of-domain rejected: 6/6",
+            "hall        15/17    88.2%   right: 16/17   out-of-domain rejected: 5/6",
+            "pink10      11/17    64.7%   right: 15/17   out-of-domain rejected: 5/6",
+            "pink20      14/16    87.5%   right: 15/16   out-of-domain rejected: 4/6",
+            "pink5       11/18    61.1%   right: 13/18   out-of-domain rejected: 5/6",
+            "first alone      right and accepted 45/84 = 53.6% (43.0-63.8%); unrelated rejected 22/30 = 73.3% (55.6-85.8%)",
+            "second alone     right and accepted 67/84 = 79.8% (70.0-87.0%); unrelated rejected 25/30 = 83.3% (66.4-92.7%)",
+            "the pair         right and accepted 66/84 = 78.6% (68.7-86.0%); unrelated rejected 25/30 = 83.3% (66.4-92.7%)",
+            "oracle bound     right and accepted 68/84 = 81.0% (71.3-87.9%); unrelated rejected 27/30 = 90.0% (74.4-96.5%)",
+            "paper γA           at θ = 0.50: right and accepted 61.9%, out-of-domain rejected 33.3% (best sum at θ = 0.72: 44.0%, 96.7%)",
+            "N-best confidence  at θ = 0.50: right and accepted 48.8%, out-of-domain rejected 76.7% (best sum at θ = 0.58: 46.4%, 90.0%)",
+            "product's confidence at θ = 0.50: right and accepted 82.1%, out-of-domain rejected 66.7% (best sum at θ = 0.92: 66.7%, 100.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout-joe.tsv",
+        transcripts: None,
+        pair: Some("recordings/speech/whisper/base-hint.tsv"),
+        rule: "verified",
+        figures: &[
+            "overall: 26/28 correct (92.9%); out-of-domain rejected: 14/16 (87.5%); in-domain accepted: 27/28",
+            "right and accepted: 26/28 = 92.9% (77.4-98.0%); out-of-domain rejected: 14/16 = 87.5% (64.0-96.5%) (95% Wilson intervals)",
+            "clean        5/5    100.0%   right: 5/5   out-of-domain rejected: 4/4",
+            "hall         4/5     80.0%   right: 4/5   out-of-domain rejected: 2/3",
+            "pink10       5/6     83.3%   right: 5/6   out-of-domain rejected: 3/3",
+            "pink20       6/6    100.0%   right: 6/6   out-of-domain rejected: 3/3",
+            "pink5        6/6    100.0%   right: 6/6   out-of-domain rejected: 2/3",
+            "first alone      right and accepted 23/28 = 82.1% (64.4-92.1%); unrelated rejected 15/16 = 93.8% (71.7-98.9%)",
+            "second alone     right and accepted 25/28 = 89.3% (72.8-96.3%); unrelated rejected 14/16 = 87.5% (64.0-96.5%)",
+            "the pair         right and accepted 26/28 = 92.9% (77.4-98.0%); unrelated rejected 14/16 = 87.5% (64.0-96.5%)",
+            "oracle bound     right and accepted 26/28 = 92.9% (77.4-98.0%); unrelated rejected 16/16 = 100.0% (80.6-100.0%)",
+            "paper γA           at θ = 0.50: right and accepted 78.6%, out-of-domain rejected 25.0% (best sum at θ = 0.75: 64.3%, 87.5%)",
+            "N-best confidence  at θ = 0.50: right and accepted 67.9%, out-of-domain rejected 62.5% (best sum at θ = 0.60: 60.7%, 87.5%)",
+            "product's confidence at θ = 0.50: right and accepted 92.9%, out-of-domain rejected 81.2% (best sum at θ = 0.93: 89.3%, 100.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout-phrasings.tsv",
+        transcripts: None,
+        pair: Some("recordings/speech/whisper/base-hint.tsv"),
+        rule: "verified",
+        figures: &[
+            "overall: 49/72 correct (68.1%); out-of-domain rejected: 40/42 (95.2%); in-domain accepted: 33/72",
+            "right and accepted: 30/72 = 41.7% (31.0-53.2%); out-of-domain rejected: 40/42 = 95.2% (84.2-98.7%) (95% Wilson intervals)",
+            "clean        9/24    37.5%   right: 17/24   out-of-domain rejected: 13/15",
+            "pink10       5/24    20.8%   right: 12/24   out-of-domain rejected: 12/12",
+            "pink20      16/24    66.7%   right: 20/24   out-of-domain rejected: 15/15",
+            "first alone      right and accepted 10/72 = 13.9% (7.7-23.7%); unrelated rejected 34/42 = 81.0% (66.7-90.0%)",
+            "second alone     right and accepted 28/72 = 38.9% (28.5-50.4%); unrelated rejected 42/42 = 100.0% (91.6-100.0%)",
+            "the pair         right and accepted 30/72 = 41.7% (31.0-53.2%); unrelated rejected 40/42 = 95.2% (84.2-98.7%)",
+            "oracle bound     right and accepted 30/72 = 41.7% (31.0-53.2%); unrelated rejected 42/42 = 100.0% (91.6-100.0%)",
+            "paper γA           at θ = 0.50: right and accepted 30.6%, out-of-domain rejected 81.0% (best sum at θ = 0.64: 18.1%, 100.0%)",
+            "N-best confidence  at θ = 0.50: right and accepted 19.4%, out-of-domain rejected 97.6% (best sum at θ = 0.51: 18.1%, 100.0%)",
+            "product's confidence at θ = 0.50: right and accepted 43.1%, out-of-domain rejected 78.6% (best sum at θ = 0.88: 36.1%, 97.6%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/tune-all.tsv",
+        transcripts: None,
+        pair: Some("recordings/speech/whisper/tiny.en-hint.tsv"),
+        rule: "verified",
+        figures: &[
+            "overall: 257/266 correct (96.6%); out-of-domain rejected: 60/60 (100.0%); in-domain accepted: 233/266",
+            "right and accepted: 229/266 = 86.1% (81.4-89.7%); out-of-domain rejected: 60/60 = 100.0% (94.0-100.0%) (95% Wilson intervals)",
+            "clean       29/29   100.0%   right: 29/29   out-of-domain rejected: 8/8",
+            "original   106/112   94.6%   right: 112/112   out-of-domain rejected: 16/16",
+            "room        28/29    96.6%   right: 28/29   out-of-domain rejected: 8/8",
+            "white10     24/33    72.7%   right: 30/33   out-of-domain rejected: 9/9",
+            "white20     29/32    90.6%   right: 32/32   out-of-domain rejected: 9/9",
+            "white5      13/31    41.9%   right: 26/31   out-of-domain rejected: 10/10",
+            "first alone      right and accepted 205/266 = 77.1% (71.7-81.7%); unrelated rejected 54/60 = 90.0% (79.9-95.3%)",
+            "second alone     right and accepted 226/266 = 85.0% (80.2-88.8%); unrelated rejected 60/60 = 100.0% (94.0-100.0%)",
+            "the pair         right and accepted 229/266 = 86.1% (81.4-89.7%); unrelated rejected 60/60 = 100.0% (94.0-100.0%)",
+            "oracle bound     right and accepted 244/266 = 91.7% (87.8-94.5%); unrelated rejected 60/60 = 100.0% (94.0-100.0%)",
+            "paper γA           at θ = 0.50: right and accepted 69.9%, out-of-domain rejected 53.3% (best sum at θ = 0.70: 59.4%, 96.7%)",
+            "N-best confidence  at θ = 0.50: right and accepted 56.4%, out-of-domain rejected 90.0% (best sum at θ = 0.51: 55.3%, 91.7%)",
+            "product's confidence at θ = 0.50: right and accepted 91.7%, out-of-domain rejected 90.0% (best sum at θ = 0.69: 89.5%, 95.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout.tsv",
+        transcripts: None,
+        pair: Some("recordings/speech/whisper/tiny.en-hint.tsv"),
+        rule: "verified",
+        figures: &[
+            "overall: 73/84 correct (86.9%); out-of-domain rejected: 25/30 (83.3%); in-domain accepted: 61/84",
+            "right and accepted: 60/84 = 71.4% (61.0-80.0%); out-of-domain rejected: 25/30 = 83.3% (66.4-92.7%) (95% Wilson intervals)",
+            "clean       15/16    93.8%   right: 15/16   out-of-domain rejected: 6/6",
+            "hall        14/17    82.4%   right: 16/17   out-of-domain rejected: 5/6",
+            "pink10      11/17    64.7%   right: 15/17   out-of-domain rejected: 5/6",
+            "pink20      14/16    87.5%   right: 15/16   out-of-domain rejected: 4/6",
+            "pink5        6/18    33.3%   right: 12/18   out-of-domain rejected: 5/6",
+            "first alone      right and accepted 45/84 = 53.6% (43.0-63.8%); unrelated rejected 22/30 = 73.3% (55.6-85.8%)",
+            "second alone     right and accepted 59/84 = 70.2% (59.8-79.0%); unrelated rejected 25/30 = 83.3% (66.4-92.7%)",
+            "the pair         right and accepted 60/84 = 71.4% (61.0-80.0%); unrelated rejected 25/30 = 83.3% (66.4-92.7%)",
+            "oracle bound     right and accepted 62/84 = 73.8% (63.5-82.0%); unrelated rejected 27/30 = 90.0% (74.4-96.5%)",
+            "paper γA           at θ = 0.50: right and accepted 61.9%, out-of-domain rejected 33.3% (best sum at θ = 0.72: 44.0%, 96.7%)",
+            "N-best confidence  at θ = 0.50: right and accepted 48.8%, out-of-domain rejected 76.7% (best sum at θ = 0.58: 46.4%, 90.0%)",
+            "product's confidence at θ = 0.50: right and accepted 76.2%, out-of-domain rejected 66.7% (best sum at θ = 0.91: 60.7%, 100.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout-joe.tsv",
+        transcripts: None,
+        pair: Some("recordings/speech/whisper/tiny.en-hint.tsv"),
+        rule: "verified",
+        figures: &[
+            "overall: 27/28 correct (96.4%); out-of-domain rejected: 13/16 (81.2%); in-domain accepted: 27/28",
+            "right and accepted: 27/28 = 96.4% (82.3-99.4%); out-of-domain rejected: 13/16 = 81.2% (57.0-93.4%) (95% Wilson intervals)",
+            "clean        5/5    100.0%   right: 5/5   out-of-domain rejected: 4/4",
+            "hall         4/5     80.0%   right: 4/5   out-of-domain rejected: 2/3",
+            "pink10       6/6    100.0%   right: 6/6   out-of-domain rejected: 3/3",
+            "pink20       6/6    100.0%   right: 6/6   out-of-domain rejected: 2/3",
+            "pink5        6/6    100.0%   right: 6/6   out-of-domain rejected: 2/3",
+            "first alone      right and accepted 23/28 = 82.1% (64.4-92.1%); unrelated rejected 15/16 = 93.8% (71.7-98.9%)",
+            "second alone     right and accepted 27/28 = 96.4% (82.3-99.4%); unrelated rejected 13/16 = 81.2% (57.0-93.4%)",
+            "the pair         right and accepted 27/28 = 96.4% (82.3-99.4%); unrelated rejected 13/16 = 81.2% (57.0-93.4%)",
+            "oracle bound     right and accepted 27/28 = 96.4% (82.3-99.4%); unrelated rejected 15/16 = 93.8% (71.7-98.9%)",
+            "paper γA           at θ = 0.50: right and accepted 78.6%, out-of-domain rejected 25.0% (best sum at θ = 0.75: 64.3%, 87.5%)",
+            "N-best confidence  at θ = 0.50: right and accepted 67.9%, out-of-domain rejected 62.5% (best sum at θ = 0.60: 60.7%, 87.5%)",
+            "product's confidence at θ = 0.50: right and accepted 96.4%, out-of-domain rejected 81.2% (best sum at θ = 0.93: 85.7%, 100.0%)",
+        ],
+    },
+    Case {
+        manifest: "recordings/speech/heldout-phrasings.tsv",
+        transcripts: None,
+        pair: Some("recordings/speech/whisper/tiny.en-hint.tsv"),
+        rule: "verified",
+        figures: &[
+            "overall: 49/72 correct (68.1%); out-of-domain rejected: 41/42 (97.6%); in-domain accepted: 33/72",
+            "right and accepted: 28/72 = 38.9% (28.5-50.4%); out-of-domain rejected: 41/42 = 97.6% (87.7-99.6%) (95% Wilson intervals)",
+            "clean        9/24    37.5%   right: 18/24   out-of-domain rejected: 14/15",
+            "pink10       5/24    20.8%   right: 12/24   out-of-domain rejected: 12/12",
+            "pink20      14/24    58.3%   right: 19/24   out-of-domain rejected: 15/15",
+            "first alone      right and accepted 10/72 = 13.9% (7.7-23.7%); unrelated rejected 34/42 = 81.0% (66.7-90.0%)",
+            "second alone     right and accepted 28/72 = 38.9% (28.5-50.4%); unrelated rejected 41/42 = 97.6% (87.7-99.6%)",
+            "the pair         right and accepted 28/72 = 38.9% (28.5-50.4%); unrelated rejected 41/42 = 97.6% (87.7-99.6%)",
+            "oracle bound     right and accepted 29/72 = 40.3% (29.7-51.8%); unrelated rejected 41/42 = 97.6% (87.7-99.6%)",
+            "paper γA           at θ = 0.50: right and accepted 30.6%, out-of-domain rejected 81.0% (best sum at θ = 0.64: 18.1%, 100.0%)",
+            "N-best confidence  at θ = 0.50: right and accepted 19.4%, out-of-domain rejected 97.6% (best sum at θ = 0.51: 18.1%, 100.0%)",
+            "product's confidence at θ = 0.50: right and accepted 40.3%, out-of-domain rejected 81.0% (best sum at θ = 0.88: 37.5%, 97.6%)",
         ],
     },
 ];

@@ -309,3 +309,41 @@ fn the_screens_speech_thread_says_starting_whisper_then_ready_then_the_crash() {
         "what the crashed server started is stopped at the end"
     );
 }
+
+/// `--asr pocketsphinx+whisper` decodes with the real PocketSphinx and the started server
+/// (the stand-in always hears "go left"), and decides from both.
+#[test]
+fn two_recognisers_decide_together_and_say_which_decided() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let recognize = |mode: &str, wav: &str| {
+        let out = apprentice(dir.path(), mode)
+            .args(["recognize", "--asr", "pocketsphinx+whisper"])
+            .arg(root.join(wav))
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(
+            out.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        stdout
+    };
+    // Both hear "go left": they agree.
+    let agreed = recognize("ok", "recordings/speech/festival-kal/go_left-1.wav");
+    assert!(agreed.contains("pocketsphinx: \"go left\""), "{agreed}");
+    assert!(agreed.contains("whisper: \"go left\""), "{agreed}");
+    assert!(agreed.contains("-> go_left"), "{agreed}");
+    assert!(all_gone(&pids(dir.path())));
+    // PocketSphinx hears "abort", the server "go left" word for word: the transcript
+    // decides, and the panel's lines mark it.
+    let heard = recognize("ok", "recordings/speech/festival-kal/abort-1.wav");
+    assert!(heard.contains("pocketsphinx: \"abort\""), "{heard}");
+    assert!(heard.contains("▶ whisper: \"go left\""), "{heard}");
+    assert!(
+        heard.contains("second heard a command word for word"),
+        "{heard}"
+    );
+    assert!(heard.contains("-> go_left"), "{heard}");
+}

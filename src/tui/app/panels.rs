@@ -43,6 +43,8 @@ pub struct SpeechView {
     pub chosen: Option<usize>,
     /// The confidence rule's decision on the last utterance, in words.
     pub decision: Option<String>,
+    /// With two recognisers: each one's hypothesis and decision, a line each.
+    pub pair: Vec<String>,
 }
 
 /// What the gesture channel's view shows.
@@ -122,6 +124,7 @@ impl App {
                     chosen: matches.iter().position(|m| m.text == r.hypothesis),
                     matches,
                     decision: Some(r.decision()),
+                    pair: r.pair_lines(),
                 };
                 let heard = Heard::new(r.recognition(), self.clock(now), *r);
                 let moment = self.window.hear_speech(&self.fuser, heard).cloned();

@@ -31,6 +31,7 @@ pub(crate) fn speech(label: Label, c: f64) -> ChannelUpdate {
         paper_label: label,
         paper_confidence: Confidence::new(c).unwrap(),
         matches: None,
+        pair: None,
     };
     ChannelUpdate::Speech {
         evidence: Box::new(r),
@@ -203,4 +204,45 @@ fn a_fast_forward_keeps_only_the_lines_it_can_show() {
     assert_eq!(app.curve.episodes(), 50);
     assert_eq!(app.log.len(), LOG_LINES);
     assert!(app.log.back().unwrap().contains("episode 50 ended"));
+}
+
+#[test]
+fn with_two_recognisers_the_panel_shows_both_and_which_decided() {
+    use crate::speech::pair::{Decider, Own, PairEvidence};
+    let own = |backend: &str, text: &str, label, c: f64, accepted, heard| Own {
+        backend: backend.into(),
+        hypothesis: text.into(),
+        label,
+        confidence: Confidence::new(c).unwrap(),
+        accepted,
+        heard,
+    };
+    let ChannelUpdate::Speech {
+        mut evidence,
+        matches,
+    } = speech(Label::GET, 1.0)
+    else {
+        unreachable!()
+    };
+    evidence.pair = Some(PairEvidence {
+        first: own("pocketsphinx", "the get", Label::GET, 0.4, false, false),
+        second: Some(own("whisper", "get", Label::GET, 1.0, true, true)),
+        second_error: None,
+        decided: Decider::SecondHeard,
+    });
+    let mut app = app();
+    let a = advised(app.update(Update::Channel(ChannelUpdate::Speech { evidence, matches })));
+    assert_eq!(a.label, Label::GET);
+    assert_eq!(
+        app.speech_view.pair,
+        [
+            "  pocketsphinx: \"the get\" → get 0.40 rejected",
+            "▶ whisper: \"get\" → get 1.00, word for word",
+        ]
+    );
+    let decision = app.speech_view.decision.as_deref().unwrap();
+    assert!(
+        decision.starts_with("two recognisers: second heard a command word for word → get"),
+        "{decision}"
+    );
 }
