@@ -1,4 +1,5 @@
 use super::*;
+use crate::advice::Confidence;
 
 struct Fixed(Vec<&'static str>);
 

@@ -49,3 +49,20 @@ fn only_the_command_line_reads_the_environment_or_writes_to_stderr() {
     }
     assert!(found.is_empty(), "{}", found.join("\n"));
 }
+
+/// The speech room stays readable: no file of `src/speech/` over 600 lines.
+#[test]
+fn no_file_of_the_speech_stage_is_over_600_lines() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/speech");
+    let mut files = Vec::new();
+    rust_files(&dir, &mut files);
+    assert!(files.len() > 10, "{files:?}");
+    let long: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let n = std::fs::read_to_string(f).unwrap().lines().count();
+            (n > 600).then(|| format!("{}: {n} lines", f.display()))
+        })
+        .collect();
+    assert!(long.is_empty(), "{long:?}");
+}
