@@ -136,19 +136,27 @@ fn print_result(r: &SpeechResult, json: bool) -> anyhow::Result<()> {
         r.paper_label,
         r.paper_confidence
     );
-    let verdict = if r.accepted {
-        ""
-    } else {
-        ", rejected: no advice"
-    };
-    if let Some(p) = &r.pair {
-        let evidence = apprentice::evidence::SpeechEvidence::from(r);
-        for line in evidence.pair_lines() {
-            outln!("  {line}");
-        }
-        outln!("  two recognisers: {}", p.decided.describe());
+    // What decided the label, in the screen's words: the rule and its evidence (the grammar
+    // sentence and ρ, the 1-best γ and margin, a sentence heard word for word, two
+    // recognisers' decisions).
+    let evidence = apprentice::evidence::SpeechEvidence::from(r);
+    match &r.heard {
+        Some(h) => outln!(
+            "  decided by the sentence heard word for word, {:?} (the rule's evidence: {})",
+            h.sentence,
+            evidence.decision()
+        ),
+        None => outln!("  decided by {}", evidence.decision()),
     }
-    outln!("  -> {} confidence {}{verdict}", r.label, r.confidence);
+    for line in evidence.pair_lines() {
+        outln!("  {line}");
+    }
+    let verdict = if r.accepted {
+        "accepted"
+    } else {
+        "rejected: no advice"
+    };
+    outln!("  -> {} confidence {}: {verdict}", r.label, r.confidence);
     Ok(())
 }
 

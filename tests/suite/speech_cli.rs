@@ -83,6 +83,15 @@ fn recognize_text_output_shows_the_evidence() {
         text.contains("matched \"") && text.contains("-> get confidence"),
         "{text}"
     );
+    // What decided, and whether it counts: "get" is heard word for word, with the grammar
+    // search's sentence and ρ beside it.
+    assert!(
+        text.contains("decided by the sentence heard word for word, \"get\""),
+        "{text}"
+    );
+    assert!(text.contains("verified \"get\""), "{text}");
+    assert!(text.contains(" ρ "), "{text}");
+    assert!(text.trim_end().ends_with(": accepted"), "{text}");
 }
 
 #[test]
