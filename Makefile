@@ -1,13 +1,20 @@
 # apprentice: the README's two commands are `make run` and `make test`.
 CARGO ?= cargo
 
-.PHONY: setup build run test bench lint fmt clean whisper-eval whisper-install
+.PHONY: setup build install run test bench lint fmt clean whisper-eval whisper-install
 
 setup:
 	@scripts/setup
 
 build: setup
 	$(CARGO) build --release
+
+## The binary on the PATH (~/.cargo/bin, or PREFIX/bin): `apprentice` as the docs type it. It
+## finds the bundled files (models, recordings, scripts) in this folder, where it was built, or
+## wherever APPRENTICE_HOME says (a copy of them).
+PREFIX ?=
+install: setup
+	$(CARGO) install --locked --path . $(if $(PREFIX),--root $(PREFIX))
 
 ## The main job on bundled defaults. The recogniser is Whisper base when its environment is
 ## installed (`make whisper-install`; the best held-out figures, README "Speech"), else

@@ -1,15 +1,30 @@
 //! The project's committed files (models, recordings), found under the working directory if
-//! there, else under the source folder, so the binary and the tests find them from anywhere.
+//! there, else under the project's home ([`set_home`]: the command line takes it from
+//! `APPRENTICE_HOME`), else under the source folder the binary was built from, so the binary
+//! (also installed, `make install`) and the tests find them from anywhere.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
-/// A file of the project: under the working directory if there, else under the source folder.
+static HOME: OnceLock<PathBuf> = OnceLock::new();
+
+/// Where the project's files are when they are not under the working directory (a copy of
+/// the repository's `models/`, `recordings/`, `scripts/`, …). Set once, before first use; a
+/// second call is ignored.
+pub fn set_home(dir: PathBuf) {
+    let _ = HOME.set(dir);
+}
+
+/// A file of the project: under the working directory if there, else under the home if it is
+/// there, else under the source folder.
 pub fn project_path(rel: &str) -> PathBuf {
     let local = PathBuf::from(rel);
     if local.exists() {
-        local
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+        return local;
+    }
+    match HOME.get().map(|h| h.join(rel)) {
+        Some(p) if p.exists() => p,
+        _ => Path::new(env!("CARGO_MANIFEST_DIR")).join(rel),
     }
 }
 

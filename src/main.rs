@@ -9,6 +9,11 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let _servers = apprentice::speech::whisper::StopServersAtExit;
+    // Where the bundled files are for a binary run away from the repository (installed, or
+    // the repository moved after the build).
+    if let Some(home) = std::env::var_os("APPRENTICE_HOME").filter(|h| !h.is_empty()) {
+        apprentice::bundled::set_home(home.into());
+    }
     match cli::Cli::parse().run() {
         Ok(()) => ExitCode::SUCCESS,
         // The reader of our output has gone (`| head`): nothing more to say, as ripgrep does.

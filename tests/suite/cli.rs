@@ -371,3 +371,38 @@ fn the_screen_refuses_an_existing_journal_before_it_starts() {
     assert!(text.contains("--force"), "{text}");
     assert_eq!(std::fs::read_to_string(&journal).unwrap(), "precious");
 }
+
+/// An installed binary finds the bundled files where `APPRENTICE_HOME` says, before the
+/// folder it was built in (and after the working directory).
+#[test]
+fn apprentice_home_is_where_the_bundled_files_are_looked_for() {
+    let home = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(home.path().join("models")).unwrap();
+    let model = home.path().join("models/gesture.json");
+    std::fs::write(&model, "{ not a model").unwrap();
+    let elsewhere = tempfile::tempdir().unwrap();
+    let gesture = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/gestures/test/get-5.csv");
+    let classify = |home: Option<&Path>| {
+        let mut c = apprentice();
+        c.current_dir(elsewhere.path())
+            .args(["gesture", "classify"])
+            .arg(&gesture);
+        match home {
+            Some(h) => c.env("APPRENTICE_HOME", h),
+            None => c.env_remove("APPRENTICE_HOME"),
+        };
+        c.output().unwrap()
+    };
+    let out = classify(Some(home.path()));
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(&model.display().to_string()), "{err}");
+    // Without it, the model of the folder the binary was built in.
+    let out = classify(None);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("get"));
+}
