@@ -344,21 +344,13 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
     match (&report.mismatch, report.reproduced()) {
         (_, true) => {
             if !args.json {
-                let hash = match report.journal_q_hash {
-                    Some(_) => "the same Q-table",
-                    None => "no final Q-table to compare",
-                };
                 match report.records + report.digests {
                     0 if report.journal_q_hash.is_none() => outln!(
                         "replayed {} events; nothing to compare: the journal holds no records, \
                          episode digests or final Q-table",
                         report.events
                     ),
-                    _ => outln!(
-                        "reproduced: same records ({} records and {} episode digests compared), {hash}",
-                        report.records,
-                        report.digests
-                    ),
+                    _ => outln!("reproduced: {}", report.compared()),
                 }
             }
             Ok(())

@@ -787,6 +787,27 @@ impl ReplayReport {
                 .as_ref()
                 .is_none_or(|h| *h == self.q_hash)
     }
+
+    /// What a reproduced replay compared, in words: which records or digests matched, and
+    /// whether the final Q-table did or the journal, cut off before its end, was verified
+    /// only up to its last episode.
+    pub fn compared(&self) -> String {
+        let what = match (self.records, self.digests) {
+            (0, 0) => "nothing to compare (no records, no episode digests)".to_string(),
+            (r, 0) => format!("the {r} records match"),
+            (0, _) => format!("the digests of {} episodes match", self.episodes),
+            (r, d) => format!("the {r} records and {d} episode digests match"),
+        };
+        let end = match &self.journal_q_hash {
+            Some(h) => format!(", and the final Q-table {h}"),
+            None => format!(
+                "; the journal ends without its final Q-table (cut off): verified up to episode \
+                 {} only",
+                self.episodes
+            ),
+        };
+        format!("{what}{end}")
+    }
 }
 
 fn describe(r: Option<&Record>) -> String {
@@ -1293,5 +1314,33 @@ mod tests {
         let (a, b) = (run(99), run(6));
         let differing: Vec<usize> = (0..10).filter(|&i| a.digest(i) != b.digest(i)).collect();
         assert_eq!(differing, vec![6]);
+    }
+
+    #[test]
+    fn a_replay_says_what_it_compared_and_how_far_a_cut_journal_was_verified() {
+        let report = |records, digests, hash: Option<&str>| ReplayReport {
+            events: 3,
+            records,
+            digests,
+            steps: 100,
+            episodes: 40,
+            q_hash: "abc".into(),
+            journal_q_hash: hash.map(String::from),
+            mismatch: None,
+            truncated_at: None,
+            skipped: vec![],
+        };
+        assert_eq!(
+            report(0, 4, Some("abc")).compared(),
+            "the digests of 40 episodes match, and the final Q-table abc"
+        );
+        assert_eq!(
+            report(7, 0, None).compared(),
+            "the 7 records match; the journal ends without its final Q-table (cut off): \
+             verified up to episode 40 only"
+        );
+        assert!(report(7, 2, Some("abc"))
+            .compared()
+            .starts_with("the 7 records and 2 episode digests match"));
     }
 }

@@ -344,13 +344,7 @@ impl Replay {
         }
         self.verdict_sent = true;
         let (text, reproduced) = match journal::replay(&self.path) {
-            Ok(r) if r.reproduced() => (
-                format!(
-                    "reproduced: same records and the same Q-table {} ({} episodes)",
-                    r.q_hash, r.episodes
-                ),
-                true,
-            ),
+            Ok(r) if r.reproduced() => (format!("reproduced: {}", r.compared()), true),
             Ok(r) => (
                 match &r.mismatch {
                     Some(m) => format!("NOT reproduced: first difference at line {}", m.line),

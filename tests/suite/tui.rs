@@ -338,7 +338,7 @@ fn help_theta_method_fast_forward_a_stick_figure_and_the_journal_replayed_in_the
     t.keys(&["End"]);
     t.wait_for("the verdict", |s| {
         s.contains("[replay: reproduced]")
-            && s.contains("reproduced: same records and the same Q-table")
+            && s.contains("episode digests match, and the final Q-table")
             && s.contains("episode 51 ")
     });
     t.keys(&["q"]);
