@@ -28,6 +28,19 @@ pub fn project_path(rel: &str) -> PathBuf {
     }
 }
 
+/// A path the user gave (or a command's default, such as `recordings/gestures/test`): as it
+/// is when it exists or is absolute, else the project's file of that name when there is one
+/// (so the defaults work from any folder), else as it is (for the error to name).
+pub fn resolve(path: &Path) -> PathBuf {
+    if path.is_absolute() || path.exists() {
+        return path.to_path_buf();
+    }
+    match path.to_str().map(project_path) {
+        Some(p) if p.exists() => p,
+        _ => path.to_path_buf(),
+    }
+}
+
 /// The speech recordings' manifest.
 pub fn speech_manifest() -> PathBuf {
     project_path(crate::speech::manifest::DEFAULT_MANIFEST)

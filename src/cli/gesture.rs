@@ -171,11 +171,11 @@ fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
 
 fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
     let mut recordings = Vec::new();
-    for input in &a.inputs {
+    for input in a.inputs.iter().map(|i| apprentice::bundled::resolve(i)) {
         let files = if input.is_dir() {
-            skeleton_files(input)?
+            skeleton_files(&input)?
         } else {
-            vec![input.clone()]
+            vec![input]
         };
         for f in files {
             let rec = read_skeleton(&f)?;
@@ -353,7 +353,7 @@ pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let r = Report::of_dir(&model, &args.dir)?;
+    let r = Report::of_dir(&model, &apprentice::bundled::resolve(&args.dir))?;
     if args.json {
         outln!("{}", r.to_json());
     } else {

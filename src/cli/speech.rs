@@ -631,7 +631,7 @@ fn save_transcripts(report: &Report, path: &Path) -> anyhow::Result<()> {
 }
 
 pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
-    let mut items = read_manifest(&args.manifest)?;
+    let mut items = read_manifest(&apprentice::bundled::resolve(&args.manifest))?;
     if let Some(s) = &args.speaker {
         items.retain(|i| i.speaker.contains(s.as_str()));
     }

@@ -405,4 +405,18 @@ fn apprentice_home_is_where_the_bundled_files_are_looked_for() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("get"));
+    // The commands' default data (a manifest, a folder of recordings) is the project's, from
+    // any folder.
+    let out = apprentice()
+        .current_dir(elsewhere.path())
+        .env_remove("APPRENTICE_HOME")
+        .arg("speech-eval")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("right and accepted: 102/112"));
 }
