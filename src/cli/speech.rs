@@ -744,7 +744,7 @@ pub fn speech_eval(args: SpeechEvalArgs) -> anyhow::Result<()> {
                 .copied()
                 .unwrap_or(p);
             outln!(
-                "{:<18} at θ = {:.2}: right and accepted {:.1}%, out-of-domain rejected {:.1}% \
+                "{:<18} at θ = {:.2}: right and accepted {:.1}%, unrelated rejected {:.1}% \
                  (best sum at θ = {:.2}: {:.1}%, {:.1}%)",
                 w.name(),
                 operating,

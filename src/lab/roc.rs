@@ -1,4 +1,4 @@
-//! In-domain accuracy against out-of-domain rejection over the confidence threshold, for the
+//! In-domain accuracy against unrelated rejection over the confidence threshold, for the
 //! paper's γA and for the N-best confidence (docs/speech.md): the figures and the PNG.
 
 use std::path::Path;
@@ -33,7 +33,7 @@ impl Which {
 }
 
 /// One threshold θ: the share of in-domain utterances with the right label and a confidence
-/// ≥ θ, and the share of out-of-domain ones below θ.
+/// ≥ θ, and the share of unrelated ones below θ.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct RocPoint {
     pub threshold: f64,
@@ -87,7 +87,7 @@ pub fn at(curve: &[RocPoint], threshold: f64) -> RocPoint {
     curve[i]
 }
 
-/// Draws curves (name, points, operating threshold) as a PNG: out-of-domain accepted on x,
+/// Draws curves (name, points, operating threshold) as a PNG: unrelated accepted on x,
 /// in-domain right on y; the operating point of each curve is marked.
 pub fn plot(
     path: &Path,
@@ -113,7 +113,7 @@ impl plot::Figure for Curves<'_> {
             .build_cartesian_2d(0.0f64..1.0, 0.0f64..1.0)?;
         chart
             .configure_mesh()
-            .x_desc("out-of-domain sentences accepted (1 − rejection)")
+            .x_desc("unrelated sentences accepted (1 − rejection)")
             .y_desc("in-domain commands right and accepted")
             .draw()?;
         let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];

@@ -1,6 +1,6 @@
 //! Evaluation of the speech channel over labelled recordings: the confusion matrix with
 //! average confidences (the paper's Fig. 7a), accuracy per speaker, and how often
-//! out-of-domain utterances stay below a confidence of 0.5.
+//! unrelated utterances stay below a confidence of 0.5.
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -55,7 +55,7 @@ impl SpeakerScore {
     fn write_row(&self, f: &mut fmt::Formatter<'_>, name: &str, width: usize) -> fmt::Result {
         writeln!(
             f,
-            "  {name:<width$} {:>3}/{:<3} {:>6.1}%   out-of-domain rejected: {}/{}",
+            "  {name:<width$} {:>3}/{:<3} {:>6.1}%   unrelated rejected: {}/{}",
             self.correct,
             self.total,
             100.0 * self.accuracy(),
@@ -177,7 +177,7 @@ impl Report {
         ratio(self.correct(), self.total())
     }
 
-    /// Out-of-domain utterances with a confidence below [`REJECT_BELOW`], and how many there are.
+    /// Unrelated utterances with a confidence below [`REJECT_BELOW`], and how many there are.
     pub fn ood_rejection(&self) -> (usize, usize) {
         let r = self.speakers.values().map(|s| s.ood_rejected).sum();
         let t = self.speakers.values().map(|s| s.ood_total).sum();
@@ -325,7 +325,7 @@ pub fn evaluate(channel: &mut SpeechChannel, items: &[Item]) -> Report {
                 }
             }
             (Err(_), Some(_)) => speaker.total += 1,
-            // No hypothesis at all for out-of-domain speech is a rejection too.
+            // No hypothesis at all for unrelated speech is a rejection too.
             (Err(_), None) => {
                 speaker.ood_total += 1;
                 speaker.ood_rejected += 1;
@@ -377,7 +377,7 @@ impl fmt::Display for Report {
         let (r, t) = self.ood_rejection();
         writeln!(
             f,
-            "overall: {}/{} correct ({:.1}%); out-of-domain rejected: {r}/{t} ({:.1}%); \
+            "overall: {}/{} correct ({:.1}%); unrelated rejected: {r}/{t} ({:.1}%); \
              in-domain accepted: {}/{}",
             self.correct(),
             self.total(),
@@ -388,18 +388,18 @@ impl fmt::Display for Report {
         )?;
         writeln!(
             f,
-            "right and accepted: {}; out-of-domain rejected: {} (95% Wilson intervals)",
+            "right and accepted: {}; unrelated rejected: {} (95% Wilson intervals)",
             share(self.right_and_accepted(), self.total()),
             share(r, t)
         )?;
         writeln!(
             f,
-            "by condition (right and accepted; labels right; out-of-domain rejected):"
+            "by condition (right and accepted; labels right; unrelated rejected):"
         )?;
         for (name, s) in self.conditions() {
             writeln!(
                 f,
-                "  {name:<10} {:>3}/{:<3} {:>6.1}%   right: {}/{}   out-of-domain rejected: {}/{}",
+                "  {name:<10} {:>3}/{:<3} {:>6.1}%   right: {}/{}   unrelated rejected: {}/{}",
                 s.correct,
                 s.total,
                 100.0 * s.accuracy(),
@@ -516,7 +516,7 @@ mod tests {
         // Two commands right and accepted, the unrelated one rejected, with their Wilson
         // intervals (by hand: 2/3 gives 0.2076-0.9385, 1/1 gives 0.2065-1).
         assert!(
-            text.contains("right and accepted: 2/3 = 66.7% (20.8-93.9%); out-of-domain rejected: 1/1 = 100.0% (20.7-100.0%)"),
+            text.contains("right and accepted: 2/3 = 66.7% (20.8-93.9%); unrelated rejected: 1/1 = 100.0% (20.7-100.0%)"),
             "{text}"
         );
     }

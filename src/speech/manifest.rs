@@ -16,13 +16,13 @@ pub const DEFAULT_MANIFEST: &str = "recordings/speech/manifest.tsv";
 pub struct Item {
     pub file: PathBuf,
     pub speaker: String,
-    /// The advice class spoken; `None` for an out-of-domain utterance.
+    /// The advice class spoken; `None` for an unrelated utterance.
     pub label: Option<Label>,
     pub text: String,
 }
 
 /// Reads `manifest.tsv`: a header `file speaker label text` (tab-separated), then one
-/// recording a line; `label` is `ood` for out-of-domain speech; files are relative to the
+/// recording a line; `label` is `ood` for unrelated speech; files are relative to the
 /// manifest's folder.
 pub fn read_manifest(path: &Path) -> Result<Vec<Item>, InputError> {
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -90,7 +90,7 @@ pub(crate) fn read_tsv(
     Ok(rows)
 }
 
-/// The recordings of each advice class (out-of-domain ones left out), in manifest order: what
+/// The recordings of each advice class (unrelated ones left out), in manifest order: what
 /// a simulated trainer draws a random repetition from.
 pub fn by_label(items: &[Item]) -> BTreeMap<Label, Vec<&Item>> {
     let mut map: BTreeMap<Label, Vec<&Item>> = BTreeMap::new();

@@ -166,7 +166,7 @@ fn speech_eval_prints_the_confusion_matrix_and_rejection() {
     for speaker in ["festival-kal", "festival-ked", "espeak-en-us"] {
         assert!(text.contains(speaker), "{text}");
     }
-    assert!(text.contains("out-of-domain rejected: "), "{text}");
+    assert!(text.contains("unrelated rejected: "), "{text}");
 }
 
 #[test]
@@ -187,7 +187,7 @@ fn the_committed_recordings_meet_the_accuracy_target() {
     let (rejected, total) = report.ood_rejection();
     assert!(
         rejected * 2 > total,
-        "out-of-domain rejected {rejected}/{total}"
+        "unrelated rejected {rejected}/{total}"
     );
 }
 
@@ -313,7 +313,7 @@ fn the_grammar_backend_only_hears_command_sentences_and_shares_the_model() {
         .iter()
         .map(|c| c.text.clone())
         .collect();
-    // Out-of-domain speech: either some command sentences, or no complete sentence at all.
+    // Unrelated speech: either some command sentences, or no complete sentence at all.
     for ood in [
         "festival-kal/ood-1.wav",
         "festival-ked/ood-2.wav",
