@@ -50,7 +50,7 @@ pub struct ExperimentArgs {
     #[arg(long, value_enum, default_value_t = ConfidenceRule::Paper)]
     pub speech_confidence: ConfidenceRule,
     /// Gesture model that classifies the gesture recordings [default: the committed one]
-    #[arg(long)]
+    #[arg(long, visible_alias = "model")]
     pub gesture_model: Option<PathBuf>,
     /// Run only slice K of N of every condition's agents and write partial-K-of-N.json
     /// (combine the slices with `experiment merge`)

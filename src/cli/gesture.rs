@@ -114,8 +114,8 @@ pub struct ClassifyArgs {
     /// With --live, pace the output at the recording's own speed
     #[arg(long, requires = "live")]
     pub realtime: bool,
-    /// Trained model [default: the committed models/gesture.json]
-    #[arg(long)]
+    /// Trained gesture model [default: the committed models/gesture.json]
+    #[arg(long = "gesture-model", visible_alias = "model")]
     pub model: Option<PathBuf>,
 }
 
@@ -307,8 +307,8 @@ pub struct GestureEvalArgs {
     /// Folder of labelled single repetitions; its `continuous/` sessions are scored too
     #[arg(long, default_value = "recordings/gestures/test")]
     pub dir: PathBuf,
-    /// Trained model [default: the committed models/gesture.json]
-    #[arg(long)]
+    /// Trained gesture model [default: the committed models/gesture.json]
+    #[arg(long = "gesture-model", visible_alias = "model")]
     pub model: Option<PathBuf>,
     /// Print the matrix and the per-file results as one JSON object
     #[arg(long)]

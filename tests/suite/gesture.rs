@@ -353,12 +353,17 @@ fn cli_train_reports_neuron_counts_and_eval_reports_accuracy() {
         .assert()
         .success()
         .stdout(predicate::str::is_match(r"layer 1 \d+ neurons, layer 2 \d+ neurons").unwrap());
-    apprentice()
-        .args(["gesture-eval", "--model"])
-        .arg(&model)
-        .assert()
-        .success()
-        .stdout(predicate::str::contains("accuracy").and(predicate::str::contains("true\\pred")));
+    // One name for the model everywhere, the old one an alias.
+    for flag in ["--gesture-model", "--model"] {
+        apprentice()
+            .args(["gesture-eval", flag])
+            .arg(&model)
+            .assert()
+            .success()
+            .stdout(
+                predicate::str::contains("accuracy").and(predicate::str::contains("true\\pred")),
+            );
+    }
 }
 
 /// Writes a recording the way MediaPipe (JSONL and long CSV) and MSRC-12 files carry it.
