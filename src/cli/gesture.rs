@@ -52,6 +52,9 @@ pub struct SynthArgs {
     /// Performer profiles file [default: the committed recordings/gestures/trainers.toml]
     #[arg(long)]
     pub profiles: Option<PathBuf>,
+    /// Write into a folder that holds files already (the committed recordings among them)
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -89,9 +92,13 @@ pub struct GestureTrainArgs {
     #[arg(long, value_name = "ALPHA", value_parser = parse_exponent,
           default_value_t = FeatureOptions::default().reach_exponent)]
     pub reach_exponent: f64,
-    /// Where to save the model
+    /// Where to save the model (an existing file, the committed model among them, is
+    /// replaced only with --force)
     #[arg(long, default_value = DEFAULT_MODEL)]
     pub out: PathBuf,
+    /// Replace an existing --out file
+    #[arg(long)]
+    pub force: bool,
     /// Training epochs of each layer (Table I: 100)
     #[arg(long, default_value_t = TrainOptions::default().layer1.epochs)]
     pub epochs: usize,
@@ -140,6 +147,25 @@ fn load_model(path: Option<PathBuf>) -> anyhow::Result<Arc<GestureModel>> {
     Ok(Arc::new(load_gesture_model(path.as_deref())?))
 }
 
+/// An error naming `path` when it is a file, or a folder with something in it, unless `force`:
+/// nothing recorded is replaced by accident.
+fn refuse_to_overwrite(path: &std::path::Path, force: bool) -> anyhow::Result<()> {
+    let what = match std::fs::read_dir(path).map(|mut entries| entries.next().is_some()) {
+        Ok(true) => "holds files already",
+        Ok(false) => return Ok(()),
+        Err(_) if path.exists() => "exists already",
+        Err(_) => return Ok(()),
+    };
+    if force {
+        return Ok(());
+    }
+    Err(apprentice::error::InputError::new(
+        path,
+        format!("{what}; pass --force to replace it, or choose another --out"),
+    )
+    .into())
+}
+
 fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
     let (files, out) = match &a.trainer {
         Some(name) => {
@@ -149,6 +175,7 @@ fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
             let out = a
                 .out
                 .unwrap_or_else(|| PathBuf::from("recordings/gestures/trainers").join(name));
+            refuse_to_overwrite(&out, a.force)?;
             let files = synth::write_trainer_recordings(&out, name, trainer, a.seed);
             (files, out)
         }
@@ -156,6 +183,7 @@ fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
             let out = a
                 .out
                 .unwrap_or_else(|| PathBuf::from("recordings/gestures"));
+            refuse_to_overwrite(&out, a.force)?;
             (synth::write_recordings(&out, a.seed), out)
         }
     };
@@ -170,6 +198,8 @@ fn synth_cmd(a: SynthArgs) -> anyhow::Result<()> {
 }
 
 fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
+    // Before the training, not after it: the answer is the same, and quicker.
+    refuse_to_overwrite(&a.out, a.force)?;
     let mut recordings = Vec::new();
     for input in a.inputs.iter().map(|i| apprentice::bundled::resolve(i)) {
         let files = if input.is_dir() {

@@ -1009,3 +1009,41 @@ fn cli_enrolment_continues_training_the_committed_model() {
         .success()
         .stdout(predicate::str::contains("\tget\t"));
 }
+
+/// `gesture synth` and `gesture train` replace nothing without `--force` (by default they
+/// would write over the committed recordings and model).
+#[test]
+fn synth_and_train_refuse_to_overwrite_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("mine");
+    let synth = |force: bool| {
+        let mut c = apprentice();
+        c.args(["gesture", "synth", "--trainer", "child", "--out"])
+            .arg(&out);
+        if force {
+            c.arg("--force");
+        }
+        c.assert()
+    };
+    synth(false).success();
+    let before = std::fs::read(out.join("continuous/session-1.csv")).unwrap();
+    synth(false).code(2).stderr(
+        predicate::str::contains(out.display().to_string())
+            .and(predicate::str::contains("--force")),
+    );
+    synth(true).success();
+    assert_eq!(
+        std::fs::read(out.join("continuous/session-1.csv")).unwrap(),
+        before
+    );
+    // A model file that exists is refused before any training.
+    let model = dir.path().join("model.json");
+    std::fs::write(&model, "mine").unwrap();
+    apprentice()
+        .args(["gesture", "train", "--epochs", "1", "--out"])
+        .arg(&model)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("exists already; pass --force"));
+    assert_eq!(std::fs::read_to_string(&model).unwrap(), "mine");
+}
