@@ -346,9 +346,10 @@ pub struct GestureEvalArgs {
     /// One table row per trainer profile: ROOT/PROFILE for every profile of --profiles
     #[arg(long, value_name = "ROOT", conflicts_with = "dir")]
     pub trainers: Option<PathBuf>,
-    /// Performer profiles file [default: the committed recordings/gestures/trainers.toml]
-    #[arg(long)]
-    pub profiles: Option<PathBuf>,
+    /// Performer profiles files, one or more (their profiles together; a name in two files is
+    /// an error) [default: the committed recordings/gestures/trainers.toml]
+    #[arg(long, num_args = 1..)]
+    pub profiles: Vec<PathBuf>,
     /// With --trainers: only the profiles marked held_out (the fresh held-out set has no others)
     #[arg(long, requires = "trainers")]
     pub held_out: bool,
@@ -357,29 +358,46 @@ pub struct GestureEvalArgs {
 pub fn gesture_eval(args: GestureEvalArgs) -> anyhow::Result<()> {
     let model = load_model(args.model)?;
     if let Some(root) = &args.trainers {
-        let path = args
-            .profiles
-            .clone()
-            .unwrap_or_else(Performers::default_path);
-        let profiles = Performers::load(&path)?;
-        outln!("{TRAINER_TABLE_HEADER}");
-        for (name, t) in profiles
-            .trainers
-            .iter()
-            .filter(|(_, t)| t.held_out || !args.held_out)
-        {
+        let files = match args.profiles.is_empty() {
+            true => vec![Performers::default_path()],
+            false => args.profiles.clone(),
+        };
+        // Every file's profiles, in the files' order; a name twice is an error naming both.
+        let mut trainers: Vec<(String, bool, PathBuf)> = Vec::new();
+        for path in &files {
+            for (name, t) in Performers::load(path)?.trainers {
+                if let Some((_, _, first)) = trainers.iter().find(|(n, ..)| *n == name) {
+                    return Err(apprentice::error::InputError::new(
+                        path,
+                        format!("trainer {name:?} is also in {}", first.display()),
+                    )
+                    .into());
+                }
+                trainers.push((name, t.held_out, path.clone()));
+            }
+        }
+        if !args.json {
+            outln!("{TRAINER_TABLE_HEADER}");
+        }
+        let mut reports = Vec::new();
+        for (name, held_out, _) in trainers.iter().filter(|(_, h, _)| *h || !args.held_out) {
             let r = Report::of_dir(&model, &root.join(name))?;
             if args.json {
                 outln!(
                     "{}",
-                    serde_json::json!({"trainer": name, "held_out": t.held_out, "report": r.to_json()})
+                    serde_json::json!({"trainer": name, "held_out": held_out, "report": r.to_json()})
                 );
             } else {
                 outln!(
                     "{}",
-                    r.row(name, if t.held_out { "held out" } else { "tuned" })
+                    r.row(name, if *held_out { "held out" } else { "tuned" })
                 );
             }
+            reports.push(r);
+        }
+        if reports.len() > 1 && !args.json {
+            let role = format!("{} profiles", reports.len());
+            outln!("{}", Report::merged(&reports).row("**total**", &role));
         }
         return Ok(());
     }

@@ -189,19 +189,25 @@ fn mean(v: impl IntoIterator<Item = f64>) -> Option<f64> {
 }
 
 impl Report {
-    /// Evaluates a folder of labelled repetitions and its `continuous/` sessions, if any.
+    /// Evaluates a folder of labelled repetitions and its `continuous/` sessions, if any; the
+    /// folder's own `session-*` files (a folder of continuous recordings) are sessions too.
     pub fn of_dir(model: &GestureModel, dir: &Path) -> Result<Report, InputError> {
-        let files = skeleton_files(dir)?;
+        let is_session = |f: &PathBuf| {
+            f.file_stem()
+                .and_then(|s| s.to_str())
+                .is_some_and(|s| s.starts_with("session"))
+        };
+        let (mut session_files, files): (Vec<PathBuf>, Vec<PathBuf>) =
+            skeleton_files(dir)?.into_iter().partition(is_session);
         let (confusion, results) = evaluate(model, &files)?;
         let continuous = dir.join("continuous");
-        let sessions = if continuous.is_dir() {
-            skeleton_files(&continuous)?
-                .iter()
-                .map(|f| session(model, f))
-                .collect::<Result<Vec<_>, _>>()?
-        } else {
-            Vec::new()
-        };
+        if continuous.is_dir() {
+            session_files.extend(skeleton_files(&continuous)?);
+        }
+        let sessions = session_files
+            .iter()
+            .map(|f| session(model, f))
+            .collect::<Result<Vec<_>, _>>()?;
         let mut latencies: Vec<f64> = Vec::new();
         for s in &sessions {
             latencies.extend(&s.latencies);
@@ -243,6 +249,29 @@ impl Report {
         self.latencies.iter().copied().reduce(f64::max)
     }
 
+    /// The reports of several folders as one (the total row of a per-trainer table).
+    pub fn merged<'a>(reports: impl IntoIterator<Item = &'a Report>) -> Report {
+        let mut total = Report {
+            dir: PathBuf::new(),
+            confusion: Confusion::default(),
+            files: Vec::new(),
+            sessions: Vec::new(),
+            latencies: Vec::new(),
+        };
+        for r in reports {
+            for i in 0..8 {
+                for j in 0..8 {
+                    total.confusion.counts[i][j] += r.confusion.counts[i][j];
+                    total.confusion.confidence_sums[i][j] += r.confusion.confidence_sums[i][j];
+                }
+            }
+            total.files.extend(r.files.iter().cloned());
+            total.sessions.extend(r.sessions.iter().cloned());
+            total.latencies.extend(&r.latencies);
+        }
+        total
+    }
+
     /// The report as one JSON object.
     pub fn to_json(&self) -> serde_json::Value {
         let files: Vec<_> = self
@@ -260,12 +289,18 @@ impl Report {
 
     /// The report as text: the matrix, then sessions and latency.
     pub fn render(&self) -> String {
-        let mut s = format!(
-            "gesture confusion matrix over {} recordings in {} (count, average confidence):\n{}",
-            self.confusion.total(),
-            self.dir.display(),
-            self.confusion.render()
-        );
+        let mut s = match self.confusion.total() {
+            0 => format!(
+                "no single repetitions in {}; its continuous sessions:\n",
+                self.dir.display()
+            ),
+            n => format!(
+                "gesture confusion matrix over {n} recordings in {} (count, average \
+                 confidence):\n{}",
+                self.dir.display(),
+                self.confusion.render()
+            ),
+        };
         if let Some(c) = self.mean_confidence_right() {
             let _ = writeln!(s, "mean confidence of right gesture answers {c:.2}");
         }

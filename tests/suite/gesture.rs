@@ -1047,3 +1047,44 @@ fn synth_and_train_refuse_to_overwrite_without_force() {
         .stderr(predicate::str::contains("exists already; pass --force"));
     assert_eq!(std::fs::read_to_string(&model).unwrap(), "mine");
 }
+
+/// The README's held-out gesture figure comes from one run: every profiles file at once, and
+/// a total row; a profile named in two files is refused; a folder of continuous recordings
+/// says whether each session's advice sequence is exact.
+#[test]
+fn gesture_eval_totals_several_profile_files_and_scores_a_folder_of_sessions() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/gestures");
+    let mut profiles = vec![root.join("trainers.toml"), root.join("fresh.toml")];
+    profiles.extend((2..=6).map(|n| root.join(format!("fresh{n}.toml"))));
+    let out = apprentice()
+        .args(["gesture-eval", "--held-out", "--trainers"])
+        .arg(root.join("fresh6"))
+        .arg("--profiles")
+        .args(&profiles)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    let total = text.lines().last().unwrap();
+    assert_eq!(
+        total,
+        "| **total** | 14 profiles | 559/560 = 99.8 % | 0.98 | 28/28 | +0.23 s |"
+    );
+    apprentice()
+        .args(["gesture-eval", "--trainers"])
+        .arg(root.join("fresh6"))
+        .arg("--profiles")
+        .args([&profiles[1], &profiles[1]])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("is also in"));
+    apprentice()
+        .args(["gesture-eval", "--dir"])
+        .arg(root.join("continuous"))
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("session-1.csv: exact (8 gestures)")
+                .and(predicate::str::contains("sessions exact 1/1")),
+        );
+}
