@@ -29,7 +29,8 @@ pub struct DemoArgs {
     /// Probability that the simulated trainer advises a step
     #[arg(long, default_value_t = OracleTrainer::default().p)]
     pub advice: f64,
-    /// Where the session journal goes (default: sessions/demo.jsonl, or demo-2.jsonl, … if taken)
+    /// Where the session journal goes (default: sessions/demo-<seed>.journal.jsonl, or
+    /// demo-<seed>-2.journal.jsonl, … if taken)
     #[arg(long)]
     pub journal: Option<PathBuf>,
     #[command(flatten)]
@@ -62,7 +63,7 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
     let (journal, options) = match &args.journal {
         Some(j) => (j.clone(), args.journal_options.options(Existing::Refuse)),
         None => (
-            PathBuf::from("sessions/demo.jsonl"),
+            PathBuf::from(format!("sessions/demo-{}.journal.jsonl", args.seed)),
             args.journal_options.options(Existing::NextFree),
         ),
     };

@@ -13,7 +13,8 @@ pub struct TrainArgs {
     /// Seed of the session
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file)
+    /// Session journal (default: sessions/train-<seed>.journal.jsonl, or
+    /// train-<seed>-2.journal.jsonl, … if taken: a new file)
     #[arg(long)]
     pub journal: Option<PathBuf>,
     #[command(flatten)]

@@ -323,7 +323,8 @@ pub enum Existing {
     Refuse,
     /// Replace it (`--force`).
     Overwrite,
-    /// Take the next free name: `demo.jsonl`, `demo-2.jsonl`, … (for default names).
+    /// Take the next free name: `demo-7.journal.jsonl`, `demo-7-2.journal.jsonl`, … (for
+    /// default names).
     NextFree,
     /// Write into the empty file the caller has just taken with `create_new` (a fresh name
     /// from [`crate::io::create_fresh`]); a missing or non-empty file is an error.

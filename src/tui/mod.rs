@@ -62,7 +62,7 @@ pub struct ScreenOptions {
     pub seed: u64,
     /// Learning and world parameters (validated by the caller).
     pub params: Params,
-    /// Session journal (default: sessions/session-<seed>-<n>.jsonl, a new file).
+    /// Session journal (default: sessions/train-<seed>.journal.jsonl, numbered when taken).
     pub journal: Option<PathBuf>,
     /// Replace an existing `journal` (else it is refused), and journal every step.
     pub journal_options: JournalOptions,
@@ -113,14 +113,16 @@ fn needs_terminal() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Takes the screen's default journal name, `DIR/session-<seed>-<n>.jsonl` with the first
-/// free `n`, by creating it empty with `create_new`: a name taken meanwhile by another screen
+/// Takes the screen's default journal name, `DIR/train-<seed>.journal.jsonl`, else
+/// `train-<seed>-2.journal.jsonl`, … (the one scheme of every journal: `NAME.journal.jsonl`,
+/// numbered when taken), by creating it empty with `create_new`: a name taken meanwhile by another screen
 /// is skipped, never overwritten. The session then writes into it ([`Existing::Reserved`]).
 ///
 /// [`Existing::Reserved`]: crate::engine::journal::Existing::Reserved
 fn default_journal(dir: &Path, seed: u64) -> anyhow::Result<PathBuf> {
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-    let (path, _) = crate::io::create_fresh(|n| dir.join(format!("session-{seed}-{n}.jsonl")))
+    let base = dir.join(format!("train-{seed}.journal.jsonl"));
+    let (path, _) = crate::io::create_fresh(|n| crate::io::numbered(&base, n))
         .with_context(|| format!("{}: cannot create a journal", dir.display()))?;
     Ok(path)
 }
@@ -601,7 +603,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let sessions = dir.path().join("sessions");
         std::fs::create_dir(&sessions).unwrap();
-        let taken = sessions.join("session-7-1.jsonl");
+        let taken = sessions.join("train-7.journal.jsonl");
         std::fs::write(&taken, b"someone's session").unwrap();
         // Eight screens start at once: each gets its own name, none fails or overwrites.
         let mut names: Vec<_> = std::thread::scope(|s| {
@@ -615,7 +617,7 @@ mod tests {
         assert_eq!(names.len(), 8, "{names:?}");
         assert!(!names.contains(&taken));
         assert!(
-            names.contains(&sessions.join("session-7-9.jsonl")),
+            names.contains(&sessions.join("train-7-9.journal.jsonl")),
             "{names:?}"
         );
         assert_eq!(std::fs::read(&taken).unwrap(), b"someone's session");

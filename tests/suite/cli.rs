@@ -267,7 +267,8 @@ fn nothing_is_overwritten_silently() {
     assert!(std::fs::read_to_string(&journal)
         .unwrap()
         .starts_with("{\"journal\""));
-    // Default names are fresh: a second demo in the same folder gets demo-2.jsonl.
+    // Default names are fresh and of the one scheme, NAME.journal.jsonl: a second demo of
+    // the same seed in the same folder gets demo-0-2.journal.jsonl.
     for _ in 0..2 {
         apprentice()
             .current_dir(dir.path())
@@ -275,8 +276,8 @@ fn nothing_is_overwritten_silently() {
             .assert()
             .success();
     }
-    assert!(dir.path().join("sessions/demo.jsonl").is_file());
-    assert!(dir.path().join("sessions/demo-2.jsonl").is_file());
+    assert!(dir.path().join("sessions/demo-0.journal.jsonl").is_file());
+    assert!(dir.path().join("sessions/demo-0-2.journal.jsonl").is_file());
     // A script run twice keeps both journals and transcripts, paired by name.
     let script = dir.path().join("s.toml");
     std::fs::write(&script, "seed = 1\n[[do]]\nepisodes = 2\n").unwrap();
