@@ -68,7 +68,7 @@ pub struct GestureTrainArgs {
     /// Do not add mirrored copies (left ↔ right, go_left ↔ go_right) of the recordings
     #[arg(long)]
     pub no_mirror: bool,
-    /// Mirrored copies as they are, not varied (the model committed before issue 9's end)
+    /// Mirrored copies as they are, not varied (an earlier committed model's training)
     #[arg(long)]
     pub plain_mirrors: bool,
     /// Variants keep the recordings' heights (no taller or shorter trainer with the same reach)

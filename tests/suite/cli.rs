@@ -421,3 +421,32 @@ fn apprentice_home_is_where_the_bundled_files_are_looked_for() {
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("right and accepted: 102/112"));
 }
+
+/// No `--help` refers to documents a user does not have or prints code references.
+#[test]
+fn help_texts_name_no_internal_documents_or_code() {
+    let commands: &[&[&str]] = &[
+        &[],
+        &["train"],
+        &["demo"],
+        &["script"],
+        &["replay"],
+        &["experiment"],
+        &["speech-eval"],
+        &["recognize"],
+        &["listen"],
+        &["gesture", "synth"],
+        &["gesture", "train"],
+        &["gesture", "classify"],
+        &["gesture-eval"],
+        &["fuse", "train"],
+    ];
+    for c in commands {
+        let out = apprentice().args(*c).arg("--help").output().unwrap();
+        assert!(out.status.success(), "{c:?}");
+        let text = String::from_utf8_lossy(&out.stdout);
+        for bad in ["SPEC", "issue ", "[`", "`]"] {
+            assert!(!text.contains(bad), "{c:?} --help says {bad:?}:\n{text}");
+        }
+    }
+}

@@ -42,7 +42,7 @@ pub enum ConfidenceRule {
     Verified,
     /// For a recogniser that gives one text (a Whisper-class server): DOCKS's γ of the text's
     /// best class, its margin over the second-best class and the recogniser's own scores
-    /// (avg_logprob, no_speech_prob) must all pass their thresholds ([`OneBestParams`]).
+    /// (avg_logprob, no_speech_prob) must all pass their thresholds.
     OneBest,
 }
 
