@@ -127,6 +127,21 @@ fn default_journal(dir: &Path, seed: u64) -> anyhow::Result<PathBuf> {
     Ok(path)
 }
 
+/// Where `s` saves the Q-table without `--qtable`: beside the journal, `NAME.qtable.json` for
+/// `NAME.journal.jsonl` (or any other journal name with its extension replaced).
+fn qtable_beside(journal: &Path) -> PathBuf {
+    let name = journal
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned());
+    match name
+        .as_deref()
+        .and_then(|n| n.strip_suffix(".journal.jsonl"))
+    {
+        Some(stem) => journal.with_file_name(format!("{stem}.qtable.json")),
+        None => journal.with_extension("qtable.json"),
+    }
+}
+
 /// Runs the trainer screen until the trainer quits; returns the journal's path.
 pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
     // A Q-table to start from is checked before anything starts (bad input: exit 2).
@@ -146,7 +161,7 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
     let save_path = args
         .qtable
         .clone()
-        .unwrap_or_else(|| journal.with_extension("qtable.json"));
+        .unwrap_or_else(|| qtable_beside(&journal));
     let first: Vec<Event> = args
         .qtable
         .iter()
@@ -596,6 +611,18 @@ mod tests {
             advice.confidence.value()
         );
         assert!(screen.contains(&shown), "{screen}");
+    }
+
+    #[test]
+    fn the_q_table_is_saved_beside_the_journal_under_its_name() {
+        assert_eq!(
+            super::qtable_beside(std::path::Path::new("sessions/train-7-2.journal.jsonl")),
+            std::path::Path::new("sessions/train-7-2.qtable.json")
+        );
+        assert_eq!(
+            super::qtable_beside(std::path::Path::new("mine.jsonl")),
+            std::path::Path::new("mine.qtable.json")
+        );
     }
 
     #[test]
