@@ -5,6 +5,7 @@
 //! measures its process's memory.
 
 mod cli;
+mod docs;
 mod experiment;
 mod fusion;
 mod fuzz;

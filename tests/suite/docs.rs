@@ -1,0 +1,102 @@
+//! The docs' figures that a quick command produces are that command's output: each check
+//! runs the command the doc names next to the figure and finds its lines in the doc.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn doc(name: &str) -> String {
+    std::fs::read_to_string(root().join(name)).unwrap()
+}
+
+fn run(args: &[&str]) -> String {
+    let out = Command::cargo_bin("apprentice")
+        .unwrap()
+        .current_dir(root())
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// docs/speech.md's Fig. 7a is `speech-eval --confidence paper`'s matrix, line for line.
+#[test]
+fn the_speech_docs_fig_7a_is_the_programs() {
+    let report = run(&["speech-eval", "--confidence", "paper"]);
+    let matrix: Vec<&str> = report
+        .lines()
+        .skip_while(|l| !l.starts_with("confusion matrix"))
+        .skip(1)
+        .take_while(|l| !l.starts_with("accuracy per speaker"))
+        .collect();
+    assert_eq!(matrix.len(), 8, "{report}");
+    let speech = doc("docs/speech.md");
+    let at = speech
+        .find("The first recordings under the paper's rule")
+        .expect("the Fig. 7a section");
+    let block: Vec<&str> = speech[at..]
+        .lines()
+        .skip_while(|l| *l != "```")
+        .skip(1)
+        .take_while(|l| *l != "```")
+        .collect();
+    assert_eq!(block, matrix);
+}
+
+/// docs/gesture.md's example of `gesture classify --live`: the first advice of the session.
+#[test]
+fn the_gesture_docs_first_advice_is_the_programs() {
+    let out = run(&[
+        "gesture",
+        "classify",
+        "--live",
+        "recordings/gestures/continuous/session-1.csv",
+    ]);
+    let first = out.lines().find(|l| l.contains("→ advice")).unwrap();
+    let shown = first.replace("recordings/gestures/continuous/", "…/");
+    assert!(
+        doc("docs/gesture.md").contains(&format!("#   {shown}")),
+        "docs/gesture.md should show {shown:?}"
+    );
+}
+
+/// The README's held-out gesture figure is the total row of the command it names.
+#[test]
+fn the_readmes_held_out_gesture_total_is_the_programs() {
+    let g = "recordings/gestures";
+    let mut args = vec![
+        "gesture-eval".to_string(),
+        "--trainers".into(),
+        format!("{g}/fresh6"),
+        "--held-out".into(),
+        "--profiles".into(),
+        format!("{g}/trainers.toml"),
+        format!("{g}/fresh.toml"),
+    ];
+    args.extend((2..=6).map(|n| format!("{g}/fresh{n}.toml")));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = run(&args);
+    let total = out.lines().last().unwrap();
+    // "| **total** | 14 profiles | 559/560 = 99.8 % | 0.98 | 28/28 | +0.23 s |"
+    let cells: Vec<&str> = total.split('|').map(str::trim).collect();
+    let right = cells[3].split(' ').next().unwrap();
+    let readme = doc("README.md");
+    let row = readme
+        .lines()
+        .find(|l| l.contains("sixth fresh held-out set"))
+        .unwrap();
+    assert!(row.contains(&format!("| {right} (")), "{row}\n{total}");
+    assert!(
+        row.contains(&format!("/ {} exact", cells[5].split('/').next().unwrap())),
+        "{row}"
+    );
+}
