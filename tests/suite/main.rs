@@ -17,6 +17,7 @@ mod speech_cli;
 mod speech_golden;
 mod speech_mic;
 mod speech_transcripts;
+mod sweeps;
 mod tui;
 mod whisper_local;
 mod whisper_server;
