@@ -11,6 +11,7 @@ pub mod curve;
 pub mod draw;
 pub mod keys;
 pub mod msg;
+mod picture;
 pub mod replay;
 pub mod threads;
 pub mod worker;
