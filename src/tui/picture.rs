@@ -51,7 +51,7 @@ mod tests {
         // A gesture file playing: a frame of its stroke and the window's output then.
         let file = root.join("recordings/gestures/test/get-5.csv");
         let rec = read_skeleton(&file).unwrap();
-        let frame = rec.frames[rec.frames.len() / 2].clone();
+        let frame = rec.frames[rec.frames.len() / 2];
         app.update(Update::Channel(ChannelUpdate::GestureFrame(frame)));
         let ChannelUpdate::GestureLive { output, .. } = gesture(Label::GET, 0.8) else {
             unreachable!()
