@@ -69,9 +69,9 @@ fn the_gesture_docs_first_advice_is_the_programs() {
     );
 }
 
-/// The README's held-out gesture figure is the total row of the command it names.
+/// The held-out gesture figure of docs/results.md is the total row of the command it names.
 #[test]
-fn the_readmes_held_out_gesture_total_is_the_programs() {
+fn the_results_held_out_gesture_total_is_the_programs() {
     let g = "recordings/gestures";
     let mut args = vec![
         "gesture-eval".to_string(),
@@ -89,8 +89,8 @@ fn the_readmes_held_out_gesture_total_is_the_programs() {
     // "| **total** | 14 profiles | 559/560 = 99.8 % | 0.98 | 28/28 | +0.23 s |"
     let cells: Vec<&str> = total.split('|').map(str::trim).collect();
     let right = cells[3].split(' ').next().unwrap();
-    let readme = doc("README.md");
-    let row = readme
+    let results = doc("docs/results.md");
+    let row = results
         .lines()
         .find(|l| l.contains("sixth fresh held-out set"))
         .unwrap();
