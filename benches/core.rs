@@ -66,6 +66,7 @@ fn paper_end_to_end(c: &mut Criterion) {
         tail: 50,
         level: 0.3,
         params: Params::default(),
+        grid: None,
     };
     let settings = |shard| Settings {
         agents: 100,

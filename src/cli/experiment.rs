@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::params::ParamArgs;
 use apprentice::error::InputError;
+use apprentice::experiment::grid::{self, GridSpec};
 use apprentice::experiment::output::{self, Meta, Results};
 use apprentice::experiment::{
     parse_conditions, profile, run, Pools, Settings, Shard, DEFAULT_CONDITIONS, MAX_AGENTS,
@@ -37,6 +38,23 @@ pub struct ExperimentArgs {
     /// Trainer profiles (TOML files, or folders of them) run as conditions after --conditions
     #[arg(long, num_args = 1..)]
     pub profiles: Vec<PathBuf>,
+    /// Sweep speech accuracy × gesture accuracy: at every cell speech alone, gesture alone and
+    /// multimodal by each --methods, channels made from the pools' recognitions right as often
+    /// as the cell says; writes heat maps of multimodal − better channel (docs/experiments.md)
+    #[arg(long, conflicts_with_all = ["conditions", "profiles"])]
+    pub grid: bool,
+    /// Speech accuracies of the grid's rows, comma-separated [default: 0.5,0.6,…,1]
+    #[arg(long, value_delimiter = ',', requires = "grid")]
+    pub speech_accuracies: Option<Vec<f64>>,
+    /// Gesture accuracies of the grid's columns [default: 0.5,0.6,…,1]
+    #[arg(long, value_delimiter = ',', requires = "grid")]
+    pub gesture_accuracies: Option<Vec<f64>>,
+    /// Fusion methods of the grid's multimodal conditions [default: model,neuron,reliability]
+    #[arg(long, value_delimiter = ',', value_enum, requires = "grid")]
+    pub methods: Option<Vec<apprentice::fusion::Method>>,
+    /// Recognitions per class of each grid channel
+    #[arg(long, default_value_t = GridSpec::default().repetitions, requires = "grid")]
+    pub repetitions: usize,
     /// Speech recordings of the speech and multimodal conditions: a manifest.tsv whose
     /// recordings have N-best sidecars [default: the bundled recordings]
     #[arg(long)]
@@ -129,9 +147,24 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
         (None, true) => Some(DEFAULT_CONDITIONS),
         (None, false) => None,
     };
-    let mut conditions = match list {
-        Some(l) => parse_conditions(l, &pools).map_err(|e| bad(format!("--conditions: {e}")))?,
-        None => Vec::new(),
+    let spec = args.grid.then(|| {
+        let d = GridSpec::default();
+        GridSpec {
+            speech: args.speech_accuracies.clone().unwrap_or(d.speech),
+            gesture: args.gesture_accuracies.clone().unwrap_or(d.gesture),
+            methods: args.methods.clone().unwrap_or(d.methods),
+            repetitions: args.repetitions,
+        }
+    });
+    let mut conditions = match (&spec, list) {
+        (Some(spec), _) => {
+            spec.check().map_err(|e| bad(format!("--grid: {e}")))?;
+            grid::conditions(spec, &pools, args.seed)?
+        }
+        (None, Some(l)) => {
+            parse_conditions(l, &pools).map_err(|e| bad(format!("--conditions: {e}")))?
+        }
+        (None, None) => Vec::new(),
     };
     let shard = args.shard.unwrap_or_default();
     for f in profile::files(&args.profiles)? {
@@ -216,6 +249,7 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
             tail: args.tail,
             level: args.level,
             params: settings.params,
+            grid: spec,
         },
         runs,
         figures: output::figures(&pools.loaded()),

@@ -28,6 +28,26 @@ pub enum FuseCommand {
     Train(NeuronTrainArgs),
     /// Validate the neuron against the model on the 100×100 grid; write Fig. 6 heat maps
     Eval(NeuronEvalArgs),
+    /// Evaluate both channels on recordings of known class and save what the reliability
+    /// method weighs by (the committed file: models/fusion-reliability.json)
+    Reliability(ReliabilityArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ReliabilityArgs {
+    /// Speech recordings: a manifest.tsv whose recordings have N-best sidecars [default: the
+    /// bundled recordings]
+    #[arg(long)]
+    pub speech_manifest: Option<PathBuf>,
+    /// Single-gesture skeleton files [default: the bundled held-out repetitions]
+    #[arg(long)]
+    pub gesture_dir: Option<PathBuf>,
+    /// Where to save the evaluations; an existing file is replaced only with --force
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an existing --out file
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// One pair of results: λA γA λV γV.
@@ -108,6 +128,7 @@ pub fn fuse(args: FuseArgs) -> anyhow::Result<()> {
     match args.command {
         Some(FuseCommand::Train(a)) => train(a),
         Some(FuseCommand::Eval(a)) => eval(a),
+        Some(FuseCommand::Reliability(a)) => reliability(a),
         None => pair(args.pair),
     }
 }
@@ -204,6 +225,38 @@ fn train(args: NeuronTrainArgs) -> anyhow::Result<()> {
     neuron.save(&out)?;
     outln!("saved {}", out.display());
     print_errors(&neuron)?;
+    Ok(())
+}
+
+fn reliability(args: ReliabilityArgs) -> anyhow::Result<()> {
+    if args.out.exists() && !args.force {
+        return Err(InputError::new(
+            &args.out,
+            "exists already; pass --force to replace it, or choose another --out",
+        )
+        .into());
+    }
+    let bundled = apprentice::experiment::Pools::bundled();
+    let pools = apprentice::experiment::Pools::new(
+        args.speech_manifest.unwrap_or(bundled.speech_manifest),
+        args.gesture_dir.unwrap_or(bundled.gesture_dir),
+    );
+    let (speech, gesture) = (pools.speech(None)?, pools.gesture(None)?);
+    let r = apprentice::fusion::reliability::Reliability::new(
+        speech.evaluation(),
+        gesture.evaluation(),
+    );
+    let json = serde_json::to_string_pretty(&r.to_file()).expect("evaluations serialise");
+    apprentice::io::write_atomic(&args.out, format!("{json}\n").as_bytes())
+        .with_context(|| format!("{}: cannot write", args.out.display()))?;
+    outln!(
+        "speech {:.1}% right ({}), gesture {:.1}% right ({}); saved {}",
+        100.0 * r.speech().accuracy(),
+        speech.source.display(),
+        100.0 * r.gesture().accuracy(),
+        gesture.source.display(),
+        args.out.display()
+    );
     Ok(())
 }
 

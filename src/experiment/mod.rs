@@ -2,6 +2,7 @@
 //! engine by a simulated trainer, in parallel and deterministic under one seed.
 
 mod condition;
+pub mod grid;
 pub mod output;
 pub mod pool;
 pub mod profile;

@@ -10,6 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::grid::{self, GridSpec};
 use super::pool::{Channel, Confusion, Pool};
 use super::{report, ConditionRun, Shard};
 use crate::advice::Label;
@@ -30,6 +31,9 @@ pub struct Meta {
     pub tail: usize,
     pub level: f64,
     pub params: Params,
+    /// The grid of channel accuracies this run sweeps, if it is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridSpec>,
 }
 
 /// One of Fig. 7's confusion matrices.
@@ -285,6 +289,9 @@ pub struct Written {
 /// Writes every output of a whole experiment into `dir`.
 pub fn write_all(dir: &Path, results: &Results) -> anyhow::Result<Written> {
     let m = &results.meta;
+    if let Some(spec) = &m.grid {
+        return write_grid(dir, results, spec);
+    }
     let curves: Vec<_> = results
         .runs
         .iter()
@@ -312,12 +319,7 @@ pub fn write_all(dir: &Path, results: &Results) -> anyhow::Result<Written> {
         "params": m.params,
         "conditions": summaries,
         "paired": paired,
-        "fig7": results.figures.iter().map(|f| serde_json::json!({
-            "name": f.name,
-            "channel": f.channel,
-            "source": f.source,
-            "accuracy": f.confusion.accuracy(),
-        })).collect::<Vec<_>>(),
+        "fig7": fig7_json(results),
     });
     files.push(write(
         dir,
@@ -331,11 +333,7 @@ pub fn write_all(dir: &Path, results: &Results) -> anyhow::Result<Written> {
     report::plots(dir, &curves, &title).map_err(anyhow::Error::msg)?;
     files.push(dir.join("rewards.svg"));
     files.push(dir.join("rewards.png"));
-    for f in &results.figures {
-        confusion_plots(dir, f).map_err(anyhow::Error::msg)?;
-        files.push(dir.join(format!("{}.svg", f.name)));
-        files.push(dir.join(format!("{}.png", f.name)));
-    }
+    files.extend(fig7_plots(dir, results)?);
     let table = report::table(&summaries);
     let paired_table = report::paired_table(&paired);
     files.push(write(
@@ -347,6 +345,103 @@ pub fn write_all(dir: &Path, results: &Results) -> anyhow::Result<Written> {
         files,
         table,
         paired: paired_table,
+    })
+}
+
+fn fig7_json(results: &Results) -> serde_json::Value {
+    results
+        .figures
+        .iter()
+        .map(|f| {
+            serde_json::json!({
+                "name": f.name,
+                "channel": f.channel,
+                "source": f.source,
+                "accuracy": f.confusion.accuracy(),
+            })
+        })
+        .collect()
+}
+
+/// Fig. 7 of every pool, as SVG and PNG.
+fn fig7_plots(dir: &Path, results: &Results) -> anyhow::Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for f in &results.figures {
+        confusion_plots(dir, f).map_err(anyhow::Error::msg)?;
+        files.push(dir.join(format!("{}.svg", f.name)));
+        files.push(dir.join(format!("{}.png", f.name)));
+    }
+    Ok(files)
+}
+
+/// The outputs of a grid run: `summary.json` with every cell, the heat maps
+/// `grid-METHOD.{svg,png}`, Fig. 7 of the pools the channels were made from, and `report.md`.
+fn write_grid(dir: &Path, results: &Results, spec: &GridSpec) -> anyhow::Result<Written> {
+    let m = &results.meta;
+    let cells =
+        grid::cells(spec, &results.runs, m.tail, m.smooth, m.level).map_err(anyhow::Error::msg)?;
+    let all: Vec<&grid::Cell> = cells.iter().collect();
+    let hard = grid::both_err(&cells);
+    let tally = |cells: &[&grid::Cell]| {
+        grid::tallies(spec, cells)
+            .into_iter()
+            .map(|(method, fr, ep)| {
+                serde_json::json!({"method": method, "final_reward": fr, "episodes_to_level": ep})
+            })
+            .collect::<Vec<_>>()
+    };
+    let (r, c) = spec.nearest(grid::PAPER_FIG7);
+    let fig7_cell = &cells[r * spec.gesture.len() + c];
+    let summary = serde_json::json!({
+        "agents": m.agents,
+        "episodes": m.episodes,
+        "seed": m.seed,
+        "smooth": m.smooth,
+        "tail": m.tail,
+        "level": m.level,
+        "params": m.params,
+        "grid": spec,
+        "cells": cells,
+        "tally": tally(&all),
+        "tally_both_err_20": tally(&hard),
+        "fig7_cell": fig7_cell,
+        "fig7": fig7_json(results),
+    });
+    let mut files = vec![write(
+        dir,
+        "summary.json",
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?];
+    files.extend(grid::plots(dir, spec, &cells, m.level)?);
+    files.extend(fig7_plots(dir, results)?);
+    let table = grid::table(spec, &cells);
+    let fig7 = grid::fig7_cell_text(fig7_cell, m.level);
+    let mut report = format!(
+        "# Grid: speech accuracy × gesture accuracy, {} agents × {} episodes, seed {}\n\n\
+         Each cell runs speech alone, gesture alone and multimodal advice by {}; multimodal is \
+         compared agent by agent with the better channel alone (final reward over the last {} \
+         episodes; episodes until an agent's {}-episode moving average reaches {}).\n\n\
+         ```\n{table}```\n\n## The cell nearest the paper's Fig. 7\n\n```\n{fig7}```\n",
+        m.agents,
+        m.episodes,
+        m.seed,
+        spec.methods
+            .iter()
+            .map(|x| format!("`{x}`"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        m.tail,
+        m.smooth,
+        m.level,
+    );
+    for x in &spec.methods {
+        writeln!(report, "\n![grid-{x}](grid-{x}.svg)").expect("writing to a String cannot fail");
+    }
+    files.push(write(dir, "report.md", report.as_bytes())?);
+    Ok(Written {
+        files,
+        table,
+        paired: fig7,
     })
 }
 

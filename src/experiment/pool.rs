@@ -89,6 +89,13 @@ impl Pool {
         c
     }
 
+    /// What the channel did on these recordings, as the reliability fusion weighs it.
+    pub fn evaluation(&self) -> crate::fusion::reliability::Evaluation {
+        crate::fusion::reliability::Evaluation::of(
+            self.items.iter().map(|i| (i.meant, i.recognition)),
+        )
+    }
+
     fn check_complete(&self) -> Result<(), InputError> {
         let missing: Vec<&str> = Label::ADVICE
             .into_iter()
@@ -403,6 +410,15 @@ mod tests {
         assert!(manifest
             .with_file_name(".manifest.pool-speech-nbest.json")
             .exists());
+    }
+
+    #[test]
+    fn the_committed_reliabilities_are_the_bundled_pools_evaluations() {
+        // Remake with `apprentice fuse reliability --out models/fusion-reliability.json --force`.
+        let pools = Pools::bundled();
+        let r = crate::fusion::reliability::Reliability::bundled();
+        assert_eq!(r.speech(), &pools.speech(None).unwrap().evaluation());
+        assert_eq!(r.gesture(), &pools.gesture(None).unwrap().evaluation());
     }
 
     #[test]

@@ -172,7 +172,8 @@ pub struct Difference {
 }
 
 impl Difference {
-    fn of(diffs: impl Iterator<Item = f64> + Clone) -> Difference {
+    /// The mean of paired differences and its 95 % interval.
+    pub fn of(diffs: impl Iterator<Item = f64> + Clone) -> Difference {
         let n = diffs.clone().count();
         let (mean, sd) = mean_sd(diffs);
         let ci95 = ci95(sd, n);
@@ -195,25 +196,29 @@ pub struct Paired {
     pub episodes_to_level: Difference,
 }
 
+/// Condition `b` against condition `a`, paired by agent.
+pub fn pair(a: &ConditionRun, b: &ConditionRun, tail: usize, window: usize, level: f64) -> Paired {
+    let pairs = a.agents.iter().zip(&b.agents);
+    Paired {
+        a: a.name.clone(),
+        b: b.name.clone(),
+        final_reward: Difference::of(
+            pairs
+                .clone()
+                .map(|(x, y)| final_reward(y, tail) - final_reward(x, tail)),
+        ),
+        episodes_to_level: Difference::of(pairs.map(|(x, y)| {
+            episodes_to_level(y, window, level) as f64 - episodes_to_level(x, window, level) as f64
+        })),
+    }
+}
+
 /// Every pair of conditions (each later one against each earlier one), paired by agent.
 pub fn paired(runs: &[ConditionRun], tail: usize, window: usize, level: f64) -> Vec<Paired> {
     let mut out = Vec::new();
     for (i, a) in runs.iter().enumerate() {
         for b in &runs[i + 1..] {
-            let pairs = a.agents.iter().zip(&b.agents);
-            out.push(Paired {
-                a: a.name.clone(),
-                b: b.name.clone(),
-                final_reward: Difference::of(
-                    pairs
-                        .clone()
-                        .map(|(x, y)| final_reward(y, tail) - final_reward(x, tail)),
-                ),
-                episodes_to_level: Difference::of(pairs.map(|(x, y)| {
-                    episodes_to_level(y, window, level) as f64
-                        - episodes_to_level(x, window, level) as f64
-                })),
-            });
+            out.push(pair(a, b, tail, window, level));
         }
     }
     out

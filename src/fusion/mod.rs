@@ -1,18 +1,21 @@
 //! Multimodal fusion (paper §IV-C): the speech and gesture results of one moment become one
 //! advice with modality *fused*, by one of three methods behind one interface, [`Fuser`]:
 //! the paper's mathematical model (eqs. 2–5), its complex-valued quadratic neuron (eqs. 6–8),
-//! or Bayesian opinion pooling (Independent Opinion Pool, beyond the paper). Which results are
+//! Bayesian opinion pooling (Independent Opinion Pool, beyond the paper), or reliability-weighted
+//! fusion from the channels' own confusion matrices (beyond the paper). Which results are
 //! "of one moment" is decided by the [`Window`], the one 2 s window every frontend uses.
 
 pub mod iop;
 pub mod model;
 pub mod neuron;
 pub mod plot;
+pub mod reliability;
 pub mod window;
 
 pub use window::{Heard, Moment, Window, FUSION_WINDOW};
 
 use std::path::Path;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -21,10 +24,16 @@ use crate::error::InputError;
 use iop::Opinion;
 use model::{Case, Cue, Pair};
 use neuron::FusionNeuron;
+use reliability::Reliability;
 
 /// The trained default neuron, committed with the code (retrain: `apprentice fuse train`).
 pub const DEFAULT_NEURON_PATH: &str = "models/fusion-neuron.json";
 const DEFAULT_NEURON_JSON: &str = include_str!("../../models/fusion-neuron.json");
+
+/// The channels' evaluations the reliability method weighs by, committed with the code: the
+/// bundled speech recordings and held-out gestures (remake: `apprentice fuse reliability`).
+pub const DEFAULT_RELIABILITY_PATH: &str = "models/fusion-reliability.json";
+const DEFAULT_RELIABILITY_JSON: &str = include_str!("../../models/fusion-reliability.json");
 
 /// How the two modalities are fused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
@@ -36,6 +45,8 @@ pub enum Method {
     Neuron,
     /// Independent Opinion Pool of the per-label distributions.
     Iop,
+    /// Each channel weighted by its own evaluation (confusion matrix and confidences).
+    Reliability,
 }
 
 impl std::fmt::Display for Method {
@@ -44,6 +55,7 @@ impl std::fmt::Display for Method {
             Method::Model => "model",
             Method::Neuron => "neuron",
             Method::Iop => "iop",
+            Method::Reliability => "reliability",
         })
     }
 }
@@ -51,10 +63,11 @@ impl std::fmt::Display for Method {
 impl std::str::FromStr for Method {
     type Err = String;
 
-    /// `model`, `neuron` or `iop`, as on the command line.
+    /// `model`, `neuron`, `iop` or `reliability`, as on the command line.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        <Method as clap::ValueEnum>::from_str(s.trim(), true)
-            .map_err(|_| format!("unknown fusion method {s:?}: expected model, neuron or iop"))
+        <Method as clap::ValueEnum>::from_str(s.trim(), true).map_err(|_| {
+            format!("unknown fusion method {s:?}: expected model, neuron, iop or reliability")
+        })
     }
 }
 
@@ -70,21 +83,26 @@ pub enum FusionError {
     },
 }
 
-/// Fuses speech and gesture results by one [`Method`]; holds the neuron when it needs one.
+/// Fuses speech and gesture results by one [`Method`]; holds the neuron or the channels'
+/// reliabilities when it needs them.
 #[derive(Clone, Debug)]
 pub struct Fuser {
     method: Method,
     neuron: Option<Box<FusionNeuron>>,
+    reliability: Option<Arc<Reliability>>,
 }
 
 impl Fuser {
-    /// A fuser by `method`; the neuron method uses the committed default neuron.
+    /// A fuser by `method`; the neuron method uses the committed default neuron, the
+    /// reliability method the committed evaluations.
     pub fn new(method: Method) -> Fuser {
         match method {
             Method::Neuron => Fuser::with_neuron(FusionNeuron::bundled()),
+            Method::Reliability => Fuser::with_reliability(Reliability::bundled()),
             _ => Fuser {
                 method,
                 neuron: None,
+                reliability: None,
             },
         }
     }
@@ -94,6 +112,16 @@ impl Fuser {
         Fuser {
             method: Method::Neuron,
             neuron: Some(Box::new(neuron)),
+            reliability: None,
+        }
+    }
+
+    /// A fuser by the reliability method with the channels' own evaluations.
+    pub fn with_reliability(reliability: Reliability) -> Fuser {
+        Fuser {
+            method: Method::Reliability,
+            neuron: None,
+            reliability: Some(Arc::new(reliability)),
         }
     }
 
@@ -110,13 +138,16 @@ impl Fuser {
     ) -> Option<Advice> {
         let cue = |r: Option<&Recognition>| r.and_then(|r| Cue::of(r.label, r.confidence));
         let (a, v) = (cue(speech), cue(gesture));
-        match self.method {
-            Method::Iop => Self::pool(
+        match (self.method, &self.reliability) {
+            (Method::Iop, _) => Self::pool(
                 Opinion::from_recognition(speech),
                 Opinion::from_recognition(gesture),
                 a,
                 v,
             ),
+            (Method::Reliability, Some(r)) => r
+                .fuse(speech, gesture)
+                .map(|(label, c)| Advice::new(label, c, Modality::Fused)),
             _ => self.fuse_cues(a, v),
         }
     }
@@ -131,6 +162,16 @@ impl Fuser {
         conf_v: Confidence,
     ) -> Option<Advice> {
         let (a, v) = (Cue::of(label_a, conf_a), Cue::of(label_v, conf_v));
+        if self.method == Method::Reliability {
+            let bare = |label, confidence| Recognition {
+                label,
+                confidence,
+                scores: [0.0; 8],
+            };
+            // Speech never says `still`: it is no result. The gesture's `still` is a result.
+            let speech = label_a.is_advice().then(|| bare(label_a, conf_a));
+            return self.fuse(speech.as_ref(), Some(&bare(label_v, conf_v)));
+        }
         match self.method {
             Method::Iop => Self::pool(
                 Opinion::from_cue(label_a, conf_a),
@@ -164,6 +205,39 @@ impl Fuser {
         let pooled = iop::independent_opinion_pool(&a, &v);
         let (label, confidence) = iop::decide(&pooled, [ca.map(|c| c.label), cv.map(|c| c.label)]);
         Some(Advice::new(label, confidence, Modality::Fused))
+    }
+}
+
+impl Reliability {
+    /// The committed evaluations (`models/fusion-reliability.json`, built into the program).
+    pub fn bundled() -> Reliability {
+        Reliability::from_json(
+            Path::new(DEFAULT_RELIABILITY_PATH),
+            DEFAULT_RELIABILITY_JSON,
+        )
+        .expect("the committed reliabilities are valid (checked by a test)")
+    }
+
+    /// Reads evaluations saved by [`Reliability::to_file`]; a bad file is an [`InputError`].
+    pub fn from_json(path: &Path, text: &str) -> Result<Reliability, InputError> {
+        let f: reliability::ReliabilityFile = serde_json::from_str(text).map_err(|e| {
+            InputError::at_line(
+                path,
+                e.line(),
+                format!("not a channel reliability file: {e}"),
+            )
+        })?;
+        if f.format_version != reliability::FORMAT_VERSION {
+            return Err(InputError::new(
+                path,
+                format!(
+                    "reliability format_version {} is not supported (expected {})",
+                    f.format_version,
+                    reliability::FORMAT_VERSION
+                ),
+            ));
+        }
+        Ok(Reliability::new(f.speech, f.gesture))
     }
 }
 

@@ -406,7 +406,8 @@ impl App {
                 let next = match self.fuser.method() {
                     Method::Model => Method::Neuron,
                     Method::Neuron => Method::Iop,
-                    Method::Iop => Method::Model,
+                    Method::Iop => Method::Reliability,
+                    Method::Reliability => Method::Model,
                 };
                 Self::set(ParamChange::FusionMethod(next))
             }

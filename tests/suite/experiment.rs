@@ -24,6 +24,27 @@ const SMALL: [&str; 7] = [
     "3",
 ];
 
+/// Merges `parts` into `merged` and checks that `files` there equal the whole run's.
+fn merge_equals_whole(parts: &[PathBuf], merged: &Path, whole: &Path, files: &[&str]) {
+    apprentice()
+        .args(["experiment", "merge"])
+        .args(parts)
+        .arg("--out")
+        .arg(merged)
+        .assert()
+        .success();
+    for f in files {
+        let (a, b) = (
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(merged.join(f)).unwrap(),
+        );
+        assert!(
+            a == b,
+            "{f} differs between the whole run and the merged shards"
+        );
+    }
+}
+
 #[test]
 fn three_shards_merged_give_the_files_of_one_run_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
@@ -55,30 +76,19 @@ fn three_shards_merged_give_the_files_of_one_run_byte_for_byte() {
         parts.push(out);
     }
     let merged = dir.path().join("merged");
-    apprentice()
-        .args(["experiment", "merge"])
-        .args(&parts)
-        .arg("--out")
-        .arg(&merged)
-        .assert()
-        .success();
-    for f in [
-        "curves.csv",
-        "summary.json",
-        "report.md",
-        "rewards.svg",
-        "fig7a.svg",
-        "fig7b.svg",
-    ] {
-        let (a, b) = (
-            std::fs::read(whole.join(f)).unwrap(),
-            std::fs::read(merged.join(f)).unwrap(),
-        );
-        assert!(
-            a == b,
-            "{f} differs between the whole run and the merged shards"
-        );
-    }
+    merge_equals_whole(
+        &parts,
+        &merged,
+        &whole,
+        &[
+            "curves.csv",
+            "summary.json",
+            "report.md",
+            "rewards.svg",
+            "fig7a.svg",
+            "fig7b.svg",
+        ],
+    );
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(whole.join("summary.json")).unwrap()).unwrap();
     // 5 conditions: every pair once, each with both differences and a verdict.
@@ -282,4 +292,92 @@ echo 4242
             "{f}"
         );
     }
+}
+
+#[test]
+fn a_grid_run_in_two_shards_merges_into_the_files_of_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let grid = [
+        "experiment",
+        "--grid",
+        "--speech-accuracies",
+        "0.6,1",
+        "--gesture-accuracies",
+        "0.6,1",
+        "--methods",
+        "model,reliability",
+        "--agents",
+        "6",
+        "--episodes",
+        "60",
+        "--seed",
+        "2",
+    ];
+    let whole = dir.path().join("whole");
+    apprentice()
+        .args(grid)
+        .arg("--out")
+        .arg(&whole)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "cell nearest the paper's Fig. 7: speech 1.00, gesture 1.00",
+        ));
+    let mut parts = Vec::new();
+    for k in 1..=2 {
+        let out = dir.path().join(format!("shard{k}"));
+        apprentice()
+            .args(grid)
+            .args(["--shard", &format!("{k}/2"), "--out"])
+            .arg(&out)
+            .assert()
+            .success();
+        parts.push(out);
+    }
+    merge_equals_whole(
+        &parts,
+        &dir.path().join("merged"),
+        &whole,
+        &[
+            "summary.json",
+            "report.md",
+            "grid-model.svg",
+            "grid-reliability.svg",
+            "fig7a.svg",
+        ],
+    );
+    let png = std::fs::read(whole.join("grid-reliability.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(whole.join("summary.json")).unwrap()).unwrap();
+    let cells = summary["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 4);
+    assert_eq!(cells[1]["speech_accuracy"], 0.6);
+    assert_eq!(cells[1]["gesture_accuracy"], 1.0);
+    let fused = cells[0]["fused"].as_array().unwrap();
+    assert_eq!(fused[1]["method"], "reliability");
+    assert!(fused[1]["vs_better_final_reward"]["significant"].is_boolean());
+    assert!(fused[1]["vs_better_episodes"]["ci95"].is_number());
+    assert_eq!(summary["tally"].as_array().unwrap().len(), 2);
+    assert_eq!(summary["fig7_cell"]["speech_accuracy"], 1.0);
+}
+
+#[test]
+fn a_bad_grid_is_refused_naming_what_is_wrong() {
+    apprentice()
+        .args(["experiment", "--grid", "--speech-accuracies", "0.5,1.5"])
+        .args(["--agents", "2", "--episodes", "2"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("speech accuracy 1.5"));
+    apprentice()
+        .args(["experiment", "--grid", "--conditions", "fig9"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--conditions"));
+    apprentice()
+        .args(["experiment", "--grid", "--methods", "vote"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("vote"));
 }
