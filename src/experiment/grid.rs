@@ -1,10 +1,11 @@
 //! Where fusion helps: speech accuracy × gesture accuracy. Each channel of a cell is the
 //! committed pool's channel made as often right as the cell says: every meant class gets
 //! `repetitions` recognitions, that share of them right, with confidences resampled from the
-//! committed pool's right answers; the others name another advice class (drawn uniformly), with
-//! confidences resampled from the pool's wrong answers (or its right ones when it has none: then
+//! committed pool's right answers; the others name the other advice classes in turn (as evenly as
+//! their number allows), with confidences resampled from the pool's wrong answers (or its right ones when it has none: then
 //! a wrong answer looks as sure as a right one). At every cell speech alone, gesture alone and
-//! multimodal advice by each fusion method run with the same agent seeds, and multimodal is
+//! multimodal advice by each fusion method run with the same agent seeds and aligned trainer
+//! draws (advice at the same steps, the same repetition of a shared channel), and multimodal is
 //! compared, agent by agent, with the better of the two channels alone.
 
 use std::fmt::Write as _;
@@ -60,7 +61,7 @@ impl Default for GridSpec {
             speech: steps.clone(),
             gesture: steps,
             methods: vec![Method::Model, Method::Neuron, Method::Reliability],
-            repetitions: 20,
+            repetitions: 60,
         }
     }
 }
@@ -152,13 +153,16 @@ pub fn channel(
     let n_right = (accuracy * repetitions as f64).round() as usize;
     let mut out = Vec::with_capacity(Label::ADVICE.len() * repetitions);
     for meant in Label::ADVICE {
+        let others: Vec<Label> = Label::ADVICE.into_iter().filter(|&l| l != meant).collect();
+        // The wrong answers go round the other classes from a random one: as evenly as their
+        // number allows, so no cell's channel happens to err only in harmless ways.
+        let offset = rng.random_range(0..others.len());
         for k in 0..repetitions {
             let (label, confidence) = if k < n_right {
                 (meant, draw(&right, rng))
             } else {
-                let others: Vec<Label> =
-                    Label::ADVICE.into_iter().filter(|&l| l != meant).collect();
-                (others[rng.random_range(0..others.len())], draw(wrong, rng))
+                let turn = (offset + k - n_right) % others.len();
+                (others[turn], draw(wrong, rng))
             };
             let mut scores = [0.0; 8];
             scores[label.index()] = confidence.value();
@@ -205,16 +209,15 @@ pub fn conditions(spec: &GridSpec, pools: &Pools, seed: u64) -> Result<Vec<Condi
         .map(|&b| make(&real_g, Channel::Gesture, b))
         .collect();
     let pool = |items: &[(Label, Recognition)]| RecognitionPool::new(items.iter().copied());
+    let trainer = |way, s, g, fuser| {
+        let mut t = RecordedTrainer::single(way, DEFAULT_ADVICE_RATE, s, g, fuser);
+        t.aligned = true;
+        Arc::new(t)
+    };
     let single = |name: String, way, s, g| Condition {
         name,
         theta_min: None,
-        trainer: Arc::new(RecordedTrainer::single(
-            way,
-            DEFAULT_ADVICE_RATE,
-            s,
-            g,
-            Fuser::new(Method::Model),
-        )),
+        trainer: trainer(way, s, g, Fuser::new(Method::Model)),
     };
     let mut out = Vec::new();
     for (a, items) in spec.speech.iter().zip(&speech) {
@@ -246,13 +249,7 @@ pub fn conditions(spec: &GridSpec, pools: &Pools, seed: u64) -> Result<Vec<Condi
                 out.push(Condition {
                     name: multimodal_name(*a, *b, m),
                     theta_min: None,
-                    trainer: Arc::new(RecordedTrainer::single(
-                        Way::Both,
-                        DEFAULT_ADVICE_RATE,
-                        Some(pool(s)),
-                        Some(pool(g)),
-                        fuser,
-                    )),
+                    trainer: trainer(Way::Both, Some(pool(s)), Some(pool(g)), fuser),
                 });
             }
         }
@@ -706,10 +703,20 @@ mod tests {
         let real = pools.speech(None).unwrap();
         for a in [0.5, 0.7, 1.0] {
             let mut rng = ChaCha8Rng::seed_from_u64(1);
-            let items = channel(&real, a, 20, &mut rng);
+            let items = channel(&real, a, 60, &mut rng);
             let e = Evaluation::of(items.iter().copied());
             assert!((e.accuracy() - a).abs() < 1e-12, "{a}: {}", e.accuracy());
-            assert_eq!(items.len(), 140);
+            assert_eq!(items.len(), 420);
+            // Each class's wrong answers are spread evenly over the six others.
+            for (m, row) in Label::ADVICE.into_iter().zip(&e.confusion) {
+                let wrong: Vec<u32> = Label::ADVICE
+                    .into_iter()
+                    .filter(|&l| l != m)
+                    .map(|l| row[l.index()])
+                    .collect();
+                let n = (60.0 * (1.0 - a)).round() as u32 / 6;
+                assert_eq!(wrong, vec![n; 6], "{a} {m}");
+            }
             assert!(items.iter().all(|(_, r)| r.label.is_advice()));
         }
         // Wrong answers take the confidences of the pool's wrong answers (all below 0.9).

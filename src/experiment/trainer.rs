@@ -197,6 +197,13 @@ pub struct RecordedTrainer {
     /// Each way with its weight (weights need not sum to 1).
     pub ways: Vec<(Way, f64)>,
     pub latency: u32,
+    /// Draw the same random numbers at every step, advice or not, and pick each channel's
+    /// repetition from its own part of one draw: conditions that differ only in their channels
+    /// (the grid's speech, gesture and multimodal) then advise at the same steps and hear the
+    /// same repetition of a channel they share, for as long as their agents' episodes keep in
+    /// step. Off, the draws of [`RecordedTrainer::advise`] are as they always were (the committed
+    /// figures depend on them).
+    pub aligned: bool,
     speech: Option<RecognitionPool>,
     gesture: Option<RecognitionPool>,
     fuser: Fuser,
@@ -234,6 +241,7 @@ impl RecordedTrainer {
             wrong,
             ways,
             latency,
+            aligned: false,
             speech,
             gesture,
             fuser,
@@ -289,8 +297,59 @@ fn of_one_step(
         .map(|m| m.advice)
 }
 
+impl RecordedTrainer {
+    /// [`Trainer::advise`] with aligned draws: three at every step (whether to advise, whether
+    /// the advice is wrong, and the repetitions: speech's from the low half of the last, gesture's
+    /// from the high half), and one way only.
+    fn advise_aligned(&self, state: State, episode: u32, rng: &mut ChaCha8Rng) -> Option<Advice> {
+        let (advise, wrong, pick) = (
+            rng.random::<f64>(),
+            rng.random::<f64>(),
+            rng.random::<u64>(),
+        );
+        if advise >= self.rate.at(episode) {
+            return None;
+        }
+        let best = Label::from(Oracle::get().action(state)?);
+        let meant = if wrong < self.wrong {
+            let others: Vec<Label> = Label::ADVICE.into_iter().filter(|&l| l != best).collect();
+            others[(pick >> 48) as usize % others.len()]
+        } else {
+            best
+        };
+        let index = |pool: &Option<RecognitionPool>, bits: u64| {
+            let n = pool.as_ref()?.class(meant).len();
+            (n > 0).then(|| (bits % n as u64) as usize)
+        };
+        let (s, g) = (
+            index(&self.speech, pick & 0xffff_ffff),
+            index(&self.gesture, pick >> 32),
+        );
+        fn class(pool: &Option<RecognitionPool>, meant: Label, i: usize) -> Option<&Recognition> {
+            pool.as_ref().map(|p| &p.class(meant)[i])
+        }
+        match self.ways.first().map_or(Way::Both, |w| w.0) {
+            Way::Speech => class(&self.speech, meant, s?)?.advice(Modality::Speech),
+            Way::Gesture => class(&self.gesture, meant, g?)?.advice(Modality::Gesture),
+            Way::Both => match (s, g) {
+                (Some(s), Some(g)) if !self.fused.is_empty() => {
+                    self.fused[meant.index()][s * self.gesture.as_ref()?.class(meant).len() + g]
+                }
+                (s, g) => of_one_step(
+                    &self.fuser,
+                    s.and_then(|i| class(&self.speech, meant, i)),
+                    g.and_then(|i| class(&self.gesture, meant, i)),
+                ),
+            },
+        }
+    }
+}
+
 impl Trainer for RecordedTrainer {
     fn advise(&self, state: State, episode: u32, rng: &mut ChaCha8Rng) -> Option<Advice> {
+        if self.aligned {
+            return self.advise_aligned(state, episode, rng);
+        }
         if rng.random::<f64>() >= self.rate.at(episode) {
             return None;
         }
@@ -426,6 +485,47 @@ mod recorded_tests {
         assert_eq!((a.label, a.modality), (Label::GET, Modality::Fused));
         let pool = RecognitionPool::new([(Label::GET, rec(Label::GET, 1.0))]);
         assert_eq!(pool.missing().len(), 6);
+    }
+
+    #[test]
+    fn aligned_trainers_advise_at_the_same_steps_with_the_same_repetition() {
+        // Speech recordings: a different confidence for each of ten repetitions per class.
+        let speech = RecognitionPool::new(
+            Label::ADVICE
+                .into_iter()
+                .flat_map(|l| (0..10).map(move |k| (l, rec(l, 0.5 + 0.05 * f64::from(k))))),
+        );
+        let gesture = RecognitionPool::new(Label::ADVICE.into_iter().map(|l| (l, rec(l, 0.9))));
+        let make = |way| {
+            let mut t = RecordedTrainer::single(
+                way,
+                0.3,
+                Some(speech.clone()),
+                Some(gesture.clone()),
+                Fuser::new(crate::fusion::Method::Model),
+            );
+            t.aligned = true;
+            t
+        };
+        let (alone, both) = (make(Way::Speech), make(Way::Both));
+        let (mut r1, mut r2) = (ChaCha8Rng::seed_from_u64(4), ChaCha8Rng::seed_from_u64(4));
+        let s = State::start(Side::Left);
+        let mut advised = 0;
+        for _ in 0..1000 {
+            let (a, b) = (alone.advise(s, 0, &mut r1), both.advise(s, 0, &mut r2));
+            assert_eq!(a.is_some(), b.is_some());
+            if let (Some(a), Some(b)) = (a, b) {
+                // The fused confidence is a function of the speech repetition heard alone.
+                let expect = crate::fusion::model::model_confidence(
+                    crate::fusion::model::Case::Agree,
+                    a.confidence.value(),
+                    0.9,
+                );
+                assert!((b.confidence.value() - expect).abs() < 1e-12);
+                advised += 1;
+            }
+        }
+        assert!((250..350).contains(&advised), "{advised}");
     }
 
     #[test]

@@ -21,9 +21,9 @@ const CLASSES: usize = Label::ADVICE.len();
 /// Confidence histogram bins on [0, 1] (the last one closed).
 pub const BINS: usize = 5;
 
-/// One observation's worth, spread evenly over a row's cells, is added before normalising: a
-/// confusion never seen is unlikely, not impossible, and twenty right answers out of twenty
-/// still say the channel is nearly always right.
+/// One observation's worth of a prior is added to counts before normalising (spread evenly over
+/// a confusion row's cells): a confusion never seen is unlikely, not impossible, and twenty
+/// right answers out of twenty still say the channel is nearly always right.
 const PRIOR_COUNT: f64 = 1.0;
 
 /// What a channel did on an evaluation set: counts, from which the probabilities are derived.
@@ -70,9 +70,13 @@ fn bin(c: Confidence) -> usize {
 }
 
 fn normalised<const N: usize>(counts: &[u32; N]) -> [f64; N] {
-    let prior = PRIOR_COUNT / N as f64;
-    let total: f64 = counts.iter().map(|&c| f64::from(c) + prior).sum();
-    counts.map(|c| (f64::from(c) + prior) / total)
+    shrunk(counts, &[1.0 / N as f64; N])
+}
+
+/// Counts with one observation's worth of `prior` (a distribution) added, normalised.
+fn shrunk<const N: usize>(counts: &[u32; N], prior: &[f64; N]) -> [f64; N] {
+    let total: f64 = counts.iter().map(|&c| f64::from(c)).sum::<f64>() + PRIOR_COUNT;
+    std::array::from_fn(|i| (f64::from(counts[i]) + PRIOR_COUNT * prior[i]) / total)
 }
 
 /// One channel's likelihoods, derived once from its [`Evaluation`].
@@ -86,10 +90,15 @@ struct Channel {
 
 impl Channel {
     fn new(e: &Evaluation) -> Channel {
+        // The right and the wrong answers' confidences are each shrunk towards those of all
+        // answers: a channel never seen wrong has no evidence that its wrong answers would be
+        // less sure, so its confidence then says nothing either way.
+        let all: [u32; BINS] = std::array::from_fn(|i| e.right[i] + e.wrong[i]);
+        let all = normalised(&all);
         Channel {
             confusion: e.confusion.map(|row| normalised(&row)),
-            right: normalised(&e.right),
-            wrong: normalised(&e.wrong),
+            right: shrunk(&e.right, &all),
+            wrong: shrunk(&e.wrong, &all),
         }
     }
 
