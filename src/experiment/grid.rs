@@ -14,6 +14,7 @@ use std::sync::Arc;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -557,7 +558,9 @@ impl plot::Figure for HeatMaps<'_> {
         let m = self.spec.methods[self.method];
         let (title, body) = root.split_vertically(40);
         title.titled(
-            &format!("multimodal ({m}) − better channel alone, paired by agent; * 95 % interval excludes 0"),
+            &format!(
+                "multimodal ({m}) − better channel alone, by agent; * 95 % interval excludes 0"
+            ),
             ("sans-serif", 20),
         )?;
         let (left, right) = body.split_horizontally(body.dim_in_pixel().0 / 2);
@@ -649,17 +652,20 @@ where
                     BLACK.stroke_width(3),
                 )))?;
             }
-            let (cx, cy) = chart.backend_coord(&(x + 0.5, y + 0.5));
             let text = format!(
                 "{:+.digits$}{}",
                 d.mean,
                 if d.significant { "*" } else { "" }
             );
-            area.draw(&Text::new(
+            let centred = ("sans-serif", 14)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Center));
+            chart.draw_series(std::iter::once(Text::new(
                 text,
-                (cx - 26, cy - 7),
-                ("sans-serif", 14).into_font().color(&BLACK),
-            ))?;
+                (x + 0.5, y + 0.5),
+                centred,
+            )))?;
         }
     }
     Ok(())
@@ -681,7 +687,7 @@ pub fn plots(
             level,
         };
         let size = (
-            (260 + 2 * 90 * spec.gesture.len()) as u32,
+            (260 + 2 * 90 * spec.gesture.len()).max(1000) as u32,
             (150 + 60 * spec.speech.len()) as u32,
         );
         files.extend(plot::svg_and_png(
