@@ -37,13 +37,7 @@ fn steps(c: &mut Criterion) {
 
 fn paper_sized(c: &mut Criterion) {
     let conditions = parse_conditions(EIGHT, &Pools::bundled()).expect("valid conditions");
-    let settings = Settings {
-        agents: 100,
-        episodes: 500,
-        seed: 0,
-        params: Params::default(),
-        shard: Default::default(),
-    };
+    let settings = Settings::new(100, 500, 0);
     let mut g = c.benchmark_group("experiment");
     g.sample_size(10);
     g.bench_function("8 conditions x 100 agents x 500 episodes", |b| {
@@ -60,20 +54,11 @@ fn paper_end_to_end(c: &mut Criterion) {
     let dir = tempfile::tempdir().expect("a temporary folder");
     let meta = |agents| Meta {
         agents,
-        episodes: 500,
-        seed: 0,
-        smooth: 20,
-        tail: 50,
-        level: 0.3,
-        params: Params::default(),
-        grid: None,
+        ..Meta::default()
     };
     let settings = |shard| Settings {
-        agents: 100,
-        episodes: 500,
-        seed: 0,
-        params: Params::default(),
         shard,
+        ..Settings::new(100, 500, 0)
     };
     // Warm the pool caches once.
     parse_conditions("paper", &Pools::bundled()).expect("valid conditions");

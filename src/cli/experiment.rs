@@ -24,10 +24,10 @@ pub struct ExperimentArgs {
     #[command(subcommand)]
     pub command: Option<ExperimentCommand>,
     /// Agents per condition
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = Meta::default().agents)]
     pub agents: usize,
     /// Episodes per agent
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, default_value_t = Meta::default().episodes)]
     pub episodes: u32,
     /// Comma-separated conditions: autonomous, oracle[:p=P], noisy[:p=P][:q=Q][:conf=LO-HI][:wrong=LO-HI],
     /// speech[:p=P], gesture[:p=P], multimodal[:p=P][:method=model|neuron|iop], each with an optional
@@ -75,19 +75,19 @@ pub struct ExperimentArgs {
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<Shard>,
     /// Seed of the whole experiment
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = Meta::default().seed)]
     pub seed: u64,
     /// Output folder (default: a new folder experiments/run-<seed>-<n>)
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Moving-average window of the smoothed curves
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = Meta::default().smooth)]
     pub smooth: usize,
     /// Episodes at the end over which the final reward is averaged
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = Meta::default().tail)]
     pub tail: usize,
     /// Reward level whose first crossing by the smoothed curve is reported
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = Meta::default().level)]
     pub level: f64,
     /// Worker threads (default: one per core)
     #[arg(long)]

@@ -753,13 +753,7 @@ mod tests {
                 "multimodal@0.6,0.7:method=reliability"
             ]
         );
-        let settings = super::super::Settings {
-            agents: 20,
-            episodes: 200,
-            seed: 0,
-            params: crate::engine::Params::default(),
-            shard: super::super::Shard::default(),
-        };
+        let settings = super::super::Settings::new(20, 200, 0);
         let runs = super::super::run(&conditions, &settings, &|| {}).unwrap();
         let cells = cells(&spec, &runs, 50, 20, 0.3).unwrap();
         let c = &cells[0];

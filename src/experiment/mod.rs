@@ -109,6 +109,19 @@ pub struct Settings {
     pub shard: Shard,
 }
 
+impl Settings {
+    /// `agents` × `episodes` under `seed`, the paper's parameters, every agent (no shard).
+    pub fn new(agents: usize, episodes: u32, seed: u64) -> Settings {
+        Settings {
+            agents,
+            episodes,
+            seed,
+            params: Params::default(),
+            shard: Shard::default(),
+        }
+    }
+}
+
 /// Files named on the command line: files as given, and for each folder its files whose name
 /// `wanted` accepts, in name order (a folder with none is bad input, `empty` says why).
 pub(crate) fn expand_folders(
@@ -263,13 +276,7 @@ mod tests {
     }
 
     fn settings(agents: usize, episodes: u32) -> Settings {
-        Settings {
-            agents,
-            episodes,
-            seed: 7,
-            params: Params::default(),
-            shard: Shard::default(),
-        }
+        Settings::new(agents, episodes, 7)
     }
 
     #[test]

@@ -36,6 +36,23 @@ pub struct Meta {
     pub grid: Option<GridSpec>,
 }
 
+impl Default for Meta {
+    /// The paper's runs: 100 agents × 500 episodes, seed 0; final reward over the last 50
+    /// episodes, curves smoothed over 20, the level 0.3 (Fig. 9's uni-modal reward).
+    fn default() -> Self {
+        Meta {
+            agents: 100,
+            episodes: 500,
+            seed: 0,
+            smooth: 20,
+            tail: 50,
+            level: 0.3,
+            params: Params::default(),
+            grid: None,
+        }
+    }
+}
+
 /// One of Fig. 7's confusion matrices.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Figure {
