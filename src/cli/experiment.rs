@@ -30,7 +30,7 @@ pub struct ExperimentArgs {
     #[arg(long, default_value_t = Meta::default().episodes)]
     pub episodes: u32,
     /// Comma-separated conditions: autonomous, oracle[:p=P], noisy[:p=P][:q=Q][:conf=LO-HI][:wrong=LO-HI],
-    /// speech[:p=P], gesture[:p=P], multimodal[:p=P][:method=model|neuron|iop], each with an optional
+    /// speech[:p=P], gesture[:p=P], multimodal[:p=P][:method=model|neuron|iop|reliability], each with an optional
     /// :theta_min=θmin (default --theta-min); or a preset: paper (Figs. 7, 8 and 9), fig8, fig9, simulated
     /// [default: paper, or none with --profiles]
     #[arg(long)]

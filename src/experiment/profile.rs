@@ -4,7 +4,7 @@
 //! ```toml
 //! name = "parent"            # default: the file's stem
 //! theta_min = 0.25           # θmin of the agents taught by this trainer
-//! method = "neuron"          # fusion of advice given both ways: neuron, model or iop
+//! method = "neuron"          # fusion of advice given both ways: neuron, model, iop or reliability
 //!
 //! [advice]
 //! rate = 0.5                 # probability of advice at a step

@@ -90,7 +90,7 @@ pub enum AdviseSpec {
         confidence: Confidence,
         modality: Modality,
     },
-    /// A recording and a gesture at the same moment, fused (`method`: model, neuron or iop).
+    /// A recording and a gesture at the same moment, fused (`method`: model, neuron, iop or reliability).
     Multimodal {
         wav: PathBuf,
         gesture: PathBuf,
