@@ -2,6 +2,7 @@
 //! engine by a simulated trainer, in parallel and deterministic under one seed.
 
 mod condition;
+pub mod grid;
 pub mod output;
 pub mod pool;
 pub mod profile;
@@ -106,6 +107,19 @@ pub struct Settings {
     pub seed: u64,
     pub params: Params,
     pub shard: Shard,
+}
+
+impl Settings {
+    /// `agents` × `episodes` under `seed`, the paper's parameters, every agent (no shard).
+    pub fn new(agents: usize, episodes: u32, seed: u64) -> Settings {
+        Settings {
+            agents,
+            episodes,
+            seed,
+            params: Params::default(),
+            shard: Shard::default(),
+        }
+    }
 }
 
 /// Files named on the command line: files as given, and for each folder its files whose name
@@ -262,13 +276,7 @@ mod tests {
     }
 
     fn settings(agents: usize, episodes: u32) -> Settings {
-        Settings {
-            agents,
-            episodes,
-            seed: 7,
-            params: Params::default(),
-            shard: Shard::default(),
-        }
+        Settings::new(agents, episodes, 7)
     }
 
     #[test]
