@@ -2,7 +2,7 @@
 //! `--shard K/N` runs a slice and `experiment merge` combines the slices.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -77,9 +77,13 @@ pub struct ExperimentArgs {
     /// Seed of the whole experiment
     #[arg(long, default_value_t = Meta::default().seed)]
     pub seed: u64,
-    /// Output folder (default: a new folder experiments/run-<seed>-<n>)
+    /// Output folder (default: a new folder experiments/run-<seed>-<n>); one that holds an
+    /// earlier run's results (or this shard's) is refused unless --force
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace an earlier run's results in --out
+    #[arg(long)]
+    pub force: bool,
     /// Moving-average window of the smoothed curves
     #[arg(long, default_value_t = Meta::default().smooth)]
     pub smooth: usize,
@@ -108,9 +112,12 @@ pub struct MergeArgs {
     /// Partial results: partial-K-of-N.json files, or folders holding them
     #[arg(required = true)]
     pub parts: Vec<PathBuf>,
-    /// Output folder
+    /// Output folder (one that holds an earlier run's results is refused unless --force)
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace an earlier run's results in --out
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `K/N` with 1 ≤ K ≤ N.
@@ -206,6 +213,14 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
     if let Some(out) = args.out.as_ref().filter(|o| o.exists() && !o.is_dir()) {
         return Err(InputError::new(out, "--out names a file: expected a folder").into());
     }
+    if let Some(out) = &args.out {
+        // Shards of one run share a folder: each refuses only its own earlier partial.
+        let mine = match args.shard {
+            Some(_) => vec![output::partial_name(shard)],
+            None => vec!["summary.json".into(), "curves.csv".into()],
+        };
+        refuse_earlier_results(out, &mine, args.force)?;
+    }
     let out = match args.out.clone() {
         Some(out) => std::fs::create_dir_all(&out).map(|()| out),
         // A new folder, taken atomically: two runs of the same seed never share one.
@@ -283,10 +298,31 @@ pub fn experiment(args: ExperimentArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// An error naming `out` when it holds one of `files` (an earlier run's results), unless
+/// `force`: nothing recorded is replaced by accident.
+fn refuse_earlier_results(out: &Path, files: &[String], force: bool) -> anyhow::Result<()> {
+    match files.iter().find(|f| out.join(f).exists()) {
+        Some(f) if !force => Err(InputError::new(
+            out,
+            format!(
+                "holds an earlier run's results ({f}); pass --force to replace them, or \
+                 choose another --out"
+            ),
+        )
+        .into()),
+        _ => Ok(()),
+    }
+}
+
 fn merge(args: MergeArgs) -> anyhow::Result<()> {
     if args.out.exists() && !args.out.is_dir() {
         return Err(InputError::new(&args.out, "--out names a file: expected a folder").into());
     }
+    refuse_earlier_results(
+        &args.out,
+        &["summary.json".into(), "curves.csv".into()],
+        args.force,
+    )?;
     let results = output::merge(&args.parts)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("{}: cannot create", args.out.display()))?;

@@ -381,3 +381,58 @@ fn a_bad_grid_is_refused_naming_what_is_wrong() {
         .code(2)
         .stderr(predicate::str::contains("vote"));
 }
+
+/// `experiment --out` and `experiment merge --out` replace an earlier run's results only with
+/// `--force`; shards of one run still share a folder, each refusing only its own partial.
+#[test]
+fn an_earlier_runs_results_are_replaced_only_with_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let run = |extra: &[&str]| {
+        let mut c = assert_cmd::Command::cargo_bin("apprentice").unwrap();
+        c.args([
+            "experiment",
+            "--conditions",
+            "autonomous",
+            "--agents",
+            "2",
+            "--episodes",
+            "3",
+        ])
+        .args(extra);
+        c
+    };
+    let out_s = out.to_str().unwrap();
+    run(&["--out", out_s]).assert().success();
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    run(&["--out", out_s, "--seed", "5"])
+        .assert()
+        .code(2)
+        .stderr(
+            predicates::str::contains("earlier run's results")
+                .and(predicates::str::contains("--force")),
+        );
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+    run(&["--out", out_s, "--force"]).assert().success();
+    // Two shards into one folder, then the first again.
+    let parts = dir.path().join("parts");
+    let parts_s = parts.to_str().unwrap();
+    run(&["--shard", "1/2", "--out", parts_s])
+        .assert()
+        .success();
+    run(&["--shard", "2/2", "--out", parts_s])
+        .assert()
+        .success();
+    run(&["--shard", "1/2", "--out", parts_s])
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("partial-1-of-2.json"));
+    let merge = |extra: &[&str]| {
+        let mut c = assert_cmd::Command::cargo_bin("apprentice").unwrap();
+        c.args(["experiment", "merge", parts_s, "--out", out_s])
+            .args(extra);
+        c
+    };
+    merge(&[]).assert().code(2);
+    merge(&["--force"]).assert().success();
+}
