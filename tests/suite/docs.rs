@@ -100,3 +100,58 @@ fn the_results_held_out_gesture_total_is_the_programs() {
         "{row}"
     );
 }
+
+/// Every row of docs/results.md whose command is a plain `speech-eval` (the product's rule over
+/// the stored PocketSphinx N-best) starts its figure cell with what that command prints:
+/// labels right, then (but for the first recordings) the share right and accepted, then the
+/// unrelated sentences rejected.
+#[test]
+fn the_results_speech_rows_are_the_programs() {
+    let results = doc("docs/results.md");
+    let mut checked = 0;
+    for row in results.lines() {
+        let cells: Vec<&str> = row.split(" | ").collect();
+        let Some(command) = cells.last() else {
+            continue;
+        };
+        let Some(args) = command
+            .trim_end_matches(" |")
+            .strip_prefix("`apprentice speech-eval")
+            .and_then(|c| c.strip_suffix('`'))
+        else {
+            continue;
+        };
+        let args: Vec<&str> = args.split_whitespace().collect();
+        if args.iter().any(|a| a.contains("transcripts")) {
+            continue;
+        }
+        let mut all = vec!["speech-eval"];
+        all.extend(&args);
+        let out = run(&all);
+        let overall = out.lines().find(|l| l.starts_with("overall:")).unwrap();
+        // "overall: 66/84 correct (78.6%); unrelated rejected: 22/30 (73.3%); …"
+        let right = overall.split_whitespace().nth(1).unwrap();
+        let rejected = overall
+            .split("unrelated rejected: ")
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .unwrap();
+        let accepted = out
+            .lines()
+            .find(|l| l.starts_with("right and accepted:"))
+            .and_then(|l| l.split(" = ").nth(1))
+            .and_then(|p| p.split('%').next())
+            .unwrap();
+        let figure = cells[cells.len() - 2];
+        assert!(figure.starts_with(&format!("{right} ")), "{row}\n{overall}");
+        assert!(
+            figure.contains(&format!("/ {rejected}")),
+            "{row}\n{overall}"
+        );
+        if !args.is_empty() {
+            assert!(figure.contains(&format!("/ {accepted} %")), "{row}\n{out}");
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 6, "the six speech rows of the product's rule");
+}
