@@ -112,6 +112,21 @@ pub struct GestureEvidence {
     /// Windows classified, for a whole file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub windows: Option<usize>,
+    /// For a live stream: `file` is the capture of the stream's segment, and this says which
+    /// of its frames the advice was given after (absent in journals before live streams).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stream: Option<StreamEvidence>,
+}
+
+/// The frames of a live stream behind a gesture advice (`gesture::live::capture`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StreamEvidence {
+    /// Where the stream was listened on.
+    pub addr: String,
+    /// The capture file's frames up to the advice.
+    pub frames: usize,
+    /// SHA-256 of those frames' lines (first 8 bytes, hex).
+    pub digest: String,
 }
 
 /// A fused advice: the method and each channel's own evidence (`None` for a channel that had
@@ -249,6 +264,7 @@ impl From<&GestureResult> for GestureEvidence {
             confidence: r.confidence,
             counts: counts_of(&r.scores),
             windows: Some(r.windows),
+            stream: None,
         }
     }
 }
@@ -263,7 +279,14 @@ impl GestureEvidence {
             confidence: output.confidence,
             counts: output.counts,
             windows: None,
+            stream: None,
         }
+    }
+
+    /// The evidence of a live stream's advice (see [`StreamEvidence`]).
+    pub fn with_stream(mut self, stream: Option<StreamEvidence>) -> Self {
+        self.stream = stream;
+        self
     }
 }
 
@@ -370,6 +393,7 @@ impl From<Format2Gesture> for GestureEvidence {
                 .or_else(|| g.scores.as_ref().map(counts_of))
                 .unwrap_or_default(),
             windows: g.windows,
+            stream: None,
         }
     }
 }

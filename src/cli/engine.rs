@@ -314,7 +314,7 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
     });
     bar.finish_and_clear();
     let report = report?;
-    for s in &report.skipped {
+    for s in report.skipped.iter().chain(&report.captures_differ) {
         eprintln!("warning: {}: {s}", args.journal.display());
     }
     if let Some(line) = report.truncated_at {
@@ -339,6 +339,13 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
         match &report.journal_q_hash {
             Some(h) => outln!("Q-table {} (journal: {h})", report.q_hash),
             None => outln!("Q-table {} (the journal has no final hash)", report.q_hash),
+        }
+        let live = report.captures_verified + report.captures_differ.len();
+        if live > 0 {
+            outln!(
+                "live gesture advice: {} of {live} found in their captured frames as journalled",
+                report.captures_verified
+            );
         }
     }
     match (&report.mismatch, report.reproduced()) {

@@ -8,10 +8,12 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 
 use apprentice::advisor::load_gesture_model;
+use apprentice::error::InputError;
 use apprentice::gesture::augment::Augmentation;
 use apprentice::gesture::eval::{skeleton_files, Report, TRAINER_TABLE_HEADER};
 use apprentice::gesture::features::FeatureOptions;
 use apprentice::gesture::import::read_skeleton;
+use apprentice::gesture::live::{StreamAddr, STALL};
 use apprentice::gesture::model::{GestureModel, TrainOptions, DEFAULT_MODEL};
 use apprentice::gesture::performer::Performers;
 use apprentice::gesture::skeleton::to_native_csv;
@@ -102,9 +104,13 @@ pub struct GestureTrainArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct ClassifyArgs {
-    /// Gesture files (native CSV, MediaPipe JSONL or long CSV, MSRC-12)
-    #[arg(required = true)]
+    /// Gesture files (native CSV or JSONL, MediaPipe JSONL or long CSV, MSRC-12)
+    #[arg(required_unless_present = "stream")]
     pub files: Vec<PathBuf>,
+    /// Listen for a live skeleton stream instead (a FIFO path or tcp://127.0.0.1:PORT, port 0:
+    /// any free one, said on stderr) and print each advice as it fires, until the tracker leaves
+    #[arg(long, value_name = "ADDR", conflicts_with_all = ["files", "live"])]
+    pub stream: Option<StreamAddr>,
     /// One JSON object per line
     #[arg(long)]
     pub json: bool,
@@ -227,6 +233,9 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
 
 fn classify_cmd(a: ClassifyArgs) -> anyhow::Result<()> {
     let model = load_model(a.model)?;
+    if let Some(addr) = &a.stream {
+        return classify_stream_cmd(addr, model, a.json);
+    }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     for f in &a.files {
@@ -367,5 +376,68 @@ fn parse_exponent(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(a) if (0.0..=1.0).contains(&a) => Ok(a),
         _ => Err(format!("expected a number from 0 to 1, got {s:?}")),
+    }
+}
+
+/// `gesture classify --stream`: each advice on stdout as it fires, the stream's events on
+/// stderr, until the first tracker leaves.
+fn classify_stream_cmd(
+    addr: &StreamAddr,
+    model: Arc<GestureModel>,
+    json: bool,
+) -> anyhow::Result<()> {
+    use apprentice::gesture::live::{classify_stream, listen, Heard};
+    let listener =
+        listen(addr, true).map_err(|e| InputError::new(addr.to_string(), e.to_string()))?;
+    let addr = listener.addr.to_string();
+    eprintln!("listening on {addr}");
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut failed: Option<std::io::Error> = None;
+    let advise = |out: &mut std::io::StdoutLock, time: f64, advice: &apprentice::advice::Advice| {
+        let line = if json {
+            serde_json::json!({"stream": addr, "time": time, "advice": advice}).to_string()
+        } else {
+            format!("{addr}\t{time:.2}\t{}\t{}", advice.label, advice.confidence)
+        };
+        writeln!(out, "{line}").and_then(|()| out.flush())
+    };
+    classify_stream(&listener, model, &mut |heard, status| {
+        let written = match heard {
+            Heard::Connected => {
+                eprintln!("{addr}: tracker connected");
+                Ok(())
+            }
+            Heard::Output(o) => match o.advice {
+                Some(a) => advise(&mut out, o.time, &a),
+                None => Ok(()),
+            },
+            Heard::Skipped => {
+                eprintln!(
+                    "{addr}: skipped {}",
+                    status.problem.as_deref().unwrap_or("a line")
+                );
+                Ok(())
+            }
+            Heard::Gap => {
+                eprintln!("{addr}: no frame for {} s: a gap", STALL.as_secs_f64());
+                Ok(())
+            }
+            Heard::Closed(flushed) => {
+                let r = flushed.map_or(Ok(()), |(t, a)| advise(&mut out, t, &a));
+                eprintln!(
+                    "{addr}: tracker left: {} frames, {} lines skipped, {} gaps",
+                    status.frames, status.skipped, status.gaps
+                );
+                r
+            }
+        };
+        if let Err(e) = written {
+            failed.get_or_insert(e);
+        }
+    });
+    match failed {
+        Some(e) => Err(e).context("writing the advice"),
+        None => Ok(()),
     }
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use super::engine::JournalArgs;
 use super::params::{ChannelArgs, ParamArgs};
 use apprentice::engine::journal::Existing;
+use apprentice::gesture::live::StreamAddr;
 use apprentice::tui::ScreenOptions;
 
 /// Teach the robot interactively in the terminal.
@@ -26,6 +27,9 @@ pub struct TrainArgs {
     /// Gesture files replayed with f, in turn (default: the bundled continuous session and test repetitions)
     #[arg(long)]
     pub gestures: Vec<PathBuf>,
+    /// Listen for a live skeleton stream: a FIFO path or tcp://127.0.0.1:PORT (JSONL frames, native or MediaPipe)
+    #[arg(long, value_name = "ADDR")]
+    pub gesture_stream: Option<StreamAddr>,
     /// Recordings said with w, in turn (default: those of the bundled manifest)
     #[arg(long)]
     pub wavs: Vec<PathBuf>,
@@ -42,6 +46,7 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         qtable: args.qtable,
         channels: args.channels.options()?,
         gestures: args.gestures,
+        gesture_stream: args.gesture_stream,
         wavs: args.wavs,
     })?;
     outln!("journal: {}", journal.display());

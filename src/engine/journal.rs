@@ -776,6 +776,12 @@ pub struct ReplayReport {
     /// `load` events whose Q-table was not read (outside the allowed folder, missing, or not
     /// the table the journal recorded), each in words.
     pub skipped: Vec<String>,
+    /// Gesture advice from a live stream whose captured frames were found as the journal
+    /// recorded them (`gesture::live::capture::verify`)…
+    pub captures_verified: usize,
+    /// …and those that were not, each in words (the learning replays all the same).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub captures_differ: Vec<String>,
 }
 
 impl ReplayReport {
@@ -793,6 +799,23 @@ fn describe(r: Option<&Record>) -> String {
     r.map_or("nothing".into(), |r| {
         serde_json::to_string(r).unwrap_or_else(|_| format!("{r:?}"))
     })
+}
+
+impl Replayer {
+    /// A live stream's gesture advice: are its frames in the capture as the journal says?
+    fn check_capture(&mut self, line: usize, evidence: &crate::evidence::Evidence) {
+        let Some(g) = evidence.channels().1 else {
+            return;
+        };
+        let Some(stream) = &g.stream else { return };
+        match crate::gesture::live::capture::verify(&g.file, stream) {
+            Ok(()) => self.report.captures_verified += 1,
+            Err(why) => self
+                .report
+                .captures_differ
+                .push(format!("line {line}: {why}")),
+        }
+    }
 }
 
 /// The replay's side: the journal being read and what has been compared so far.
@@ -1119,6 +1142,8 @@ pub fn replay_showing(
             mismatch: None,
             truncated_at: None,
             skipped: Vec::new(),
+            captures_verified: 0,
+            captures_differ: Vec::new(),
         },
         episode: 0,
         error: None,
@@ -1174,6 +1199,12 @@ pub fn replay_showing(
             }
             Line::Event(event) => {
                 rep.report.events += 1;
+                if let Event::Advise {
+                    evidence: Some(e), ..
+                } = &event
+                {
+                    rep.check_capture(n, e);
+                }
                 rep.format_2 = rep.reader.format_2_evidence().cloned();
                 let mut ended = engine.episodes();
                 engine.handle(event, &mut |r| {

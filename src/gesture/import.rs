@@ -1,5 +1,5 @@
-//! Reading skeleton files: the native CSV and what a trainer can record today — MediaPipe Pose
-//! world landmarks (per-frame JSONL or long CSV) and MSRC-12 Kinect skeleton files (SPEC §4.1).
+//! Reading skeleton files: the native CSV (or JSONL) and what a trainer can record today —
+//! MediaPipe Pose world landmarks (per-frame JSONL or long CSV) and MSRC-12 Kinect skeleton files (SPEC §4.1).
 //! Every importer maps its joints onto head and hands in the native sensor space.
 
 use std::collections::BTreeMap;
@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use super::skeleton::{parse_native, parse_number, Frame, Point, Recording};
+use super::skeleton::{parse_native, parse_number, Frame, Joint, Point, Recording};
 use crate::error::InputError;
 
 /// MediaPipe Pose landmark indices: nose (our head), left and right wrist (our hands).
@@ -32,7 +32,8 @@ pub const MSRC12_HAND_RIGHT: usize = 11;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
     Native,
-    MediaPipeJsonl,
+    /// One JSON object a line: native joints or MediaPipe landmarks ([`parse_jsonl_frame`]).
+    Jsonl,
     MediaPipeCsv,
     Msrc12,
 }
@@ -49,7 +50,7 @@ pub fn parse_skeleton(path: &Path, text: &str) -> Result<Recording, InputError> 
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     match detect(path, text)? {
         Format::Native => parse_native(path, text),
-        Format::MediaPipeJsonl => parse_mediapipe_jsonl(path, text),
+        Format::Jsonl => parse_jsonl(path, text),
         Format::MediaPipeCsv => parse_mediapipe_csv(path, text),
         Format::Msrc12 => parse_msrc12(path, text),
     }
@@ -64,7 +65,7 @@ pub fn detect(path: &Path, text: &str) -> Result<Format, InputError> {
         ));
     };
     if first.starts_with('{') {
-        return Ok(Format::MediaPipeJsonl);
+        return Ok(Format::Jsonl);
     }
     if super::skeleton::is_native_header(first) {
         return Ok(Format::Native);
@@ -102,78 +103,114 @@ fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
         .filter(|(_, l)| !l.is_empty())
 }
 
-/// Per-frame JSONL: one object per line with a time (`t` in seconds, `timestamp_ms`, or
-/// `frame` at 30 fps) and 33 landmarks under `world_landmarks` (or `landmarks`), each an object
-/// `{x, y, z, visibility}` or an array `[x, y, z, visibility]`. No landmarks: nothing tracked.
-pub fn parse_mediapipe_jsonl(path: &Path, text: &str) -> Result<Recording, InputError> {
+/// Per-frame JSONL: one object per line (see [`parse_jsonl_frame`]). The same lines are what a
+/// live tracker sends (`gesture::live`).
+pub fn parse_jsonl(path: &Path, text: &str) -> Result<Recording, InputError> {
     let mut frames = Vec::new();
     let mut line_nos = Vec::new();
     for (n, line) in numbered_lines(text) {
-        let err = |m: String| InputError::at_line(path, n, m);
-        let v: Value = serde_json::from_str(line).map_err(|e| err(format!("invalid JSON: {e}")))?;
-        let t = if let Some(t) = v.get("t").and_then(Value::as_f64) {
-            t
-        } else if let Some(ms) = v.get("timestamp_ms").and_then(Value::as_f64) {
-            ms / 1000.0
-        } else if let Some(f) = v.get("frame").and_then(Value::as_f64) {
-            f / MEDIAPIPE_FPS
-        } else {
-            return Err(err(
-                "expected a time: \"t\", \"timestamp_ms\" or \"frame\"".into()
-            ));
-        };
-        if !t.is_finite() {
-            return Err(err("time is not a finite number".into()));
-        }
-        let lms = v
-            .get("world_landmarks")
-            .or_else(|| v.get("pose_world_landmarks"))
-            .or_else(|| v.get("landmarks"));
-        let lms = match lms {
-            None | Some(Value::Null) => Vec::new(),
-            Some(Value::Array(a)) => a.clone(),
-            Some(_) => return Err(err("landmarks must be an array".into())),
-        };
-        if !lms.is_empty() && lms.len() <= MEDIAPIPE_RIGHT_WRIST {
-            return Err(err(format!(
-                "expected 33 pose landmarks, found {}",
-                lms.len()
-            )));
-        }
-        let mut joints = [None; 3];
-        if !lms.is_empty() {
-            for (k, idx_lm) in [MEDIAPIPE_NOSE, MEDIAPIPE_LEFT_WRIST, MEDIAPIPE_RIGHT_WRIST]
-                .into_iter()
-                .enumerate()
-            {
-                let lm = &lms[idx_lm];
-                let get = |key: &str, pos: usize| -> Option<f64> {
-                    lm.get(key)
-                        .and_then(Value::as_f64)
-                        .or_else(|| lm.get(pos).and_then(Value::as_f64))
-                };
-                let (Some(x), Some(y), Some(z)) = (get("x", 0), get("y", 1), get("z", 2)) else {
-                    return Err(err(format!("landmark {idx_lm}: expected numbers x, y, z")));
-                };
-                if ![x, y, z].iter().all(|c| c.is_finite()) {
-                    return Err(err(format!(
-                        "landmark {idx_lm}: NaN or infinite coordinate"
-                    )));
-                }
-                let vis = get("visibility", 3).unwrap_or(1.0);
-                if vis >= MEDIAPIPE_MIN_VISIBILITY {
-                    joints[k] = Some(from_mediapipe(x, y, z));
-                }
-            }
-        }
-        frames.push(Frame {
-            t,
-            joints,
-            label: None,
-        });
+        let frame = parse_jsonl_frame(line).map_err(|m| InputError::at_line(path, n, m))?;
+        frames.push(frame);
         line_nos.push(n);
     }
     Recording::from_frames(path, frames, &line_nos)
+}
+
+/// One JSONL frame: a time (`t` in seconds, `timestamp_ms`, or `frame` at 30 fps) and either
+/// the native joints (`head`, `left_hand`, `right_hand`, each `[x, y, z]` in sensor space or
+/// `null` when not tracked) or MediaPipe's 33 landmarks under `world_landmarks` (or
+/// `pose_world_landmarks`, `landmarks`), each an object `{x, y, z, visibility}` or an array
+/// `[x, y, z, visibility]`; no landmarks: nothing tracked. The error says what was wrong.
+pub fn parse_jsonl_frame(line: &str) -> Result<Frame, String> {
+    let v: Value = serde_json::from_str(line).map_err(|e| format!("invalid JSON: {e}"))?;
+    if !v.is_object() {
+        return Err("expected a JSON object per line".into());
+    }
+    let t = if let Some(t) = v.get("t").and_then(Value::as_f64) {
+        t
+    } else if let Some(ms) = v.get("timestamp_ms").and_then(Value::as_f64) {
+        ms / 1000.0
+    } else if let Some(f) = v.get("frame").and_then(Value::as_f64) {
+        f / MEDIAPIPE_FPS
+    } else {
+        return Err("expected a time: \"t\", \"timestamp_ms\" or \"frame\"".into());
+    };
+    if !t.is_finite() {
+        return Err("time is not a finite number".into());
+    }
+    let joints = if v.get("head").is_some() {
+        native_joints(&v)?
+    } else {
+        mediapipe_joints(&v)?
+    };
+    Ok(Frame {
+        t,
+        joints,
+        label: None,
+    })
+}
+
+/// The native JSONL joints: `head`, `left_hand`, `right_hand` as `[x, y, z]` or `null`.
+fn native_joints(v: &Value) -> Result<[Option<Point>; 3], String> {
+    let mut joints = [None; 3];
+    for j in Joint::ALL {
+        joints[j as usize] = match v.get(j.as_str()) {
+            None | Some(Value::Null) => None,
+            Some(Value::Array(a)) if a.len() == 3 => {
+                let mut p = [0.0; 3];
+                for (c, x) in p.iter_mut().zip(a) {
+                    *c = x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
+                        format!("{}: expected finite numbers [x, y, z]", j.as_str())
+                    })?;
+                }
+                Some(p)
+            }
+            Some(_) => return Err(format!("{}: expected [x, y, z] or null", j.as_str())),
+        };
+    }
+    Ok(joints)
+}
+
+/// MediaPipe's landmarks: the nose and both wrists, those seen well enough, in sensor space.
+fn mediapipe_joints(v: &Value) -> Result<[Option<Point>; 3], String> {
+    let lms = v
+        .get("world_landmarks")
+        .or_else(|| v.get("pose_world_landmarks"))
+        .or_else(|| v.get("landmarks"));
+    let lms: &[Value] = match lms {
+        None | Some(Value::Null) => &[],
+        Some(Value::Array(a)) => a,
+        Some(_) => return Err("landmarks must be an array".into()),
+    };
+    if !lms.is_empty() && lms.len() <= MEDIAPIPE_RIGHT_WRIST {
+        return Err(format!("expected 33 pose landmarks, found {}", lms.len()));
+    }
+    let mut joints = [None; 3];
+    if lms.is_empty() {
+        return Ok(joints);
+    }
+    for (k, idx_lm) in [MEDIAPIPE_NOSE, MEDIAPIPE_LEFT_WRIST, MEDIAPIPE_RIGHT_WRIST]
+        .into_iter()
+        .enumerate()
+    {
+        let lm = &lms[idx_lm];
+        let get = |key: &str, pos: usize| -> Option<f64> {
+            lm.get(key)
+                .and_then(Value::as_f64)
+                .or_else(|| lm.get(pos).and_then(Value::as_f64))
+        };
+        let (Some(x), Some(y), Some(z)) = (get("x", 0), get("y", 1), get("z", 2)) else {
+            return Err(format!("landmark {idx_lm}: expected numbers x, y, z"));
+        };
+        if ![x, y, z].iter().all(|c| c.is_finite()) {
+            return Err(format!("landmark {idx_lm}: NaN or infinite coordinate"));
+        }
+        let vis = get("visibility", 3).unwrap_or(1.0);
+        if vis >= MEDIAPIPE_MIN_VISIBILITY {
+            joints[k] = Some(from_mediapipe(x, y, z));
+        }
+    }
+    Ok(joints)
 }
 
 /// Long CSV: header `frame,landmark,x,y,z,visibility`, one landmark per row; `landmark` is an
@@ -329,7 +366,6 @@ pub fn parse_msrc12(path: &Path, text: &str) -> Result<Recording, InputError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gesture::skeleton::Joint;
 
     fn p() -> &'static Path {
         Path::new("in.txt")
@@ -358,7 +394,7 @@ mod tests {
             landmarks(-0.6, 0.1),
             landmarks(-0.5, 0.9)
         );
-        assert_eq!(detect(p(), &text).unwrap(), Format::MediaPipeJsonl);
+        assert_eq!(detect(p(), &text).unwrap(), Format::Jsonl);
         let rec = parse_skeleton(p(), &text).unwrap();
         assert_eq!(rec.frames.len(), 3);
         let head = rec.frames[0].joint(Joint::Head).unwrap();

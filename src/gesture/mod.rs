@@ -15,6 +15,7 @@ pub mod features;
 pub mod gwr;
 pub mod hierarchy;
 pub mod import;
+pub mod live;
 pub mod model;
 pub mod performer;
 mod search;

@@ -337,24 +337,29 @@ pub fn to_native_csv(frames: &[Frame]) -> String {
     let mut out = native_header(with_label);
     out.push('\n');
     for f in frames {
-        let _ = write!(out, "{:.4}", f.t);
-        for p in f.joints {
-            match p {
-                Some(p) => {
-                    let _ = write!(out, ",{:.4},{:.4},{:.4}", p[0], p[1], p[2]);
-                }
-                None => out.push_str(",,,"),
-            }
-        }
-        if with_label {
-            out.push(',');
-            if let Some(l) = f.label {
-                out.push_str(l.as_str());
-            }
-        }
-        out.push('\n');
+        native_row(f, with_label, &mut out);
     }
     out
+}
+
+/// Appends one frame's line of the native format, newline included.
+pub fn native_row(f: &Frame, with_label: bool, out: &mut String) {
+    let _ = write!(out, "{:.4}", f.t);
+    for p in f.joints {
+        match p {
+            Some(p) => {
+                let _ = write!(out, ",{:.4},{:.4},{:.4}", p[0], p[1], p[2]);
+            }
+            None => out.push_str(",,,"),
+        }
+    }
+    if with_label {
+        out.push(',');
+        if let Some(l) = f.label {
+            out.push_str(l.as_str());
+        }
+    }
+    out.push('\n');
 }
 
 #[cfg(test)]

@@ -75,6 +75,18 @@ pub struct WindowOutput {
 }
 
 impl WindowOutput {
+    /// The output that carries the advice a recording's end gave (`StreamState::finish`):
+    /// the last window's, with the gesture's label, confidence and time.
+    pub fn flushed(last: WindowOutput, time: f64, advice: Advice) -> WindowOutput {
+        WindowOutput {
+            time,
+            label: advice.label,
+            confidence: advice.confidence,
+            advice: Some(advice),
+            ..last
+        }
+    }
+
     /// The window as a [`Recognition`]: scores are the label counts / 5.
     pub fn recognition(&self) -> Recognition {
         Recognition {

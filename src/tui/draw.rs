@@ -13,6 +13,7 @@ use super::curve::SMOOTH;
 use super::keys::{self, Binding, KeyAction};
 use super::msg::greedy_index;
 use crate::advice::Label;
+use crate::gesture::live::Link;
 use crate::gesture::skeleton::{Joint, Point};
 use crate::world::{Action, CupPosition, HandObject, Place, State};
 
@@ -429,7 +430,9 @@ fn gesture_view(frame: &mut Frame, app: &App, area: Rect) {
         return;
     }
     let Some(f) = &v.frame else {
-        frame.render_widget(Paragraph::new("no gesture yet: f plays a file"), inner);
+        let mut text = vec![Line::from("no gesture yet: f plays a file")];
+        text.extend(stream_lines(app));
+        frame.render_widget(Paragraph::new(text).wrap(Wrap { trim: true }), inner);
         return;
     };
     let [canvas_area, text_area] =
@@ -527,7 +530,49 @@ fn gesture_view(frame: &mut Frame, app: &App, area: Rect) {
             Style::default().fg(Color::Cyan),
         )));
     }
+    text.extend(stream_lines(app));
     frame.render_widget(Paragraph::new(text).wrap(Wrap { trim: true }), text_area);
+}
+
+/// A live stream's state: the link, the frame rate and the last frame's age, the counts.
+fn stream_lines(app: &App) -> Vec<Line<'static>> {
+    let v = &app.gesture_view;
+    let Some(s) = &v.stream else {
+        return Vec::new();
+    };
+    let (link, colour) = match s.link {
+        Link::Waiting => (
+            format!("waiting for a tracker on {}", s.addr),
+            Color::Yellow,
+        ),
+        Link::Connected => (format!("stream {}", s.addr), Color::Green),
+        Link::Stalled => (format!("stream {} stalled", s.addr), Color::Yellow),
+        Link::Closed => (
+            format!("tracker left {}; waiting for it", s.addr),
+            Color::Yellow,
+        ),
+    };
+    let mut lines = vec![Line::from(Span::styled(link, Style::default().fg(colour)))];
+    let mut rate = match s.fps {
+        Some(fps) => format!("{fps:.0} fps"),
+        None => "– fps".to_string(),
+    };
+    if let Some(at) = v.last_frame_at {
+        let age = app.now.saturating_duration_since(at).as_secs_f64();
+        rate.push_str(&format!(", last frame {age:.1} s ago"));
+    }
+    lines.push(Line::from(rate));
+    lines.push(Line::from(format!(
+        "{} frames, {} skipped, {} gaps, {} connections",
+        s.frames, s.skipped, s.gaps, s.connections
+    )));
+    if let Some(p) = &s.problem {
+        lines.push(Line::from(Span::styled(
+            format!("skipped {p}"),
+            Style::default().fg(Color::Red),
+        )));
+    }
+    lines
 }
 
 fn xy(p: Point) -> [f64; 2] {

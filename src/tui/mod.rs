@@ -12,6 +12,7 @@ pub mod draw;
 pub mod keys;
 pub mod msg;
 pub mod replay;
+pub mod stream;
 pub mod threads;
 pub mod worker;
 
@@ -72,6 +73,8 @@ pub struct ScreenOptions {
     pub channels: ChannelOptions,
     /// Gesture files replayed with f, in turn (empty: the bundled ones).
     pub gestures: Vec<PathBuf>,
+    /// A live skeleton stream to listen on (its frames are kept next to the journal).
+    pub gesture_stream: Option<crate::gesture::live::StreamAddr>,
     /// Recordings said with w, in turn (empty: those of the bundled manifest).
     pub wavs: Vec<PathBuf>,
 }
@@ -179,7 +182,10 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
     }
     let hints = ChannelHints {
         speech: format!("{}: t talk, w wav ({})", args.channels.asr, wavs.len()),
-        gesture: format!("f play a file ({})", gestures.len()),
+        gesture: match &args.gesture_stream {
+            Some(a) => format!("stream {a}; f play a file ({})", gestures.len()),
+            None => format!("f play a file ({})", gestures.len()),
+        },
     };
     let mut app = App::new(
         Some(journal.display().to_string()),
@@ -187,6 +193,14 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
         hints,
     );
     app.qtable = save_path;
+    let stream = args
+        .gesture_stream
+        .clone()
+        .map(|addr| stream::StreamOptions {
+            addr,
+            capture_stem: journal.with_extension(""),
+            gesture_model: args.channels.gesture_model.clone(),
+        });
     // PocketSphinx loads its model now, before the screen takes the terminal: the library
     // writes to the terminal or exits on a bad model. A failure shows in the speech panel.
     let preloaded =
@@ -204,6 +218,7 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
             args.channels.speech_config.clone(),
             preloaded,
             args.channels.gesture_model.clone(),
+            stream,
             journal.with_extension(""),
             updates_tx_for_channels,
         ),

@@ -6,7 +6,8 @@ use std::time::Duration;
 
 use crate::advice::Advice;
 use crate::engine::{Engine, Event, Params, Record};
-use crate::evidence::SpeechEvidence;
+use crate::evidence::{SpeechEvidence, StreamEvidence};
+use crate::gesture::live::StreamStatus;
 use crate::gesture::{Frame, WindowOutput};
 use crate::world::{Action, State, StateId};
 
@@ -109,11 +110,15 @@ pub enum ChannelUpdate {
     GestureBusy(String),
     /// A skeleton frame of the file playing, as it is due.
     GestureFrame(Frame),
-    /// A window of the streaming classifier, while a file plays.
+    /// A window of the streaming classifier, while a file plays or a live stream runs (then
+    /// `file` is the stream's capture and `stream` the frames behind an advice).
     GestureLive {
         file: PathBuf,
         output: WindowOutput,
+        stream: Option<StreamEvidence>,
     },
+    /// What a live skeleton stream's panel says: the link, counts, gaps, frame rate.
+    GestureStream(StreamStatus),
     GestureDone(PathBuf),
     /// Playback was cancelled by the trainer.
     GestureCancelled(PathBuf),

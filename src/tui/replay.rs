@@ -163,6 +163,9 @@ const GESTURE_PACE_FROM: Duration = Duration::from_millis(100);
 /// Records besides episode ends that a seek passes on to the screen (its log's length).
 const SEEK_TAIL: usize = 200;
 
+/// How much of a live stream's capture is played before its advice (about a gesture).
+const LIVE_SPAN: f64 = 3.0;
+
 /// The longest pause between two frames a gesture replay waits (a file's gap beyond it is
 /// played as this).
 const GESTURE_GAP_MAX: f64 = 1.0;
@@ -411,16 +414,23 @@ impl Replay {
             }
             Err(e) => return self.gesture_missing(&file, output, e.to_string()),
         };
-        let frames = &recording.frames;
-        let last = *frames.last().expect("not empty");
+        let mut frames = &recording.frames[..];
         // A whole-file classification has no time: its window is the file's end.
         let output = WindowOutput {
-            time: g.time.unwrap_or(last.t),
+            time: g.time.unwrap_or(frames[frames.len() - 1].t),
             ..output
         };
+        if g.stream.is_some() {
+            // A live stream's capture holds the whole segment: the moments before the advice.
+            let from = frames.partition_point(|f| f.t < output.time - LIVE_SPAN);
+            let to = frames.partition_point(|f| f.t <= output.time + 1e-9);
+            frames = &frames[from.min(to.saturating_sub(1))..to.max(1)];
+        }
+        let last = *frames.last().expect("not empty");
         let live = |output| ChannelUpdate::GestureLive {
             file: file.clone(),
             output,
+            stream: g.stream.clone(),
         };
         let mut label_due = Some(output);
         if self.delay >= GESTURE_PACE_FROM {
@@ -462,6 +472,7 @@ impl Replay {
         self.send(ChannelUpdate::GestureLive {
             file: file.to_path_buf(),
             output,
+            stream: None,
         });
         self.send(ChannelUpdate::GestureFailed(format!(
             "cannot replay the gesture: {why}; the journal's label is {} {:.2}",
@@ -570,6 +581,7 @@ mod tests {
                     confidence: Confidence::new(0.4).unwrap(),
                     counts,
                     windows: None,
+                    stream: None,
                 }),
             }))),
         }

@@ -1,6 +1,7 @@
 //! The trainer screen's channel threads: each recognition channel on its own thread, the microphone
-//! (push-to-talk), the speech recogniser (model loaded once) and the gesture player (a file
-//! replayed in real time through the streaming classifier). A failure, even a panic, stays in
+//! (push-to-talk), the speech recogniser (model loaded once), the gesture player (a file
+//! replayed in real time through the streaming classifier) and a live skeleton stream
+//! (`stream.rs`). A failure, even a panic, stays in
 //! its channel's panel.
 
 use std::path::PathBuf;
@@ -11,6 +12,7 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, Sender};
 
 use super::msg::{ChannelUpdate, HypothesisMatch, Update};
+use super::stream::{stream_thread, StreamOptions};
 use super::worker::catch;
 use crate::evidence::SpeechEvidence;
 use crate::gesture::{GestureModel, StreamClassifier, WindowOutput};
@@ -53,9 +55,21 @@ impl ChannelThreads {
         speech_config: BackendConfig,
         preloaded: Option<Result<SpeechChannel, String>>,
         gesture_model: Option<PathBuf>,
+        stream: Option<StreamOptions>,
         utterance_stem: PathBuf,
         updates: Sender<Update>,
     ) -> ChannelThreads {
+        if let Some(options) = stream {
+            spawn(
+                "gesture stream",
+                updates.clone(),
+                ChannelUpdate::GestureFailed,
+                {
+                    let u = updates.clone();
+                    move || stream_thread(options, u)
+                },
+            );
+        }
         let (speech_tx, speech_rx) = crossbeam_channel::unbounded();
         spawn("speech", updates.clone(), ChannelUpdate::SpeechFailed, {
             let u = updates.clone();
@@ -351,6 +365,7 @@ fn gesture_thread(
                 if !send(ChannelUpdate::GestureLive {
                     file: file.clone(),
                     output,
+                    stream: None,
                 }) {
                     return;
                 }
@@ -359,16 +374,10 @@ fn gesture_thread(
         // A gesture still under way when the file ends: the emission rule's end-of-stream flush.
         let cancelled = cancelled || stop.load(Ordering::SeqCst);
         if let (false, Some((time, advice)), Some(last)) = (cancelled, stream.finish(), last) {
-            let output = WindowOutput {
-                time,
-                label: advice.label,
-                confidence: advice.confidence,
-                advice: Some(advice),
-                ..last
-            };
             if !send(ChannelUpdate::GestureLive {
                 file: file.clone(),
-                output,
+                output: WindowOutput::flushed(last, time, advice),
+                stream: None,
             }) {
                 return;
             }
@@ -407,6 +416,7 @@ mod tests {
         let channels = ChannelThreads::start(
             Backend::Replay,
             BackendConfig::default(),
+            None,
             None,
             None,
             "unused".into(),

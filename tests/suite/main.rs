@@ -9,6 +9,7 @@ mod experiment;
 mod fusion;
 mod fuzz;
 mod gesture;
+mod gesture_stream;
 mod journal;
 mod library_quiet;
 mod reliability;

@@ -246,16 +246,19 @@ fn recorded_speech_and_a_replayed_gesture_reach_the_screen_and_the_journal() {
         text.contains("get-2.wav") && text.contains("go_right-5.csv"),
         "the journal keeps the inputs"
     );
-    let out = Command::new(bin)
+    replays(&journal);
+}
+
+/// `apprentice replay JOURNAL` reproduces it; what it said.
+fn replays(journal: &Path) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_apprentice"))
         .arg("replay")
-        .arg(&journal)
+        .arg(journal)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
+    let said = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{said}");
+    said
 }
 
 /// Whether the screen shows a drawing in braille (the stick figure, the curve).
@@ -465,6 +468,7 @@ fn quitting_while_a_gesture_file_plays_returns_within_2_s_live_and_in_replay() {
                 confidence: Confidence::new(0.5).unwrap(),
                 counts: [5, 0, 0, 0, 0, 0, 0, 0],
                 windows: None,
+                stream: None,
             }),
         }))),
     })
@@ -519,4 +523,63 @@ fn a_gesture_file_ending_mid_gesture_still_gives_its_advice_on_screen() {
     });
     t.keys(&["q"]);
     t.wait_until_gone();
+}
+
+#[test]
+fn a_live_skeleton_stream_shows_its_figure_and_its_advice_replays_from_the_capture() {
+    let dir = tempfile::tempdir().unwrap();
+    let journal = dir.path().join("s.jsonl");
+    let fifo = dir.path().join("pose");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let recording =
+        std::fs::read_to_string(root.join("recordings/gestures/stream/session-1-60fps.jsonl"))
+            .unwrap();
+    let bin = env!("CARGO_BIN_EXE_apprentice");
+    let name = format!("apprentice-test-stream-{}", std::process::id());
+    let t = Tmux::start(
+        &name,
+        &format!(
+            "{bin} train --asr replay --gesture-stream {} --journal {}",
+            fifo.display(),
+            journal.display()
+        ),
+    );
+    t.wait_for("the stream waiting", |s| {
+        s.contains("waiting for a tracker")
+    });
+    // A tracker: a malformed line, then the recording's first 3 s (its get) in real time.
+    let tracker = std::thread::spawn(move || {
+        use std::io::Write;
+        let mut w = std::fs::OpenOptions::new().write(true).open(&fifo).unwrap();
+        writeln!(w, "hello").unwrap();
+        let start = Instant::now();
+        for line in recording.lines() {
+            let v: serde_json::Value = serde_json::from_str(line).unwrap();
+            let due = Duration::from_secs_f64(v["t"].as_f64().unwrap());
+            if due.as_secs_f64() > 3.0 {
+                break;
+            }
+            if let Some(wait) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+            writeln!(w, "{line}").unwrap();
+        }
+    });
+    t.wait_for("the live figure, its rate and the skipped line", |s| {
+        braille(s) > 20 && s.contains(" fps, last frame") && s.contains("skipped line 1")
+    });
+    t.wait_for("the stream's advice", |s| s.contains("gesture: get"));
+    tracker.join().unwrap();
+    t.wait_for("the tracker gone", |s| s.contains("tracker left"));
+    t.keys(&["q"]);
+    t.wait_until_gone();
+    let capture = dir.path().join("s-stream-1.csv");
+    assert!(capture.exists(), "the frames are kept next to the journal");
+    let text = std::fs::read_to_string(&journal).unwrap();
+    assert!(
+        text.contains("s-stream-1.csv") && text.contains("\"digest\""),
+        "{text}"
+    );
+    let said = replays(&journal);
+    assert!(said.contains("live gesture advice: 1 of 1 found"), "{said}");
 }

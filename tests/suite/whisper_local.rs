@@ -278,6 +278,7 @@ fn the_screens_speech_thread_says_starting_whisper_then_ready_then_the_crash() {
         config(server(dir.path(), "crash", 0.5), 30.0),
         None,
         None,
+        None,
         dir.path().join("session"),
         tx,
     );

@@ -9,6 +9,7 @@ use crate::advice::Label;
 use crate::engine::Event;
 use crate::evidence::GestureEvidence;
 use crate::fusion::Heard;
+use crate::gesture::live::StreamStatus;
 use crate::gesture::skeleton::Point;
 use crate::gesture::{Frame, WindowOutput};
 use crate::tui::msg::{ChannelUpdate, HypothesisMatch};
@@ -58,6 +59,10 @@ pub struct GestureView {
     pub playing: bool,
     /// Why the last file could not be played (shown in place of the figure).
     pub error: Option<String>,
+    /// A live skeleton stream's status, when the session listens for one.
+    pub stream: Option<StreamStatus>,
+    /// When the stream's last frame arrived (the panel shows its age).
+    pub last_frame_at: Option<Instant>,
 }
 
 /// Which input view the screen shows when there is room for one only.
@@ -147,6 +152,16 @@ impl App {
                     }
                 }
                 self.gesture_view.frame = Some(frame);
+                if self.gesture_view.stream.is_some() {
+                    self.gesture_view.last_frame_at = Some(now);
+                }
+            }
+            ChannelUpdate::GestureStream(status) => {
+                // A tracker that comes, stalls or goes is shown.
+                if self.gesture_view.stream.as_ref().map(|s| s.link) != Some(status.link) {
+                    self.focus = Focus::Gesture;
+                }
+                self.gesture_view.stream = Some(status);
             }
             ChannelUpdate::GestureFailed(e) => {
                 self.log(format!("gesture: {e}"));
@@ -156,13 +171,20 @@ impl App {
                 self.gesture_view.error = Some(e.clone());
                 self.gesture = ChannelStatus::Failed(e);
             }
-            ChannelUpdate::GestureLive { file, output } => {
+            ChannelUpdate::GestureLive {
+                file,
+                output,
+                stream,
+            } => {
                 self.gesture_view.output = Some(output);
                 self.gesture_view.file = Some(file.clone());
                 self.gesture = ChannelStatus::Result {
                     label: output.label,
                     confidence: output.confidence.value(),
-                    detail: format!("live, t = {:.1} s", output.time),
+                    detail: match &stream {
+                        Some(_) => format!("stream, t = {:.1} s", output.time),
+                        None => format!("live, t = {:.1} s", output.time),
+                    },
                 };
                 if let Some(advice) = output.advice {
                     self.log(format!(
@@ -174,7 +196,7 @@ impl App {
                     let heard = Heard::new(
                         output.recognition(),
                         self.clock(now),
-                        GestureEvidence::live(file, &output),
+                        GestureEvidence::live(file, &output).with_stream(stream),
                     );
                     let moment = self.window.hear_gesture(&self.fuser, heard).cloned();
                     return self.advise(moment);

@@ -56,6 +56,7 @@ pub(crate) fn gesture(label: Label, c: f64) -> ChannelUpdate {
                 Modality::Gesture,
             )),
         },
+        stream: None,
     }
 }
 
