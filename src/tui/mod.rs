@@ -13,6 +13,7 @@ pub mod keys;
 pub mod msg;
 mod picture;
 pub mod replay;
+pub mod stream;
 pub mod threads;
 pub mod worker;
 
@@ -73,6 +74,8 @@ pub struct ScreenOptions {
     pub channels: ChannelOptions,
     /// Gesture files replayed with f, in turn (empty: the bundled ones).
     pub gestures: Vec<PathBuf>,
+    /// A live skeleton stream to listen on (its frames are kept next to the journal).
+    pub gesture_stream: Option<crate::gesture::live::StreamAddr>,
     /// Recordings said with w, in turn (empty: those of the bundled manifest).
     pub wavs: Vec<PathBuf>,
 }
@@ -197,7 +200,10 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
     }
     let hints = ChannelHints {
         speech: format!("{}: t talk, w wav ({})", args.channels.asr, wavs.len()),
-        gesture: format!("f play a file ({})", gestures.len()),
+        gesture: match &args.gesture_stream {
+            Some(a) => format!("stream {a}; f play a file ({})", gestures.len()),
+            None => format!("f play a file ({})", gestures.len()),
+        },
     };
     let mut app = App::new(
         Some(journal.display().to_string()),
@@ -205,6 +211,14 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
         hints,
     );
     app.qtable = save_path;
+    let stream = args
+        .gesture_stream
+        .clone()
+        .map(|addr| stream::StreamOptions {
+            addr,
+            capture_stem: journal.with_extension(""),
+            gesture_model: args.channels.gesture_model.clone(),
+        });
     // PocketSphinx loads its model now, before the screen takes the terminal: the library
     // writes to the terminal or exits on a bad model. A failure shows in the speech panel.
     let preloaded =
@@ -222,6 +236,7 @@ pub fn train(args: ScreenOptions) -> anyhow::Result<PathBuf> {
             args.channels.speech_config.clone(),
             preloaded,
             args.channels.gesture_model.clone(),
+            stream,
             journal.with_extension(""),
             updates_tx_for_channels,
         ),

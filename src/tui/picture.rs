@@ -57,7 +57,11 @@ mod tests {
             unreachable!()
         };
         let file = "get-5.csv".into();
-        app.update(Update::Channel(ChannelUpdate::GestureLive { file, output }));
+        app.update(Update::Channel(ChannelUpdate::GestureLive {
+            file,
+            output,
+            stream: None,
+        }));
         // A bundled recording said (`w`), through the replayed PocketSphinx N-best.
         let mut channel = SpeechChannel::new(Backend::Replay).unwrap();
         let r = channel
