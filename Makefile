@@ -1,7 +1,7 @@
 # apprentice: the README's two commands are `make run` and `make test`.
 CARGO ?= cargo
 
-.PHONY: setup build run test bench lint fmt clean whisper-eval whisper-install
+.PHONY: setup build run test bench lint fmt clean whisper-eval whisper-install mediapipe-install
 
 setup:
 	@scripts/setup
@@ -26,6 +26,11 @@ run: setup
 whisper-install:
 	scripts/whisper-server --install-only --model base
 	scripts/whisper-server --install-only --model tiny.en
+
+## The tracker's environment for scripts/mediapipe-record (MediaPipe Pose, OpenCV, scikit-image;
+## about 1.1 GB in ~/.cache/apprentice/mediapipe); without it the tracker's test is skipped.
+mediapipe-install:
+	scripts/mediapipe-install
 
 ## Everything CI checks. Built without incremental caches, which a clean clone has no use for
 ## (about a minute less on 2 cores); `cargo test` keeps them for the edit-test loop, so switching

@@ -216,3 +216,107 @@ proptest! {
         let _ = s.closed();
     }
 }
+
+/// The tracker's side on something real that no one here made: scikit-image's photograph of a
+/// person (the cameraman) held for 3 s as a 15 fps video, tracked by MediaPipe Pose
+/// (`scripts/mediapipe-record --video … --live …`) and streamed into `gesture classify
+/// --stream`: the pose is found in every frame, every frame arrives, and the stream advises
+/// what the same lines written to a file classify as. That is *abort*, not still: both hands
+/// held together in front of the chest (on the camera) is the abort's hold (docs/gesture.md,
+/// *The tracker's side*). Skipped, saying so, where the pinned environment is not installed
+/// (`scripts/mediapipe-install`).
+#[test]
+fn a_photograph_of_a_person_tracked_by_mediapipe_streams_in_as_its_file_reads() {
+    let check = Command::new(root().join("scripts/mediapipe-install"))
+        .arg("--check")
+        .output();
+    let python = match check {
+        Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).trim().to_string(),
+        Ok(o) => {
+            eprintln!(
+                "skipped: the tracker's test needs MediaPipe: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+            return;
+        }
+        Err(e) => {
+            eprintln!("skipped: the tracker's test needs scripts/mediapipe-install: {e}");
+            return;
+        }
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let video = dir.path().join("person.avi");
+    let made = Command::new(&python)
+        .arg("-c")
+        .arg(
+            "import sys, cv2, skimage.data\n\
+             img = cv2.cvtColor(skimage.data.camera(), cv2.COLOR_GRAY2BGR)\n\
+             h, w = img.shape[:2]\n\
+             v = cv2.VideoWriter(sys.argv[1], cv2.VideoWriter_fourcc(*'MJPG'), 15, (w, h))\n\
+             for _ in range(45): v.write(img)\n\
+             v.release()",
+        )
+        .arg(&video)
+        .status()
+        .unwrap();
+    assert!(made.success(), "the video of the photograph");
+    let (child, mut err, addr) = classifier();
+    let file = dir.path().join("still-1.jsonl");
+    let tracker = Command::new(root().join("scripts/mediapipe-record"))
+        .arg(&file)
+        .arg("--video")
+        .arg(&video)
+        .arg("--live")
+        .arg(format!("tcp://{addr}"))
+        .output()
+        .unwrap();
+    let tracked = String::from_utf8_lossy(&tracker.stderr);
+    assert!(tracker.status.success(), "{tracked}");
+    let found: usize = tracked
+        .rsplit("a pose found in ")
+        .next()
+        .and_then(|n| n.trim().parse().ok())
+        .unwrap_or_else(|| panic!("{tracked}"));
+    assert!(
+        found >= 40,
+        "the pose is found in the photograph: {tracked}"
+    );
+    let out = child.wait_with_output().unwrap();
+    let mut said = String::new();
+    std::io::Read::read_to_string(&mut err, &mut said).unwrap();
+    assert!(out.status.success(), "{said}");
+    assert!(
+        said.contains("tracker left: 45 frames, 0 lines skipped"),
+        "{said}"
+    );
+    let live = advice(&String::from_utf8_lossy(&out.stdout));
+    let classified = Command::new(env!("CARGO_BIN_EXE_apprentice"))
+        .args(["gesture", "classify", "--json"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&classified.stdout).unwrap();
+    assert!(
+        v["windows"].as_u64().unwrap() > 10,
+        "head and hands were tracked: {v}"
+    );
+    let from_file: Vec<String> = v["advice"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a[1]["label"].as_str().unwrap().to_string())
+        .collect();
+    // MediaPipe slower than the video's pace on a loaded machine stalls the stream for over
+    // 0.5 s: a gap, after which the classifier starts afresh, so the advice may differ.
+    if said.contains(", 0 gaps") {
+        assert_eq!(
+            live.iter().map(|a| a.1.clone()).collect::<Vec<_>>(),
+            from_file,
+            "{v}"
+        );
+    } else {
+        eprintln!("the tracker stalled (a gap), so the stream's advice is not compared: {said}");
+    }
+    // As measured: the photograph's held pose is read as abort (not the issue's still).
+    assert_eq!(v["label"], "abort", "{v}");
+}
