@@ -155,3 +155,80 @@ fn the_results_speech_rows_are_the_programs() {
     }
     assert_eq!(checked, 6, "the six speech rows of the product's rule");
 }
+
+/// `R/N / P % (lo–hi) / K/M` of a `speech-eval` report: labels right, the share right and
+/// accepted with its interval, unrelated rejected — the shape of the Whisper rows.
+fn whisper_cell(manifest: &str, transcripts: &str) -> String {
+    let out = run(&[
+        "speech-eval",
+        "--manifest",
+        &format!("recordings/speech/{manifest}.tsv"),
+        "--transcripts",
+        &format!("recordings/speech/whisper/{transcripts}.tsv"),
+    ]);
+    let overall = out.lines().find(|l| l.starts_with("overall:")).unwrap();
+    let right = overall.split_whitespace().nth(1).unwrap();
+    let rejected = overall
+        .split("unrelated rejected: ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .unwrap();
+    // "right and accepted: 60/84 = 71.4% (61.0-80.0%); …"
+    let accepted = out
+        .lines()
+        .find(|l| l.starts_with("right and accepted:"))
+        .unwrap();
+    let share = accepted.split(" = ").nth(1).unwrap();
+    let (p, rest) = share.split_once("% (").unwrap();
+    let (lo, rest) = rest.split_once('-').unwrap();
+    let hi = rest.split('%').next().unwrap();
+    format!("{right} / {p} % ({lo}–{hi}) / {rejected}")
+}
+
+/// The Whisper rows of docs/results.md are what `speech-eval --transcripts` prints for the
+/// stored transcripts they name, each cell in the row's order.
+#[test]
+fn the_results_whisper_rows_are_the_programs() {
+    let results = doc("docs/results.md");
+    let rows: &[(&str, &str, &[&str])] = &[
+        (
+            "Whisper tiny.en / base transcripts, 1-best rule",
+            "heldout",
+            &["tiny.en", "base"],
+        ),
+        (
+            "**second held out**, Whisper tiny.en / base",
+            "heldout-joe",
+            &["tiny.en", "base"],
+        ),
+        (
+            "(`tune.tsv`), Whisper base without / with",
+            "tune",
+            &["base", "base-hint"],
+        ),
+        (
+            "**held out**, Whisper base without / with",
+            "heldout",
+            &["base", "base-hint"],
+        ),
+        (
+            "**second held out**, Whisper base without / with",
+            "heldout-joe",
+            &["base", "base-hint"],
+        ),
+    ];
+    for (key, manifest, files) in rows {
+        let row = results
+            .lines()
+            .find(|l| l.contains(key))
+            .unwrap_or_else(|| panic!("no row {key:?}"));
+        let mut rest = row;
+        for f in *files {
+            let cell = whisper_cell(manifest, f);
+            let at = rest
+                .find(&cell)
+                .unwrap_or_else(|| panic!("{key}: {f} should read {cell:?}:\n{row}"));
+            rest = &rest[at + cell.len()..];
+        }
+    }
+}
