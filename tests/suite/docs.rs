@@ -69,36 +69,46 @@ fn the_gesture_docs_first_advice_is_the_programs() {
     );
 }
 
-/// The held-out gesture figure of docs/results.md is the total row of the command it names.
+/// The held-out gesture figures of docs/results.md (the sixth and seventh fresh sets) are the
+/// total rows of the command they name.
 #[test]
-fn the_results_held_out_gesture_total_is_the_programs() {
+fn the_results_held_out_gesture_totals_are_the_programs() {
     let g = "recordings/gestures";
-    let mut args = vec![
-        "gesture-eval".to_string(),
-        "--trainers".into(),
-        format!("{g}/fresh6"),
-        "--held-out".into(),
-        "--profiles".into(),
-        format!("{g}/trainers.toml"),
-        format!("{g}/fresh.toml"),
-    ];
-    args.extend((2..=6).map(|n| format!("{g}/fresh{n}.toml")));
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let out = run(&args);
-    let total = out.lines().last().unwrap();
-    // "| **total** | 14 profiles | 559/560 = 99.8 % | 0.98 | 28/28 | +0.23 s |"
-    let cells: Vec<&str> = total.split('|').map(str::trim).collect();
-    let right = cells[3].split(' ').next().unwrap();
     let results = doc("docs/results.md");
+    for (set, last, key) in [
+        ("fresh6", 6, "sixth fresh held-out set"),
+        ("fresh7", 7, "seventh fresh held-out set"),
+    ] {
+        let mut args = vec![
+            "gesture-eval".to_string(),
+            "--trainers".into(),
+            format!("{g}/{set}"),
+            "--held-out".into(),
+            "--profiles".into(),
+            format!("{g}/trainers.toml"),
+            format!("{g}/fresh.toml"),
+        ];
+        args.extend((2..=last).map(|n| format!("{g}/fresh{n}.toml")));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = run(&args);
+        let total = out.lines().last().unwrap();
+        // "| **total** | 14 profiles | 559/560 = 99.8 % | 0.98 | 28/28 | +0.23 s |"
+        let cells: Vec<&str> = total.split('|').map(str::trim).collect();
+        let right = cells[3].split(' ').next().unwrap();
+        let row = results.lines().find(|l| l.contains(key)).unwrap();
+        assert!(row.contains(&format!("| {right} (")), "{row}\n{total}");
+        let exact = cells[5].split('/').next().unwrap();
+        assert!(row.contains(&format!("/ {exact} exact")), "{row}\n{total}");
+    }
+    // The held-out test repetitions: `gesture-eval`'s accuracy.
+    let out = run(&["gesture-eval"]);
+    let accuracy = out.lines().find(|l| l.starts_with("accuracy ")).unwrap();
+    let n = accuracy.split_whitespace().nth(1).unwrap();
     let row = results
         .lines()
-        .find(|l| l.contains("sixth fresh held-out set"))
+        .find(|l| l.starts_with("| gesture, held-out test repetitions"))
         .unwrap();
-    assert!(row.contains(&format!("| {right} (")), "{row}\n{total}");
-    assert!(
-        row.contains(&format!("/ {} exact", cells[5].split('/').next().unwrap())),
-        "{row}"
-    );
+    assert!(row.contains(&format!("| {n} = ")), "{row}\n{accuracy}");
 }
 
 /// Every row of docs/results.md whose command is a plain `speech-eval` (the product's rule over
