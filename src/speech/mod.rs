@@ -329,12 +329,7 @@ impl SpeechChannel {
         let decoded = self.recognizer.decode_file(path)?;
         recognizer::check_nbest(path, &decoded.nbest)?;
         let first = self.match_decoded(decoded)?;
-        let second = self.second.as_mut().map(|s| {
-            s.recognizer.decode_file(path).and_then(|d| {
-                recognizer::check_nbest(path, &d.nbest)?;
-                Ok(d)
-            })
-        });
+        let second = self.second.as_mut().map(|s| s.decode_file(path));
         let mut r = self.paired(first, second);
         r.file = Some(path.to_path_buf());
         Ok(r)
@@ -520,6 +515,13 @@ impl Second {
     fn decode(&mut self, audio: &Audio) -> Result<Decoded, SpeechError> {
         let d = self.recognizer.decode(audio)?;
         recognizer::check_nbest(Path::new(self.recognizer.name()), &d.nbest)?;
+        Ok(d)
+    }
+
+    /// The second recogniser's decoding of a recording (replay: its stored transcript).
+    fn decode_file(&mut self, path: &Path) -> Result<Decoded, SpeechError> {
+        let d = self.recognizer.decode_file(path)?;
+        recognizer::check_nbest(path, &d.nbest)?;
         Ok(d)
     }
 }

@@ -257,10 +257,9 @@ pub fn combine(
             (outcome, None, Some(e.clone()))
         }
     };
-    let second_name = match (&own_second, &second) {
-        (Some(o), _) => o.backend.clone(),
-        _ => String::from("second"),
-    };
+    let second_name = own_second
+        .as_ref()
+        .map_or_else(|| String::from("second"), |o| o.backend.clone());
     let scores = match (&second, outcome.decided.by_second()) {
         (Ok(Some(s)), true) => s.scores.clone(),
         _ => first.scores.clone(),

@@ -111,6 +111,40 @@ fn the_results_held_out_gesture_totals_are_the_programs() {
     assert!(row.contains(&format!("| {n} = ")), "{row}\n{accuracy}");
 }
 
+/// The figures of a `speech-eval` report the docs quote: labels right and unrelated
+/// rejected ("overall: 66/84 correct (78.6%); unrelated rejected: 22/30 (73.3%); …"), and the
+/// share right and accepted with its interval ("right and accepted: 60/84 = 71.4% (61.0-80.0%);
+/// …").
+struct SpeechFigures {
+    right: String,
+    rejected: String,
+    accepted: String,
+    lo: String,
+    hi: String,
+}
+
+impl SpeechFigures {
+    fn of(report: &str) -> SpeechFigures {
+        let line = |p: &str| report.lines().find(|l| l.starts_with(p)).unwrap();
+        let overall = line("overall:");
+        let rejected = overall
+            .split("unrelated rejected: ")
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .unwrap();
+        let share = line("right and accepted:").split(" = ").nth(1).unwrap();
+        let (accepted, rest) = share.split_once("% (").unwrap();
+        let (lo, rest) = rest.split_once('-').unwrap();
+        SpeechFigures {
+            right: overall.split_whitespace().nth(1).unwrap().into(),
+            rejected: rejected.into(),
+            accepted: accepted.into(),
+            lo: lo.into(),
+            hi: rest.split('%').next().unwrap().into(),
+        }
+    }
+}
+
 /// Every row of docs/results.md whose command is a plain `speech-eval` (the product's rule over
 /// the stored PocketSphinx N-best) starts its figure cell with what that command prints:
 /// labels right, then (but for the first recordings) the share right and accepted, then the
@@ -138,28 +172,18 @@ fn the_results_speech_rows_are_the_programs() {
         let mut all = vec!["speech-eval"];
         all.extend(&args);
         let out = run(&all);
-        let overall = out.lines().find(|l| l.starts_with("overall:")).unwrap();
-        // "overall: 66/84 correct (78.6%); unrelated rejected: 22/30 (73.3%); …"
-        let right = overall.split_whitespace().nth(1).unwrap();
-        let rejected = overall
-            .split("unrelated rejected: ")
-            .nth(1)
-            .and_then(|r| r.split_whitespace().next())
-            .unwrap();
-        let accepted = out
-            .lines()
-            .find(|l| l.starts_with("right and accepted:"))
-            .and_then(|l| l.split(" = ").nth(1))
-            .and_then(|p| p.split('%').next())
-            .unwrap();
+        let f = SpeechFigures::of(&out);
         let figure = cells[cells.len() - 2];
-        assert!(figure.starts_with(&format!("{right} ")), "{row}\n{overall}");
+        assert!(figure.starts_with(&format!("{} ", f.right)), "{row}\n{out}");
         assert!(
-            figure.contains(&format!("/ {rejected}")),
-            "{row}\n{overall}"
+            figure.contains(&format!("/ {}", f.rejected)),
+            "{row}\n{out}"
         );
         if !args.is_empty() {
-            assert!(figure.contains(&format!("/ {accepted} %")), "{row}\n{out}");
+            assert!(
+                figure.contains(&format!("/ {} %", f.accepted)),
+                "{row}\n{out}"
+            );
         }
         checked += 1;
     }
@@ -176,23 +200,11 @@ fn whisper_cell(manifest: &str, transcripts: &str) -> String {
         "--transcripts",
         &format!("recordings/speech/whisper/{transcripts}.tsv"),
     ]);
-    let overall = out.lines().find(|l| l.starts_with("overall:")).unwrap();
-    let right = overall.split_whitespace().nth(1).unwrap();
-    let rejected = overall
-        .split("unrelated rejected: ")
-        .nth(1)
-        .and_then(|r| r.split_whitespace().next())
-        .unwrap();
-    // "right and accepted: 60/84 = 71.4% (61.0-80.0%); …"
-    let accepted = out
-        .lines()
-        .find(|l| l.starts_with("right and accepted:"))
-        .unwrap();
-    let share = accepted.split(" = ").nth(1).unwrap();
-    let (p, rest) = share.split_once("% (").unwrap();
-    let (lo, rest) = rest.split_once('-').unwrap();
-    let hi = rest.split('%').next().unwrap();
-    format!("{right} / {p} % ({lo}–{hi}) / {rejected}")
+    let f = SpeechFigures::of(&out);
+    format!(
+        "{} / {} % ({}–{}) / {}",
+        f.right, f.accepted, f.lo, f.hi, f.rejected
+    )
 }
 
 /// The Whisper rows of docs/results.md are what `speech-eval --transcripts` prints for the

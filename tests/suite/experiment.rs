@@ -236,43 +236,30 @@ fn pools_from_a_trainers_own_recordings() {
 
 #[test]
 fn the_slurm_script_submits_shards_and_a_dependent_merge() {
-    // A stand-in for sbatch that runs each job at once (array tasks in turn) and answers a
-    // job id, as `sbatch --parsable` does: the script's commands are what a cluster would run.
+    // tests/data/sbatch-standin runs each job at once (array tasks in turn) and answers a job
+    // id, as `sbatch --parsable` does: the script's commands are what a cluster would run,
+    // with `apprentice` on the PATH as `make install` puts it.
     let dir = tempfile::tempdir().unwrap();
     let bin = dir.path().join("bin");
     std::fs::create_dir(&bin).unwrap();
     let log = dir.path().join("sbatch.log");
-    let sbatch = bin.join("sbatch");
-    std::fs::write(
-        &sbatch,
-        format!(
-            r#"#!/usr/bin/env bash
-echo "$@" >> {log}
-array=""; wrap=""
-for a in "$@"; do case $a in --array=*) array=${{a#--array=}};; esac; done
-while [ $# -gt 0 ]; do case $1 in --wrap) wrap=$2; shift;; esac; shift; done
-if [ -n "$array" ]; then
-  for k in $(seq ${{array%-*}} ${{array#*-}}); do SLURM_ARRAY_TASK_ID=$k bash -c "$wrap" >&2 || exit 1; done
-else
-  bash -c "$wrap" >&2 || exit 1
-fi
-echo 4242
-"#,
-            log = log.display()
-        ),
-    )
-    .unwrap();
-    use std::os::unix::fs::PermissionsExt;
-    std::fs::set_permissions(&sbatch, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::os::unix::fs::symlink(project("tests/data/sbatch-standin"), bin.join("sbatch")).unwrap();
+    let installed = assert_cmd::cargo::cargo_bin("apprentice");
     let out = dir.path().join("sweep");
-    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    let path = format!(
+        "{}:{}:{}",
+        bin.display(),
+        installed.parent().unwrap().display(),
+        std::env::var("PATH").unwrap()
+    );
     Command::new(project("scripts/slurm-sweep.sh"))
         .arg(&out)
         .arg("3")
         .args(&SMALL[1..])
         .args(["--conditions", "autonomous,oracle"])
         .env("PATH", path)
-        .env("APPRENTICE", assert_cmd::cargo::cargo_bin("apprentice"))
+        .env("SBATCH_STANDIN_LOG", &log)
+        .env_remove("APPRENTICE")
         .assert()
         .success()
         .stdout(predicate::str::contains("submitted shards 4242"));

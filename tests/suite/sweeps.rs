@@ -1,7 +1,6 @@
-//! The documented ways to split an experiment over processes, run as a user would with
-//! `apprentice` on the PATH: GNU parallel on one machine (the line of docs/experiments.md) and
-//! scripts/slurm-sweep.sh against a stand-in `sbatch` that runs the job array's tasks here.
-//! Both give, after the merge, the bytes of one unsharded run.
+//! The documented sweep on one machine, run as a user would with `apprentice` on the PATH: the
+//! GNU parallel line of docs/experiments.md gives, after the merge, the bytes of one unsharded
+//! run. (scripts/slurm-sweep.sh is run against a stand-in `sbatch` in experiment.rs.)
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -96,42 +95,4 @@ fn the_documented_gnu_parallel_line_and_its_merge_give_the_unsharded_run() {
         String::from_utf8_lossy(&out.stderr)
     );
     same_files(&whole(dir.path()), &dir.path().join("sweep/paper"));
-}
-
-#[test]
-fn the_slurm_script_submits_shards_and_a_merge_that_give_the_unsharded_run() {
-    let dir = tempfile::tempdir().unwrap();
-    let bin = dir.path().join("bin");
-    std::fs::create_dir(&bin).unwrap();
-    std::os::unix::fs::symlink(root().join("tests/data/sbatch-standin"), bin.join("sbatch"))
-        .unwrap();
-    let log = dir.path().join("sbatch.log");
-    let script = format!(
-        "PATH={}:$PATH SBATCH_STANDIN_LOG={} {} sweep 4 --conditions paper {}",
-        bin.display(),
-        log.display(),
-        root().join("scripts/slurm-sweep.sh").display(),
-        SIZES.join(" ")
-    );
-    let out = sh(dir.path(), &script);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(stdout.contains("submitted shards"), "{stdout}");
-    // One array of 4 tasks, then a merge that waits for it.
-    let calls = std::fs::read_to_string(&log).unwrap();
-    let calls: Vec<&str> = calls.lines().collect();
-    assert_eq!(calls.len(), 2, "{calls:?}");
-    assert!(calls[0].contains("--array=1-4"), "{}", calls[0]);
-    assert!(calls[1].contains("--dependency=afterok:"), "{}", calls[1]);
-    for k in 1..=4 {
-        assert!(dir
-            .path()
-            .join(format!("sweep/parts/partial-{k}-of-4.json"))
-            .is_file());
-    }
-    same_files(&whole(dir.path()), &dir.path().join("sweep"));
 }
