@@ -724,7 +724,7 @@ fn held_out_trainers(files: &[&str]) -> Vec<(String, performer::Performer)> {
 
 /// The profile files in the order they were written: the n-th fresh set holds the held-out
 /// profiles of the first n + 1 (`scripts/make-gesture-recordings`).
-const PROFILE_FILES: [&str; 9] = [
+const PROFILE_FILES: [&str; 10] = [
     performer::DEFAULT_PERFORMERS,
     FRESH_PROFILES,
     "recordings/gestures/fresh2.toml",
@@ -734,6 +734,7 @@ const PROFILE_FILES: [&str; 9] = [
     FRESH6_PROFILES,
     "recordings/gestures/fresh7.toml",
     "recordings/gestures/fresh8.toml",
+    "recordings/gestures/fresh9.toml",
 ];
 
 /// The fresh held-out set: the held-out profiles of both profile files, synthesised with the
@@ -1003,10 +1004,10 @@ fn seventh_fresh_held_out_trainers_as_measured() {
 const FRESH8: &str = "recordings/gestures/fresh8";
 const FRESH8_SEED: u64 = 2129;
 
-/// The eighth fresh held-out set: the held-out profiles of all nine profile files (fresh8.toml
+/// The eighth fresh held-out set: the held-out profiles of the first nine profile files (fresh8.toml
 /// adds two, written after the seventh set had been seen), synthesised with a ninth seed.
 fn fresh8_trainers() -> Vec<(String, performer::Performer)> {
-    held_out_trainers(&PROFILE_FILES)
+    held_out_trainers(&PROFILE_FILES[..9])
 }
 
 #[test]
@@ -1014,6 +1015,22 @@ fn synth_regenerates_the_eighth_fresh_held_out_set_byte_for_byte() {
     let trainers = fresh8_trainers();
     assert_eq!(trainers.len(), 17, "15 held-out profiles and two new ones");
     assert_set_regenerates(&trainers, FRESH8_SEED, FRESH8);
+}
+
+const FRESH9: &str = "recordings/gestures/fresh9";
+const FRESH9_SEED: u64 = 2141;
+
+/// The ninth fresh held-out set: the held-out profiles of all ten profile files (fresh9.toml
+/// adds two, written after the eighth set had been seen), synthesised with a tenth seed.
+fn fresh9_trainers() -> Vec<(String, performer::Performer)> {
+    held_out_trainers(&PROFILE_FILES)
+}
+
+#[test]
+fn synth_regenerates_the_ninth_fresh_held_out_set_byte_for_byte() {
+    let trainers = fresh9_trainers();
+    assert_eq!(trainers.len(), 19, "17 held-out profiles and two new ones");
+    assert_set_regenerates(&trainers, FRESH9_SEED, FRESH9);
 }
 
 /// No still file of a set gives advice.
