@@ -1168,19 +1168,20 @@ fn totals_of(row: &str) -> (usize, Count, Count) {
     (profiles, right, Count::of(cells[5]))
 }
 
-/// The held-out gesture figures of docs/results.md and docs/gesture.md (the eight fresh sets
+/// The held-out gesture figures of docs/results.md and docs/gesture.md (the nine fresh sets
 /// and the committed trainers' files, held out and tuned) are the total rows of the commands
 /// they name; the test repetitions are `gesture-eval`'s accuracy.
 #[test]
 fn the_gesture_totals_are_the_programs() {
-    let fresh: Vec<(usize, Count, Count)> = (1..=8).map(gesture_totals).collect();
-    let [f1, f2, f3, f4, f5, f6, f7, f8] = fresh[..] else {
+    let fresh: Vec<(usize, Count, Count)> = (1..=9).map(gesture_totals).collect();
+    let [f1, f2, f3, f4, f5, f6, f7, f8, f9] = fresh[..] else {
         unreachable!()
     };
     for (key, (profiles, right, exact)) in [
         ("sixth fresh held-out set", f6),
         ("seventh fresh held-out set", f7),
-        ("**eighth fresh held-out set**", f8),
+        ("eighth fresh held-out set", f8),
+        ("**ninth fresh held-out set**", f9),
     ] {
         assert_row_holds(
             "docs/results.md",
@@ -1192,21 +1193,26 @@ fn the_gesture_totals_are_the_programs() {
             ],
         );
     }
-    assert_row_holds(
-        "docs/gesture.md",
-        "**eighth fresh held-out set**",
-        &[
-            format!("{} profiles × 40 repetitions, {} sessions", f8.0, f8.2 .1),
-            format!("| **{}", f8.1),
-            format!("sessions **{}", f8.2 .0),
-        ],
-    );
+    for (key, f) in [
+        ("eighth fresh held-out set", f8),
+        ("**ninth fresh held-out set**", f9),
+    ] {
+        assert_row_holds(
+            "docs/gesture.md",
+            key,
+            &[
+                format!("{} profiles × 40 repetitions, {} sessions", f.0, f.2 .1),
+                format!("| **{}", f.1),
+                format!("sessions **{}", f.2 .0),
+            ],
+        );
+    }
     assert_row_holds(
         "README.md",
         "In short: on voices",
         &[format!(
             "gestures of {} held-out trainer profiles are right {} times of {}",
-            f8.0, f8.1 .0, f8.1 .1
+            f9.0, f9.1 .0, f9.1 .1
         )],
     );
     let seen = [f5, f4, f3, f2, f1];
@@ -2025,7 +2031,8 @@ fn the_gesture_docs_profiles_are_the_programs() {
     let gesture = doc("docs/gesture.md");
     let mut checked = 0;
     for (n, key) in [
-        (8, "**eighth fresh held-out set**"),
+        (9, "**ninth fresh held-out set**"),
+        (8, "eighth fresh held-out set"),
         (7, "new trainers, seventh fresh set"),
         (6, "new trainers, sixth fresh set"),
         (5, "new trainers, fifth fresh set"),
@@ -3119,8 +3126,8 @@ fn the_readme_short_figures_are_the_programs() {
             hi.ceil()
         )],
     );
-    let (_, _, exact) = gesture_totals(8);
-    let weakest = fresh_eval(8)
+    let (_, _, exact) = gesture_totals(9);
+    let weakest = fresh_eval(9)
         .lines()
         .filter(|l| l.starts_with("| ") && !l.contains("**total**"))
         .filter_map(|l| {
@@ -3134,7 +3141,7 @@ fn the_readme_short_figures_are_the_programs() {
         "README.md",
         "In short: on voices",
         &[
-            format!("24 fps, {} of {})", weakest.0, weakest.1),
+            format!("small quick movements, {} of {})", weakest.0, weakest.1),
             format!(
                 "and {} of their {} continuous sessions give exactly",
                 exact.0, exact.1

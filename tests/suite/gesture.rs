@@ -1067,6 +1067,30 @@ fn eighth_fresh_held_out_trainers_as_measured() {
     );
 }
 
+/// Issue 23's targets on the ninth fresh held-out set, never tuned on, committed before any
+/// result and evaluated once with the model of the eighth set's fixes, as measured: 754/760;
+/// every profile ≥ 97 % right but fresh9.toml's new offside-left-far-lefty-small-quick-20fps,
+/// ≥ 95 % (38/40: two cleans read as get); no still file advised; mean confidence of right
+/// answers ≥ 0.8; 37 of 38 sessions exact (tall-near-offside-either-18fps's second session
+/// advises its get as clean: the target of every session exact is not met).
+#[test]
+fn ninth_fresh_held_out_trainers_as_measured() {
+    let min = |name: &str| {
+        if name == "offside-left-far-lefty-small-quick-20fps" {
+            0.95
+        } else {
+            0.97
+        }
+    };
+    assert_fresh_set_as_measured(
+        FRESH9,
+        &fresh9_trainers(),
+        1,
+        min,
+        assert_no_still_file_advised,
+    );
+}
+
 /// Very short and very tall trainers whose sideways and forward reach is the training set's
 /// (the synthesiser's bodies: heights scale, reach does not), at the ends of the profiles'
 /// range, on tuning seeds (9101–9103, never reported). Dividing every length by the height made
