@@ -724,7 +724,7 @@ fn held_out_trainers(files: &[&str]) -> Vec<(String, performer::Performer)> {
 
 /// The profile files in the order they were written: the n-th fresh set holds the held-out
 /// profiles of the first n + 1 (`scripts/make-gesture-recordings`).
-const PROFILE_FILES: [&str; 10] = [
+const PROFILE_FILES: [&str; 11] = [
     performer::DEFAULT_PERFORMERS,
     FRESH_PROFILES,
     "recordings/gestures/fresh2.toml",
@@ -735,6 +735,7 @@ const PROFILE_FILES: [&str; 10] = [
     "recordings/gestures/fresh7.toml",
     "recordings/gestures/fresh8.toml",
     "recordings/gestures/fresh9.toml",
+    "recordings/gestures/fresh10.toml",
 ];
 
 /// The fresh held-out set: the held-out profiles of both profile files, synthesised with the
@@ -1020,10 +1021,28 @@ fn synth_regenerates_the_eighth_fresh_held_out_set_byte_for_byte() {
 const FRESH9: &str = "recordings/gestures/fresh9";
 const FRESH9_SEED: u64 = 2141;
 
-/// The ninth fresh held-out set: the held-out profiles of all ten profile files (fresh9.toml
-/// adds two, written after the eighth set had been seen), synthesised with a tenth seed.
+/// The ninth fresh held-out set: the held-out profiles of the first ten profile files
+/// (fresh9.toml adds two, written after the eighth set had been seen), synthesised with a
+/// tenth seed.
 fn fresh9_trainers() -> Vec<(String, performer::Performer)> {
+    held_out_trainers(&PROFILE_FILES[..10])
+}
+
+const FRESH10: &str = "recordings/gestures/fresh10";
+const FRESH10_SEED: u64 = 2153;
+
+/// The tenth fresh held-out set: the held-out profiles of all eleven profile files
+/// (fresh10.toml adds two, written after the ninth set had been seen), synthesised with an
+/// eleventh seed.
+fn fresh10_trainers() -> Vec<(String, performer::Performer)> {
     held_out_trainers(&PROFILE_FILES)
+}
+
+#[test]
+fn synth_regenerates_the_tenth_fresh_held_out_set_byte_for_byte() {
+    let trainers = fresh10_trainers();
+    assert_eq!(trainers.len(), 21, "19 held-out profiles and two new ones");
+    assert_set_regenerates(&trainers, FRESH10_SEED, FRESH10);
 }
 
 #[test]
