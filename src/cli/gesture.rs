@@ -94,6 +94,11 @@ pub struct GestureTrainArgs {
     #[arg(long, value_name = "ALPHA", value_parser = parse_exponent,
           default_value_t = FeatureOptions::default().reach_exponent)]
     pub reach_exponent: f64,
+    /// Layer 2 says still only if its nearest gesture neuron is more than 1 + MARGIN times as
+    /// far as its nearest still neuron (0: the nearest neuron's label, the paper's rule)
+    /// [default: 0.3; with --from: the model's own]
+    #[arg(long, value_name = "MARGIN", value_parser = parse_margin)]
+    pub still_margin: Option<f64>,
     /// Where to save the model (an existing file, the committed model among them, is
     /// replaced only with --force)
     #[arg(long, default_value = DEFAULT_MODEL)]
@@ -247,6 +252,10 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
             GestureModel::train(&recordings, options)
         }
     }?;
+    let mut model = model;
+    if let Some(m) = a.still_margin {
+        model.hierarchy.still_margin = m;
+    }
     let elapsed = start.elapsed();
     model.save(&a.out)?;
     outln!(
@@ -424,6 +433,13 @@ fn parse_exponent(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(a) if (0.0..=1.0).contains(&a) => Ok(a),
         _ => Err(format!("expected a number from 0 to 1, got {s:?}")),
+    }
+}
+
+fn parse_margin(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(m) if (0.0..=10.0).contains(&m) => Ok(m),
+        _ => Err(format!("expected a number from 0 to 10, got {s:?}")),
     }
 }
 

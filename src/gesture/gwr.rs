@@ -402,20 +402,41 @@ impl Gwr {
     /// The label of the best-matching neuron that carries labels (its histogram's mode), with
     /// that neuron's index; `None` if no neuron carries labels.
     pub fn classify(&self, x: &[f64]) -> Option<(Label, usize)> {
-        let mut best = (usize::MAX, f64::INFINITY);
+        self.nearest_labelled(x, |_| true).map(|(j, _, l)| (l, j))
+    }
+
+    /// The nearest neuron whose label (its histogram's mode) `keep` accepts: its index, squared
+    /// distance and label (ties: the lower index); `None` if there is none.
+    pub fn nearest_labelled(
+        &self,
+        x: &[f64],
+        keep: impl Fn(Label) -> bool,
+    ) -> Option<(usize, f64, Label)> {
+        let mut best: Option<(usize, f64, Label)> = None;
         for (j, w) in self.weights.chunks_exact(self.dim).enumerate() {
-            if self.histograms[j].iter().all(|&c| c == 0) {
+            let Some(label) = self.label(j) else {
+                continue;
+            };
+            if !keep(label) {
                 continue;
             }
             let d = dist2(x, w);
-            if d < best.1 {
-                best = (j, d);
+            if best.is_none_or(|(_, b, _)| d < b) {
+                best = Some((j, d, label));
             }
         }
-        let j = best.0;
+        best
+    }
+
+    /// Neuron `j`'s label: its histogram's mode (ties: the label first in [`Label::GESTURE`]);
+    /// `None` if no training input voted for it.
+    pub fn label(&self, j: usize) -> Option<Label> {
         let h = self.histograms.get(j)?;
+        if h.iter().all(|&c| c == 0) {
+            return None;
+        }
         let k = (0..8).max_by_key(|&k| (h[k], std::cmp::Reverse(k)))?;
-        Some((Label::GESTURE[k], j))
+        Some(Label::GESTURE[k])
     }
 }
 

@@ -11,11 +11,22 @@ use crate::advice::Label;
 /// Length of a layer-2 trajectory, in layer-1 best matches (eq. 1).
 pub const TRAJECTORY: usize = 3;
 
-/// Both networks.
+/// How much nearer a `still` neuron must be than the nearest gesture neuron for layer 2 to say
+/// `still`: a factor of 1 + this on the distance (docs/gesture.md, *The still class*). The
+/// training set's still vectors include every gesture's preparation and retraction, so a small,
+/// quick stroke's trajectory can fall just nearer a still neuron than its own class's.
+pub const STILL_MARGIN: f64 = 0.3;
+
+/// Both networks, and how layer 2 labels a trajectory.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Hierarchy {
     pub layer1: Gwr,
     pub layer2: Gwr,
+    /// Layer 2 says `still` only if its nearest still neuron is nearer than its nearest gesture
+    /// neuron by a factor of 1 + this on the distance; 0: the nearest neuron's label, the
+    /// paper's rule (and that of models saved before it).
+    #[serde(default)]
+    pub still_margin: f64,
 }
 
 /// Eq. 1: Ω(x_i) = {w_b(x_i), w_b(x_{i−1}), w_b(x_{i−2})}, concatenated; `bmus` newest first.
@@ -49,7 +60,11 @@ impl Hierarchy {
                 .map(Vec::as_slice)
                 .zip(labels2.iter().copied()),
         );
-        Hierarchy { layer1, layer2 }
+        Hierarchy {
+            layer1,
+            layer2,
+            still_margin: STILL_MARGIN,
+        }
     }
 
     /// Continues training both layers on new sequences (enrolment): layer 1 on their vectors,
@@ -96,12 +111,60 @@ impl Hierarchy {
         (inputs, labels)
     }
 
-    /// The label layer 2 gives a trajectory of layer-1 best matches (newest first).
+    /// The label layer 2 gives a trajectory of layer-1 best matches (newest first): its
+    /// nearest neuron's, but a gesture neuron within [`Hierarchy::still_margin`] of a nearest
+    /// still neuron wins.
     pub fn predict(&self, bmus: [usize; TRAJECTORY]) -> Label {
         let x = trajectory(&self.layer1, bmus);
-        self.layer2
-            .classify(&x)
-            .map(|(l, _)| l)
-            .unwrap_or(Label::Still)
+        let Some((_, d, label)) = self.layer2.nearest_labelled(&x, |_| true) else {
+            return Label::Still;
+        };
+        if label.is_advice() || self.still_margin <= 0.0 {
+            return label;
+        }
+        let reach = (1.0 + self.still_margin).powi(2) * d;
+        match self.layer2.nearest_labelled(&x, Label::is_advice) {
+            Some((_, g, gesture)) if g < reach => gesture,
+            _ => label,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Layer 1 of two neurons (0 at the origin, 1 far away) and layer 2 of a still neuron and a
+    /// `go_right` neuron, at `still` and `gesture` from the trajectory of three neuron-0 matches.
+    fn hierarchy(still: f64, gesture: f64, still_margin: f64) -> Hierarchy {
+        let origin = [0.0; FEATURE_DIM];
+        let layer1 = Gwr::new(GwrParams::layer1(), &origin, &[5.0; FEATURE_DIM]);
+        let at = |d: f64, axis: usize| {
+            let mut w = vec![0.0; TRAJECTORY * FEATURE_DIM];
+            w[axis] = d;
+            w
+        };
+        let (s, g) = (at(still, 0), at(gesture, 1));
+        let mut layer2 = Gwr::new(GwrParams::layer2(), &s, &g);
+        layer2.attach_labels([
+            (s.as_slice(), Label::Still),
+            (g.as_slice(), Label::GO_RIGHT),
+        ]);
+        Hierarchy {
+            layer1,
+            layer2,
+            still_margin,
+        }
+    }
+
+    #[test]
+    fn a_gesture_neuron_within_the_margin_of_the_nearest_still_one_wins() {
+        // The gesture neuron 25 % farther than the still one: still by the paper's rule, the
+        // gesture with a margin of 30 %.
+        assert_eq!(hierarchy(1.0, 1.25, 0.0).predict([0; 3]), Label::Still);
+        assert_eq!(hierarchy(1.0, 1.25, 0.3).predict([0; 3]), Label::GO_RIGHT);
+        // 35 % farther: still either way; nearer: the gesture either way.
+        assert_eq!(hierarchy(1.0, 1.35, 0.3).predict([0; 3]), Label::Still);
+        assert_eq!(hierarchy(1.0, 0.9, 0.0).predict([0; 3]), Label::GO_RIGHT);
     }
 }

@@ -145,6 +145,10 @@ impl GestureModel {
         if (0..FEATURE_DIM).any(|d| !(n.high[d] - n.low[d]).is_normal()) {
             return Err("normalisation has an empty or invalid range".into());
         }
+        let m = self.hierarchy.still_margin;
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(format!("still_margin {m}: expected a number ≥ 0"));
+        }
         if l1.dim() != FEATURE_DIM || l2.dim() != 3 * FEATURE_DIM || l1.len() < 2 || l2.len() < 2 {
             return Err("gesture model networks have the wrong shape".into());
         }

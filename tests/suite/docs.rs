@@ -1168,20 +1168,21 @@ fn totals_of(row: &str) -> (usize, Count, Count) {
     (profiles, right, Count::of(cells[5]))
 }
 
-/// The held-out gesture figures of docs/results.md and docs/gesture.md (the nine fresh sets
+/// The held-out gesture figures of docs/results.md and docs/gesture.md (the ten fresh sets
 /// and the committed trainers' files, held out and tuned) are the total rows of the commands
 /// they name; the test repetitions are `gesture-eval`'s accuracy.
 #[test]
 fn the_gesture_totals_are_the_programs() {
-    let fresh: Vec<(usize, Count, Count)> = (1..=9).map(gesture_totals).collect();
-    let [f1, f2, f3, f4, f5, f6, f7, f8, f9] = fresh[..] else {
+    let fresh: Vec<(usize, Count, Count)> = (1..=10).map(gesture_totals).collect();
+    let [f1, f2, f3, f4, f5, f6, f7, f8, f9, f10] = fresh[..] else {
         unreachable!()
     };
     for (key, (profiles, right, exact)) in [
         ("sixth fresh held-out set", f6),
         ("seventh fresh held-out set", f7),
         ("eighth fresh held-out set", f8),
-        ("**ninth fresh held-out set**", f9),
+        ("ninth fresh held-out set", f9),
+        ("**tenth fresh held-out set**", f10),
     ] {
         assert_row_holds(
             "docs/results.md",
@@ -1195,7 +1196,8 @@ fn the_gesture_totals_are_the_programs() {
     }
     for (key, f) in [
         ("eighth fresh held-out set", f8),
-        ("**ninth fresh held-out set**", f9),
+        ("ninth fresh held-out set", f9),
+        ("**tenth fresh held-out set**", f10),
     ] {
         assert_row_holds(
             "docs/gesture.md",
@@ -1212,7 +1214,7 @@ fn the_gesture_totals_are_the_programs() {
         "In short: on voices",
         &[format!(
             "gestures of {} held-out trainer profiles are right {} times of {}",
-            f9.0, f9.1 .0, f9.1 .1
+            f10.0, f10.1 .0, f10.1 .1
         )],
     );
     let seen = [f5, f4, f3, f2, f1];
@@ -1936,8 +1938,8 @@ fn the_results_paired_differences_are_the_experiments() {
             format!("above 0.75 ({})", turned(&h75.0)),
             format!("ties with 0.5 ({})", turned(&h5.0)),
             format!("(tuned {}, held out {})", minus(&t0.0), minus(&h0.0)),
-            format!("alike ({})", t0.1),
-            format!("sooner ({} episodes)", size(&h0.1)),
+            format!("sooner ({} episodes tuned", size(&t0.1)),
+            format!("{} held out)", size(&h0.1)),
         ],
     );
 
@@ -2031,7 +2033,8 @@ fn the_gesture_docs_profiles_are_the_programs() {
     let gesture = doc("docs/gesture.md");
     let mut checked = 0;
     for (n, key) in [
-        (9, "**ninth fresh held-out set**"),
+        (10, "**tenth fresh held-out set**"),
+        (9, "ninth fresh held-out set"),
         (8, "eighth fresh held-out set"),
         (7, "new trainers, seventh fresh set"),
         (6, "new trainers, sixth fresh set"),
@@ -3126,8 +3129,8 @@ fn the_readme_short_figures_are_the_programs() {
             hi.ceil()
         )],
     );
-    let (_, _, exact) = gesture_totals(9);
-    let weakest = fresh_eval(9)
+    let (_, _, exact) = gesture_totals(10);
+    let weakest = fresh_eval(10)
         .lines()
         .filter(|l| l.starts_with("| ") && !l.contains("**total**"))
         .filter_map(|l| {
@@ -3141,7 +3144,7 @@ fn the_readme_short_figures_are_the_programs() {
         "README.md",
         "In short: on voices",
         &[
-            format!("small quick movements, {} of {})", weakest.0, weakest.1),
+            format!("small movements, {} of {})", weakest.0, weakest.1),
             format!(
                 "and {} of their {} continuous sessions give exactly",
                 exact.0, exact.1
@@ -3205,13 +3208,21 @@ fn the_experiments_grid_reading_is_the_reports() {
         w[at + 3].parse::<f64>().unwrap()
     );
     let sooner = format!("{} ± {}", w[at + 7].trim_start_matches('-'), w[at + 9]);
+    // "  multimodal (neuron)      final reward 0.448 ± 0.030, episodes to 0.3  166.9, …"
+    let episodes = report
+        .lines()
+        .find(|l| l.starts_with("  multimodal (neuron)"))
+        .and_then(|l| l.split(", ").nth(1))
+        .and_then(|e| e.split_whitespace().last())
+        .map(|e| format!("{:.0}", e.parse::<f64>().unwrap()))
+        .unwrap();
     assert_row_holds(
         d,
         "This matches Fig. 9 in shape",
-        &[
-            format!("neuron, {gain}\nover speech) and sooner (165 episodes, {sooner} sooner)")
-                .replace('\n', " "),
-        ],
+        &[format!(
+            "neuron, {gain}\nover speech) and sooner ({episodes} episodes, {sooner} sooner)"
+        )
+        .replace('\n', " ")],
     );
 }
 
