@@ -17,6 +17,9 @@ use serde::{Deserialize, Serialize};
 use super::search::{dist2_below, Blocks};
 use crate::advice::Label;
 
+/// A neuron found by a search: its index, squared distance and label.
+pub type Nearest = (usize, f64, Label);
+
 /// How the firing threshold f_T is compared with a best-matching neuron's counter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -109,6 +112,7 @@ pub struct Gwr {
     histograms: Vec<[u32; 8]>,
 }
 
+#[cfg(test)]
 fn dist2(a: &[f64], b: &[f64]) -> f64 {
     dist2_below(a, b, f64::INFINITY)
 }
@@ -402,30 +406,39 @@ impl Gwr {
     /// The label of the best-matching neuron that carries labels (its histogram's mode), with
     /// that neuron's index; `None` if no neuron carries labels.
     pub fn classify(&self, x: &[f64]) -> Option<(Label, usize)> {
-        self.nearest_labelled(x, |_| true).map(|(j, _, l)| (l, j))
+        self.nearest_labelled(x).0.map(|(j, _, l)| (l, j))
     }
 
-    /// The nearest neuron whose label (its histogram's mode) `keep` accepts: its index, squared
-    /// distance and label (ties: the lower index); `None` if there is none.
-    pub fn nearest_labelled(
-        &self,
-        x: &[f64],
-        keep: impl Fn(Label) -> bool,
-    ) -> Option<(usize, f64, Label)> {
-        let mut best: Option<(usize, f64, Label)> = None;
+    /// In one pass, the nearest labelled neuron and the nearest whose label is a gesture (not
+    /// still): each as its index, squared distance and label (its histogram's mode; ties: the
+    /// lower index); `None` where there is none. A neuron farther than both so far is left as
+    /// soon as its partial distance shows it.
+    pub fn nearest_labelled(&self, x: &[f64]) -> (Option<Nearest>, Option<Nearest>) {
+        let (mut any, mut gesture): (Option<Nearest>, Option<Nearest>) = (None, None);
         for (j, w) in self.weights.chunks_exact(self.dim).enumerate() {
+            if self.histograms[j].iter().all(|&c| c == 0) {
+                continue;
+            }
+            let bound = match (any, gesture) {
+                (Some(a), Some(g)) => a.1.max(g.1),
+                _ => f64::INFINITY,
+            };
+            let d = dist2_below(x, w, bound);
+            let nearer = |n: Option<Nearest>| n.is_none_or(|(_, b, _)| d < b);
+            if !(nearer(any) || nearer(gesture)) {
+                continue;
+            }
             let Some(label) = self.label(j) else {
                 continue;
             };
-            if !keep(label) {
-                continue;
+            if nearer(any) {
+                any = Some((j, d, label));
             }
-            let d = dist2(x, w);
-            if best.is_none_or(|(_, b, _)| d < b) {
-                best = Some((j, d, label));
+            if label.is_advice() && nearer(gesture) {
+                gesture = Some((j, d, label));
             }
         }
-        best
+        (any, gesture)
     }
 
     /// Neuron `j`'s label: its histogram's mode (ties: the label first in [`Label::GESTURE`]);

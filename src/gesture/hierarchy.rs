@@ -116,14 +116,14 @@ impl Hierarchy {
     /// still neuron wins.
     pub fn predict(&self, bmus: [usize; TRAJECTORY]) -> Label {
         let x = trajectory(&self.layer1, bmus);
-        let Some((_, d, label)) = self.layer2.nearest_labelled(&x, |_| true) else {
+        let (Some((_, d, label)), gesture) = self.layer2.nearest_labelled(&x) else {
             return Label::Still;
         };
         if label.is_advice() || self.still_margin <= 0.0 {
             return label;
         }
         let reach = (1.0 + self.still_margin).powi(2) * d;
-        match self.layer2.nearest_labelled(&x, Label::is_advice) {
+        match gesture {
             Some((_, g, gesture)) if g < reach => gesture,
             _ => label,
         }
