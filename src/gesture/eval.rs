@@ -150,8 +150,13 @@ impl Session {
 /// Classifies a recording and lines its advice up with its strokes.
 pub fn session(model: &GestureModel, file: &Path) -> Result<Session, InputError> {
     let rec = read_skeleton(file)?;
-    let truth = strokes(&rec);
     let r = model.classify_recording(file, &rec);
+    Ok(session_of(file, &rec, &r))
+}
+
+/// A recording's [`Session`] from its classification.
+fn session_of(file: &Path, rec: &super::skeleton::Recording, r: &GestureResult) -> Session {
+    let truth = strokes(rec);
     let latencies = if truth.len() == r.advice.len() {
         truth
             .iter()
@@ -161,12 +166,12 @@ pub fn session(model: &GestureModel, file: &Path) -> Result<Session, InputError>
     } else {
         Vec::new()
     };
-    Ok(Session {
+    Session {
         file: file.to_path_buf(),
         performed: truth.iter().map(|s| s.0).collect(),
         advised: r.advice.iter().map(|(_, a)| a.label).collect(),
         latencies,
-    })
+    }
 }
 
 /// What `gesture-eval` measures on a folder: single repetitions (Fig. 7b), the sessions of
@@ -199,7 +204,19 @@ impl Report {
         };
         let (mut session_files, files): (Vec<PathBuf>, Vec<PathBuf>) =
             skeleton_files(dir)?.into_iter().partition(is_session);
-        let (confusion, results) = evaluate(model, &files)?;
+        // Each single repetition is read and classified once: for the matrix and for its
+        // latency as a session of one gesture.
+        let mut confusion = Confusion::default();
+        let mut results = Vec::with_capacity(files.len());
+        let mut singles = Vec::with_capacity(files.len());
+        for f in &files {
+            let rec = read_skeleton(f)?;
+            let truth = true_label(f, &rec)?;
+            let r = model.classify_recording(f, &rec);
+            confusion.add(truth, r.label, r.confidence.value());
+            singles.push(session_of(f, &rec, &r));
+            results.push((truth, r));
+        }
         let continuous = dir.join("continuous");
         if continuous.is_dir() {
             session_files.extend(skeleton_files(&continuous)?);
@@ -212,11 +229,8 @@ impl Report {
         for s in &sessions {
             latencies.extend(&s.latencies);
         }
-        for f in &files {
-            let s = session(model, f)?;
-            if s.exact() {
-                latencies.extend(s.latencies);
-            }
+        for s in singles.into_iter().filter(Session::exact) {
+            latencies.extend(s.latencies);
         }
         Ok(Report {
             dir: dir.to_path_buf(),
