@@ -224,7 +224,7 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
         }
     }
     let start = Instant::now();
-    let model = match &a.from {
+    let mut model = match &a.from {
         Some(base) => GestureModel::load(base)?.enrol(&recordings, a.epochs, a.seed),
         None => {
             let mut options = TrainOptions {
@@ -252,7 +252,6 @@ fn train_cmd(a: GestureTrainArgs) -> anyhow::Result<()> {
             GestureModel::train(&recordings, options)
         }
     }?;
-    let mut model = model;
     if let Some(m) = a.still_margin {
         model.hierarchy.still_margin = m;
     }

@@ -102,13 +102,22 @@ pub fn evaluate(
     let mut m = Confusion::default();
     let mut results = Vec::with_capacity(files.len());
     for f in files {
-        let rec = read_skeleton(f)?;
-        let truth = true_label(f, &rec)?;
-        let r = model.classify_recording(f, &rec);
+        let (truth, _, r) = classified(model, f)?;
         m.add(truth, r.label, r.confidence.value());
         results.push((truth, r));
     }
     Ok((m, results))
+}
+
+/// A labelled repetition read and classified: its true label, the recording and the result.
+fn classified(
+    model: &GestureModel,
+    file: &Path,
+) -> Result<(Label, super::skeleton::Recording, GestureResult), InputError> {
+    let rec = read_skeleton(file)?;
+    let truth = true_label(file, &rec)?;
+    let r = model.classify_recording(file, &rec);
+    Ok((truth, rec, r))
 }
 
 /// The ground truth of a recording as performed gestures: each run of frames labelled with
@@ -210,9 +219,7 @@ impl Report {
         let mut results = Vec::with_capacity(files.len());
         let mut singles = Vec::with_capacity(files.len());
         for f in &files {
-            let rec = read_skeleton(f)?;
-            let truth = true_label(f, &rec)?;
-            let r = model.classify_recording(f, &rec);
+            let (truth, rec, r) = classified(model, f)?;
             confusion.add(truth, r.label, r.confidence.value());
             singles.push(session_of(f, &rec, &r));
             results.push((truth, r));
